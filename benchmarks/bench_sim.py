@@ -5,18 +5,21 @@ Manoeuvre: the F-16 trimmed at 10,000 ft and 400 KTAS, FCS on, 60 s of pitch and
 
 - highalpha single run: RK4 (four evaluations of every aerodynamic component per step), the FCS
   at 120 Hz, every channel and every aerodynamic component recorded at every step.
-- highalpha batch: 100 independent runs in parallel (``simulate_batch``, lockstep groups with the
-  block aerodynamic kernel), every channel recorded at 10 Hz (components off to bound memory);
-  also the same batch one vehicle per thread iteration ("before" the lockstep optimisation).
-- AB2 variants: the one-evaluation-per-step integrator, the kind JSBSim uses by default.
+- highalpha batch: 100 independent runs in parallel (``simulate_batch``: lockstep groups, one
+  block aerodynamic evaluation per group and RK stage), every channel and every aerodynamic
+  component recorded at 10 Hz; also the same batch one vehicle per group ("before" the lockstep
+  groups) and with AB2 (one evaluation per step, the kind of integrator JSBSim uses by default).
 - JSBSim (``pip install jsbsim``; its ``aircraft/f16``, with its own FCS): the same length, rate
   and doublet times through ``fcs/elevator-cmd-norm`` and ``fcs/aileron-cmd-norm`` after
-  ``simulation/do_simple_trim``; the time loop only. Its aggregate on this machine is measured by
-  running one JSBSim process per core at once.
+  ``simulation/do_simple_trim``; the time loop only. Its aggregate throughput on this machine is
+  measured with one JSBSim process per core, the processes started on a barrier so that their
+  time loops run at the same time: all their simulated seconds over the slowest one's loops.
 
-Compile (or cache load) time is excluded from every timing and reported separately; each figure
-is the best of several repeats because the machine is shared with other workers. The last line
-printed is one JSON object of named figures.
+The machine may be shared, so the comparison is made in rounds: each round times the highalpha
+batch (all cores) and then the JSBSim processes (all cores), and the single runs of both, one
+after the other; a round's ratio compares figures taken under the same load. The ratios are
+reported as the median over the rounds with their range. Compile (or cache load) time is excluded
+from every timing and reported separately. The last line printed is one JSON object of figures.
 """
 
 from __future__ import annotations
@@ -24,12 +27,13 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import statistics
 import time
 
 import numba
 import numpy as np
 
-from highalpha.aero.kernel import evaluate_slice, make_scratch
+from highalpha.aero.kernel import evaluate_block, evaluate_slice, make_block_scratch, make_scratch
 from highalpha.sim import f16, simulate, simulate_batch, trim
 from highalpha.sim.manoeuvres import manoeuvre
 
@@ -40,22 +44,24 @@ DURATION_S = 60.0
 RATE_HZ = 120.0
 DT = 1.0 / RATE_HZ
 BATCH = 100
-REPEATS = 5
+RECORD_EVERY = 12  # batch records at 10 Hz
+ROUNDS = 5
+JSBSIM_RUNS_PER_PROCESS = 3
 
 
-def best_of(function, repeats: int) -> tuple[float, list[float]]:
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - started)
-    return min(times), times
+def spread(values: list[float]) -> dict[str, float]:
+    """Median, minimum and maximum, rounded."""
+    return {
+        "median": round(statistics.median(values), 2),
+        "min": round(min(values), 2),
+        "max": round(max(values), 2),
+    }
 
 
-# --------------------------------------------------------------------------- why prange
-# The optimisation the step is built on, measured: the same per-slice aerodynamic kernel in a
-# plain @njit loop and inside a prange body (one iteration). Outside a parallel region every
-# access to the table arrays pays an atomic reference count.
+# --------------------------------------------------------------------------- why the block kernel
+# The optimisations the step is built on, measured on the same aerodynamic inputs: the slice
+# kernel in a plain @njit loop and inside a prange body (outside a parallel region every access
+# to the table arrays pays an atomic reference count), and the block kernel on lockstep columns.
 def _slice_loop(tables, build, inputs, out):
     scratch = make_scratch(build)
     components = np.empty(build.component_table.shape[0])
@@ -89,8 +95,29 @@ def _prange_loop(tables, build, inputs, out):
         out[0] = acc
 
 
-def slice_cost(model) -> tuple[float, float]:
-    """us per aerodynamic slice (plain njit loop, prange body) along a doublet-like path."""
+@numba.njit(cache=True, parallel=True, error_model="numpy")
+def _block_loop(tables, build, inputs, width, out):
+    """Columns of ``width`` consecutive slices, as a lockstep group sees them, totals only."""
+    for _ in numba.prange(1):
+        scratch = make_block_scratch(tables, build, width)
+        block = np.empty((inputs.shape[0], width))
+        components = np.empty((build.component_table.shape[0], width))
+        totals = np.empty((6, width))
+        flags = np.empty(width, np.int64)
+        acc = 0.0
+        for start in range(0, inputs.shape[1] - width + 1, width):
+            for i in range(inputs.shape[0]):
+                for k in range(width):
+                    block[i, k] = inputs[i, start + k]
+            evaluate_block(
+                tables, build, block, width, components, False, totals, flags, scratch, True
+            )
+            acc += totals[4, 0]
+        out[0] = acc
+
+
+def slice_costs(model, group: int) -> dict[str, float]:
+    """ns per aerodynamic slice: slice kernel (plain njit loop, prange body), block kernel."""
     n = 100_000
     k = np.arange(n)
     inputs = np.zeros((len(model.compiled.inputs), n))
@@ -101,12 +128,21 @@ def slice_cost(model) -> tuple[float, float]:
     inputs[11] = 0.35
     out = np.zeros(1)
     tables, build = model.compiled.tables, model.compiled.build
-    costs = []
-    for loop in (_plain_loop, _prange_loop):
-        loop(tables, build, inputs[:, :10].copy(), out)
-        wall, _ = best_of(lambda loop=loop: loop(tables, build, inputs, out), 3)
-        costs.append(wall / n * 1e6)
-    return costs[0], costs[1]
+    costs = {}
+    runs = {
+        "aero_slice_ns_plain_njit_loop": lambda i: _plain_loop(tables, build, i, out),
+        "aero_slice_ns_in_prange_body": lambda i: _prange_loop(tables, build, i, out),
+        f"aero_block_ns_per_slice_of_{group}": lambda i: _block_loop(tables, build, i, group, out),
+    }
+    for name, run in runs.items():
+        run(np.ascontiguousarray(inputs[:, : 2 * group]))
+        times = []
+        for _ in range(3):
+            started = time.perf_counter()
+            run(inputs)
+            times.append(time.perf_counter() - started)
+        costs[name] = round(min(times) / n * 1e9, 1)
+    return costs
 
 
 # --------------------------------------------------------------------------- JSBSim
@@ -172,20 +208,47 @@ def jsbsim_run(record: bool = False) -> dict:
     return {"wall_s": wall, "trim": trimmed, "final_alpha_deg": fdm["aero/alpha-deg"]}
 
 
-def _jsbsim_worker(n_runs: int) -> float:
-    return sum(jsbsim_run()["wall_s"] for _ in range(n_runs))
+def _jsbsim_worker(connection, barrier) -> None:
+    """A JSBSim process: on each request, wait for the others, run, report the loop time."""
+    jsbsim_run()  # load the package and the model files once
+    connection.send("ready")
+    while True:
+        n_runs = connection.recv()
+        if n_runs is None:
+            return
+        barrier.wait()
+        connection.send(sum(jsbsim_run()["wall_s"] for _ in range(n_runs)))
 
 
-def jsbsim_aggregate(workers: int, runs_each: int) -> float:
-    """Simulated seconds per wall second with one JSBSim process per core running at once.
+class JSBSimProcesses:
+    """One JSBSim process per core, kept alive between rounds (no start-up cost in the timing)."""
 
-    Each worker sums the time loops of its runs (model loading and trim excluded); the workers
-    run concurrently, so the aggregate is all simulated seconds over the slowest worker's loops.
-    """
-    context = multiprocessing.get_context("spawn")
-    with context.Pool(workers) as pool:
-        loop_times = pool.map(_jsbsim_worker, [runs_each] * workers)
-    return workers * runs_each * DURATION_S / max(loop_times)
+    def __init__(self, workers: int) -> None:
+        context = multiprocessing.get_context("spawn")
+        barrier = context.Barrier(workers)
+        self.connections = []
+        self.processes = []
+        for _ in range(workers):
+            parent, child = context.Pipe()
+            process = context.Process(target=_jsbsim_worker, args=(child, barrier), daemon=True)
+            process.start()
+            self.connections.append(parent)
+            self.processes.append(process)
+        for connection in self.connections:  # all loaded before anything is timed
+            connection.recv()
+
+    def aggregate_rtf(self, runs_each: int) -> float:
+        """All simulated seconds over the slowest process's time loops (run at the same time)."""
+        for connection in self.connections:
+            connection.send(runs_each)
+        loop_times = [connection.recv() for connection in self.connections]
+        return len(loop_times) * runs_each * DURATION_S / max(loop_times)
+
+    def close(self) -> None:
+        for connection in self.connections:
+            connection.send(None)
+        for process in self.processes:
+            process.join(timeout=10)
 
 
 # --------------------------------------------------------------------------- main
@@ -196,29 +259,19 @@ def main() -> None:
     vehicle = f16()
     start = trim(vehicle, ALTITUDE_FT, AIRSPEED_KT * KT)
     inputs = manoeuvre("pitch-roll-doublets")
-    # First calls compile the two kernels or load them from numba's cache: excluded below.
+    # First calls compile the kernel or load it from numba's cache: excluded below.
     first = time.perf_counter()
     simulate(vehicle, start, inputs, duration=1.0, dt=DT)
     simulate_batch(vehicle, start, inputs, n=8, duration=1.0, dt=DT)
     compile_s = time.perf_counter() - first
     setup_s = time.perf_counter() - started
 
-    def single(method: str = "rk4", components: bool = True):
-        return simulate(
+    def single(method: str = "rk4", components: bool = True) -> float:
+        history = simulate(
             vehicle, start, inputs, duration=DURATION_S, dt=DT, method=method, components=components
         )
-
-    reference = single()
-    assert reference.completed
-    kernel_times = []
-    for _ in range(REPEATS):
-        kernel_times.append(single().metadata["wall_time_s"])
-    single_wall, _ = best_of(single, REPEATS)
-    single_kernel = min(kernel_times)
-    single_no_components = min(
-        single(components=False).metadata["wall_time_s"] for _ in range(REPEATS)
-    )
-    single_ab2 = min(single("ab2").metadata["wall_time_s"] for _ in range(REPEATS))
+        assert history.metadata["completed"]
+        return DURATION_S / history.metadata["wall_time_s"]
 
     def batch(method: str = "rk4", group_size: int | None = None) -> float:
         runs = simulate_batch(
@@ -228,33 +281,68 @@ def main() -> None:
             n=BATCH,
             duration=DURATION_S,
             dt=DT,
-            record_every=12,
+            record_every=RECORD_EVERY,
+            components=True,
             method=method,
             group_size=group_size,
         )
-        return runs[0].metadata["batch_wall_time_s"]
+        assert all(r.metadata["completed"] for r in runs)
+        return BATCH * DURATION_S / runs[0].metadata["batch_wall_time_s"]
 
-    plain_slice_us, prange_slice_us = slice_cost(vehicle.model)
-    batch_rk4 = min(batch() for _ in range(REPEATS))
-    batch_rk4_one_by_one = min(batch(group_size=1) for _ in range(2))
-    batch_ab2 = min(batch("ab2") for _ in range(REPEATS))
+    single_python_wall = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        single()
+        single_python_wall.append(time.perf_counter() - t0)
+    single_no_components = max(single(components=False) for _ in range(3))
+    single_ab2 = max(single("ab2") for _ in range(3))
+    batch_ab2 = max(batch("ab2") for _ in range(3))
+    batch_one_by_one = max(batch(group_size=1) for _ in range(2))
+    costs = slice_costs(vehicle.model, -(-BATCH // threads))
 
+    rounds: dict[str, list[float]] = {
+        "single_rk4_rtf": [],
+        "batch_rk4_aggregate_rtf": [],
+        "jsbsim_single_rtf": [],
+        "jsbsim_aggregate_rtf_all_cores": [],
+        "ratio_single_vs_jsbsim": [],
+        "ratio_batch_vs_jsbsim_aggregate": [],
+        "load_average_1min": [],
+    }
     jsbsim_available = True
+    jsbsim_trim = None
+    jsbsim_recording = float("nan")
     try:
-        jsbsim_runs = [jsbsim_run() for _ in range(REPEATS)]
-        jsbsim_recording = min(jsbsim_run(record=True)["wall_s"] for _ in range(2))
-        jsbsim_wall = min(r["wall_s"] for r in jsbsim_runs)
-        jsbsim_parallel_rtf = jsbsim_aggregate(cores, 3)
+        import jsbsim  # noqa: F401
+
+        processes = JSBSimProcesses(cores)
     except ImportError:
         jsbsim_available = False
-        jsbsim_runs, jsbsim_wall, jsbsim_recording, jsbsim_parallel_rtf = (
-            [],
-            float("nan"),
-            float("nan"),
-            float("nan"),
-        )
+    try:
+        for _ in range(ROUNDS):
+            ours_batch = batch()
+            ours_single = max(single() for _ in range(2))
+            rounds["batch_rk4_aggregate_rtf"].append(ours_batch)
+            rounds["single_rk4_rtf"].append(ours_single)
+            rounds["load_average_1min"].append(os.getloadavg()[0])
+            if not jsbsim_available:
+                continue
+            theirs_aggregate = processes.aggregate_rtf(JSBSIM_RUNS_PER_PROCESS)
+            runs = [jsbsim_run() for _ in range(2)]
+            theirs_single = DURATION_S / min(r["wall_s"] for r in runs)
+            jsbsim_trim = runs[0]["trim"]
+            rounds["jsbsim_aggregate_rtf_all_cores"].append(theirs_aggregate)
+            rounds["jsbsim_single_rtf"].append(theirs_single)
+            rounds["ratio_single_vs_jsbsim"].append(ours_single / theirs_single)
+            rounds["ratio_batch_vs_jsbsim_aggregate"].append(ours_batch / theirs_aggregate)
+        if jsbsim_available:
+            jsbsim_recording = DURATION_S / min(jsbsim_run(record=True)["wall_s"] for _ in range(2))
+    finally:
+        if jsbsim_available:
+            processes.close()
 
-    simulated = DURATION_S
+    best_single = max(rounds["single_rk4_rtf"])
+    best_batch = max(rounds["batch_rk4_aggregate_rtf"])
     figures = {
         "manoeuvre": "F-16 trimmed 10,000 ft 400 KTAS, FCS on, 60 s pitch+roll doublets, 120 Hz",
         "cores": cores,
@@ -264,65 +352,63 @@ def main() -> None:
         "trim_throttle": round(start.throttle, 4),
         "setup_s": round(setup_s, 2),
         "compile_or_cache_load_s": round(compile_s, 2),
-        "single_rk4_rtf": round(simulated / single_kernel, 1),
-        "single_rk4_us_per_step": round(single_kernel / (simulated * RATE_HZ) * 1e6, 2),
-        "single_rk4_rtf_with_python_overhead": round(simulated / single_wall, 1),
-        "single_rk4_no_components_rtf": round(simulated / single_no_components, 1),
-        "single_ab2_rtf": round(simulated / single_ab2, 1),
-        "aero_slice_us_plain_njit_loop": round(plain_slice_us, 3),
-        "aero_slice_us_in_prange_body": round(prange_slice_us, 3),
+        "rounds": ROUNDS,
+        "single_rk4_rtf_best": round(best_single, 1),
+        "single_rk4_us_per_step_best": round(1e6 / (best_single * RATE_HZ), 2),
+        "single_rk4_rtf_with_python_overhead": round(DURATION_S / min(single_python_wall), 1),
+        "single_rk4_no_components_rtf": round(single_no_components, 1),
+        "single_ab2_rtf": round(single_ab2, 1),
+        **costs,
         "batch_size": BATCH,
-        "batch_rk4_aggregate_rtf": round(BATCH * simulated / batch_rk4, 1),
-        "batch_rk4_us_per_vehicle_step": round(batch_rk4 / (BATCH * simulated * RATE_HZ) * 1e6, 3),
-        "batch_rk4_one_vehicle_per_iteration_rtf": round(
-            BATCH * simulated / batch_rk4_one_by_one, 1
-        ),
-        "batch_ab2_aggregate_rtf": round(BATCH * simulated / batch_ab2, 1),
+        "batch_record_every": RECORD_EVERY,
+        "batch_rk4_aggregate_rtf_best": round(best_batch, 1),
+        "batch_rk4_us_per_vehicle_step_best": round(1e6 / (best_batch * RATE_HZ), 3),
+        "batch_rk4_one_vehicle_per_group_rtf": round(batch_one_by_one, 1),
+        "batch_ab2_aggregate_rtf": round(batch_ab2, 1),
         "jsbsim_available": jsbsim_available,
-        "jsbsim_single_rtf": round(simulated / jsbsim_wall, 1),
-        "jsbsim_us_per_step": round(jsbsim_wall / (simulated * RATE_HZ) * 1e6, 2),
-        "jsbsim_with_16_outputs_read_rtf": round(simulated / jsbsim_recording, 1),
-        "jsbsim_aggregate_rtf_all_cores": round(jsbsim_parallel_rtf, 1),
-        "jsbsim_trim": jsbsim_runs[0]["trim"] if jsbsim_runs else None,
+        "jsbsim_with_16_outputs_read_rtf": round(jsbsim_recording, 1),
+        "jsbsim_trim": jsbsim_trim,
     }
-    figures["ratio_single_vs_jsbsim"] = round(
-        figures["single_rk4_rtf"] / figures["jsbsim_single_rtf"], 2
-    )
-    figures["ratio_batch_vs_jsbsim_single"] = round(
-        figures["batch_rk4_aggregate_rtf"] / figures["jsbsim_single_rtf"], 2
-    )
-    figures["ratio_batch_vs_jsbsim_aggregate"] = round(
-        figures["batch_rk4_aggregate_rtf"] / figures["jsbsim_aggregate_rtf_all_cores"], 2
-    )
-    figures["ratio_batch_ab2_vs_jsbsim_aggregate"] = round(
-        figures["batch_ab2_aggregate_rtf"] / figures["jsbsim_aggregate_rtf_all_cores"], 2
-    )
-    figures["load_average_1min"] = round(os.getloadavg()[0], 2)
+    for name, values in rounds.items():
+        if values:
+            figures[name] = spread(values)
+    if jsbsim_available:
+        figures["jsbsim_us_per_step_best"] = round(
+            1e6 / (max(rounds["jsbsim_single_rtf"]) * RATE_HZ), 2
+        )
+        figures["ratio_batch_ab2_vs_jsbsim_aggregate"] = round(
+            batch_ab2 / statistics.median(rounds["jsbsim_aggregate_rtf_all_cores"]), 2
+        )
+
+    def line(name: str, unit: str = "x") -> str:
+        s = figures.get(name)
+        return f"{s['median']}{unit} ({s['min']}..{s['max']})" if s else "n/a"
+
     print(
-        f"highalpha single RK4: {figures['single_rk4_rtf']}x real time "
-        f"({figures['single_rk4_us_per_step']} us/step, all channels and components); "
-        f"AB2 {figures['single_ab2_rtf']}x"
-    )
-    print(
-        f"aerodynamic slice: {figures['aero_slice_us_plain_njit_loop']} us in a plain njit loop, "
-        f"{figures['aero_slice_us_in_prange_body']} us in a prange body (why the step is parallel)"
+        f"highalpha single RK4: {line('single_rk4_rtf')} real time, best "
+        f"{figures['single_rk4_us_per_step_best']} us/step (all channels and components every "
+        f"step); AB2 {figures['single_ab2_rtf']}x"
     )
     print(
-        f"highalpha batch of {BATCH}: RK4 {figures['batch_rk4_aggregate_rtf']}x aggregate "
-        f"(one vehicle per iteration: {figures['batch_rk4_one_vehicle_per_iteration_rtf']}x), "
+        "aerodynamic slice: "
+        + ", ".join(f"{name.replace('aero_', '')} {costs[name]}" for name in costs)
+    )
+    print(
+        f"highalpha batch of {BATCH} (every channel and component at 10 Hz): RK4 "
+        f"{line('batch_rk4_aggregate_rtf')} aggregate (one vehicle per group: "
+        f"{figures['batch_rk4_one_vehicle_per_group_rtf']}x), "
         f"AB2 {figures['batch_ab2_aggregate_rtf']}x"
     )
     print(
-        f"JSBSim F-16: {figures['jsbsim_single_rtf']}x real time ({figures['jsbsim_us_per_step']}"
-        f" us/step), reading 16 outputs per step {figures['jsbsim_with_16_outputs_read_rtf']}x, "
-        f"{cores} processes at once {figures['jsbsim_aggregate_rtf_all_cores']}x aggregate"
+        f"JSBSim F-16: {line('jsbsim_single_rtf')} real time, reading 16 outputs per step "
+        f"{figures['jsbsim_with_16_outputs_read_rtf']}x, {cores} processes at once "
+        f"{line('jsbsim_aggregate_rtf_all_cores')} aggregate"
     )
     print(
-        f"ratios: single {figures['ratio_single_vs_jsbsim']}x JSBSim; batch "
-        f"{figures['ratio_batch_vs_jsbsim_single']}x JSBSim single, "
-        f"{figures['ratio_batch_vs_jsbsim_aggregate']}x JSBSim aggregate (AB2 batch "
-        f"{figures['ratio_batch_ab2_vs_jsbsim_aggregate']}x); load average "
-        f"{figures['load_average_1min']}"
+        f"ratios over {ROUNDS} rounds (median, range): single {line('ratio_single_vs_jsbsim')} "
+        f"JSBSim single; batch {line('ratio_batch_vs_jsbsim_aggregate')} JSBSim aggregate "
+        f"(AB2 batch {figures.get('ratio_batch_ab2_vs_jsbsim_aggregate')}x); load average "
+        f"{line('load_average_1min', '')}"
     )
     print(json.dumps(figures))
 

@@ -7,6 +7,7 @@ accelerometer formula of :mod:`highalpha.dynamics.rigid_body`, the US 1976 atmos
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -19,6 +20,7 @@ from highalpha.sim import (
     Doublet,
     History,
     SimulationError,
+    SimulationWarning,
     f16,
     read_history,
     replay,
@@ -75,22 +77,61 @@ def test_replay_of_recorded_pilot_inputs_through_the_fcs(vehicle, start, flight)
     np.testing.assert_array_equal(again.frame.to_numpy(), flight.frame.to_numpy())
 
 
-def test_batch_runs_equal_single_runs(vehicle, start) -> None:
-    inputs = [Doublet("pitch_force", 0.5, width=0.5, amplitude=20.0)]
-    single = simulate(vehicle, start, inputs, duration=2.0)
+@pytest.mark.parametrize("method", ["rk4", "ab2"])
+def test_batch_runs_equal_single_runs(vehicle, start, method) -> None:
+    # Every vehicle of a lockstep group, whatever the grouping (even, uneven, one group, one by
+    # one, the default), gives exactly its single run: every channel and component, every step.
+    inputs = [
+        Doublet("pitch_force", 0.5, width=0.5, amplitude=20.0),
+        Doublet("roll_force", 1.0, width=0.4, amplitude=25.0),
+    ]
     heavy = vehicle.with_mass(weight=24_000.0)
-    lockstep = simulate_batch(
-        [vehicle, heavy] * 5, start, inputs, duration=2.0, components=True, group_size=5
-    )
-    one_by_one = simulate_batch(
-        [vehicle, heavy] * 5, start, inputs, duration=2.0, components=True, group_size=1
-    )
-    np.testing.assert_array_equal(lockstep[4].frame.to_numpy(), single.frame.to_numpy())
-    np.testing.assert_array_equal(lockstep[5].frame.to_numpy(), one_by_one[5].frame.to_numpy())
+    no_roll_cas = vehicle.with_fcs(roll_on=False)
+    vehicles = [vehicle, heavy, no_roll_cas] * 3 + [vehicle]
+    singles = {
+        id(v): simulate(v, start, inputs, duration=2.0, method=method).frame.to_numpy()
+        for v in (vehicle, heavy, no_roll_cas)
+    }
+    for group_size in (None, 1, 3, 4, 10):
+        batch = simulate_batch(
+            vehicles,
+            start,
+            inputs,
+            duration=2.0,
+            components=True,
+            method=method,
+            group_size=group_size,
+        )
+        for v, history in zip(vehicles, batch, strict=True):
+            np.testing.assert_array_equal(history.frame.to_numpy(), singles[id(v)])
     # the heavier aircraft started from the light one's trim: it sinks
-    assert lockstep[1]["altitude"].iloc[-1] < single["altitude"].iloc[-1] - 1.0
+    assert batch[1]["altitude"].iloc[-1] < batch[0]["altitude"].iloc[-1] - 1.0
     with pytest.raises(SimulationError, match="share one aerodynamic model"):
         simulate_batch([vehicle, f16()], start, inputs, duration=1.0)
+
+
+def test_a_run_that_fails_leaves_its_lockstep_group_alone(vehicle, start) -> None:
+    good = start.initial_condition(1.0 / 120.0, vehicle)
+    state = good.state.copy()
+    state[2] = 16_380.0  # 24 ft above the bottom of the US 1976 atmosphere (-16,404 ft) ...
+    state[5] = 320.0  # ... and sinking at about 300 ft/s: no air data after 0.1 s
+    bad = dataclasses.replace(good, state=state, description="sinking out of the atmosphere")
+    inputs = [Doublet("pitch_force", 0.2, width=0.3, amplitude=20.0)]
+    with pytest.warns(SimulationWarning, match="stopped"):
+        batch = simulate_batch(
+            vehicle, [good, bad, good], inputs, duration=1.0, components=True, group_size=3
+        )
+    with pytest.warns(SimulationWarning, match="stopped"):
+        bad_alone = simulate(vehicle, bad, inputs, duration=1.0)
+    good_alone = simulate(vehicle, good, inputs, duration=1.0)
+    assert batch[0].completed and batch[2].completed and not batch[1].completed
+    frame = batch[1].frame
+    stopped = int(np.flatnonzero(frame["alpha"].isna().to_numpy())[0])
+    assert 0 < stopped < 20 and frame.iloc[stopped:].isna().all().all()
+    assert batch[1].metadata["status"] == bad_alone.metadata["status"]
+    np.testing.assert_array_equal(frame.to_numpy(), bad_alone.frame.to_numpy())
+    for k in (0, 2):
+        np.testing.assert_array_equal(batch[k].frame.to_numpy(), good_alone.frame.to_numpy())
 
 
 def test_batch_with_different_inputs_per_vehicle(vehicle, start) -> None:

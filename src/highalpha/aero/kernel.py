@@ -675,10 +675,7 @@ def make_block_scratch(tables, build, capacity):
     for coefficient in range(6):
         order_start[coefficient] = row
         for c in range(n_components):
-            if (
-                build.component_coefficient[c] == coefficient
-                and not build.component_factor_late[c]
-            ):
+            if build.component_coefficient[c] == coefficient and not build.component_factor_late[c]:
                 order[row] = c
                 row += 1
     order_start[6] = row
@@ -1076,9 +1073,7 @@ def evaluate_block(
             e = build.early_expressions[j - n_derived]
         else:
             e = members[row, _MEMBER_FACTOR]
-        _run_code(
-            first_code[e], stop_code[e], code, lookup_args, tables, work, m, lookup, clamped
-        )
+        _run_code(first_code[e], stop_code[e], code, lookup_args, tables, work, m, lookup, clamped)
         if j < n_first:
             continue
         _component_one_by_one(

@@ -20,8 +20,8 @@ __all__ = ["InitialCondition", "KernelResult", "evaluate_points", "run_kernel"]
 MODES = {"pilot": SL.MODE_FCS, "surfaces": SL.MODE_SURFACES}
 STAGE_RULES = {"linear": SL.STAGE_LINEAR, "exact": SL.STAGE_EXACT}
 METHODS = {"rk4": SL.METHOD_RK4, "ab2": SL.METHOD_AB2}
-#: Batches at least this large run in lockstep groups with the block aerodynamic kernel.
-GROUP_THRESHOLD = 8
+#: Most vehicles in one lockstep group by default (the group's work arrays stay in cache).
+MAX_GROUP = 256
 
 
 @dataclass(frozen=True)
@@ -116,8 +116,9 @@ def run_kernel(
 
     The vehicles must share the aerodynamic model, engine and Earth model objects (the compiled
     step shares those read-only across threads); mass, FCS, sensor position and switches may differ.
-    ``group_size`` (default: automatic) > 1 steps that many vehicles in lockstep with the block
-    aerodynamic kernel (same results, cheaper per vehicle); 1 runs vehicles one by one.
+    ``group_size`` vehicles are stepped in lockstep, one block aerodynamic evaluation per group
+    and RK stage (same results whatever the grouping; larger groups cost less per vehicle). The
+    default splits the batch evenly over the threads, at most :data:`MAX_GROUP` per group.
     """
     n = len(vehicles)
     if not (n == len(starts) == len(tables)) or n == 0:
@@ -204,8 +205,10 @@ def run_kernel(
     status = np.empty(n, dtype=np.int64)
     engine = first.engine.tables
     if group_size is None:
-        threads = numba.get_num_threads()
-        group_size = 1 if n < GROUP_THRESHOLD else max(1, min(256, -(-n // (2 * threads))))
+        # One group per thread: the block kernel's cost per vehicle falls with the group size
+        # (its fixed cost per call is spread wider), and numba's prange splits its iterations
+        # statically over the threads anyway.
+        group_size = max(1, min(MAX_GROUP, -(-n // numba.get_num_threads())))
     if group_size < 1:
         raise SimulationError(f"group_size must be >= 1, got {group_size}")
     simulate_kernel(

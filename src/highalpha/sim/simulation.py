@@ -258,8 +258,9 @@ def simulate_batch(
     DataFrames, paths or None. The vehicles must share the aerodynamic model,
     engine and Earth model objects (make variants with :meth:`Vehicle.with_mass` or
     :meth:`Vehicle.with_fcs`). All inputs must be of one kind (pilot or surfaces).
-    Large batches run in lockstep groups of ``group_size`` vehicles (default automatic) with the
-    column-wise aerodynamic kernel; results equal single runs exactly.
+    The vehicles run in lockstep groups of ``group_size`` (default: the batch split evenly over
+    the threads), one column-wise aerodynamic evaluation per group and RK stage; results equal
+    single runs exactly whatever the grouping.
     """
 
     def as_list(item: Any, kinds: tuple[type, ...]) -> list[Any] | None:

@@ -42,19 +42,25 @@ tight loop over the group), then forces, equations of motion and, after the firs
 FCS and the records, vehicle by vehicle. Every vehicle's arithmetic is the same whatever the
 group, so results do not depend on the grouping (tests hold batches equal to single runs).
 
-What the measurements behind this layout showed (``benchmarks/bench_sim.py``):
+What the measurements behind this layout showed (``benchmarks/bench_sim.py``; cycle counts of
+the kernel's sections, one thread, F-16 batch of 50 in one group, per vehicle and RK4 step of
+about 1.7 us: aerodynamics 0.85 us (210 ns per evaluation), air data and atmosphere 0.29 us,
+forces, engine and equations of motion 0.29 us, FCS 0.21 us, records 0.03 us):
 
 - Everything runs inside ``numba.prange``: the aerodynamic tables are named tuples of about
   thirty arrays, and outside a parallel region (or across a call boundary) every access to them
-  reference-counts atomically; the block kernel is therefore inlined and allocates nothing (its
-  work arrays are made once per group).
+  reference-counts atomically (8 us per aerodynamic evaluation in a plain ``@njit`` loop); the
+  block kernel is therefore inlined and allocates nothing (its work arrays and plan are made once
+  per group).
+- The block kernel's cost per vehicle falls with the group size (1 vehicle 0.8 us, 10 about
+  0.4 us, 50 0.21 us): one group per thread by default.
 - The aerodynamic components are evaluated at every stage (the totals need them) but stored only
   at the first stage of a recorded step.
 - A table search starts from the cell the same vehicle had at the previous stage (it is almost
-  always the same cell or the next).
-- Per-vehicle vectors of the group are rows of two-dimensional arrays; the hot loops copy a
-  vehicle's state into small one-dimensional work vectors rather than slicing row views, whose
-  reference counts the compiler does not always remove.
+  always the same cell or the next): 25 % off the table searches.
+- Per-vehicle vectors of the group are rows of two-dimensional arrays; the two passes of a stage
+  copy a vehicle's state and air data into small one-dimensional work vectors, which the Earth
+  model's functions take.
 """
 
 from __future__ import annotations
@@ -150,14 +156,14 @@ def _same_axes(a, b):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _engine_thrust(
-    power, altitude_ft, mach, idle_table, military_table, maximum_table, shared_axes
-):
+def _engine_thrust(power, altitude_ft, mach, engine):
     """Net thrust (lbf): :func:`highalpha.aircraft.engine.thrust_lbf` without its allocations.
 
-    ``shared_axes``: the three tables have the same axes (:func:`_same_axes`), so the cell of
-    the military table serves the other two.
+    ``engine`` is ``(idle_table, military_table, maximum_table, shared_axes)``; with
+    ``shared_axes`` the three tables have the same axes (:func:`_same_axes`), so the cell of the
+    military table serves the other two.
     """
+    idle_table, military_table, maximum_table, shared_axes = engine
     power = min(max(power, 0.0), MAXIMUM_POWER)
     i0, t0, i1, t1, ok = _cell(military_table, mach, altitude_ft)
     military = _bilinear(military_table, i0, t0, i1, t1, ok)
@@ -254,17 +260,11 @@ def _finish_derivative(
     surfaces,
     throttle,
     vp,
-    earth_kind,
-    earth_params,
+    earth,
     totals,
     flags,
-    engine_idle,
-    engine_military,
-    engine_maximum,
-    engine_shared_axes,
-    force,
-    moment,
-    inertia,
+    engine,
+    work,
     out,
     aux,
     by_products,
@@ -273,7 +273,11 @@ def _finish_derivative(
 
     ``aux`` holds the air data of :func:`_air_data` on entry and, with ``by_products``, every
     by-product on exit (the sensors and records need those of the first RK stage only).
+    ``earth`` is ``(earth_kind, earth_params)``, ``engine`` as :func:`_engine_thrust` takes it,
+    ``work`` the vehicle's work vectors (force, moment, inertia filled by the caller, ...).
     """
+    earth_kind, earth_params = earth
+    force, moment, inertia = work[0], work[1], work[2]
     altitude = aux[SL.AX_ALTITUDE]
     mach = aux[SL.AX_MACH]
     fx_aero = 0.0
@@ -299,15 +303,7 @@ def _finish_derivative(
     power = x[SL.X_POWER]
     thrust = 0.0
     if vp[SL.VP_THRUST_ON] > 0.5:
-        thrust = _engine_thrust(
-            power,
-            altitude,
-            mach,
-            engine_idle,
-            engine_military,
-            engine_maximum,
-            engine_shared_axes,
-        )
+        thrust = _engine_thrust(power, altitude, mach, engine)
     dp = surfaces[FL.A_NOZZLE_PITCH]
     dy = surfaces[FL.A_NOZZLE_YAW]
     if dp == 0.0 and dy == 0.0:
@@ -389,10 +385,9 @@ def _fill_sensors(sensors, x, aux, vp):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _write_record(
-    row, t, x, dx, aux, surfaces, commands, pilot, fcs_out, fcs_ran, vp, earth_kind, earth_params
-):
+def _write_record(row, t, x, dx, aux, surfaces, commands, pilot, fcs_out, fcs_ran, vp, earth):
     """Fill one record row (layout ``R_*``) from the stage-1 evaluation of a step."""
+    earth_kind, earth_params = earth
     mass = vp[SL.VP_MASS]
     g0 = vp[SL.VP_G0]
     airspeed = aux[SL.AX_V]
@@ -501,8 +496,12 @@ def _write_record(
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _input_row(v, row, inputs, codes, modes, base_pilot, base_surfaces, pilot, surface_in, mode):
-    """Pilot vector and surface inputs of one input-table row (set or add to the base values)."""
+def _input_row(v, row, table, pilot, surface_in):
+    """Pilot vector and surface inputs of one input-table row (set or add to the base values).
+
+    ``table`` is ``(inputs, codes, modes, base_pilot, base_surfaces, mode)`` (kernel arguments).
+    """
+    inputs, codes, modes, base_pilot, base_surfaces, mode = table
     for i in range(FL.N_PILOT_INPUTS):
         pilot[i] = base_pilot[v, i]
     for i in range(FL.N_ACTUATORS):
@@ -526,36 +525,20 @@ def _input_row(v, row, inputs, codes, modes, base_pilot, base_surfaces, pilot, s
 # --------------------------------------------------------------------------- one control step
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _control_step(
-    vehicle,
-    k,
-    n_steps,
-    run_fcs,
-    stage_rule,
-    dt,
-    x,
-    aux,
-    vp,
-    fp,
-    fs,
-    pilot,
-    surface_in,
-    has_surface_inputs,
-    surf0,
-    surf_mid,
-    surf1,
-    commands,
-    sensors,
-    fcs_out,
-    inputs,
-    input_codes,
-    input_modes,
-    base_pilot,
-    base_surfaces,
-    pilot_next,
-    surface_next,
-    mode,
+    vehicle, k, settings, table, x, aux, vp, fp, fs, pilot, surface_in, surfaces, j, out, work
 ):
-    """After the stage-1 derivative of step ``k``: FCS, test inputs, surfaces over the step."""
+    """After the stage-1 derivative of step ``k``: FCS, test inputs, surfaces over the step.
+
+    ``settings`` is ``(n_steps, run_fcs, stage_rule, dt, has_surface_inputs)``, ``table`` the
+    input table of :func:`_input_row`; ``surfaces[0..2, j]`` the vehicle's surfaces at ``t_k``
+    (read), mid-step and ``t_(k+1)`` (written); ``out`` is ``(commands, fcs_out)``.
+    """
+    n_steps, run_fcs, stage_rule, dt, has_surface_inputs = settings
+    commands, fcs_out = out
+    sensors, pilot_next, surface_next = work[3], work[4], work[5]
+    surf0 = surfaces[0, j]
+    surf_mid = surfaces[1, j]
+    surf1 = surfaces[2, j]
     half = 0.5 * dt
     if run_fcs:
         _fill_sensors(sensors, x, aux, vp)
@@ -598,18 +581,7 @@ def _control_step(
         for i in range(FL.N_ACTUATORS):
             commands[i] = surf0[i]
         if k < n_steps:
-            _input_row(
-                vehicle,
-                k + 1,
-                inputs,
-                input_codes,
-                input_modes,
-                base_pilot,
-                base_surfaces,
-                pilot_next,
-                surface_next,
-                mode,
-            )
+            _input_row(vehicle, k + 1, table, pilot_next, surface_next)
             for i in range(FL.N_ACTUATORS):
                 surf1[i] = surface_next[i]
                 surf_mid[i] = 0.5 * (surf0[i] + surf1[i])
@@ -758,7 +730,7 @@ def simulate_kernel(
     n_stages = 4 if method == SL.METHOD_RK4 else 1
     run_fcs = mode == SL.MODE_FCS
     n_groups = (n_vehicles + group_size - 1) // group_size
-    engine_shared_axes = _same_axes(engine_military, engine_idle) and _same_axes(
+    shared_axes = _same_axes(engine_military, engine_idle) and _same_axes(
         engine_military, engine_maximum
     )
     has_surface_inputs = False
@@ -802,9 +774,13 @@ def simulate_kernel(
         sensors = np.zeros(FL.N_SENSORS)
         surface_next = np.empty(FL.N_ACTUATORS)
         pilot_next = np.empty(FL.N_PILOT_INPUTS)
-        force = np.empty(3)
-        moment = np.empty(3)
         inertia = np.empty(4)
+        work = (np.empty(3), np.empty(3), inertia, sensors, pilot_next, surface_next)
+        settings = (n_steps, run_fcs, stage_rule, dt, has_surface_inputs)
+        # (built inside the parallel region: it cannot take tuples of arrays from outside)
+        engine = (engine_idle, engine_military, engine_maximum, shared_axes)
+        earth = (earth_kind, earth_params)
+        table = (inputs, input_codes, input_modes, base_pilot, base_surfaces, mode)
         record = 0
         for j in range(m):
             status[first + j] = -1
@@ -813,18 +789,7 @@ def simulate_kernel(
             for j in range(m):
                 if failed[j]:
                     continue
-                _input_row(
-                    first + j,
-                    k,
-                    inputs,
-                    input_codes,
-                    input_modes,
-                    base_pilot,
-                    base_surfaces,
-                    pilot[j],
-                    surface_in[j],
-                    mode,
-                )
+                _input_row(first + j, k, table, pilot[j], surface_in[j])
                 throttle[j] = min(max(pilot[j, FL.I_THROTTLE], 0.0), 1.0)
                 for i in range(FL.N_ACTUATORS):
                     surfaces[0, j, i] = (
@@ -893,17 +858,11 @@ def simulate_kernel(
                         surf,
                         throttle[j],
                         vp,
-                        earth_kind,
-                        earth_params,
+                        earth,
                         totals,
                         flags,
-                        engine_idle,
-                        engine_military,
-                        engine_maximum,
-                        engine_shared_axes,
-                        force,
-                        moment,
-                        inertia,
+                        engine,
+                        work,
                         slope,
                         aux,
                         first_stage,
@@ -920,10 +879,8 @@ def simulate_kernel(
                     _control_step(
                         v,
                         k,
-                        n_steps,
-                        run_fcs,
-                        stage_rule,
-                        dt,
+                        settings,
+                        table,
                         xs,
                         aux,
                         vp,
@@ -931,21 +888,10 @@ def simulate_kernel(
                         fs[j],
                         pilot[j],
                         surface_in[j],
-                        has_surface_inputs,
-                        surfaces[0, j],
-                        surfaces[1, j],
-                        surfaces[2, j],
-                        commands[j],
-                        sensors,
-                        fcs_out[j],
-                        inputs,
-                        input_codes,
-                        input_modes,
-                        base_pilot,
-                        base_surfaces,
-                        pilot_next,
-                        surface_next,
-                        mode,
+                        surfaces,
+                        j,
+                        (commands[j], fcs_out[j]),
+                        work,
                     )
                     if recording:
                         _write_record(
@@ -960,8 +906,7 @@ def simulate_kernel(
                             fcs_out[j],
                             run_fcs,
                             vp,
-                            earth_kind,
-                            earth_params,
+                            earth,
                         )
                         if keep_components:
                             for c in range(components_out.shape[2]):
