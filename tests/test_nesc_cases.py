@@ -23,7 +23,15 @@ from highalpha.nesc import (
     locate_data_dir,
     nesc_command,
 )
-from highalpha.nesc.compare import ReferenceAllowance, _on_rows, floor_for, unit_of
+from highalpha.nesc.compare import (
+    ReferenceAllowance,
+    _difference,
+    _on_rows,
+    band_on_rows,
+    floor_for,
+    unit_of,
+)
+from highalpha.nesc.emulation import sim05_emulation
 from highalpha.nesc.references import derive_columns
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
@@ -127,6 +135,46 @@ def test_band_rule_on_synthetic_tools():
     assert broken.variables["altitudeMsl_ft"].max_error == np.inf
 
 
+def test_plots_shade_the_band_that_is_judged(tmp_path, monkeypatch):
+    import matplotlib.axes
+
+    a = np.array([0.0, 1.0, 2.0, 3.0])  # sim_04
+    b = np.array([0.0, 1.1, 2.0, 3.0])  # sim_05
+    runs = {"04": _run("04", {"altitudeMsl_ft": a}), "05": _run("05", {"altitudeMsl_ft": b})}
+    result = _result({"altitudeMsl_ft": np.array([0.0, 1.3, 2.5, 3.0])})
+    widening = {"05": {"altitudeMsl_ft": np.array([0.0, 0.25, 0.0, 0.0])}}
+    allowance = ReferenceAllowance(widening=widening, use_neighbourhood=False)
+    band = band_on_rows("altitudeMsl_ft", result, runs, allowance)
+    np.testing.assert_allclose(band.plain_high, [0.0, 0.1, 0.0, 0.0])
+    np.testing.assert_allclose(band.high, [0.0, 0.35, 0.0, 0.0])  # sim_05 + 0.25 at 0.1 s
+    np.testing.assert_allclose(band.low, [0.0, -0.15, 0.0, 0.0])  # sim_05 - 0.25
+    comparison = compare(result, runs, allowance)
+    assert comparison.variables["altitudeMsl_ft"].max_error == pytest.approx(0.5)  # at 0.2 s
+    shaded = {}
+    original = matplotlib.axes.Axes.fill_between
+
+    def record(self, x, low, high=0, **kwargs):
+        shaded[kwargs.get("label")] = (np.asarray(low), np.asarray(high))
+        return original(self, x, low, high, **kwargs)
+
+    monkeypatch.setattr(matplotlib.axes.Axes, "fill_between", record)
+    from highalpha.nesc.plots import plot_case
+
+    paths = plot_case(result, runs, comparison, tmp_path, allowance)
+    assert [p.name for p in paths] == ["nesc_01_position.png"] and paths[0].stat().st_size > 0
+    # Relative to the middle of the plain band (0.05 ft at 0.1 s), plus the 0.01 ft floor.
+    low, high = shaded["band + allowance + floor (judged)"]
+    np.testing.assert_allclose(high, [0.01, 0.31, 0.01, 0.01])
+    np.testing.assert_allclose(low, [-0.01, -0.21, -0.01, -0.01])
+    low, high = shaded["plain band + floor"]
+    np.testing.assert_allclose(high, [0.01, 0.06, 0.01, 0.01])
+    # Without an allowance the plain band is the judged one, drawn once.
+    shaded.clear()
+    plot_case(result, runs, compare(result, runs), tmp_path)
+    assert list(shaded) == ["band + floor"]
+    np.testing.assert_allclose(shaded["band + floor"][1], [0.01, 0.06, 0.01, 0.01])
+
+
 def test_band_wraps_angles_and_picks_the_closest_pair_without_sim_04():
     yaw = {
         "01": np.array([179.9, 179.95]),
@@ -190,6 +238,34 @@ def test_sim_05_integrates_the_body_rates_with_adams_bashforth():
         assert low <= worst <= high, (integrator, worst)
     with pytest.raises(ValueError, match="integrator must be"):
         Simulation(case, NESC, integrator="euler")
+
+
+@needs_data
+def test_sim_05_propagates_eci_velocity_and_a_buss_quaternion():
+    # Case 2 at sim_05's 500 Hz: AB2 of our own state (ECEF, body-axis velocity, body-from-ECEF
+    # quaternion) has sim_05's body rates but not its attitude, velocity or altitude; AB2 of
+    # ECI velocity, the trapezoid of old and new ECI velocity for position and Buss' second-order
+    # quaternion step (highalpha.nesc.emulation) have all of them.
+    case = case_definition("02")
+    runs = load_references(case, NESC, EARTH_RATE)
+    columns = {
+        "eulerAngle_deg_Roll": (1e-8, 1e-4),
+        "eulerAngle_deg_Yaw": (1e-8, 2e-4),
+        "altitudeMsl_ft": (1e-7, 5e-3),
+        "eiVelocity_ft_s_Z": (1e-10, 1e-3),
+        "bodyAngularRateWrtEi_deg_s_Yaw": (1e-12, 0.0),
+    }
+    emulation = sim05_emulation(Simulation(case, NESC), frame_s=0.002)
+    own_ab2 = Simulation(case, NESC, dt=0.002, integrator="ab2").run()
+    rows = np.rint(emulation.times / 0.1).astype(np.int64)
+    for column, (emulated_within, own_ab2_beyond) in columns.items():
+        sim05 = _on_rows(runs["05"], column, rows)
+        gap = np.nanmax(np.abs(_difference(column, emulation.columns[column], sim05)))
+        assert gap < emulated_within, (column, gap)
+        own = np.nanmax(np.abs(_difference(column, own_ab2.columns[column], sim05)))
+        assert own >= own_ab2_beyond, (column, own)
+    with pytest.raises(ValueError, match="whole number"):
+        sim05_emulation(Simulation(case, NESC), duration_s=1.05)
 
 
 @needs_data

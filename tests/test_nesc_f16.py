@@ -1,11 +1,11 @@
 """NESC F-16 check cases 11-16 against the reference tools (slow: 20-180 s of flight each).
 
-Cases 11, 12, 13.1, 13.2, 15 and 16 pass the band rule with the allowance for the reference
-tools' identified discretisation (:mod:`highalpha.nesc.allowance`); the tests here also pin the
-evidence for that allowance (sim_05's Adams-Bashforth at 100 Hz, sim_04's reversed product of
-inertia) and the case definitions taken from the tools (13.4's lateral deviation, the 13.x
-airspeed command). 13.3 and 13.4 do not pass: what is asserted for them is how close we stay to
-sim_05 compared with how close sim_04 stays to it.
+Every F-16 case (11, 12, 13.1-13.4, 15, 16) passes the band rule with the allowance for the
+reference tools' identified discretisation (:mod:`highalpha.nesc.allowance`); the tests here also
+pin the evidence for that allowance (sim_05's propagation at 100 Hz, reproduced by
+:mod:`highalpha.nesc.emulation` through the 13.3 and 13.4 roll manoeuvres; sim_04's reversed
+product of inertia) and the case definitions taken from the tools (13.4's lateral deviation, the
+13.x airspeed command).
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ import pytest
 
 from highalpha.nesc import Simulation, case_definition, compare, load_references, run_case
 from highalpha.nesc import kernel as k
-from highalpha.nesc.allowance import sim05_emulation
 from highalpha.nesc.compare import _difference, _on_rows
+from highalpha.nesc.emulation import sim05_emulation
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 NESC = SHARED / "data" / "nesc"
@@ -77,7 +77,7 @@ def test_trim_at_the_case_11_condition():
     assert trim.keas == pytest.approx(287.9816, abs=1e-4)
 
 
-@pytest.mark.parametrize("name", ["11", "12", "13p1", "13p2", "15", "16"])
+@pytest.mark.parametrize("name", ["11", "12", "13p1", "13p2", "13p3", "13p4", "15", "16"])
 def test_case_passes_the_band_rule(name):
     result, comparison, _ = run_case(name, NESC)
     assert comparison.passed, {n: comparison.variables[n].max_error for n in comparison.failures}
@@ -122,7 +122,7 @@ def test_13p4_flies_13p3_until_its_offset_and_logs_20_s_before_it():
     assert _row(result, runs, "05", "bodyAngularRateWrtEi_deg_s_Roll", 20.1)[0] > 80.0
 
 
-def test_sim_05_integrates_the_13p1_step_with_ab2_at_100_hz():
+def test_sim_05_integrates_the_13p1_step_at_100_hz():
     case = case_definition("13p1")
     simulation = Simulation(case, NESC)
     result = simulation.run(6.0)
@@ -141,6 +141,56 @@ def test_sim_05_integrates_the_13p1_step_with_ab2_at_100_hz():
     rows = np.rint(result.times / 0.1).astype(np.int64)
     gap = np.abs(emulation.columns[column] - _on_rows(runs["05"], column, rows))[late]
     assert gap.max() < 1e-3
+
+
+def test_sim_05_scheme_follows_sim_05_through_the_13p3_roll_in():
+    # The bang-bang roll-in (150 deg/s, aileron and rudder at their stops, then reversed): our
+    # models propagated as sim_05 propagates them (ECI velocity, Buss quaternion) follow it to
+    # 6e-4 deg/s and 0.18 lbf, where AB2 of our own state at the same 100 Hz is 0.54 deg/s and
+    # 231 lbf off and our RK4 (the continuous-time solution) 15 deg/s and 523 lbf.
+    case = case_definition("13p3")
+    simulation = Simulation(case, NESC)
+    runs = load_references(case, NESC, float(simulation.params[2]))
+    emulation = sim05_emulation(simulation, 17.0)
+    own_ab2 = Simulation(case, NESC, dt=0.01, integrator="ab2").run(17.0)
+    ours = simulation.run(17.0)
+    rows = np.rint(emulation.times / 0.1).astype(np.int64)
+    window = (emulation.times > 14.95) & (emulation.times < 17.05)
+    for column, emulated_within, own_ab2_beyond, ours_beyond in (
+        ("bodyAngularRateWrtEi_deg_s_Roll", 1e-3, 0.5, 10.0),
+        ("bodyAngularRateWrtEi_deg_s_Yaw", 2e-4, 0.25, 0.5),
+        ("aero_bodyForce_lbf_Y", 0.2, 230.0, 500.0),
+        ("eulerAngle_deg_Roll", 1e-4, 0.04, 0.5),
+    ):
+        sim05 = _on_rows(runs["05"], column, rows)[window]
+
+        def gap(result, column=column, sim05=sim05):
+            return float(np.max(np.abs(result.columns[column][window] - sim05)))
+
+        assert gap(emulation) < emulated_within, (column, gap(emulation))
+        assert gap(own_ab2) > own_ab2_beyond, (column, gap(own_ab2))
+        assert gap(ours) > ours_beyond, (column, gap(ours))
+
+
+def test_sim_05_steps_the_13p4_offset_one_frame_after_20_s():
+    # sim_05's lateral deviation: -2000 ft from the first frame after 20 s (20.01 s), then a
+    # running sum of the cross-track rate. Stepped at 20.00 s the emulated roll rate is 7.5 deg/s
+    # off sim_05 at 20.1 s; stepped at 20.01 s, 3e-4. The roll-out 6.7 s later starts when
+    # sim_05's does (bank angle within 1e-4 deg at 26.7 s).
+    case = case_definition("13p4")
+    simulation = Simulation(case, NESC)
+    runs = load_references(case, NESC, float(simulation.params[2]))
+    emulation = sim05_emulation(simulation, 27.0)
+    on_time = Simulation(case, NESC)
+    on_time.vp[k.VP_OFFSET_STEP_T] -= 0.01  # the emulation steps at the first frame after this
+    early = sim05_emulation(on_time, 20.5)
+    roll_rate = "bodyAngularRateWrtEi_deg_s_Roll"
+    mine, sim05 = _row(emulation, runs, "05", roll_rate, 20.1)
+    assert abs(mine - sim05) < 1e-3
+    assert abs(_row(early, runs, "05", roll_rate, 20.1)[0] - sim05) > 7.0
+    for time_s in (26.7, 27.0):
+        mine, sim05 = _row(emulation, runs, "05", "eulerAngle_deg_Roll", time_s)
+        assert abs(mine - sim05) < 2e-4, (time_s, mine, sim05)
 
 
 def test_sim_04_flies_the_13p3_roll_in_with_the_product_of_inertia_reversed():

@@ -13,6 +13,7 @@ kernel       the compiled vehicle step and RK4 loop (numba; no Python inside the
 references   reading the reference CSVs (sim_01 .. sim_06) and deriving exact columns
 compare      the passing rule and its floors
 allowance    what the reference tools' identified discretisation leaves open (F-16 cases)
+emulation    our models propagated as the reference tool sim_05 propagates them (for allowance)
 plots        overplots against the tools (matplotlib PNG)
 command      :func:`nesc_command` for the CLI
 
@@ -58,7 +59,9 @@ Choices, with the evidence from the reference tools
 - 13.4's lateral deviation is a state: zero until 20 s (both tools fly 13.4 bit for bit as 13.3
   until then; integrated from the start it banks us 0.006 deg by 20 s), then -2000 ft plus the
   integral of ``V_ground sin(course - 45 deg)``, stepped after the 20 s row (both tools' 20 s
-  rows show the aircraft before the offset acts).
+  rows show the aircraft before the offset acts). sim_05 steps it one 10 ms frame later and sums
+  the cross-track rate frame by frame (:mod:`highalpha.nesc.emulation`); that is its
+  discretisation, not the case, and it is allowed for as such.
 - The autopilot's airspeed command is 287.98 KEAS in 13.x (sim_05 holds 287.980 +- 0.0001 before
   the steps, 0.0016 kt under its trimmed 287.9816; with the exact trim our speed sits 0.0017 kt
   above both tools) and 287.0 KEAS in 15 and 16 (563.643 ft/s at 10,000 ft).
@@ -93,24 +96,34 @@ ft lbf          3.0             sim_05's rolling-moment jitter in the circle of 
 ==============  ==============  ==========================================================
 
 The F-16 cases add an allowance for what the reference tools' integration is shown to be
-(:mod:`highalpha.nesc.allowance`, evidence in the tests): sim_05 integrates with Adams-Bashforth 2
-(body rates of case 2 reproduced to 4e-14 deg/s at 500 Hz; 100 Hz in the F-16 cases, where every
-command step acts half a frame, 5.0 ms, early -- the "timing offset" of its step responses), so
-its value is widened by ``|our model with AB2 at 100 Hz - our RK4|``, and an event is located to
-one 10 ms frame, so our value at a row is its range over 10 ms either side. sim_04 has the sign
-of Ixz reversed in its lateral-directional responses (13.3 roll-in reproduced to 0.1 % with it
-reversed); that is not allowed for. ``max_error_without_allowance`` reports the plain rule.
+(:mod:`highalpha.nesc.allowance`, :mod:`highalpha.nesc.emulation`, evidence in the tests): sim_05
+propagates at 100 Hz body rates and ECI velocity by Adams-Bashforth 2, ECI position by the
+trapezoid of old and new velocity and the body-from-ECI quaternion by Buss' second-order step
+(case 2 reproduced to 4e-14 deg/s, 9e-10 deg and 2e-8 ft at its 500 Hz; through the 13.3
+roll-in our models propagated that way follow sim_05 to 6e-4 deg/s and 0.18 lbf, where AB2 of
+our own state -- the first identification -- was 0.54 deg/s and 231 lbf off). So sim_05's value
+is widened by ``|our models propagated as sim_05 - our RK4|``, and an event is located to one
+10 ms frame, so our value at a row is its range over 10 ms either side (still needed for the
+engagement at t = 0 of 15 and 16 and for the 13.1 step, which the emulation does not reproduce
+to the floors). sim_04 has the sign of Ixz reversed in its lateral-directional responses (13.3
+roll-in reproduced to 0.1 % with it reversed); that is not allowed for, and the lateral columns
+of 13.3 and 13.4 pass on sim_05's side of the band. ``max_error_without_allowance`` reports the
+plain rule. The overplots shade the band that is judged (allowance included) with the plain
+band hatched over it.
 
 Results (``benchmarks/bench_nesc.py``; this machine, 2 shared cores)
 --------------------------------------------------------------------
-Cases 1-12, 13.1, 13.2, 15 and 16 pass every variable (11 and 12 without the allowance). 13.3 and
-13.4 fail in the 2 s after their lateral steps and, by less, in the tracking that follows: the
-band there is sim_05 (AB2's half-frame lead) against sim_04 (the reversed Ixz: 41 % more yaw rate
-0.1 s into the roll), and our continuous-time solution is outside both by up to 0.13 deg/s of yaw
-rate and 570 ft lbf of pitching moment right after the steps, 0.01 deg of roll in the tracking.
-Before their steps all 13.x cases hold the plain band. Speed: 1,800-2,200x real time for cases
-1-10, 80-160x for the F-16 (17-27 us per RK4 step with three DAVE-ML models evaluated four
-times), against simupy-flight's 0.2x-2x.
+Every case passes every variable: 1-12 without the allowance, 13.1-13.4, 15 and 16 with it (the
+largest ratio of max_error to the floor in any F-16 case is 0.76, case 16's roll rate). With the
+plain rule the autopilot cases are far outside (13.3: roll rate 1.0e4 times the floor in the
+roll-in; 13.4: 2.2e4), as the tools are from each other. Without the frame neighbourhood 13.3
+and 13.4 would fail by 3.5x and 1.6x the side-force floor at the starts of their roll-outs,
+where the emulation itself is that far from sim_05. Our RK4 at 400 Hz differs from RK4 at 800 Hz
+by 0.018 deg/s of roll rate and 7 lbf of side force in the saturated roll manoeuvres (the
+surface limits are kinks RK4 steps across); the rule does not resolve that, since the widening
+is taken from our own run. Speed: 1,800-2,200x real time for cases 1-10, 80-160x for the F-16
+(17-27 us per RK4 step with three DAVE-ML models evaluated four times), against
+simupy-flight's 0.2x-2x.
 """
 
 from highalpha.nesc.cases import CASES, CaseDefinition, Commands, UnknownCase, case_definition

@@ -11,7 +11,12 @@ from pathlib import Path
 
 from highalpha.nesc.allowance import reference_allowance
 from highalpha.nesc.cases import CASES, UnknownCase, case_definition
-from highalpha.nesc.compare import REFERENCE_FRAME_S, CaseComparison, compare
+from highalpha.nesc.compare import (
+    REFERENCE_FRAME_S,
+    CaseComparison,
+    ReferenceAllowance,
+    compare,
+)
 from highalpha.nesc.references import load_references
 from highalpha.nesc.simulation import NescDataNotFound, Simulation, SimulationResult
 
@@ -24,6 +29,14 @@ def run_case(
     name: str, data_dir: str | Path | None = None
 ) -> tuple[SimulationResult, CaseComparison, dict]:
     """Run one case and compare it: (result, comparison, reference runs)."""
+    result, comparison, runs, _ = _run_case(name, data_dir)
+    return result, comparison, runs
+
+
+def _run_case(
+    name: str, data_dir: str | Path | None = None
+) -> tuple[SimulationResult, CaseComparison, dict, ReferenceAllowance | None]:
+    """:func:`run_case` plus the allowance the comparison used (for the plots)."""
     case = case_definition(name)
     simulation = Simulation(case, data_dir)
     if case.is_f16:
@@ -33,7 +46,7 @@ def run_case(
     else:
         result, allowance = simulation.run(), None
     runs = load_references(case, simulation.data_dir, float(simulation.params[2]))
-    return result, compare(result, runs, allowance), runs
+    return result, compare(result, runs, allowance), runs, allowance
 
 
 def _summary(result: SimulationResult, comparison: CaseComparison) -> dict:
@@ -95,7 +108,8 @@ def _print_table(result: SimulationResult, comparison: CaseComparison, console) 
         )
     console.print(
         "max error: largest distance outside the band of the pair of tools (0 inside; F-16: "
-        "the band widened by sim_05's AB2 error and our value over +-10 ms, see "
+        "the band widened by sim_05's identified 100 Hz discretisation and our value over "
+        "+-10 ms, see "
         "highalpha.nesc.allowance); allowed: the unit's floor (highalpha.nesc.compare.FLOORS); "
         "band: widest band; |dev|: largest distance from the band's centre; t: worst row"
     )
@@ -144,13 +158,13 @@ def nesc_command(
     all_passed = True
     try:
         for name in names:
-            result, comparison, runs = run_case(name, data_dir)
+            result, comparison, runs, allowance = _run_case(name, data_dir)
             all_passed &= comparison.passed
             summary = _summary(result, comparison)
             if plot:
                 from highalpha.nesc.plots import plot_case
 
-                paths = plot_case(result, runs, comparison, output_dir)
+                paths = plot_case(result, runs, comparison, output_dir, allowance)
                 summary["plots"] = [str(p) for p in paths]
             summaries.append(summary)
             if not as_json:

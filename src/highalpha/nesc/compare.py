@@ -39,9 +39,11 @@ __all__ = [
     "FLOOR_REASONS",
     "PREFERRED_PAIR",
     "REFERENCE_FRAME_S",
+    "BandOnRows",
     "CaseComparison",
     "ReferenceAllowance",
     "VariableComparison",
+    "band_on_rows",
     "compare",
     "floor_for",
     "unit_of",
@@ -279,6 +281,88 @@ def _excess(low_ours, high_ours, band_low, band_high):
     return np.maximum(0.0, np.maximum(low_ours - band_high, band_low - high_ours))
 
 
+@dataclass(frozen=True)
+class BandOnRows:
+    """One column's band on our rows, relative to the pair's first tool ``a`` (angles wrapped).
+
+    Attributes
+    ----------
+    tools : tuple of str
+    a : numpy.ndarray
+        The first tool's values (NaN where it has no row).
+    plain_low, plain_high : numpy.ndarray
+        The plain band ``[min(0, b - a), max(0, b - a)]``.
+    low, high : numpy.ndarray
+        The band that is judged: the plain one, or with an allowance each tool's value widened
+        by its half-width.
+    ours : numpy.ndarray
+        Our value minus ``a``.
+    ours_below, ours_above : numpy.ndarray
+        How far our value reaches below and above ``ours`` over the row's neighbourhood (zero
+        without an allowance that uses it).
+    usable, broken : numpy.ndarray of bool
+        Rows both tools and we have; rows the tools have and we do not.
+    """
+
+    tools: tuple[str, ...]
+    a: np.ndarray
+    plain_low: np.ndarray
+    plain_high: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    ours: np.ndarray
+    ours_below: np.ndarray
+    ours_above: np.ndarray
+    usable: np.ndarray
+    broken: np.ndarray
+    widest: float
+
+
+def band_on_rows(
+    column: str,
+    result: SimulationResult,
+    runs: dict[str, ReferenceRun],
+    allowance: ReferenceAllowance | None = None,
+    tools: tuple[str, ...] | None = None,
+) -> BandOnRows | None:
+    """The plain and the judged band of ``column`` on ``result``'s rows (``None``: no tool).
+
+    ``tools`` defaults to the pair the passing rule picks (module docstring).
+    """
+    rows = np.rint(result.times / 0.1).astype(np.int64)
+    ours_values = result.columns[column]
+    tools = _pair(column, runs, rows) if tools is None else tools
+    if not tools:
+        return None
+    a = _on_rows(runs[tools[0]], column, rows)
+    b = _on_rows(runs[tools[1]], column, rows) if len(tools) > 1 else a
+    usable = np.isfinite(a) & np.isfinite(b) & np.isfinite(ours_values)
+    # NaN in ours where the tools have values is a failure, not a skipped row.
+    broken = np.isfinite(a) & np.isfinite(b) & ~np.isfinite(ours_values)
+    d_b = _difference(column, b, a)
+    d_ours = _difference(column, ours_values, a)
+    plain_low = np.minimum(0.0, d_b)
+    plain_high = np.maximum(0.0, d_b)
+    low, high = plain_low, plain_high
+    zero = np.zeros_like(d_ours)
+    below = above = zero
+    widest = 0.0
+    if allowance is not None:
+        widen_a = allowance.widening.get(tools[0], {}).get(column, zero)
+        widen_b = allowance.widening.get(tools[-1], {}).get(column, zero)
+        low = np.minimum(-widen_a, d_b - widen_b)
+        high = np.maximum(widen_a, d_b + widen_b)
+        near = result.neighbourhood.get(column) if allowance.use_neighbourhood else None
+        if near is not None:
+            offsets = _difference(column, near, ours_values[:, None])
+            below = np.maximum(0.0, -np.nanmin(offsets, axis=1))
+            above = np.maximum(0.0, np.nanmax(offsets, axis=1))
+        widest = float(np.nanmax(np.where(usable, np.maximum(widen_a, widen_b), 0.0)))
+    return BandOnRows(
+        tools, a, plain_low, plain_high, low, high, d_ours, below, above, usable, broken, widest
+    )
+
+
 def compare(
     result: SimulationResult,
     runs: dict[str, ReferenceRun],
@@ -291,59 +375,39 @@ def compare(
     neighbourhood of the row; ``max_error`` is then the distance between the two, and
     ``max_error_without_allowance`` the plain rule's.
     """
-    rows = np.rint(result.times / 0.1).astype(np.int64)
     comparison = CaseComparison(result.case.name)
-    for column, ours in result.columns.items():
+    for column in result.columns:
         if column == "time":
             continue
-        tools = _pair(column, runs, rows)
-        if not tools:
+        band = band_on_rows(column, result, runs, allowance)
+        if band is None:
             continue
-        a = _on_rows(runs[tools[0]], column, rows)
-        b = _on_rows(runs[tools[1]], column, rows) if len(tools) > 1 else a
-        usable = np.isfinite(a) & np.isfinite(b) & np.isfinite(ours)
-        # NaN in ours where the tools have values is a failure, not a skipped row.
-        broken = np.isfinite(a) & np.isfinite(b) & ~np.isfinite(ours)
+        usable, broken = band.usable, band.broken
         if not usable.any() and not broken.any():
             continue
-        d_b = _difference(column, b, a)
-        d_ours = _difference(column, ours, a)
-        low = np.minimum(0.0, d_b)
-        high = np.maximum(0.0, d_b)
-        plain = np.where(usable, _excess(d_ours, d_ours, low, high), 0.0)
+        d_ours = band.ours
+        plain = np.where(usable, _excess(d_ours, d_ours, band.plain_low, band.plain_high), 0.0)
         plain = np.where(broken, np.inf, plain)
-        excess = plain
-        widest = 0.0
-        if allowance is not None:
-            zero = np.zeros_like(d_ours)
-            widen_a = allowance.widening.get(tools[0], {}).get(column, zero)
-            widen_b = allowance.widening.get(tools[-1], {}).get(column, zero)
-            band_low = np.minimum(-widen_a, d_b - widen_b)
-            band_high = np.maximum(widen_a, d_b + widen_b)
-            below = above = zero
-            near = result.neighbourhood.get(column) if allowance.use_neighbourhood else None
-            if near is not None:
-                offsets = _difference(column, near, ours[:, None])
-                below = np.maximum(0.0, -np.nanmin(offsets, axis=1))
-                above = np.maximum(0.0, np.nanmax(offsets, axis=1))
-            excess = np.where(
-                usable, _excess(d_ours - below, d_ours + above, band_low, band_high), 0.0
-            )
-            excess = np.where(broken, np.inf, excess)
-            widest = float(np.nanmax(np.where(usable, np.maximum(widen_a, widen_b), 0.0)))
-        deviation = np.where(usable, np.abs(d_ours - 0.5 * d_b), 0.0)
+        excess = np.where(
+            usable,
+            _excess(d_ours - band.ours_below, d_ours + band.ours_above, band.low, band.high),
+            0.0,
+        )
+        excess = np.where(broken, np.inf, excess)
+        centre = 0.5 * (band.plain_low + band.plain_high)
+        deviation = np.where(usable, np.abs(d_ours - centre), 0.0)
         worst = int(np.argmax(excess)) if np.any(excess > 0) else int(np.argmax(deviation))
         comparison.variables[column] = VariableComparison(
             column=column,
             unit=unit_of(column),
-            tools=tools,
+            tools=band.tools,
             rows=int(usable.sum() + broken.sum()),
             max_error=float(np.max(excess)),
             allowed=floor_for(column),
-            max_spread=float(np.max(np.where(usable, np.abs(d_b), 0.0))),
+            max_spread=float(np.max(np.where(usable, band.plain_high - band.plain_low, 0.0))),
             max_deviation=float(np.max(deviation)),
             worst_time_s=float(result.times[worst]),
             max_error_without_allowance=None if allowance is None else float(np.max(plain)),
-            max_widening=widest,
+            max_widening=band.widest,
         )
     return comparison

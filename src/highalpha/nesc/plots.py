@@ -3,8 +3,11 @@
 One figure per group of variables (geodetic position, attitude, body rates, velocity, air data,
 aerodynamic forces, aerodynamic moments): for each variable, the top panel shows every tool's
 trajectory and ours, the bottom panel every tool and ours relative to the middle of the
-reference pair's band, with the band plus floor shaded, so what "inside the band" means is
-visible at a glance.
+reference pair's plain band. The bottom panel shades what is judged: the band plus the floor,
+widened by the allowance for the tools' identified discretisation where the case has one (F-16,
+:mod:`highalpha.nesc.allowance`); the plain band plus floor is drawn over it as a hatched strip
+between thin lines, and our value's range over the neighbourhood of each row (what the
+allowance compares with the band) as a grey ribbon around our dashed line.
 """
 
 from __future__ import annotations
@@ -13,7 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
-from highalpha.nesc.compare import CaseComparison, _difference, _on_rows, floor_for
+from highalpha.nesc.compare import (
+    CaseComparison,
+    ReferenceAllowance,
+    _difference,
+    _on_rows,
+    band_on_rows,
+    floor_for,
+)
 from highalpha.nesc.references import ReferenceRun
 from highalpha.nesc.simulation import SimulationResult
 
@@ -45,6 +55,7 @@ def plot_case(
     runs: dict[str, ReferenceRun],
     comparison: CaseComparison,
     output_dir: str | Path,
+    allowance: ReferenceAllowance | None = None,
 ) -> list[Path]:
     """Write the overplots of one case; returns the PNG paths.
 
@@ -58,6 +69,9 @@ def plot_case(
         Its comparison (gives the reference pair of each variable).
     output_dir
         Folder for ``nesc_<case>_<group>.png`` (created if needed).
+    allowance
+        The allowance the comparison was made with (``None``: the plain rule); its widened band
+        is the one shaded.
     """
     import matplotlib
 
@@ -79,10 +93,15 @@ def plot_case(
             top, bottom = axes[0, k], axes[1, k]
             verdict = comparison.variables[column]
             pair = verdict.tools
-            a = _on_rows(runs[pair[0]], column, rows)
-            b = _on_rows(runs[pair[-1]], column, rows)
-            centre = a + 0.5 * _difference(column, b, a)
-            half = 0.5 * np.abs(_difference(column, b, a)) + floor_for(column)
+            band = band_on_rows(column, result, runs, allowance, pair)
+            a = band.a
+            floor = floor_for(column)
+            # Everything relative to the middle of the plain band (tool a + half the spread).
+            middle = 0.5 * (band.plain_low + band.plain_high)
+            centre = a + middle
+            plain_low = band.plain_low - middle - floor
+            plain_high = band.plain_high - middle + floor
+            judged_low, judged_high = band.low - middle - floor, band.high - middle + floor
             for tool, run in runs.items():
                 if not run.has(column):
                     continue
@@ -99,18 +118,46 @@ def plot_case(
                 )
             ours = result.columns[column]
             top.plot(result.times, ours, "k--", lw=1.2, label="highalpha")
-            bottom.fill_between(result.times, -half, half, color="0.85", label="band + floor")
+            judged = "band + floor" if allowance is None else "band + allowance + floor (judged)"
+            bottom.fill_between(
+                result.times, judged_low, judged_high, color="#f3d9a6", lw=0, label=judged
+            )
+            if allowance is not None:
+                bottom.fill_between(
+                    result.times,
+                    plain_low,
+                    plain_high,
+                    facecolor="none",
+                    edgecolor="0.35",
+                    hatch="////",
+                    lw=0.0,
+                    label="plain band + floor",
+                )
+                bottom.plot(result.times, plain_low, color="0.35", lw=0.5)
+                bottom.plot(result.times, plain_high, color="0.35", lw=0.5)
             ours_off = _difference(column, ours, centre)
+            if np.any(band.ours_below > 0) or np.any(band.ours_above > 0):
+                bottom.fill_between(
+                    result.times,
+                    ours_off - band.ours_below,
+                    ours_off + band.ours_above,
+                    color="0.6",
+                    alpha=0.5,
+                    lw=0,
+                    label="ours over +-1 frame",
+                )
             bottom.plot(result.times, ours_off, "k--", lw=1.2)
-            # Scale to the pair and us: an outlier tool must not flatten what is compared.
-            extent = np.nanmax(np.concatenate([half, np.abs(ours_off)]))
+            # Scale to the judged band and us: an outlier tool must not flatten what is compared.
+            extent = np.nanmax(
+                np.concatenate([np.abs(judged_low), np.abs(judged_high), np.abs(ours_off)])
+            )
             if np.isfinite(extent) and extent > 0:
                 bottom.set_ylim(-1.3 * extent, 1.3 * extent)
             status = "pass" if verdict.passed else "FAIL"
             top.set_title(
                 f"{column}\n{status}: {verdict.max_error:.3g} (floor {verdict.allowed:g})"
             )
-            bottom.set_ylabel(f"minus centre of sim_{pair[0]}/sim_{pair[-1]}")
+            bottom.set_ylabel(f"minus centre of the sim_{pair[0]}/sim_{pair[-1]} band")
             bottom.set_xlabel("time, s")
             top.grid(True, alpha=0.3)
             bottom.grid(True, alpha=0.3)
