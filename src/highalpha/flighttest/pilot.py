@@ -15,10 +15,8 @@ The compiled simulation (:func:`highalpha.sim.runner.run_kernel`) is run in shor
 one pilot period; between segments the pilot looks at the aircraft and sets the next inputs.
 :class:`SegmentRunner` continues each segment *exactly* from where the previous one stopped
 (bit-identical to one long run with the same inputs; a test holds this): the kernel's
-``final_fcs_state`` is the FCS state *after* its step at the segment's last instant, so the next
-segment would step the FCS twice at the junction; the runner therefore takes the FCS state from a
-second call one step shorter (the state the FCS has *before* that step). The cost is one extra
-short kernel call per pilot period (about 0.15 ms).
+``final_fcs_state`` is the FCS state entering its step at the segment's last instant, which the
+next segment takes again as its first.
 
 The pilot's loops (every pilot period ``T``; angles deg, rates deg/s)
 --------------------------------------------------------------------
@@ -489,20 +487,14 @@ class SegmentRunner:
         if m < 1 or values.shape[1] != len(self.channels):
             raise PilotError(f"segment needs (m >= 1, {len(self.channels)}) input values")
         start = self._start()
-        # Row m only feeds the FCS step at the segment's end, which is not kept (see below).
+        # Row m only feeds the FCS step at the segment's end; the next segment repeats that step
+        # with its own inputs (the final FCS state is the one entering it).
         table = InputTable(
             self.channels, self.codes, self.modes, np.vstack([values, values[-1:]]), "pilot"
         )
         run = run_kernel(
             [self.vehicle], [start], [table], dt=self.dt, n_steps=m,
             keep_components=self.keep_components,
-        )  # fmt: skip
-        # The FCS state before its step at the segment's end instant: the same run, one step
-        # shorter (its final FCS state is after the step at m - 1, i.e. before the one at m).
-        short = InputTable(self.channels, self.codes, self.modes, values, "pilot")
-        fcs = run_kernel(
-            [self.vehicle], [start], [short], dt=self.dt, n_steps=m - 1, keep_components=False,
-            record_every=max(m - 1, 1),
         )  # fmt: skip
         rows = run.records[0, :m].copy()
         rows[:, SL.R_TIME] = (self.step + np.arange(m)) * self.dt
@@ -512,7 +504,7 @@ class SegmentRunner:
         if run.status[0] >= 0 and self.failed_at is None:
             self.failed_at = (self.step + int(run.status[0])) * self.dt
         self.state = run.final_state[0].copy()
-        self.fcs_state = fcs.final_fcs_state[0].copy()
+        self.fcs_state = run.final_fcs_state[0].copy()
         self.step += m
         self.current = run.records[0, m].copy()
         self.current[SL.R_TIME] = self.step * self.dt

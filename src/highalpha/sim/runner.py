@@ -55,7 +55,12 @@ class InitialCondition:
 
 @dataclass(frozen=True)
 class KernelResult:
-    """Arrays returned by :func:`run_kernel` (leading axis: vehicle)."""
+    """Arrays returned by :func:`run_kernel` (leading axis: vehicle).
+
+    ``final_state`` is the state at the last row; ``final_fcs_state`` the FCS state entering that
+    row's FCS step, so that a run started from both (the last row's instant as its first) is
+    exactly the continuation of this one. A vehicle that stopped keeps the states it had then.
+    """
 
     records: NDArray[np.float64]
     components: NDArray[np.float64]

@@ -715,7 +715,8 @@ def simulate_kernel(
         ``(n_vehicles, n_records, N_RECORD_CHANNELS)`` and ``(n_vehicles, n_records or 0,
         n_components)``, filled.
     final_x, final_fcs, status
-        End states (for continuing a run) and per-vehicle status: -1 completed, else the first
+        End states (for continuing a run: the state at the last row and the FCS state entering
+        that row's FCS step) and per-vehicle status: -1 completed, else the first
         step whose state or derivative was not finite (records from there on are NaN).
     group_size
         Vehicles per lockstep group (>= 1).
@@ -876,6 +877,12 @@ def simulate_kernel(
                         status[v] = k
                         _fail_records(records, components_out, v, record, keep_components)
                         continue
+                    if k == n_steps:
+                        # The FCS state entering the last row's FCS step (its actuators at the
+                        # last row's surfaces): a run continued from the final state and this
+                        # FCS state repeats that step and is exactly the longer run.
+                        for i in range(n_fcs_states):
+                            final_fcs[v, i] = fs[j, i]
                     _control_step(
                         v,
                         k,
@@ -925,5 +932,6 @@ def simulate_kernel(
         for j in range(m):
             for i in range(SL.N_SIM_STATES):
                 final_x[first + j, i] = x[j, i]
-            for i in range(n_fcs_states):
-                final_fcs[first + j, i] = fs[j, i]
+            if failed[j]:  # where it stopped (the others are set at the last row)
+                for i in range(n_fcs_states):
+                    final_fcs[first + j, i] = fs[j, i]

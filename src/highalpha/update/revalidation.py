@@ -184,7 +184,7 @@ def replay_flight(
         Channels compared.
     """
     from highalpha.flighttest.manoeuvres import vehicle_for
-    from highalpha.sim import RecordedInput, simulate
+    from highalpha.sim import simulate
     from highalpha.sim.simulation import initial_condition_from_history
 
     unknown = [k for k in kinds if k not in ("pilot", "surfaces")]
@@ -224,9 +224,7 @@ def replay_flight(
                     start = restarts[first]
                 else:
                     start = initial_condition_from_history(flight, first)
-                window = inputs[(inputs["time"] >= time[first] - 1e-9)].copy()
-                window["time"] = window["time"] - time[first]
-                record = RecordedInput.from_frame(window, kind=kind, source=str(point.folder))
+                record = _inputs_from(inputs, time[first], kind, str(point.folder))
                 history = simulate(
                     vehicle, start, record, duration=steps * dt, dt=dt, components=False
                 )
@@ -237,6 +235,15 @@ def replay_flight(
             frame = pd.concat(pieces, ignore_index=True)
             results.append(_judged(point.label, label, kind, length, flight, frame, channels))
     return results
+
+
+def _inputs_from(inputs: pd.DataFrame, t0: float, kind: str, source: str) -> Any:
+    """The recorded inputs from ``t0`` (s) on, on a clock starting there."""
+    from highalpha.sim import RecordedInput
+
+    window = inputs[inputs["time"] >= t0 - 1e-9].copy()
+    window["time"] -= t0
+    return RecordedInput.from_frame(window, kind=kind, source=source)
 
 
 def _flight_restarts(
@@ -255,28 +262,23 @@ def _flight_restarts(
     trimmed = item.start(vehicle)
     base = trimmed.initial_condition(dt, vehicle)
     restarts = {}
-
-    def flown(steps: int) -> History:
-        return simulate(
+    start, inputs = trimmed, point.inputs()
+    # The flight flown on from restart to restart: each run continues the last exactly (its
+    # final FCS state is the one entering the step at its last row).
+    for first in range(per, n_steps, per):
+        run = simulate(
             vehicle,
-            trimmed,
-            point.recorded_input("pilot"),
-            duration=steps * dt,
+            start,
+            _inputs_from(inputs, (first - per) * dt, "pilot", str(point.folder)),
+            duration=per * dt,
             dt=dt,
             components=False,
         )
-
-    for first in range(per, n_steps, per):  # each flown from the trim: exactly the flight
-        run = flown(first)
-        # A run's final FCS state has already taken the step beyond its last row (the
-        # actuators are one step ahead); the FCS state entering row ``first`` is the final one
-        # of the run a step shorter.
-        before = flown(first - 1)
-        restarts[first] = InitialCondition(
+        start = restarts[first] = InitialCondition(
             np.asarray(run.metadata["final_state"]),
             base.pilot,
             run.frame[list(FL.ACTUATOR_NAMES)].iloc[-1].to_numpy(float),  # surfaces at t0
-            np.asarray(before.metadata["final_fcs_state"]),
+            np.asarray(run.metadata["final_fcs_state"]),
             dt,
             f"flight state and FCS state at t = {first * dt:g} s",
         )
