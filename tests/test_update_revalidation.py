@@ -80,3 +80,33 @@ def test_bad_arguments(doublets) -> None:
     other = AeroModel(apply_edits(truth.database, [Edit("scale", "Cm_basic", value=1.01)], "x"))
     with pytest.raises(ValueError, match="not the one the flight was flown with"):
         flight_history(point, other)
+
+
+def test_the_replays_left_outside_fail_even_for_the_truth_nudged() -> None:
+    # What the fitted update leaves outside the tolerances (the -20 deg sideslip sweeps at
+    # 34 deg alpha, aileron at 90% of full) cannot be judged at any accuracy a fit reaches: the
+    # truth model itself, nudged by CZ +0.001 (1/25 of one slice's CZ noise sigma, 0.4% of the
+    # 0.25 it differs by) or Cl +5e-5 (1/20 of one slice's Cl sigma), leaves the tolerances in
+    # both the 5 s surface segments and the 10 s pilot segments. A point the pilot does not
+    # hold at full lateral control (doublets at 10 deg alpha) takes the same nudges in its stride.
+    _, points = load_campaign(bundled_campaign())
+    truth = AeroModel(vista_truth_database())
+    nudges = {
+        "CZ +0.001": Edit("add", "CZ_basic", region={"alpha": (20.0, 50.0)}, value=1e-3),
+        "Cl +5e-5": Edit("add", "Cl_basic", region={"alpha": (25.0, 45.0)}, value=5e-5),
+    }
+    models = {
+        name: AeroModel(apply_edits(truth.database, [edit], name)) for name, edit in nudges.items()
+    }
+    for name, expected in (("sideslip-sweep-35-neg", False), ("doublets-10", True)):
+        point = next(p for p in points if p.manoeuvre().name == name)
+        flight = flight_history(point, truth)
+        results = replay_flight(point, models, flight, truth=truth, kinds=("surfaces",))
+        results += replay_flight(
+            point, models, flight, pilot_segment_s=10.0, truth=truth, kinds=("pilot",)
+        )
+        assert len(results) == 4
+        for result in results:
+            assert result.passed is expected, (name, result.model, result.kind, result.failing)
+            if not expected:  # by more than the tolerance, not at its edge
+                assert np.degrees(result.row()["p_max_rad_s"]) > 3.0, (result.model, result.kind)
