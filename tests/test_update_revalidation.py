@@ -8,7 +8,7 @@ import pytest
 from highalpha.aero import AeroModel
 from highalpha.flighttest.generate import bundled_campaign, load_campaign, vista_truth_database
 from highalpha.update import Edit, apply_edits
-from highalpha.update.revalidation import flight_history, replay_flight
+from highalpha.update.revalidation import flight_history, replay_conditioning, replay_flight
 
 
 @pytest.fixture(scope="module")
@@ -91,22 +91,21 @@ def test_the_replays_left_outside_fail_even_for_the_truth_nudged() -> None:
     # hold at full lateral control (doublets at 10 deg alpha) takes the same nudges in its stride.
     _, points = load_campaign(bundled_campaign())
     truth = AeroModel(vista_truth_database())
-    nudges = {
-        "CZ +0.001": Edit("add", "CZ_basic", region={"alpha": (20.0, 50.0)}, value=1e-3),
-        "Cl +5e-5": Edit("add", "Cl_basic", region={"alpha": (25.0, 45.0)}, value=5e-5),
-    }
-    models = {
-        name: AeroModel(apply_edits(truth.database, [edit], name)) for name, edit in nudges.items()
-    }
-    for name, expected in (("sideslip-sweep-35-neg", False), ("doublets-10", True)):
+    every_nudge = ["CZ_basic +0.001", "Cl_basic +5e-05"]
+    for name, expected in (("sideslip-sweep-35-neg", every_nudge), ("doublets-10", [])):
         point = next(p for p in points if p.manoeuvre().name == name)
         flight = flight_history(point, truth)
-        results = replay_flight(point, models, flight, truth=truth, kinds=("surfaces",))
-        results += replay_flight(
-            point, models, flight, pilot_segment_s=10.0, truth=truth, kinds=("pilot",)
+        replays = replay_flight(point, {"truth": truth}, flight, truth=truth, kinds=("surfaces",))
+        replays += replay_flight(
+            point, {"truth": truth}, flight, pilot_segment_s=10.0, truth=truth, kinds=("pilot",)
         )
-        assert len(results) == 4
-        for result in results:
-            assert result.passed is expected, (name, result.model, result.kind, result.failing)
-            if not expected:  # by more than the tolerance, not at its edge
-                assert np.degrees(result.row()["p_max_rad_s"]) > 3.0, (result.model, result.kind)
+        assert all(r.passed for r in replays)
+        found = replay_conditioning(point, truth, replays, flight, truth=truth)
+        assert found == [expected, expected], (name, found)
+    # The same, compared with the flight directly, by more than the tolerance's edge.
+    point = next(p for p in points if p.manoeuvre().name == "sideslip-sweep-35-neg")
+    nudged = AeroModel(
+        apply_edits(truth.database, [Edit("add", "Cl_basic", value=5e-5)], "Cl nudged")
+    )
+    (surfaces,) = replay_flight(point, {"nudged": nudged}, truth=truth, kinds=("surfaces",))
+    assert np.degrees(surfaces.row()["p_max_rad_s"]) > 3.0

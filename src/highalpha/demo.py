@@ -53,7 +53,7 @@ def _replays(
     import matplotlib.pyplot as plt
 
     from highalpha.flighttest.generate import vista_truth_database
-    from highalpha.update.revalidation import flight_history, replay_flight
+    from highalpha.update.revalidation import flight_history, replay_conditioning, replay_flight
 
     truth = AeroModel(vista_truth_database())
     rows = []
@@ -63,7 +63,17 @@ def _replays(
         segmented = replay_flight(
             point, models, flight, pilot_segment_s=10.0, truth=truth, kinds=("pilot",)
         )
-        rows += [r.row() for r in [*results, *segmented]]
+        replays = [*results, *segmented]
+        # Where the update stays outside: would a nudge far below the fit's resolution alone
+        # move the replay outside too? Then the replay cannot judge the model.
+        failing = [r for r in replays if r.model == "updated" and not r.passed]
+        nudged = (
+            replay_conditioning(point, models["updated"], failing, flight, truth=truth)
+            if failing
+            else []
+        )
+        conditioning = {id(r): found for r, found in zip(failing, nudged, strict=True)}
+        rows += [r.row() | {"moved_outside_by": conditioning.get(id(r), [])} for r in replays]
         shown = ("alpha", "beta", "theta", "V")
         figure, axes = plt.subplots(len(shown), 2, figsize=(12, 9), sharex=True)
         for column, kind in enumerate(("pilot", "surfaces")):
@@ -98,6 +108,20 @@ def _replays(
         plt.close(figure)
         console.print(f"  replayed {point.label} ({point.manoeuvre().name})")
     return rows
+
+
+def _verdict(row: dict[str, Any], nudges: bool = True) -> str:
+    """``yes``, or ``no: <channels>``, marked when a nudge alone would move the replay outside."""
+    if row["passed"]:
+        return "yes"
+    text = f"no: {', '.join(row['failing'])}"
+    if row.get("moved_outside_by"):
+        text += (
+            f" (ill-conditioned: {' or '.join(row['moved_outside_by'])} alone moves it out)"
+            if nudges
+            else " (ill-conditioned)"
+        )
+    return text
 
 
 def _replay_label(row: dict[str, Any]) -> str:
@@ -205,11 +229,12 @@ def run_demo(
     replays = _replays(points, models, console, out)
     summary = RichTable(
         "test point", "replay", *models,
-        title="Replays inside the tolerances? (details in the report)",
+        title="Replays inside the tolerances? (ill-conditioned: a nudge far below the fit's "
+        "resolution alone moves the replay outside; details in the report)",
     )  # fmt: skip
     verdicts: dict[tuple[str, str], dict[str, str]] = {}
     for row in replays:
-        text = "yes" if row["passed"] else f"no: {', '.join(row['failing'])}"
+        text = _verdict(row, nudges=False)
         kind = _replay_label(row)
         verdicts.setdefault((row["test_point"], kind), {})[row["model"]] = text
     for (point, kind), by_model in verdicts.items():
@@ -255,7 +280,7 @@ def _write_index(out: Path, model, updated, before, after, rms, replays, figures
         f"<td>{_replay_label(r)}</td>"
         f"<td>{r['alpha_max_deg']:.2f}</td><td>{r['theta_max_deg']:.2f}</td>"
         f"<td>{r['V_max_ft_s'] / FT_S_PER_KT:.1f}</td><td>{np.degrees(r['p_max_rad_s']):.1f}</td>"
-        f"<td>{'yes' if r['passed'] else 'no: ' + ', '.join(r['failing'])}</td></tr>"
+        f"<td>{html.escape(_verdict(r))}</td></tr>"
         for r in replays
     )
     images = "".join(
@@ -288,7 +313,11 @@ def _write_index(out: Path, model, updated, before, after, rms, replays, figures
         "pilot stabilised departs in a long open-loop pilot replay); surfaces (FCS bypassed) in "
         "5 s segments from the flight state, because the airframe is unstable open loop. "
         "Tolerances: alpha and theta +-1.5 deg, airspeed +-3 kt, "
-        "roll rate +-10% or +-2 deg/s.</p><table><tr><th>test point</th><th>model</th>"
+        "roll rate +-10% or +-2 deg/s. Where the updated model stays outside, the replay is "
+        "flown again with the model nudged by far less than the fit resolves (CZ +0.001, "
+        "Cl +5e-5); a replay such a nudge alone moves outside is marked ill-conditioned: it "
+        "cannot tell a good model from a slightly wrong one.</p>"
+        "<table><tr><th>test point</th><th>model</th>"
         "<th>replay</th><th>alpha max, deg</th><th>theta max, deg</th><th>V max, kt</th>"
         "<th>p max, deg/s</th><th>within tolerances</th></tr>"
         f"{replay_rows}</table>{images}",

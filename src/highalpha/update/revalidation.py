@@ -24,6 +24,12 @@ point).
 
 Each replay is compared with the flight with the simulator-qualification tolerances of
 :mod:`highalpha.sim.compare`; a replay that diverges to NaN fails with the time it did.
+
+Some replays cannot judge a model at all. :func:`replay_conditioning` flies a replay again with
+the model nudged by far less than any fit resolves (:data:`CONDITIONING_NUDGES`) and reports the
+nudges that alone move it outside the tolerances. On the bundled campaign the -20 deg sideslip
+sweeps at 34 deg alpha (aileron at 90% of full) are such replays: the truth model itself, nudged
+by CZ +0.001 or Cl +5e-5, leaves the tolerances there by more than 3 deg/s of roll rate.
 """
 
 from __future__ import annotations
@@ -39,13 +45,25 @@ from highalpha.aero import AeroModel
 from highalpha.sim.compare import ComparisonError, compare_histories
 from highalpha.sim.history import History
 
-__all__ = ["REPLAY_CHANNELS", "ReplayResult", "flight_history", "replay_flight"]
+__all__ = [
+    "CONDITIONING_NUDGES",
+    "REPLAY_CHANNELS",
+    "ReplayResult",
+    "flight_history",
+    "replay_conditioning",
+    "replay_flight",
+]
 
 #: Channels compared (those with tolerances are judged: alpha, theta, V, p).
 REPLAY_CHANNELS = ("alpha", "beta", "theta", "phi", "V", "p", "q", "r")
 
 #: Default length of a surface-replay segment, s.
 SURFACE_SEGMENT_S = 5.0
+
+#: Table -> constant added everywhere by :func:`replay_conditioning`: 1/25 of one slice's CZ
+#: noise sigma and 1/20 of one slice's Cl sigma in the bundled campaign (0.023, 0.0011), well
+#: below what a fit of a campaign resolves in a cell.
+CONDITIONING_NUDGES = {"CZ_basic": 1e-3, "Cl_basic": 5e-5}
 
 
 @dataclass
@@ -237,6 +255,68 @@ def replay_flight(
     return results
 
 
+def replay_conditioning(
+    point: Any,
+    model: AeroModel,
+    replays: Sequence[ReplayResult],
+    flight: History,
+    nudges: Mapping[str, float] = CONDITIONING_NUDGES,
+    truth: AeroModel | None = None,
+    channels: Sequence[str] = REPLAY_CHANNELS,
+) -> list[list[str]]:
+    """The nudges of ``model`` that alone move each replay outside the tolerances.
+
+    Each replay of ``replays`` (flown with ``model`` by :func:`replay_flight` against
+    ``flight``) is flown again, the same way, with ``model`` plus a constant in one table
+    (``nudges``: table -> value) and compared with the un-nudged replay under the same
+    tolerances. A replay that a nudge far below the fit's resolution moves outside cannot tell a
+    good model from a slightly wrong one.
+
+    Returns
+    -------
+    list
+        Per replay, the names of the nudges (``"Cl_basic +5e-05"``) that move it outside; empty
+        when it is well conditioned for every nudge, or when it diverged itself.
+    """
+    from highalpha.update.edits import Edit, apply_edits
+
+    nudged = {
+        f"{table} {value:+g}": AeroModel(
+            apply_edits(
+                model.database,
+                [Edit("add", table, value=float(value), reason="replay conditioning nudge")],
+                f"{model.name} nudged: {table} {value:+g}",
+            )
+        )
+        for table, value in nudges.items()
+    }
+    found = []
+    for replay in replays:
+        if replay.diverged_at is not None:
+            found.append([])
+            continue
+        again = replay_flight(
+            point,
+            nudged,
+            flight,
+            surface_segment_s=replay.segment_s,
+            pilot_segment_s=replay.segment_s,
+            channels=channels,
+            truth=truth,
+            kinds=(replay.kind,),
+        )
+        found.append(
+            [
+                r.model
+                for r in again
+                if not _judged(
+                    point.label, r.model, r.kind, r.segment_s, replay.frame, r.frame, channels
+                ).passed
+            ]
+        )
+    return found
+
+
 def _inputs_from(inputs: pd.DataFrame, t0: float, kind: str, source: str) -> Any:
     """The recorded inputs from ``t0`` (s) on, on a clock starting there."""
     from highalpha.sim import RecordedInput
@@ -290,7 +370,7 @@ def _judged(
     model: str,
     kind: str,
     length: float | None,
-    flight: History,
+    flight: History | pd.DataFrame,
     frame: pd.DataFrame,
     channels: Sequence[str],
 ) -> ReplayResult:
