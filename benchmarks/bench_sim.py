@@ -8,7 +8,13 @@ Manoeuvre: the F-16 trimmed at 10,000 ft and 400 KTAS, FCS on, 60 s of pitch and
 - highalpha batch: 100 independent runs in parallel (``simulate_batch``: lockstep groups, one
   block aerodynamic evaluation per group and RK stage), every channel and every aerodynamic
   component recorded at 10 Hz; also the same batch one vehicle per group ("before" the lockstep
-  groups) and with AB2 (one evaluation per step, the kind of integrator JSBSim uses by default).
+  groups) and with AB2 (one aerodynamic evaluation per step).
+- Integrators: JSBSim integrates the rotational rates and attitude with rectangular Euler and
+  the translational rates and position with Adams-Bashforth 2 and 3 (its defaults, which its F-16
+  keeps; the script reads them from JSBSim and prints them): one force and moment evaluation
+  per frame, and it has no Runge-Kutta option. highalpha's default RK4 makes four evaluations
+  per step, so the RK4 ratios compare four times the work; the AB2 ratios compare the same
+  number of evaluations per step.
 - JSBSim (``pip install jsbsim``; its ``aircraft/f16``, with its own FCS): the same length, rate
   and doublet times through ``fcs/elevator-cmd-norm`` and ``fcs/aileron-cmd-norm`` after
   ``simulation/do_simple_trim``; the time loop only. Its aggregate throughput on this machine is
@@ -154,6 +160,20 @@ def _jsbsim_doublet(t: float, start: float, amplitude: float) -> float:
     return 0.0
 
 
+#: JSBSim's FGPropagate::eIntegrateType.
+JSBSIM_INTEGRATORS = {
+    0: "none",
+    1: "rectangular Euler",
+    2: "trapezoidal",
+    3: "Adams-Bashforth 2",
+    4: "Adams-Bashforth 3",
+    5: "Adams-Bashforth 4",
+    6: "Buss 1",
+    7: "Buss 2",
+    8: "local linearisation",
+}
+
+
 def jsbsim_run(record: bool = False) -> dict:
     """One trimmed JSBSim F-16 run of the manoeuvre; wall time of the time loop only."""
     import jsbsim
@@ -205,7 +225,21 @@ def jsbsim_run(record: bool = False) -> dict:
             for j, name in enumerate(names):
                 out[k, j] = fdm[name]
     wall = time.perf_counter() - started
-    return {"wall_s": wall, "trim": trimmed, "final_alpha_deg": fdm["aero/alpha-deg"]}
+    integrators = {
+        name: JSBSIM_INTEGRATORS.get(int(fdm[f"simulation/integrator/{name}"]), "?")
+        for name in (
+            "rate/rotational",
+            "rate/translational",
+            "position/rotational",
+            "position/translational",
+        )
+    }
+    return {
+        "wall_s": wall,
+        "trim": trimmed,
+        "final_alpha_deg": fdm["aero/alpha-deg"],
+        "integrators": integrators,
+    }
 
 
 def _jsbsim_worker(connection, barrier) -> None:
@@ -296,21 +330,23 @@ def main() -> None:
         single_python_wall.append(time.perf_counter() - t0)
     single_no_components = max(single(components=False) for _ in range(3))
     single_ab2 = max(single("ab2") for _ in range(3))
-    batch_ab2 = max(batch("ab2") for _ in range(3))
     batch_one_by_one = max(batch(group_size=1) for _ in range(2))
     costs = slice_costs(vehicle.model, -(-BATCH // threads))
 
     rounds: dict[str, list[float]] = {
         "single_rk4_rtf": [],
         "batch_rk4_aggregate_rtf": [],
+        "batch_ab2_aggregate_rtf": [],
         "jsbsim_single_rtf": [],
         "jsbsim_aggregate_rtf_all_cores": [],
         "ratio_single_vs_jsbsim": [],
         "ratio_batch_vs_jsbsim_aggregate": [],
+        "ratio_batch_ab2_vs_jsbsim_aggregate": [],
         "load_average_1min": [],
     }
     jsbsim_available = True
     jsbsim_trim = None
+    jsbsim_integrators = None
     jsbsim_recording = float("nan")
     try:
         import jsbsim  # noqa: F401
@@ -321,6 +357,8 @@ def main() -> None:
     try:
         for _ in range(ROUNDS):
             ours_batch = batch()
+            ours_ab2 = batch("ab2")
+            rounds["batch_ab2_aggregate_rtf"].append(ours_ab2)
             ours_single = max(single() for _ in range(2))
             rounds["batch_rk4_aggregate_rtf"].append(ours_batch)
             rounds["single_rk4_rtf"].append(ours_single)
@@ -331,10 +369,12 @@ def main() -> None:
             runs = [jsbsim_run() for _ in range(2)]
             theirs_single = DURATION_S / min(r["wall_s"] for r in runs)
             jsbsim_trim = runs[0]["trim"]
+            jsbsim_integrators = runs[0]["integrators"]
             rounds["jsbsim_aggregate_rtf_all_cores"].append(theirs_aggregate)
             rounds["jsbsim_single_rtf"].append(theirs_single)
             rounds["ratio_single_vs_jsbsim"].append(ours_single / theirs_single)
             rounds["ratio_batch_vs_jsbsim_aggregate"].append(ours_batch / theirs_aggregate)
+            rounds["ratio_batch_ab2_vs_jsbsim_aggregate"].append(ours_ab2 / theirs_aggregate)
         if jsbsim_available:
             jsbsim_recording = DURATION_S / min(jsbsim_run(record=True)["wall_s"] for _ in range(2))
     finally:
@@ -364,10 +404,10 @@ def main() -> None:
         "batch_rk4_aggregate_rtf_best": round(best_batch, 1),
         "batch_rk4_us_per_vehicle_step_best": round(1e6 / (best_batch * RATE_HZ), 3),
         "batch_rk4_one_vehicle_per_group_rtf": round(batch_one_by_one, 1),
-        "batch_ab2_aggregate_rtf": round(batch_ab2, 1),
         "jsbsim_available": jsbsim_available,
         "jsbsim_with_16_outputs_read_rtf": round(jsbsim_recording, 1),
         "jsbsim_trim": jsbsim_trim,
+        "jsbsim_integrators": jsbsim_integrators,
     }
     for name, values in rounds.items():
         if values:
@@ -375,9 +415,6 @@ def main() -> None:
     if jsbsim_available:
         figures["jsbsim_us_per_step_best"] = round(
             1e6 / (max(rounds["jsbsim_single_rtf"]) * RATE_HZ), 2
-        )
-        figures["ratio_batch_ab2_vs_jsbsim_aggregate"] = round(
-            batch_ab2 / statistics.median(rounds["jsbsim_aggregate_rtf_all_cores"]), 2
         )
 
     def line(name: str, unit: str = "x") -> str:
@@ -397,17 +434,18 @@ def main() -> None:
         f"highalpha batch of {BATCH} (every channel and component at 10 Hz): RK4 "
         f"{line('batch_rk4_aggregate_rtf')} aggregate (one vehicle per group: "
         f"{figures['batch_rk4_one_vehicle_per_group_rtf']}x), "
-        f"AB2 {figures['batch_ab2_aggregate_rtf']}x"
+        f"AB2 {line('batch_ab2_aggregate_rtf')}"
     )
     print(
         f"JSBSim F-16: {line('jsbsim_single_rtf')} real time, reading 16 outputs per step "
         f"{figures['jsbsim_with_16_outputs_read_rtf']}x, {cores} processes at once "
-        f"{line('jsbsim_aggregate_rtf_all_cores')} aggregate"
+        f"{line('jsbsim_aggregate_rtf_all_cores')} aggregate; integrators {jsbsim_integrators}"
     )
     print(
         f"ratios over {ROUNDS} rounds (median, range): single {line('ratio_single_vs_jsbsim')} "
         f"JSBSim single; batch {line('ratio_batch_vs_jsbsim_aggregate')} JSBSim aggregate "
-        f"(AB2 batch {figures.get('ratio_batch_ab2_vs_jsbsim_aggregate')}x); load average "
+        f"(AB2 batch, the same evaluations per step as JSBSim: "
+        f"{line('ratio_batch_ab2_vs_jsbsim_aggregate')}); load average "
         f"{line('load_average_1min', '')}"
     )
     print(json.dumps(figures))
