@@ -46,7 +46,7 @@ from highalpha.dynamics.earth import P_OMEGA, j2_gravity_ecef
 from highalpha.dynamics.rigid_body import angular_acceleration
 from highalpha.dynamics.rotations import dcm_elements, quaternion_from_dcm
 from highalpha.nesc import kernel as k
-from highalpha.nesc.simulation import Simulation, SimulationResult
+from highalpha.nesc.simulation import Simulation, SimulationResult, control_columns
 
 __all__ = ["SIM05_FRAME_S", "sim05_emulation", "simulate_sim05"]
 
@@ -249,20 +249,12 @@ def sim05_emulation(
     n_frames = round(duration / frame_s)
     states, aux = simulate_sim05(state0, frame_s, n_frames, every, args)
     times = np.arange(states.shape[0]) * 0.1
-    controls = {}
-    if simulation.case.is_f16:
-        controls = {
-            "elevator_deg": aux[:, k.AX_EL].copy(),
-            "aileron_deg": aux[:, k.AX_AIL].copy(),
-            "rudder_deg": aux[:, k.AX_RDR].copy(),
-            "power_lever_pct": aux[:, k.AX_PWR].copy(),
-        }
     return SimulationResult(
         case=simulation.case,
         times=times,
         states=states,
         aux=aux,
         columns=emulation.columns(times, states, aux),
-        controls=controls,
+        controls=control_columns(simulation.case, aux),
         trim=emulation.trim_result,
     )

@@ -204,6 +204,18 @@ def ned_rotation_rate(
     return earth + transport
 
 
+def control_columns(case: CaseDefinition, aux: np.ndarray) -> dict[str, np.ndarray]:
+    """The F-16 control positions of a run's auxiliary outputs (none for other cases)."""
+    if not case.is_f16:
+        return {}
+    return {
+        "elevator_deg": aux[:, k.AX_EL].copy(),
+        "aileron_deg": aux[:, k.AX_AIL].copy(),
+        "rudder_deg": aux[:, k.AX_RDR].copy(),
+        "power_lever_pct": aux[:, k.AX_PWR].copy(),
+    }
+
+
 class Simulation:
     """One NESC case, ready to trim and run.
 
@@ -614,21 +626,13 @@ class Simulation:
                 if name != "time":
                     neighbourhood[name] = np.where(present, values[index], np.nan)
         states, aux = states[rows], aux[rows]
-        controls = {}
-        if self.case.is_f16:
-            controls = {
-                "elevator_deg": aux[:, k.AX_EL].copy(),
-                "aileron_deg": aux[:, k.AX_AIL].copy(),
-                "rudder_deg": aux[:, k.AX_RDR].copy(),
-                "power_lever_pct": aux[:, k.AX_PWR].copy(),
-            }
         return SimulationResult(
             case=self.case,
             times=times,
             states=states,
             aux=aux,
             columns=columns,
-            controls=controls,
+            controls=control_columns(self.case, aux),
             trim=self.trim_result,
             wall_time_s=wall,
             neighbourhood=neighbourhood,
