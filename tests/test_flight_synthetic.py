@@ -161,9 +161,7 @@ def test_lateral_and_vertical_cg_offsets_move_the_lever_arms() -> None:
     difference = np.array(
         [record.channels[c][k_record] - centred.channels[c][k_record] for c in ("ax", "ay", "az")]
     )
-    np.testing.assert_allclose(
-        difference, _lever_arm_terms(truth, k_truth, -cg), rtol=0, atol=1e-9
-    )
+    np.testing.assert_allclose(difference, _lever_arm_terms(truth, k_truth, -cg), rtol=0, atol=1e-9)
     assert np.max(np.abs(difference)) > 0.01  # ft/s^2
     # and the extraction, with the record's c.g., gives back the c.g. flow and specific force
     extraction = extract_coefficients(record, aircraft=aircraft)
