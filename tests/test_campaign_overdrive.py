@@ -147,7 +147,11 @@ def test_the_update_removes_at_least_80_percent_of_the_model_error(baseline, upd
 @pytest.mark.slow
 def test_replays_move_inside_the_tolerances(f16_model, updated) -> None:
     from highalpha.flighttest.generate import vista_truth_database
-    from highalpha.update.revalidation import flight_history, replay_flight
+    from highalpha.update.revalidation import (
+        flight_history,
+        replay_conditioning,
+        replay_flight,
+    )
 
     _, model = updated
     truth = AeroModel(vista_truth_database())
@@ -156,6 +160,7 @@ def test_replays_move_inside_the_tolerances(f16_model, updated) -> None:
     moved = dict.fromkeys(kinds, 0)
     outside = dict.fromkeys(kinds, 0)
     worse = []
+    well_conditioned_outside = []
     models = {"original": f16_model, "updated": model}
     for point in points:
         flight = flight_history(point, truth)
@@ -173,6 +178,12 @@ def test_replays_move_inside_the_tolerances(f16_model, updated) -> None:
                 moved[kind] += passed[("updated", kind)]
             elif not passed[("updated", kind)]:
                 worse.append((point.label, kind))
+        left = [r for r in results if r.model == "updated" and not r.passed]
+        for replay, nudges in zip(
+            left, replay_conditioning(point, model, left, flight, truth=truth), strict=True
+        ):
+            if not nudges:
+                well_conditioned_outside.append((point.label, replay.kind, replay.segment_s))
     # Measured on the bundled campaign (24 points): the original model is outside the
     # tolerances in 21 points in each replay. The update brings inside 17 surface replays
     # (5 s segments), 18 pilot replays in 10 s segments, and 11 whole pilot replays (an
@@ -182,3 +193,7 @@ def test_replays_move_inside_the_tolerances(f16_model, updated) -> None:
     assert moved["surfaces"] >= 17 and moved["pilot 10 s"] >= 18, (moved, outside)
     assert moved["pilot"] >= 11, (moved, outside)
     assert not worse, worse
+    # Of the replays the update leaves outside, all but three are ill-conditioned: a nudge of
+    # CZ +0.001 or Cl +5e-5 alone moves them outside. The three (the 30 deg sideslip sweep's and
+    # rolls-40's surfaces, the rolls-45 whole pilot replay) miss by 2.2-3.1 deg/s of roll rate.
+    assert len(well_conditioned_outside) <= 3, well_conditioned_outside
