@@ -1,12 +1,12 @@
 """NESC check cases: wall time of each case against its simulated duration (x real time).
 
-For every case the set-up (reading and compiling the DAVE-ML models, the F-16 trim) and the run
-(the compiled RK4 loop and the conversion to the NESC columns at the 0.1 s rows) are timed
-separately, after one warm-up run so that numba's compilation (cached on disk) is not counted.
-"x real time" is simulated seconds per wall second of the run; ``with_setup`` adds the set-up.
-The comparison with the reference tools is run too (for the F-16 with the allowance of
-:mod:`highalpha.nesc.allowance`, whose extra runs are not timed), so the numbers belong to a
-checked result.
+For every case the set-up (reading and compiling the DAVE-ML models, the F-16 trim) and the run (the
+compiled RK4 loop and the conversion to the NESC columns at the 0.1 s rows) are timed separately,
+after one warm-up run so that numba's compilation (cached on disk) is not counted. "x real time" is
+simulated seconds per wall second of the run; ``with_setup`` adds the set-up. The comparison with
+the reference tools is run too (for the F-16 with the allowance of
+:mod:`highalpha.validation.nesc.allowance`, whose extra runs are not timed), so the numbers belong
+to a checked result.
 
 NASA's simupy-flight (pure Python, scipy's adaptive integrators) runs these cases at about 0.2x
 to 2x real time on this kind of machine; the target here is at least 50x. The last line is one
@@ -18,9 +18,9 @@ from __future__ import annotations
 import json
 import time
 
-from highalpha.nesc import CASES, Simulation, compare, load_references
-from highalpha.nesc.allowance import reference_allowance
-from highalpha.nesc.compare import REFERENCE_FRAME_S
+from highalpha.validation.nesc import CASES, Simulation, compare, load_references
+from highalpha.validation.nesc.allowance import reference_allowance
+from highalpha.validation.nesc.compare import REFERENCE_FRAME_S
 
 TARGET_X_REAL_TIME = 50.0
 

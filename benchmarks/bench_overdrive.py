@@ -18,8 +18,8 @@ import tracemalloc
 import numpy as np
 
 from highalpha.aero import load_model
+from highalpha.correlation.stream import overdrive_streaming
 from highalpha.flight import FlightRecord
-from highalpha.overdrive.stream import overdrive_streaming
 
 RATE_HZ = 100.0
 

@@ -1,9 +1,9 @@
 """Peer check: highalpha's coefficient extraction against JSBSim's F-16.
 
-Each case of :data:`highalpha.peers.jsbsim_f16.CASES` is flown in JSBSim (trim, pitch, roll and
+Each case of :data:`peers.jsbsim_f16.CASES` is flown in JSBSim (trim, pitch, roll and
 yaw doublets through its FCS, 120 Hz), recorded as a flight test (gyros, an accelerometer at the
 eye point, vanes and probe on a nose boom, surfaces, thrust, mass properties every step),
-extracted with :func:`highalpha.overdrive.extract_coefficients` and compared with JSBSim's own
+extracted with :func:`highalpha.identification.extract_coefficients` and compared with JSBSim's own
 aerodynamic forces and moments, about the c.g. and about JSBSim's aerodynamic reference point.
 Then each diagnostic (a mistake or a peer artefact) is run on the 300 kt case. The last line is
 one JSON object of named figures. Needs the ``jsbsim`` package (``bench`` extra).
@@ -14,14 +14,18 @@ from __future__ import annotations
 import json
 import sys
 import time
+from pathlib import Path
 
-from highalpha.overdrive.extraction import COEFFICIENTS
+from highalpha.identification.extraction import COEFFICIENTS
+
+# The peer checks live beside the package (peers/), not in it.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def main() -> int:
-    try:
-        from highalpha.peers import jsbsim_f16 as peer
+    from peers import jsbsim_f16 as peer
 
+    try:
         peer.import_jsbsim()
     except ImportError as error:
         print(f"skipped: {error}")

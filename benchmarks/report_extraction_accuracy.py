@@ -20,15 +20,15 @@ from dataclasses import replace
 from pathlib import Path
 
 from highalpha.aero import AeroModel
-from highalpha.flight.synthetic import SensorSuite
-from highalpha.flighttest.accuracy import (
+from highalpha.synthetic.accuracy import (
     NOISE_FREE_TOLERANCE,
     extraction_accuracy,
     pooled_accuracy,
     test_point_accuracy,
 )
-from highalpha.flighttest.generate import generate, vista_truth_database
-from highalpha.flighttest.manoeuvres import MANOEUVRES, vehicle_for
+from highalpha.synthetic.campaigns import generate, vista_truth_database
+from highalpha.synthetic.manoeuvres import MANOEUVRES, vehicle_for
+from highalpha.synthetic.sensors import SensorSuite
 
 CASES = {
     "ideal": SensorSuite.ideal(),

@@ -21,7 +21,7 @@ def tp1538_dir() -> Path:
 @pytest.fixture(scope="session")
 def voted_tables(tp1538_dir: Path):
     """TP-1538 tables voted from the three transcriptions, on their own grids."""
-    from highalpha.sources.tp1538 import build_voted_tables
+    from highalpha.builders.tp1538 import build_voted_tables
 
     return build_voted_tables(tp1538_dir)
 

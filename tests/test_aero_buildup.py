@@ -199,7 +199,7 @@ def test_bad_buildup_definitions_are_refused(change, message) -> None:
 
 
 def test_committed_f16_database_is_the_builder_output(tp1538_dir: Path, tmp_path: Path) -> None:
-    from highalpha.builders.f16_tp1538 import build_f16_database
+    from highalpha.builders.f16_database import build_f16_database
     from highalpha.database import resolve_database
 
     rebuilt = build_f16_database(tp1538_dir).save(tmp_path / "f16")

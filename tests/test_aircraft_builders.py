@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from highalpha.aircraft import builders
-from highalpha.aircraft.builders import (
+from highalpha.builders import f100_engine as builders
+from highalpha.builders.f100_engine import (
     BuildError,
     build_f100_engine_database,
     committed_database_path,

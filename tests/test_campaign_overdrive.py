@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from highalpha.aero import AeroModel
-from highalpha.flighttest.generate import bundled_campaign, load_campaign
-from highalpha.overdrive.comparison import overdrive
-from highalpha.update import apply_edits, fit_corrections
+from highalpha.correlation.comparison import overdrive
+from highalpha.database import apply_edits
+from highalpha.synthetic.campaigns import bundled_campaign, load_campaign
+from highalpha.update import fit_corrections
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +62,7 @@ def test_fitted_update_reduces_the_normal_force_residual(f16_model, baseline) ->
 def test_demo_runs_end_to_end(tmp_path: Path) -> None:
     from rich.console import Console
 
-    from highalpha.demo import run_demo
+    from highalpha.cli.demo import run_demo
 
     page = run_demo(tmp_path / "demo", console=Console(quiet=True))
     text = page.read_text()
@@ -72,7 +73,7 @@ def test_demo_runs_end_to_end(tmp_path: Path) -> None:
 
 
 def _flown(truth_db, tmp_path: Path, name: str):
-    from highalpha.flighttest.generate import generate
+    from highalpha.synthetic.campaigns import generate
 
     point = generate(truth_db, name, tmp_path / name, seed=5)
     return point.label, point.record()
@@ -90,7 +91,7 @@ def test_flown_with_the_model_as_truth_residuals_stay_within_uncertainty(
 
 
 def test_flown_with_one_table_region_changed(f16_model, tmp_path: Path) -> None:
-    from highalpha.update import Edit
+    from highalpha.database import Edit
 
     truth = apply_edits(
         f16_model.database,
@@ -115,7 +116,7 @@ def updated(f16_model, baseline):
 
 
 def test_the_fit_recovers_both_truth_differences_in_the_excited_cells(f16_model, baseline, updated):
-    from highalpha.flighttest.generate import vista_truth_database
+    from highalpha.synthetic.campaigns import vista_truth_database
 
     _, result = baseline
     fits, _ = updated
@@ -146,12 +147,9 @@ def test_the_update_removes_at_least_80_percent_of_the_model_error(baseline, upd
 
 @pytest.mark.slow
 def test_replays_move_inside_the_tolerances(f16_model, updated) -> None:
-    from highalpha.flighttest.generate import vista_truth_database
-    from highalpha.update.revalidation import (
-        flight_history,
-        replay_conditioning,
-        replay_flight,
-    )
+    from highalpha.synthetic.campaigns import vista_truth_database
+    from highalpha.synthetic.replays import replay_source
+    from highalpha.validation.replay import replay_conditioning, replay_flight
 
     _, model = updated
     truth = AeroModel(vista_truth_database())
@@ -163,11 +161,9 @@ def test_replays_move_inside_the_tolerances(f16_model, updated) -> None:
     well_conditioned_outside = []
     models = {"original": f16_model, "updated": model}
     for point in points:
-        flight = flight_history(point, truth)
-        results = replay_flight(point, models, flight, truth=truth)
-        results += replay_flight(
-            point, models, flight, pilot_segment_s=10.0, truth=truth, kinds=("pilot",)
-        )
+        flight = replay_source(point, truth, pilot_segment_s=10.0)
+        results = replay_flight(flight, models)
+        results += replay_flight(flight, models, pilot_segment_s=10.0, kinds=("pilot",))
         passed = {
             (r.model, r.kind + (" 10 s" if r.kind == "pilot" and r.segment_s else "")): r.passed
             for r in results
@@ -179,9 +175,7 @@ def test_replays_move_inside_the_tolerances(f16_model, updated) -> None:
             elif not passed[("updated", kind)]:
                 worse.append((point.label, kind))
         left = [r for r in results if r.model == "updated" and not r.passed]
-        for replay, nudges in zip(
-            left, replay_conditioning(point, model, left, flight, truth=truth), strict=True
-        ):
+        for replay, nudges in zip(left, replay_conditioning(flight, model, left), strict=True):
             if not nudges:
                 well_conditioned_outside.append((point.label, replay.kind, replay.segment_s))
     # Measured on the bundled campaign (24 points): the original model is outside the

@@ -62,7 +62,7 @@ def test_model_plot_writes_pngs(tmp_path: Path) -> None:
 def test_db_log_shows_the_history() -> None:
     result = runner.invoke(app, ["db", "log", "f16"])
     assert result.exit_code == 0
-    assert "built by highalpha.builders.f16_tp1538" in result.output
+    assert "built by highalpha.builders.f16_database" in result.output
 
 
 def test_update_apply_and_db_diff(tmp_path: Path) -> None:
@@ -143,7 +143,7 @@ def test_top_level_api() -> None:
     model = ha.load_model("f16")
     assert model.evaluate(alpha=10.0, V=400.0).total["CZ"] < 0
     assert callable(ha.overdrive) and callable(ha.read_record) and callable(ha.simulate)
-    import highalpha.overdrive.comparison
+    import highalpha.correlation.comparison
     from support.synthetic_slices import manoeuvre_states, truth_extraction
 
     result = ha.overdrive([("TP", truth_extraction(model, manoeuvre_states(n=1500)))], model)

@@ -28,7 +28,6 @@ from highalpha.daveml.export import (
 from highalpha.daveml.import_database import (
     DaveMLImportError,
     database_from_daveml,
-    import_command,
     import_daveml,
 )
 from highalpha.tables import Breakpoints, Table
@@ -322,7 +321,7 @@ def test_bad_input_is_refused_in_one_line(tmp_path) -> None:
         assert "\n" not in str(error.value) and name in str(error.value)
         assert not (tmp_path / name).exists()
     with pytest.raises(DaveMLError, match="cannot read file"):
-        import_command(str(tmp_path / "missing.dml"), str(tmp_path / "out"))
+        import_daveml(str(tmp_path / "missing.dml"), str(tmp_path / "out"))
     # A damaged export record names itself.
     damaged = _edit(
         path, '"format": "highalpha-daveml-export/1", ', '"format": "highalpha-daveml-export/1" ',
@@ -339,7 +338,7 @@ def test_bad_input_is_refused_in_one_line(tmp_path) -> None:
 
 def test_import_command_reports(tmp_path) -> None:
     path = export_database(small_database(), tmp_path / "small.dml")
-    lines = import_command(str(path), str(tmp_path / "db"))
+    lines = import_daveml(str(path), str(tmp_path / "db")).summary()
     assert "highalpha export recognised" in lines and "same digest" in lines
     record = json.loads((tmp_path / "db" / "manifest.json").read_text())
     assert record["name"] == "small" and record["version"] == "3"

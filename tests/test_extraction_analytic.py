@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 
 from highalpha.aircraft import load_aircraft
 from highalpha.flight import FlightRecord
-from highalpha.overdrive import COEFFICIENTS, Smoothing, extract_coefficients
+from highalpha.identification import COEFFICIENTS, Smoothing, extract_coefficients
 
 G0 = 9.80665 / 0.3048  # ft/s^2
 

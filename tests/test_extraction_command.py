@@ -11,8 +11,9 @@ import pandas as pd
 import pytest
 import yaml
 
+from highalpha.cli.correlation import extract_command
 from highalpha.flight import OutputExistsError
-from highalpha.overdrive import COEFFICIENTS, ExtractionError, extract_command
+from highalpha.identification import COEFFICIENTS, ExtractionError
 
 DATA = Path(__file__).parent / "data" / "flight"
 

@@ -7,14 +7,14 @@ import pytest
 
 from highalpha.flight.channels import SENSORS
 from highalpha.flight.record import FlightRecord
-from highalpha.overdrive.differentiation import (
+from highalpha.identification.differentiation import (
     NOISE_FREE_SMOOTHING,
     Smoothing,
     differentiate,
     local_polynomial_weights,
     smoothing_for_noise,
 )
-from highalpha.overdrive.extraction import extract_coefficients
+from highalpha.identification.extraction import extract_coefficients
 
 DT = 0.02
 

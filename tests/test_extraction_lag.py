@@ -10,8 +10,8 @@ import pytest
 from highalpha.dynamics.atmosphere import us1976
 from highalpha.flight.channels import SENSORS
 from highalpha.flight.record import FlightRecord
-from highalpha.flight.synthetic import _lag
-from highalpha.overdrive.extraction import FLAG_DROPOUT, extract_coefficients
+from highalpha.identification.extraction import FLAG_DROPOUT, extract_coefficients
+from highalpha.synthetic.sensors import _lag
 
 DT = 0.02
 TAU = 0.05

@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from highalpha.overdrive import extract_coefficients
+from highalpha.identification import extract_coefficients
 from test_extraction_analytic import AIRCRAFT, make_record, sinusoidal_rates, synthesise
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from highalpha.overdrive import ExtractionError, Smoothing, extract_coefficients
+from highalpha.identification import ExtractionError, Smoothing, extract_coefficients
 from test_extraction_analytic import (
     AIRCRAFT,
     COEFFICIENTS,

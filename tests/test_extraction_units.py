@@ -16,7 +16,7 @@ import pytest
 
 from highalpha.dynamics.atmosphere import us1976
 from highalpha.flight import read_record
-from highalpha.overdrive import COEFFICIENTS, extract_coefficients
+from highalpha.identification import COEFFICIENTS, extract_coefficients
 from test_extraction_analytic import (
     HE,
     MASS,

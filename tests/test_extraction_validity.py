@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from highalpha.overdrive import (
+from highalpha.identification import (
     FLAG_DROPOUT,
     FLAG_EDGE,
     FLAG_GAP,

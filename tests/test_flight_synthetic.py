@@ -8,8 +8,8 @@ import pytest
 
 from highalpha.aircraft import load_aircraft
 from highalpha.dynamics.atmosphere import us1976
-from highalpha.flight.synthetic import SensorSuite, SyntheticFlightError, record_flight
-from highalpha.overdrive.extraction import extract_coefficients
+from highalpha.identification.extraction import extract_coefficients
+from highalpha.synthetic.sensors import SensorSuite, SyntheticFlightError, record_flight
 
 COEFFICIENTS = {"CX": 0.08, "CY": -0.03, "CZ": -1.6, "Cl": -0.004, "Cm": 0.012, "Cn": 0.006}
 

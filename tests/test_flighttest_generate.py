@@ -10,23 +10,22 @@ import pandas as pd
 import pytest
 
 from highalpha.aero import AeroModel
+from highalpha.cli.flighttest import campaign_command, generate_command
 from highalpha.database import Database, load_database
-from highalpha.flight.synthetic import SensorSuite
-from highalpha.flighttest.generate import (
+from highalpha.sim import InitialCondition, simulate
+from highalpha.synthetic.campaigns import (
     VISTA_DEMO_PLAN,
     CampaignPlan,
     GenerationError,
     PlannedPoint,
     bundled_campaign,
-    campaign_command,
     generate,
     generate_campaign,
-    generate_command,
     load_campaign,
     vista_truth_database,
 )
-from highalpha.flighttest.manoeuvres import vehicle_for
-from highalpha.sim import InitialCondition, simulate
+from highalpha.synthetic.manoeuvres import vehicle_for
+from highalpha.synthetic.sensors import SensorSuite
 
 
 @pytest.fixture(scope="module")
@@ -172,9 +171,9 @@ def test_the_stored_files_hold_the_flight_exactly(doublets, truth) -> None:
     recorded, to the last bit (the truth as float32)."""
     import pyarrow.parquet as pq
 
-    from highalpha.flight.synthetic import record_flight
-    from highalpha.flighttest.generate import TRUTH_FROM_INPUTS, truth_frame
-    from highalpha.flighttest.manoeuvres import fly_manoeuvre
+    from highalpha.synthetic.campaigns import TRUTH_FROM_INPUTS, truth_frame
+    from highalpha.synthetic.manoeuvres import fly_manoeuvre
+    from highalpha.synthetic.sensors import record_flight
 
     item = doublets.manoeuvre()
     vehicle = vehicle_for(item, AeroModel(truth))

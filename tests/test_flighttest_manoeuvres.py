@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from highalpha.aero import AeroModel
-from highalpha.flighttest.generate import vista_truth_database
-from highalpha.flighttest.manoeuvres import (
+from highalpha.synthetic.campaigns import vista_truth_database
+from highalpha.synthetic.manoeuvres import (
     MANOEUVRES,
     ManoeuvreError,
     check_flight,

@@ -14,7 +14,11 @@ from highalpha.fcs.f16_control_laws import (
     roll_force_to_rate_deg_s,
     stick_force_to_g,
 )
-from highalpha.flighttest.pilot import (
+from highalpha.sim import f16, trim_level
+from highalpha.sim import layout as SL
+from highalpha.sim.inputs import Doublet, InputTable, Pulse
+from highalpha.sim.runner import run_kernel
+from highalpha.synthetic.pilot import (
     PILOT_CHANNELS,
     PilotError,
     PilotGains,
@@ -25,10 +29,6 @@ from highalpha.flighttest.pilot import (
     fly,
     matv_fcs,
 )
-from highalpha.sim import f16, trim_level
-from highalpha.sim import layout as SL
-from highalpha.sim.inputs import Doublet, InputTable, Pulse
-from highalpha.sim.runner import run_kernel
 
 DT = 0.01
 

@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from highalpha.nesc import (
+from highalpha.cli.nesc import nesc_command
+from highalpha.validation.nesc import (
     CASES,
     FLOORS,
     NescDataNotFound,
@@ -21,9 +22,8 @@ from highalpha.nesc import (
     compare,
     load_references,
     locate_data_dir,
-    nesc_command,
 )
-from highalpha.nesc.compare import (
+from highalpha.validation.nesc.compare import (
     ReferenceAllowance,
     _difference,
     _on_rows,
@@ -31,8 +31,8 @@ from highalpha.nesc.compare import (
     floor_for,
     unit_of,
 )
-from highalpha.nesc.emulation import sim05_emulation
-from highalpha.nesc.references import derive_columns
+from highalpha.validation.nesc.emulation import sim05_emulation
+from highalpha.validation.nesc.references import derive_columns
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 NESC = SHARED / "data" / "nesc"
@@ -158,7 +158,7 @@ def test_plots_shade_the_band_that_is_judged(tmp_path, monkeypatch):
         return original(self, x, low, high, **kwargs)
 
     monkeypatch.setattr(matplotlib.axes.Axes, "fill_between", record)
-    from highalpha.nesc.plots import plot_case
+    from highalpha.validation.nesc.plots import plot_case
 
     paths = plot_case(result, runs, comparison, tmp_path, allowance)
     assert [p.name for p in paths] == ["nesc_01_position.png"] and paths[0].stat().st_size > 0
@@ -245,7 +245,7 @@ def test_sim_05_propagates_eci_velocity_and_a_buss_quaternion():
     # Case 2 at sim_05's 500 Hz: AB2 of our own state (ECEF, body-axis velocity, body-from-ECEF
     # quaternion) has sim_05's body rates but not its attitude, velocity or altitude; AB2 of
     # ECI velocity, the trapezoid of old and new ECI velocity for position and Buss' second-order
-    # quaternion step (highalpha.nesc.emulation) have all of them.
+    # quaternion step (highalpha.validation.nesc.emulation) have all of them.
     case = case_definition("02")
     runs = load_references(case, NESC, EARTH_RATE)
     columns = {
@@ -377,7 +377,7 @@ def test_cannonball_drag_against_closed_form_at_launch():
 def test_case_3_damping_sees_the_unlimited_airspeed():
     # At 0.01 s (V = 0.32 ft/s) sim_05's roll damping moment is -3.0521e-7 ft lbf, what
     # brick_aero.dml's damping gives without its 0.5 ft/s airspeed floor (with it: -1.95e-7).
-    from highalpha.nesc import kernel
+    from highalpha.validation.nesc import kernel
 
     simulation = Simulation(case_definition("03"), NESC)
     state0, args = simulation.prepared()

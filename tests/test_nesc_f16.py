@@ -1,11 +1,11 @@
 """NESC F-16 check cases 11-16 against the reference tools (slow: 20-180 s of flight each).
 
 Every F-16 case (11, 12, 13.1-13.4, 15, 16) passes the band rule with the allowance for the
-reference tools' identified discretisation (:mod:`highalpha.nesc.allowance`); the tests here also
-pin the evidence for that allowance (sim_05's propagation at 100 Hz, reproduced by
-:mod:`highalpha.nesc.emulation` through the 13.3 and 13.4 roll manoeuvres; sim_04's reversed
-product of inertia) and the case definitions taken from the tools (13.4's lateral deviation, the
-13.x airspeed command).
+reference tools' identified discretisation (:mod:`highalpha.validation.nesc.allowance`); the tests
+here also pin the evidence for that allowance (sim_05's propagation at 100 Hz, reproduced by
+:mod:`highalpha.validation.nesc.emulation` through the 13.3 and 13.4 roll manoeuvres; sim_04's
+reversed product of inertia) and the case definitions taken from the tools (13.4's lateral
+deviation, the 13.x airspeed command).
 """
 
 from __future__ import annotations
@@ -15,10 +15,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from highalpha.nesc import Simulation, case_definition, compare, load_references, run_case
-from highalpha.nesc import kernel as k
-from highalpha.nesc.compare import _difference, _on_rows
-from highalpha.nesc.emulation import sim05_emulation
+from highalpha.validation.nesc import (
+    Simulation,
+    case_definition,
+    compare,
+    load_references,
+    run_case,
+)
+from highalpha.validation.nesc import kernel as k
+from highalpha.validation.nesc.compare import _difference, _on_rows
+from highalpha.validation.nesc.emulation import sim05_emulation
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 NESC = SHARED / "data" / "nesc"

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from highalpha.aero import AeroModel
-from highalpha.overdrive.comparison import compare_extraction, overdrive
-from highalpha.overdrive.reports import write_report
-from highalpha.update import Edit, apply_edits
+from highalpha.correlation.comparison import compare_extraction, overdrive
+from highalpha.correlation.reports import write_report
+from highalpha.database import Edit, apply_edits
 from support.synthetic_slices import manoeuvre_states, truth_extraction
 
 NORMAL_FORCE = Edit("add", "CZ_basic", region={"alpha": (22.5, 50.0)}, value=0.25)

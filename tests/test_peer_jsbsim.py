@@ -1,4 +1,4 @@
-"""Peer check of the coefficient extraction against JSBSim's F-16 (highalpha.peers.jsbsim_f16).
+"""Peer check of the coefficient extraction against JSBSim's F-16 (peers.jsbsim_f16).
 
 The reference is JSBSim itself: its aerodynamic forces and moments along a flight, and the
 physical identities its outputs obey (rigid-body moment equation, c.g. transfer, thrust moment,
@@ -12,8 +12,9 @@ import pytest
 
 pytest.importorskip("jsbsim", reason="jsbsim is not installed (bench extra)")
 
-from highalpha.overdrive.extraction import COEFFICIENTS
-from highalpha.peers import jsbsim_f16 as peer
+from peers import jsbsim_f16 as peer
+
+from highalpha.identification.extraction import COEFFICIENTS
 
 
 @pytest.fixture(scope="module")

@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from highalpha.cli.sim import compare_command, sim_command, trim_command
 from highalpha.sim import InputError, SimulationError, read_history
-from highalpha.sim.commands import compare_command, sim_command, trim_command
 from highalpha.sim.manoeuvres import MANOEUVRES, manoeuvre
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from highalpha.sim.compare import (
+from highalpha.validation.compare import (
     QUALIFICATION_TOLERANCES,
     ComparisonError,
     Tolerance,

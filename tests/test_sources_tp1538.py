@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from highalpha.sources import (
+from highalpha.builders.tp1538 import (
     SourceFormatError,
     SourceTable,
     VoteError,

@@ -8,8 +8,15 @@ import numpy as np
 import pytest
 
 from highalpha.aero import AeroModel
-from highalpha.database import Database
-from highalpha.update import Edit, EditError, apply_edits, diff_databases, load_edits, save_edits
+from highalpha.database import (
+    Database,
+    Edit,
+    EditError,
+    apply_edits,
+    diff_databases,
+    load_edits,
+    save_edits,
+)
 from highalpha.update.plots import plot_before_after
 
 

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from highalpha.aero import AeroModel
-from highalpha.overdrive.comparison import overdrive
-from highalpha.update import Edit, FitError, apply_edits, fit_corrections, load_edits, save_edits
+from highalpha.correlation.comparison import overdrive
+from highalpha.database import Edit, apply_edits, load_edits, save_edits
+from highalpha.update import FitError, fit_corrections
 from support.synthetic_slices import manoeuvre_states, truth_extraction
 
 TRUTH_EDIT = Edit("add", "CZ_basic", region={"alpha": (22.5, 50.0)}, value=0.25)

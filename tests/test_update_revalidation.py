@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from highalpha.aero import AeroModel
-from highalpha.flighttest.generate import bundled_campaign, load_campaign, vista_truth_database
-from highalpha.update import Edit, apply_edits
-from highalpha.update.revalidation import flight_history, replay_conditioning, replay_flight
+from highalpha.database import Edit, apply_edits
+from highalpha.synthetic.campaigns import bundled_campaign, load_campaign, vista_truth_database
+from highalpha.synthetic.replays import flight_history, replay_source
+from highalpha.validation.replay import replay_conditioning, replay_flight
 
 
 @pytest.fixture(scope="module")
@@ -17,34 +18,33 @@ def doublets():
     _, points = load_campaign(bundled_campaign())
     point = next(p for p in points if p.manoeuvre().name == "doublets-10")
     truth = AeroModel(vista_truth_database())
-    return point, truth, flight_history(point, truth)
+    return point, truth, replay_source(point, truth, pilot_segment_s=10.0)
 
 
 def test_the_truth_model_reproduces_its_flight_in_both_replays(doublets) -> None:
     point, truth, flight = doublets
     # The flight history is the recorded truth at the record's sample times.
     recorded = point.truth()
-    at = np.searchsorted(flight.frame["time"].to_numpy(), recorded["time"].to_numpy() - 1e-9)
-    np.testing.assert_allclose(flight.frame["alpha"].to_numpy()[at], recorded["alpha"], atol=1e-5)
-    for result in replay_flight(point, {"truth": truth}, flight):
+    history = flight.history.frame
+    at = np.searchsorted(history["time"].to_numpy(), recorded["time"].to_numpy() - 1e-9)
+    np.testing.assert_allclose(history["alpha"].to_numpy()[at], recorded["alpha"], atol=1e-5)
+    for result in replay_flight(flight, {"truth": truth}):
         assert result.passed, (result.kind, result.failing)
         worst = result.comparison["max_abs_difference"]  # tolerances 1.5 deg, 5 ft/s
         assert worst["alpha"] < 1e-4 and worst["V"] < 1e-3, result.kind
 
 
 def test_pilot_segments_restart_from_the_flights_fcs_state(doublets) -> None:
-    point, truth, flight = doublets
-    (result,) = replay_flight(
-        point, {"truth": truth}, flight, pilot_segment_s=10.0, truth=truth, kinds=("pilot",)
-    )
+    _, truth, flight = doublets
+    (result,) = replay_flight(flight, {"truth": truth}, pilot_segment_s=10.0, kinds=("pilot",))
     assert result.segment_s == 10.0 and result.passed
     # Restarts at 10 and 20 s from the flight's states and FCS state continue the flight.
     assert result.comparison["max_abs_difference"].max() < 1e-9
 
 
 def test_an_open_loop_surface_replay_measures_the_instability_not_the_model(doublets) -> None:
-    point, truth, flight = doublets
-    whole = replay_flight(point, {"truth": truth}, flight, surface_segment_s=None)
+    _, truth, flight = doublets
+    whole = replay_flight(flight, {"truth": truth}, surface_segment_s=None)
     surfaces = next(r for r in whole if r.kind == "surfaces")
     # Even the exact model departs over 30 s open loop: a 1e-7 deg start difference grows.
     assert not surfaces.passed
@@ -52,7 +52,7 @@ def test_an_open_loop_surface_replay_measures_the_instability_not_the_model(doub
 
 
 def test_a_changed_model_is_caught_and_named(doublets) -> None:
-    point, truth, flight = doublets
+    _, truth, flight = doublets
     changed = AeroModel(
         apply_edits(
             truth.database,
@@ -60,7 +60,7 @@ def test_a_changed_model_is_caught_and_named(doublets) -> None:
             "pitching moment changed",
         )
     )
-    results = {r.kind: r for r in replay_flight(point, {"changed": changed}, flight)}
+    results = {r.kind: r for r in replay_flight(flight, {"changed": changed})}
     # Through the FCS the stabilator takes up the pitching moment and the speed drifts; open
     # loop the moment shows directly in alpha.
     assert not results["pilot"].passed
@@ -72,11 +72,11 @@ def test_a_changed_model_is_caught_and_named(doublets) -> None:
 def test_bad_arguments(doublets) -> None:
     point, truth, flight = doublets
     with pytest.raises(ValueError, match="surface_segment_s must be > 0"):
-        replay_flight(point, {"truth": truth}, flight, surface_segment_s=0.0)
+        replay_flight(flight, {"truth": truth}, surface_segment_s=0.0)
     with pytest.raises(ValueError, match="pilot_segment_s must be > 0"):
-        replay_flight(point, {"truth": truth}, flight, pilot_segment_s=-1.0)
+        replay_flight(flight, {"truth": truth}, pilot_segment_s=-1.0)
     with pytest.raises(ValueError, match="unknown replay kind 'stick'"):
-        replay_flight(point, {"truth": truth}, flight, kinds=("stick",))
+        replay_flight(flight, {"truth": truth}, kinds=("stick",))
     other = AeroModel(apply_edits(truth.database, [Edit("scale", "Cm_basic", value=1.01)], "x"))
     with pytest.raises(ValueError, match="not the one the flight was flown with"):
         flight_history(point, other)
@@ -94,18 +94,18 @@ def test_the_replays_left_outside_fail_even_for_the_truth_nudged() -> None:
     every_nudge = ["CZ_basic +0.001", "Cl_basic +5e-05"]
     for name, expected in (("sideslip-sweep-35-neg", every_nudge), ("doublets-10", [])):
         point = next(p for p in points if p.manoeuvre().name == name)
-        flight = flight_history(point, truth)
-        replays = replay_flight(point, {"truth": truth}, flight, truth=truth, kinds=("surfaces",))
-        replays += replay_flight(
-            point, {"truth": truth}, flight, pilot_segment_s=10.0, truth=truth, kinds=("pilot",)
-        )
+        flight = replay_source(point, truth, pilot_segment_s=10.0)
+        replays = replay_flight(flight, {"truth": truth}, kinds=("surfaces",))
+        replays += replay_flight(flight, {"truth": truth}, pilot_segment_s=10.0, kinds=("pilot",))
         assert all(r.passed for r in replays)
-        found = replay_conditioning(point, truth, replays, flight, truth=truth)
+        found = replay_conditioning(flight, truth, replays)
         assert found == [expected, expected], (name, found)
     # The same, compared with the flight directly, by more than the tolerance's edge.
     point = next(p for p in points if p.manoeuvre().name == "sideslip-sweep-35-neg")
     nudged = AeroModel(
         apply_edits(truth.database, [Edit("add", "Cl_basic", value=5e-5)], "Cl nudged")
     )
-    (surfaces,) = replay_flight(point, {"nudged": nudged}, truth=truth, kinds=("surfaces",))
+    (surfaces,) = replay_flight(
+        replay_source(point, truth), {"nudged": nudged}, kinds=("surfaces",)
+    )
     assert np.degrees(surfaces.row()["p_max_rad_s"]) > 3.0

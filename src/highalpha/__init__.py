@@ -25,22 +25,21 @@ _LAZY = {
     "load_database": "highalpha.database",
     "FlightRecord": "highalpha.flight",
     "read_record": "highalpha.flight",
-    "extract_coefficients": "highalpha.overdrive.extraction",
-    "overdrive_streaming": "highalpha.overdrive.stream",
-    "Edit": "highalpha.update",
-    "apply_edits": "highalpha.update",
+    "extract_coefficients": "highalpha.identification",
+    "overdrive": "highalpha.correlation",
+    "overdrive_streaming": "highalpha.correlation",
+    "Edit": "highalpha.database",
+    "apply_edits": "highalpha.database",
     "fit_corrections": "highalpha.update",
     "simulate": "highalpha.sim",
     "trim": "highalpha.sim",
     "f16": "highalpha.sim",
 }
 
-__all__ = ["Breakpoints", "OutOfRange", "Table", "TableError", "overdrive", *_LAZY]
+__all__ = ["Breakpoints", "OutOfRange", "Table", "TableError", *_LAZY]
 
 
 def __getattr__(name: str) -> Any:
-    if name == "overdrive":  # the subpackage, which is callable as the overdrive function
-        return import_module("highalpha.overdrive")
     if name in _LAZY:
         return getattr(import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'highalpha' has no attribute {name!r}")

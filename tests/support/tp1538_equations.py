@@ -82,5 +82,5 @@ class TP1538Equations:
 
 
 def from_voted(voted) -> TP1538Equations:
-    """The reference over voted source tables (``highalpha.sources.tp1538.build_voted_tables``)."""
+    """The reference over voted source tables (``highalpha.builders.tp1538.build_voted_tables``)."""
     return TP1538Equations({name: (v.breakpoints, v.values) for name, v in voted.items()})

@@ -8,7 +8,7 @@
   sign convention of the pitch/yaw deflections.
 - :mod:`~highalpha.aircraft.aircraft_data`: the F-16 data file with provenance,
   :func:`load_aircraft`.
-- :mod:`~highalpha.aircraft.builders`: builds the ``f100_engine`` database from ``shared/data``.
+- :mod:`~highalpha.builders.f100_engine`: builds the ``f100_engine`` database from ``shared/data``.
 """
 
 from highalpha.aircraft.aircraft_data import (

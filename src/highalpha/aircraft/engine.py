@@ -1,10 +1,9 @@
 """F-16 engine: TP-1538 Table VI thrust tables and the Stevens & Lewis power-lag model.
 
-Thrust data
------------
-The ``f100_engine`` database (built by :mod:`highalpha.aircraft.builders`) holds idle, military and
-maximum (afterburner) net thrust in lbf on shared Mach and altitude breakpoint sets, in three
-variants (table names ``<variant>.thrust_idle`` etc.):
+Thrust data ----------- The ``f100_engine`` database (built by
+:mod:`highalpha.builders.f100_engine`) holds idle, military and maximum (afterburner) net thrust in
+lbf on shared Mach and altitude breakpoint sets, in three variants (table names
+``<variant>.thrust_idle`` etc.):
 
 ``tp1538`` (default)
     NASA TP-1538 Table VI exactly as printed: Mach 0.2..1.0, altitude 0..50,000 ft. **Mach below

@@ -1,4 +1,4 @@
-"""Databases: versioned folders of readable tables with provenance, and their file format."""
+"""Databases: versioned folders of readable tables with provenance, their format, and edits."""
 
 from highalpha.database.database import (
     Database,
@@ -6,6 +6,32 @@ from highalpha.database.database import (
     load_database,
     resolve_database,
 )
+from highalpha.database.edits import (
+    Edit,
+    EditError,
+    TableChange,
+    apply_edits,
+    diff_databases,
+    edited_values,
+    load_edits,
+    region_weights,
+    save_edits,
+)
 from highalpha.database.files import DatabaseError
 
-__all__ = ["Database", "DatabaseError", "bundled_databases", "load_database", "resolve_database"]
+__all__ = [
+    "Database",
+    "DatabaseError",
+    "Edit",
+    "EditError",
+    "TableChange",
+    "apply_edits",
+    "bundled_databases",
+    "diff_databases",
+    "edited_values",
+    "load_database",
+    "load_edits",
+    "region_weights",
+    "resolve_database",
+    "save_edits",
+]

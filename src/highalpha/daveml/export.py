@@ -87,7 +87,6 @@ __all__ = [
     "database_to_daveml",
     "envelope_points",
     "evaluate_exported",
-    "export_command",
     "export_database",
     "export_record",
     "unit_to_s119",
@@ -1009,33 +1008,6 @@ def export_database(
         staging.unlink(missing_ok=True)
         raise
     return target
-
-
-def export_command(db: str, out: str) -> str:
-    """CLI body of ``highalpha db export-daveml DB OUT``: export, re-read, run the check cases.
-
-    Returns the lines to print. Raises a ValueError subclass (one line) on bad input or if the
-    written file does not pass its own check cases.
-    """
-    from highalpha.daveml.parse import read_daveml
-
-    path = export_database(db, out)
-    written = read_daveml(path)
-    results = written.run_check_cases()
-    failed = [r for r in results if not r.passed]
-    if failed:
-        raise DaveMLExportError(f"{path}: exported file fails its own check case {failed[0]}")
-    worst = max((r.worst_ratio for r in results), default=0.0)
-    size = path.stat().st_size
-    return "\n".join(
-        [
-            f"wrote {path} ({size / 1e6:.2f} MB): {len(written.gridded_tables)} tables, "
-            f"{len(written.breakpoints)} breakpoint sets, {len(written.functions)} functions, "
-            f"{len(written.variables)} variables ({len(written.outputs)} outputs)",
-            f"check cases: {len(results) - len(failed)}/{len(results)} pass when read back "
-            f"(worst error/tolerance {worst:.3g})",
-        ]
-    )
 
 
 # ---------------------------------------------------------------------------------------------

@@ -59,7 +59,6 @@ __all__ = [
     "DaveMLImportError",
     "ImportReport",
     "database_from_daveml",
-    "import_command",
     "import_daveml",
     "unit_from_s119",
 ]
@@ -235,11 +234,6 @@ def import_daveml(
     report = database_from_daveml(source, **options)
     report.path = report.database.save(target)
     return report
-
-
-def import_command(file: str, out: str) -> str:
-    """CLI body of ``highalpha db import-daveml FILE OUT``; returns the lines to print."""
-    return import_daveml(file, out).summary()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -8,8 +8,8 @@
 - :mod:`~highalpha.sim.inputs`: scripted test inputs and recorded inputs.
 - :mod:`~highalpha.sim.simulation`: :func:`simulate`, :func:`simulate_batch`, :func:`replay`.
 - :mod:`~highalpha.sim.history`: :class:`History` (DataFrame of named channels with units).
-- :mod:`~highalpha.sim.compare`: channel-by-channel comparison with qualification tolerances.
-- :mod:`~highalpha.sim.manoeuvres`, :mod:`~highalpha.sim.commands`: named manoeuvres and the
+- :mod:`~highalpha.validation.compare`: channel-by-channel comparison with qualification tolerances.
+- :mod:`~highalpha.sim.manoeuvres`, :mod:`~highalpha.cli.sim`: named manoeuvres and the
   functions behind the command line.
 """
 

@@ -85,7 +85,7 @@ from highalpha.fcs import layout as FL
 from highalpha.fcs.actuators import actuator_step
 from highalpha.fcs.f16_control_laws import fcs_step
 from highalpha.sim import layout as SL
-from highalpha.tables import _locate as _locate_cell  # the engine lookups match the tables'
+from highalpha.tables.table import _locate as _locate_cell  # the engine lookups match the tables'
 
 _DEG = 180.0 / math.pi
 _FT_S_PER_KT = 6076.115485564304 / 3600.0

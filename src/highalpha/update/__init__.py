@@ -1,30 +1,9 @@
-"""Database updates from flight: recorded table edits, version diffs, fitted corrections."""
+"""Database updates from flight: corrections to table values fitted from residuals, and figures.
 
-from highalpha.update.edits import (
-    Edit,
-    EditError,
-    TableChange,
-    apply_edits,
-    diff_databases,
-    edited_values,
-    load_edits,
-    region_weights,
-    save_edits,
-)
+The edits themselves (reviewable, recorded changes that make a new database version) are
+:mod:`highalpha.database.edits`.
+"""
+
 from highalpha.update.fit import FitError, TableFit, fit_corrections, fit_edits
 
-__all__ = [
-    "Edit",
-    "EditError",
-    "FitError",
-    "TableChange",
-    "TableFit",
-    "apply_edits",
-    "diff_databases",
-    "edited_values",
-    "fit_corrections",
-    "fit_edits",
-    "load_edits",
-    "region_weights",
-    "save_edits",
-]
+__all__ = ["FitError", "TableFit", "fit_corrections", "fit_edits"]

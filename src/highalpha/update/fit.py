@@ -16,7 +16,7 @@ on a 9-point campaign the worst well-observed CZ_basic cell was 18% off the trut
 this way). Only cells the flights excite take the correction: a cell whose information (the
 diagonal of ``A^T W A``) is below a threshold keeps its value (delta 0). Tables are multilinear,
 so the corrected model stays continuous. Each fitted cell carries a 1-sigma uncertainty from the
-posterior covariance. The result is an :class:`~highalpha.update.edits.Edit` to review before
+posterior covariance. The result is an :class:`~highalpha.database.edits.Edit` to review before
 applying.
 """
 
@@ -30,7 +30,7 @@ import numpy as np
 from scipy import sparse
 
 from highalpha.aero.model import AeroModel
-from highalpha.update.edits import Edit, EditError
+from highalpha.database.edits import Edit, EditError
 
 
 class FitError(ValueError):

@@ -91,7 +91,7 @@ engine:
     value: f100_engine
     unit: ''
     source: tp1538
-    location: Table VI (report p. 93), built by highalpha.aircraft.builders
+    location: Table VI (report p. 93), built by highalpha.builders.f100_engine
     status: source
   thrust_variant:
     value: tp1538

@@ -1,0 +1,36 @@
+"""The ``highalpha`` command line: one module per command group, assembled here.
+
+Every command reports bad input as one line on stderr that names the problem and exits non-zero;
+nothing it reads is modified, and a database is only ever written to a new folder.
+"""
+
+from __future__ import annotations
+
+import typer
+
+from highalpha.cli import correlation, db, demo, flighttest, model, nesc, sim, update
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    name="highalpha",
+    help="Non-linear high-angle-of-attack aerodynamic models against flight test.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+)
+app.add_typer(model.app, name="model")
+app.add_typer(db.app, name="db")
+app.add_typer(update.app, name="update")
+app.add_typer(flighttest.app, name="flighttest")
+app.command("extract")(correlation.extract)
+app.command("overdrive")(correlation.overdrive_command)
+app.command("sim")(sim.sim)
+app.command("trim")(sim.trim_cli)
+app.command("compare")(sim.compare)
+app.command("nesc")(nesc.nesc)
+app.command("demo")(demo.demo)
+
+
+def main() -> None:  # pragma: no cover - console entry
+    """Console entry point."""
+    app()

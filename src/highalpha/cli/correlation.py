@@ -1,0 +1,117 @@
+"""``highalpha extract`` and ``highalpha overdrive``: coefficients from flight; model vs flight."""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from highalpha.aero import load_model
+from highalpha.cli.common import DatabaseOption, guarded
+from highalpha.correlation import overdrive
+from highalpha.correlation.reports import write_report
+from highalpha.flight import FlightRecord, read_record
+from highalpha.flight.errors import OutputExistsError
+from highalpha.identification import Extraction, ExtractionError, Smoothing, extract_coefficients
+
+__all__ = ["extract_command", "read_records"]
+
+
+def extract_command(
+    record_path: str | os.PathLike[str],
+    channel_map_path: str | os.PathLike[str] | None,
+    out_path: str | os.PathLike[str],
+    overwrite: bool = False,
+    aircraft: str | None = None,
+    smoothing: Smoothing | int | Mapping[str, object] | None = None,
+    noise: Mapping[str, object] | None = None,
+) -> Extraction:
+    """Read a record, extract its coefficients and write them (CSV or Parquet by suffix).
+
+    Parameters
+    ----------
+    record_path
+        Data file of the record.
+    channel_map_path
+        Its channel map (None: ``<record>.yaml`` next to it, or the embedded map).
+    out_path
+        Output file, ``.csv`` (units and settings in ``<out>.yaml``) or ``.parquet``.
+    overwrite
+        Replace an existing output (default: refuse, before any work is done).
+    aircraft, smoothing, noise
+        As :func:`~highalpha.identification.extract_coefficients`.
+    """
+    out = Path(out_path)
+    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
+        raise ExtractionError(f"{out}: output must be .csv or .parquet")
+    if out.exists() and not overwrite:
+        raise OutputExistsError(f"{out}: exists; not overwriting (pass --overwrite)")
+    record = read_record(record_path, channel_map_path)
+    extraction = extract_coefficients(record, aircraft=aircraft, smoothing=smoothing, noise=noise)
+    extraction.write(out, overwrite=overwrite)
+    return extraction
+
+
+def read_records(
+    paths: list[Path], channel_map: Path | None
+) -> list[tuple[str, FlightRecord | Exception]]:
+    """Records as (id, record) pairs; an unreadable one is kept as its error (reported later)."""
+    records: list[tuple[str, FlightRecord | Exception]] = []
+    for path in paths:
+        try:
+            records.append((path.stem, read_record(path, channel_map)))
+        except (ValueError, OSError) as error:
+            records.append((path.stem, error))
+    return records
+
+
+@guarded
+def extract(
+    record: Annotated[Path, typer.Argument(help="Flight record file.")],
+    out: Annotated[Path, typer.Option(help="Output file (.csv or .parquet).")],
+    channel_map: Annotated[
+        Path | None, typer.Option(help="Channel map (default: the record's sidecar).")
+    ] = None,
+) -> None:
+    """Extract the six aerodynamic coefficients per slice from a flight record."""
+    result = extract_command(record, channel_map, out)
+    valid = int(result.valid.sum())
+    typer.echo(f"wrote {out}: {len(result)} slices, {valid} valid")
+
+
+@guarded
+def overdrive_command(
+    records: Annotated[list[Path], typer.Argument(help="Flight record files.")],
+    db: DatabaseOption = "f16",
+    out: Annotated[Path, typer.Option(help="New folder for the report.")] = Path("overdrive"),
+    channel_map: Annotated[
+        Path | None, typer.Option(help="Channel map (default: each record's sidecar).")
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+    png: Annotated[bool, typer.Option(help="Also write four-panel PNGs.")] = True,
+) -> None:
+    """Model against flight-extracted coefficients at every slice, with attribution."""
+    model = load_model(db)
+    result = overdrive(read_records(records, channel_map), model, progress=not as_json)
+    page = write_report(result, out, png=png)
+    failed = [r for r in result.records if not r.ok]
+    if as_json:
+        typer.echo(json.dumps(result.summary(), indent=2, default=float))
+    else:
+        for record in result.records:
+            if record.ok:
+                typer.echo(f"{record.id}:")
+                for finding in record.findings.values():
+                    typer.echo(f"  {finding.sentence()}")
+        typer.echo("campaign:")
+        for finding in result.campaign.values():
+            typer.echo(f"  {finding.sentence()}")
+        typer.echo(f"report: {page}")
+    for record in failed:
+        typer.echo(f"highalpha: error: {record.id}: {record.error}", err=True)
+    if failed:
+        raise typer.Exit(code=1)

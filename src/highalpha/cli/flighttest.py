@@ -1,0 +1,122 @@
+"""``highalpha flighttest generate | campaign | list``: synthetic flight tests."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from highalpha.cli.common import guarded
+from highalpha.synthetic.campaigns import (
+    VISTA_DEMO_PLAN,
+    CampaignPlan,
+    TestPoint,
+    generate,
+    generate_campaign,
+    truth_database,
+)
+from highalpha.synthetic.manoeuvres import MANOEUVRES
+from highalpha.synthetic.sensors import SensorSuite
+
+__all__ = ["app", "campaign_command", "generate_command"]
+
+app = typer.Typer(help="Synthetic flight tests flown with a truth database.", no_args_is_help=True)
+
+
+def generate_command(
+    truth_db: str | os.PathLike[str],
+    manoeuvre_name: str,
+    out_dir: str | os.PathLike[str],
+    rate_hz: float = 50.0,
+    seed: int = 0,
+    noise: bool = True,
+    overwrite: bool = False,
+) -> TestPoint:
+    """One synthetic test point (``highalpha flighttest generate``).
+
+    ``truth_db`` is ``vista-truth`` (the example truth), a bundled database name or a database
+    folder; ``noise=False`` records with ideal sensors. Returns the :class:`TestPoint` (the CLI
+    prints its ``description['checks']`` and ``description['achieved']``).
+    """
+    sensors = SensorSuite() if noise else SensorSuite.ideal()
+    return generate(
+        truth_database(truth_db),
+        manoeuvre_name,
+        out_dir,
+        sensors=sensors,
+        rate_hz=rate_hz,
+        seed=seed,
+        overwrite=overwrite,
+    )
+
+
+def campaign_command(
+    truth_db: str | os.PathLike[str],
+    plan: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    rate_hz: float | None = None,
+    seed: int | None = None,
+    noise: bool | None = None,
+    overwrite: bool = False,
+) -> list[TestPoint]:
+    """Every test point of a campaign plan (``highalpha flighttest campaign``).
+
+    ``plan`` is ``vista-demo`` or a JSON/YAML plan file (:meth:`CampaignPlan.to_dict` layout);
+    ``rate_hz``, ``seed`` and ``noise`` override the plan's.
+    """
+    if str(plan) in ("vista-demo", "vista_demo"):
+        loaded = VISTA_DEMO_PLAN
+    else:
+        loaded = CampaignPlan.load(plan)
+    changes: dict[str, Any] = {}
+    if rate_hz is not None:
+        changes["rate_hz"] = float(rate_hz)
+    if seed is not None:
+        changes["seed"] = int(seed)
+    if noise is not None:
+        changes["noise"] = bool(noise)
+    if changes:
+        loaded = replace(loaded, **changes)
+    return generate_campaign(truth_database(truth_db), loaded, out_dir, overwrite=overwrite)
+
+
+@app.command("generate")
+@guarded
+def flighttest_generate(
+    manoeuvre: Annotated[str, typer.Option(help="Library manoeuvre (see 'flighttest list').")],
+    out: Annotated[Path, typer.Option(help="New folder for the test point.")],
+    truth: Annotated[
+        str, typer.Option(help="Truth database: vista-truth, a name or a folder.")
+    ] = "vista-truth",
+    rate: Annotated[float, typer.Option(help="Record rate, Hz.")] = 50.0,
+    seed: Annotated[int, typer.Option(help="Noise seed.")] = 0,
+    noise: Annotated[bool, typer.Option(help="Instrumentation noise on.")] = True,
+) -> None:
+    """Fly one manoeuvre with the truth aircraft and record it like an instrumented aircraft."""
+    point = generate_command(truth, manoeuvre, out, rate_hz=rate, seed=seed, noise=noise)
+    typer.echo(f"wrote {point.folder}: {point.label} {manoeuvre}")
+    for check in point.description.get("checks", []):
+        mark = "ok" if check["passed"] else "FAILED"
+        typer.echo(f"  {mark}: {check['check']} ({check['value']:.3g})")
+
+
+@app.command("campaign")
+@guarded
+def flighttest_campaign(
+    out: Annotated[Path, typer.Option(help="New folder for the campaign.")],
+    plan: Annotated[str, typer.Option(help="vista-demo or a plan file.")] = "vista-demo",
+    truth: Annotated[str, typer.Option(help="Truth database.")] = "vista-truth",
+) -> None:
+    """Fly and record every test point of a campaign plan."""
+    points = campaign_command(truth, plan, out)
+    typer.echo(f"wrote {len(points)} test points to {out}")
+
+
+@app.command("list")
+def flighttest_list() -> None:
+    """The manoeuvre library."""
+    for name, item in MANOEUVRES.items():
+        typer.echo(f"{name:24s} {item.title}")

@@ -1,0 +1,257 @@
+"""``highalpha sim | trim | compare``: fly, trim, and compare time histories.
+
+The functions behind the commands return a JSON-able summary dict and raise a ``ValueError``
+subclass with a one-line message on bad input, which the command reports as one line.
+
+- :func:`sim_command` -- trim, fly a named manoeuvre or an input file, write the history
+  (CSV/Parquet), optionally a strip-chart PNG.
+- :func:`trim_command` -- trim only, print the trim (wings level, sideslip or turn).
+- :func:`compare_command` -- compare two written histories with qualification tolerances.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from highalpha.cli.common import fail, guarded
+from highalpha.sim.history import read_history
+from highalpha.sim.inputs import InputError, RecordedInput
+from highalpha.sim.manoeuvres import MANOEUVRES, default_duration, manoeuvre
+from highalpha.sim.plots import strip_chart
+from highalpha.sim.simulation import simulate
+from highalpha.sim.trim import trim
+from highalpha.sim.vehicle import SimulationError, Vehicle, f16
+from highalpha.validation.compare import compare_histories
+
+__all__ = ["KNOTS_TO_FT_S", "compare_command", "sim_command", "trim_command"]
+
+KNOTS_TO_FT_S = 6076.115485564304 / 3600.0
+
+
+def _vehicle(fcs: bool, xcg: float | None, weight: float | None) -> Vehicle:
+    changes = {}
+    if xcg is not None:
+        changes["xcg"] = float(xcg)
+    if weight is not None:
+        changes["weight"] = float(weight)
+    vehicle = f16(**changes)
+    return vehicle if fcs else vehicle.with_fcs(fcs_on=False)
+
+
+def sim_command(
+    manoeuvre_or_input_file: str,
+    out: str | os.PathLike[str],
+    altitude: float = 10_000.0,
+    airspeed: float = 400.0,
+    duration: float | None = None,
+    rate: float = 120.0,
+    plot: bool = False,
+    *,
+    fcs: bool = True,
+    xcg: float | None = None,
+    weight: float | None = None,
+    scale: float = 1.0,
+    input_kind: str | None = None,
+    components: bool = True,
+) -> dict[str, Any]:
+    """Fly a named manoeuvre or an input file from a trimmed start and write the history.
+
+    Parameters
+    ----------
+    manoeuvre_or_input_file
+        A name of :data:`highalpha.sim.manoeuvres.MANOEUVRES` (``pitch-doublet``,
+        ``roll-doublet``, ``rudder-doublet``, ``throttle-step``, ``wind-up-turn``, ...) or a
+        CSV/Parquet input file (``time`` column in s plus pilot channels, or surface positions
+        ``dh, da, dr, dlef, throttle`` to bypass the FCS).
+    out
+        History file to write: ``.csv`` (plus a ``.units.json`` sidecar) or ``.parquet``.
+    altitude
+        Trim altitude, ft (geometric, US 1976 atmosphere).
+    airspeed
+        Trim true airspeed, **knots** (KTAS).
+    duration
+        Run length, s (default: the manoeuvre's, or the input file's length).
+    rate
+        Simulation and FCS rate, Hz.
+    plot
+        Also write a strip chart next to ``out`` (``<out stem>.png``).
+    fcs
+        FCS on (False: the surfaces hold their trim positions plus any surface inputs).
+    xcg, weight
+        Mass-property overrides (fraction of cbar; lbf).
+    scale
+        Amplitude factor of a named manoeuvre.
+    input_kind
+        ``"pilot"`` or ``"surfaces"`` for an input file (default: detected from its columns).
+    components
+        Keep every aerodynamic component in the history.
+
+    Returns
+    -------
+    dict
+        ``history`` (path), ``plot`` (path or None), ``trim`` (summary), ``rows``, ``duration_s``,
+        ``rate_hz``, ``wall_time_s``, ``real_time_factor``, ``completed``.
+    """
+    if not (isinstance(rate, int | float) and rate > 0.0):
+        raise SimulationError(f"rate must be positive (Hz), got {rate!r}")
+    if not (isinstance(airspeed, int | float) and airspeed > 0.0):
+        raise SimulationError(f"airspeed must be positive (KTAS), got {airspeed!r}")
+    out = Path(out)
+    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
+        raise SimulationError(f"{out}: the history file must end in .csv or .parquet")
+    dt = 1.0 / float(rate)
+    vehicle = _vehicle(fcs, xcg, weight)
+    source_name = str(manoeuvre_or_input_file)
+    if source_name in MANOEUVRES:
+        inputs: Any = manoeuvre(source_name, scale)
+        length = default_duration(source_name) if duration is None else float(duration)
+    elif Path(source_name).suffix.lower() in (".csv", ".parquet", ".pq", ".txt"):
+        inputs = RecordedInput.from_file(source_name, kind=input_kind)
+        length = inputs.duration if duration is None else float(duration)
+    else:
+        raise InputError(
+            f"{source_name!r} is neither a manoeuvre ({', '.join(MANOEUVRES)}) nor a .csv/.parquet "
+            "input file"
+        )
+    steps = int(length / dt + 1e-9)
+    start = trim(vehicle, float(altitude), float(airspeed) * KNOTS_TO_FT_S)
+    history = simulate(vehicle, start, inputs, duration=steps * dt, dt=dt, components=components)
+    history.metadata["source"] = source_name
+    history.metadata["trim"] = start.summary()
+    path = history.write(out)
+    picture = None
+    if plot:
+        picture = strip_chart(
+            history,
+            out.with_suffix(".png"),
+            title=f"{source_name}: {start.describe()}",
+        )
+    wall = float(history.metadata.get("wall_time_s", float("nan")))
+    return {
+        "history": str(path),
+        "plot": str(picture) if picture else None,
+        "trim": start.summary(),
+        "rows": len(history),
+        "duration_s": steps * dt,
+        "rate_hz": float(rate),
+        "wall_time_s": wall,
+        "real_time_factor": (steps * dt) / wall if wall > 0 else None,
+        "completed": history.completed,
+        "status": history.metadata.get("status"),
+    }
+
+
+def trim_command(
+    altitude: float = 10_000.0,
+    airspeed: float = 400.0,
+    *,
+    gamma: float = 0.0,
+    turn_rate: float = 0.0,
+    load_factor: float | None = None,
+    beta: float | None = None,
+    fcs: bool = True,
+    xcg: float | None = None,
+    weight: float | None = None,
+) -> dict[str, Any]:
+    """Trim the F-16 (altitude ft, airspeed KTAS, gamma deg, turn rate deg/s, beta deg).
+
+    Returns the trim summary with a ``text`` entry (the printable table).
+    """
+    vehicle = _vehicle(fcs, xcg, weight)
+    result = trim(
+        vehicle,
+        float(altitude),
+        float(airspeed) * KNOTS_TO_FT_S,
+        gamma_deg=float(gamma),
+        turn_rate_deg_s=float(turn_rate),
+        load_factor=load_factor,
+        beta_deg=beta,
+    )
+    summary = result.summary()
+    summary["text"] = str(result)
+    return summary
+
+
+def compare_command(
+    reference: str | os.PathLike[str],
+    test: str | os.PathLike[str],
+    channels: list[str] | None = None,
+    out: str | os.PathLike[str] | None = None,
+) -> dict[str, Any]:
+    """Compare two history files channel by channel (qualification tolerances).
+
+    Returns ``{"passed": bool, "table": [...rows...], "text": str}``; with ``out`` the table is
+    also written as CSV.
+    """
+    table = compare_histories(read_history(reference), read_history(test), channels=channels)
+    if out is not None:
+        table.to_csv(out)
+    judged = table["passed"].dropna()
+    return {
+        "passed": bool(judged.all()) if len(judged) else None,
+        "table": table.reset_index().to_dict(orient="records"),
+        "text": table.to_string(float_format=lambda v: f"{v:.4g}"),
+        "time_span_s": table.attrs.get("time_span_s"),
+    }
+
+
+@guarded
+def sim(
+    manoeuvre: Annotated[
+        str,
+        typer.Argument(help="Named manoeuvre (pitch-doublet, roll-doublet, ...) or input file."),
+    ],
+    out: Annotated[Path, typer.Option(help="History file (.csv or .parquet).")] = Path(
+        "history.parquet"
+    ),
+    altitude: Annotated[float, typer.Option(help="Trim altitude, ft.")] = 10_000.0,
+    airspeed: Annotated[float, typer.Option(help="Trim true airspeed, kt.")] = 400.0,
+    duration: Annotated[float | None, typer.Option(help="Run length, s.")] = None,
+    rate: Annotated[float, typer.Option(help="Simulation rate, Hz.")] = 120.0,
+    plot: Annotated[bool, typer.Option("--plot", help="Also write a strip chart PNG.")] = False,
+    fcs: Annotated[bool, typer.Option(help="Flight control system on.")] = True,
+) -> None:
+    """Fly a scripted manoeuvre or an input file from a trimmed start; write the history."""
+    if out.exists():
+        fail(f"{out}: already exists")
+    result = sim_command(manoeuvre, out, altitude, airspeed, duration, rate, plot, fcs=fcs)
+    typer.echo(
+        f"wrote {result['history']} ({result['rows']} rows, {result['duration_s']:g} s, "
+        f"{result['real_time_factor']:.0f}x real time)"
+        + (f"; plot {result['plot']}" if result.get("plot") else "")
+    )
+    if not result.get("completed", True):
+        fail("the run stopped before its end (see the history metadata)")
+
+
+@guarded
+def trim_cli(
+    altitude: Annotated[float, typer.Option(help="Altitude, ft.")] = 10_000.0,
+    airspeed: Annotated[float, typer.Option(help="True airspeed, kt.")] = 400.0,
+    gamma: Annotated[float, typer.Option(help="Flight-path angle, deg.")] = 0.0,
+    turn_rate: Annotated[float, typer.Option(help="Turn rate, deg/s.")] = 0.0,
+    beta: Annotated[float | None, typer.Option(help="Steady sideslip, deg.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Trim the F-16 and print the trim state and residual accelerations."""
+    summary = trim_command(altitude, airspeed, gamma=gamma, turn_rate=turn_rate, beta=beta)
+    text = summary.pop("text")
+    typer.echo(json.dumps(summary, indent=2, default=float) if as_json else text)
+
+
+@guarded
+def compare(
+    reference: Annotated[Path, typer.Argument(help="Reference history (e.g. the flight).")],
+    test: Annotated[Path, typer.Argument(help="History to judge (e.g. a replay).")],
+    out: Annotated[Path | None, typer.Option(help="Also write the table as CSV.")] = None,
+) -> None:
+    """Compare two time histories with simulator-qualification tolerances."""
+    result = compare_command(reference, test, out=out)
+    typer.echo(result["text"])
+    if result["passed"] is False:
+        raise typer.Exit(code=1)

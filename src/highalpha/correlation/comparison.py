@@ -1,0 +1,232 @@
+"""Overdrive: the model at every flight slice, with every component, residuals and attribution.
+
+No integration: each slice is evaluated at its recorded (extracted) state, so every difference
+between the flight-extracted coefficients and the model is a local model error, and the
+per-component breakdown and the attribution (:mod:`highalpha.correlation.attribution`) point to
+the component that causes it.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import traceback
+from collections.abc import Callable, Iterable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from highalpha.aero import COEFFICIENTS, AeroModel
+from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
+
+
+@dataclass
+class RecordResult:
+    """Overdrive of one flight record (one test point)."""
+
+    id: str
+    slices: pd.DataFrame | None  # one row per slice: states, flight, model, residual, components
+    findings: dict[str, Finding] = field(default_factory=dict)
+    error: str | None = None
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """True when the record was processed."""
+        return self.error is None
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-friendly summary: per coefficient RMS, bias, top component, worst region."""
+        if not self.ok:
+            return {"id": self.id, "error": self.error}
+        assert self.slices is not None
+        valid = self.slices["valid"].to_numpy(bool)
+        return {
+            "id": self.id,
+            "slices": len(self.slices),
+            "valid_slices": int(valid.sum()),
+            "coefficients": {c: f.to_dict() for c, f in self.findings.items()},
+        }
+
+
+@dataclass
+class OverdriveResult:
+    """Overdrive of many records, with a pooled campaign attribution."""
+
+    model: AeroModel
+    records: list[RecordResult]
+    campaign: dict[str, Finding] = field(default_factory=dict)
+
+    @property
+    def slices(self) -> pd.DataFrame:
+        """All processed slices, with a ``record`` column."""
+        frames = [r.slices.assign(record=r.id) for r in self.records if r.ok]
+        return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+    def residual_rms(self, coefficient: str) -> dict[str, float]:
+        """RMS of the residual over the valid slices, split into noise and model error.
+
+        ``noise`` is the RMS of the extraction's 1-sigma uncertainty; ``model_error`` is
+        ``sqrt(max(total^2 - noise^2, 0))``, the part the measurement noise does not explain
+        (what a database update can remove).
+        """
+        slices = self.slices
+        if slices.empty:
+            return {"total": float("nan"), "noise": float("nan"), "model_error": float("nan")}
+        residual = slices[f"residual.{coefficient}"].to_numpy(float)
+        sigma = slices[f"sigma.{coefficient}"].to_numpy(float)
+        use = np.isfinite(residual) & np.isfinite(sigma)
+        total = float(np.sqrt(np.mean(residual[use] ** 2))) if use.any() else float("nan")
+        noise = float(np.sqrt(np.mean(sigma[use] ** 2))) if use.any() else float("nan")
+        model_error = float(np.sqrt(max(total**2 - noise**2, 0.0)))
+        return {"total": total, "noise": noise, "model_error": model_error}
+
+    def summary(self) -> dict[str, Any]:
+        """``{"model": ..., "records": [...], "campaign": {...}}``."""
+        return {
+            "model": self.model.name,
+            "records": [r.summary() for r in self.records],
+            "campaign": {c: f.to_dict() for c, f in self.campaign.items()},
+        }
+
+
+def compare_extraction(
+    extraction: Any,
+    model: AeroModel,
+    record_id: str = "record",
+    campaign: dict[str, Attribution] | None = None,
+    lock: threading.Lock | None = None,
+) -> RecordResult:
+    """Evaluate the model at an extraction's states and attribute the residuals.
+
+    ``extraction`` is an :class:`~highalpha.identification.extraction.Extraction` (or anything with
+    ``time``, ``coefficients``, ``uncertainty``, ``state`` and ``valid``). With ``campaign``,
+    the record's slices are also added to those pooled accumulators (under ``lock``).
+    """
+    state = extraction.state
+    inputs = {}
+    n = len(extraction.time)
+    for name in model.inputs:
+        if hasattr(state, name):
+            inputs[name] = np.broadcast_to(np.asarray(getattr(state, name), float), (n,))
+    result = model.evaluate(**inputs)
+    sensitivity = sensitivity_model(model)
+    stacked = sensitivity.stack_inputs(**inputs)
+    matrix = np.empty((len(sensitivity.component_keys), n))
+    sensitivity.evaluate_into(stacked, matrix, np.empty((6, n)), np.empty(n, np.int64))
+    valid = np.asarray(extraction.valid, bool) & ~np.asarray(result.invalid, bool)
+    columns: dict[str, Any] = {"time": np.asarray(extraction.time, float)}
+    columns |= {k: np.asarray(v, float) for k, v in inputs.items()}
+    columns["valid"] = valid
+    columns["model_flags"] = np.asarray(result.flags)
+    columns["outside_envelope"] = np.asarray(result.outside_envelope)
+    findings = {}
+    for c in COEFFICIENTS:
+        flight = np.asarray(extraction.coefficients[c], float)
+        sigma = np.asarray(extraction.uncertainty[c], float)
+        model_total = np.asarray(result.total[c], float)
+        residual = np.where(valid, flight - model_total, np.nan)
+        columns[f"flight.{c}"] = flight
+        columns[f"sigma.{c}"] = sigma
+        columns[f"model.{c}"] = model_total
+        columns[f"residual.{c}"] = residual
+        for name, value in result.components[c].items():
+            columns[f"model.{c}.{name}"] = np.asarray(value, float)
+        chunk = (residual, sigma, inputs["alpha"], inputs["beta"], matrix)
+        accumulator = Attribution(c, model)
+        accumulator.add_matrix(*chunk)
+        findings[c] = accumulator.finding()
+        if campaign is not None:
+            with lock or threading.Lock():
+                campaign[c].add_matrix(*chunk)
+    return RecordResult(record_id, pd.DataFrame(columns), findings)
+
+
+def overdrive(
+    records: Iterable[Any],
+    model: AeroModel,
+    *,
+    extract: Callable[[Any], Any] | None = None,
+    workers: int | None = None,
+    progress: bool = False,
+) -> OverdriveResult:
+    """Overdrive many records: extract, evaluate, compare, attribute; failures stay local.
+
+    Parameters
+    ----------
+    records
+        Flight records (:class:`~highalpha.flight.FlightRecord`), ready extractions, or
+        ``(id, record)`` pairs.
+    model
+        The aerodynamic model under test.
+    extract
+        Turns a record into an extraction (default: :func:`extract_coefficients` with its
+        defaults; extractions pass through).
+    workers
+        Threads (default: the number of cores). The compiled model kernels run without the
+        interpreter lock, and threads share one compiled model, where processes would each
+        compile it again.
+    progress
+        Show a progress bar (rich).
+    """
+    items = []
+    for k, item in enumerate(records):
+        if isinstance(item, tuple) and len(item) == 2:
+            items.append((str(item[0]), item[1]))
+        else:
+            identifier = getattr(item, "id", None) or getattr(item, "name", None) or f"record-{k}"
+            items.append((str(identifier), item))
+    if extract is None:
+        from highalpha.identification.extraction import extract_coefficients
+
+        def extract(item: Any) -> Any:
+            if isinstance(item, Exception):  # a record that could not be read: report it
+                raise item
+            return item if hasattr(item, "coefficients") else extract_coefficients(item)
+
+    sensitivity_model(model)  # build once before the threads share it
+    campaign = {c: Attribution(c, model) for c in COEFFICIENTS}
+    lock = threading.Lock()
+
+    def one(entry: tuple[str, Any]) -> RecordResult:
+        identifier, item = entry
+        try:
+            return compare_extraction(extract(item), model, identifier, campaign, lock)
+        except Exception as error:
+            line = str(error).splitlines()[0] if str(error) else type(error).__name__
+            return RecordResult(
+                identifier,
+                None,
+                error=f"{type(error).__name__}: {line}",
+                metadata={"traceback": traceback.format_exc(limit=3)},
+            )
+
+    results: list[RecordResult] = []
+    workers = workers or os.cpu_count() or 1
+    if progress:
+        from rich.progress import Progress
+
+        with Progress(transient=True) as bar, ThreadPoolExecutor(workers) as pool:
+            task = bar.add_task("overdrive", total=len(items))
+            for result in pool.map(one, items):
+                results.append(result)
+                bar.advance(task)
+    else:
+        with ThreadPoolExecutor(workers) as pool:
+            results = list(pool.map(one, items))
+    return OverdriveResult(model, results, {c: a.finding() for c, a in campaign.items()})
+
+
+def write_summary(result: OverdriveResult, path: str | Path) -> Path:
+    """Write the JSON summary (never over an existing file)."""
+    import json
+
+    target = Path(path)
+    if target.exists():
+        raise FileExistsError(f"{target}: already exists")
+    target.write_text(json.dumps(result.summary(), indent=2, default=float) + "\n")
+    return target

@@ -1,0 +1,133 @@
+"""Overdrive of long records in fixed-size chunks: memory does not grow with the record.
+
+Each chunk is extracted with a margin of samples on both sides (so the smoothed derivatives at
+the chunk's edges see the same neighbours as in one pass), the model and its sensitivities are
+evaluated into buffers allocated once, and the residuals feed the streaming
+:class:`~highalpha.correlation.attribution.Attribution`; no per-slice table is kept.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from highalpha.aero import COEFFICIENTS, AeroModel
+from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
+
+DEFAULT_CHUNK = 65_536
+MARGIN = 32  # samples each side: more than any differentiation half-window we use
+
+
+def slice_record(record: Any, start: int, stop: int) -> Any:
+    """The samples ``start:stop`` of a :class:`~highalpha.flight.FlightRecord`."""
+    n = record.channels["time"].size
+
+    def cut(value: Any) -> Any:
+        return (
+            value[start:stop]
+            if isinstance(value, np.ndarray) and value.shape[:1] == (n,)
+            else value
+        )
+
+    return dataclasses.replace(
+        record,
+        channels={k: cut(v) for k, v in record.channels.items()},
+        noise={k: cut(v) for k, v in record.noise.items()},
+        valid={k: cut(v) for k, v in record.valid.items()},
+        in_range={k: cut(v) for k, v in record.in_range.items()},
+    )
+
+
+def _accumulate(job: tuple) -> None:
+    attribution, *arrays = job
+    attribution.add_matrix(*arrays)
+
+
+@dataclass
+class StreamedOverdrive:
+    """Findings and counts of a chunked Overdrive of one record."""
+
+    findings: dict[str, Finding]
+    slices: int
+    valid_slices: int
+    chunks: int
+
+
+def overdrive_streaming(
+    record: Any,
+    model: AeroModel,
+    chunk: int = DEFAULT_CHUNK,
+    extract: Callable[[Any], Any] | None = None,
+) -> StreamedOverdrive:
+    """Extract, evaluate, compare and attribute a record chunk by chunk."""
+    if extract is None:
+        from highalpha.aircraft import load_aircraft
+        from highalpha.identification.extraction import extract_coefficients
+
+        aircraft = load_aircraft(record.info.aircraft or "f16")  # read once, not per chunk
+        engine = aircraft.make_engine()
+
+        def extract(part: Any) -> Any:
+            return extract_coefficients(part, aircraft=aircraft, engine=engine)
+
+    sensitivity = sensitivity_model(model)
+    n = record.channels["time"].size
+    n_components = len(model.component_keys)
+    # Buffers allocated once at the chunk size; a shorter last chunk uses their leading part
+    # (flat storage, so the reshaped views stay C-contiguous for the compiled kernel).
+    flat = [np.empty(n_components * chunk) for _ in range(2)]
+    flat_totals = [np.empty(6 * chunk) for _ in range(2)]
+    flat_flags = [np.empty(chunk, np.int64) for _ in range(2)]
+    attributions = {c: Attribution(c, model) for c in COEFFICIENTS}
+    pool = ThreadPoolExecutor(os.cpu_count() or 1)
+    valid_total = 0
+    chunks = 0
+    for start in range(0, n, chunk):
+        stop = min(n, start + chunk)
+        m = stop - start
+        low, high = max(0, start - MARGIN), min(n, stop + MARGIN)
+        extraction = extract(slice_record(record, low, high))
+        inner = slice(start - low, start - low + m)
+        state = extraction.state
+        components, s_components = (f[: n_components * m].reshape(n_components, m) for f in flat)
+        totals, s_totals = (f[: 6 * m].reshape(6, m) for f in flat_totals)
+        flags, s_flags = (f[:m] for f in flat_flags)
+        inputs = {
+            name: np.ascontiguousarray(
+                np.broadcast_to(np.asarray(getattr(state, name), float), (high - low,))[inner]
+            )
+            for name in model.inputs
+            if hasattr(state, name)
+        }
+        stacked = model.stack_inputs(**inputs)
+        model.evaluate_into(stacked, components, totals, flags)
+        sensitivity.evaluate_into(stacked, s_components, s_totals, s_flags)
+        valid = np.asarray(extraction.valid, bool)[inner]
+        valid_total += int(valid.sum())
+
+        # The accumulation kernel releases the interpreter lock: coefficients run side by side.
+        jobs = [
+            (
+                attributions[c],
+                np.where(
+                    valid, np.asarray(extraction.coefficients[c], float)[inner] - totals[k], np.nan
+                ),
+                np.asarray(extraction.uncertainty[c], float)[inner],
+                inputs["alpha"],
+                inputs["beta"],
+                s_components,
+            )
+            for k, c in enumerate(COEFFICIENTS)
+        ]
+        list(pool.map(_accumulate, jobs))
+        chunks += 1
+    pool.shutdown()
+    return StreamedOverdrive(
+        {c: a.finding() for c, a in attributions.items()}, n, valid_total, chunks
+    )

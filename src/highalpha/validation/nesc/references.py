@@ -1,0 +1,137 @@
+"""Reading the NESC reference trajectories (``checkcases/Atmos_NN_*/Atmos_NN_sim_KK.csv``).
+
+Quirks handled here:
+
+- sim_05 records some cases every 0.01 s (times written in single precision, 0.0099999998):
+  only rows within 1e-4 s of a multiple of 0.1 s are kept, indexed by their row number
+  ``round(t / 0.1)``;
+- some sim_05 files repeat a column (``feVelocity_ft_s_Z`` twice, equal): the first is kept;
+- tools do not all record every column, nor for the same duration (sim_05 runs 13.1 for 60 s,
+  sim_04 for 20 s): a reference is a mapping of column to values on its own rows.
+
+Columns a tool did not record but which are exact functions of columns it did record are derived
+for it (:func:`derive_columns`, listed in ``ReferenceRun.derived``), so that the preferred pair
+sim_04/sim_05 can be used for them too: ``altitudeRateWrtMsl_ft_min = -60 feVelocity_ft_s_Z``,
+``trueAirspeed_nmi_h = mach speedOfSound_ft_s`` (in knots), ``dynamicPressure_lbf_ft2 =
+airDensity_slug_ft3 (mach speedOfSound_ft_s)^2 / 2``, and ``gePosition`` from ``eiPosition``
+(or back) by the Earth's rotation angle since t = 0.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from highalpha.validation.nesc.cases import CaseDefinition
+
+__all__ = ["ReferenceRun", "derive_columns", "load_references"]
+
+ROW_PERIOD_S = 0.1
+
+
+@dataclass(frozen=True)
+class ReferenceRun:
+    """One tool's trajectory on the 0.1 s rows.
+
+    Attributes
+    ----------
+    tool : str
+        ``"01"`` ... ``"06"`` (the ``sim_KK`` of the file name).
+    rows : numpy.ndarray
+        Row numbers (``time / 0.1``), int.
+    columns : dict of str to numpy.ndarray
+        Values by NESC column name (``time`` included), aligned with ``rows``.
+    path : Path
+    """
+
+    tool: str
+    rows: np.ndarray
+    columns: dict[str, np.ndarray]
+    path: Path
+    derived: tuple[str, ...] = ()
+
+    def has(self, column: str) -> bool:
+        """True if the tool recorded ``column`` with at least one finite value."""
+        values = self.columns.get(column)
+        return values is not None and bool(np.any(np.isfinite(values)))
+
+
+def _read(path: Path) -> ReferenceRun:
+    with path.open(newline="") as handle:
+        reader = csv.reader(handle)
+        header = [name.strip() for name in next(reader)]
+        rows = [row for row in reader if row]
+    table = np.array(
+        [[float(cell) if cell.strip() else np.nan for cell in row] for row in rows], dtype=float
+    )
+    columns: dict[str, np.ndarray] = {}
+    for index, name in enumerate(header):
+        if name not in columns:
+            columns[name] = table[:, index]
+    times = columns["time"]
+    row_numbers = np.rint(times / ROW_PERIOD_S)
+    keep = np.abs(times - row_numbers * ROW_PERIOD_S) < 1e-4
+    row_numbers = row_numbers[keep].astype(np.int64)
+    kept = {name: values[keep] for name, values in columns.items()}
+    return ReferenceRun(path.stem.rsplit("_", 1)[-1], row_numbers, kept, path)
+
+
+def derive_columns(run: ReferenceRun, earth_rate_rad_s: float) -> ReferenceRun:
+    """``run`` with the columns it lacks but can be computed exactly (see the module docstring)."""
+    columns = dict(run.columns)
+    derived = []
+
+    def missing(name: str) -> bool:
+        values = columns.get(name)
+        return values is None or not np.any(np.isfinite(values))
+
+    def present(*names: str) -> bool:
+        return all(not missing(name) for name in names)
+
+    if missing("altitudeRateWrtMsl_ft_min") and present("feVelocity_ft_s_Z"):
+        columns["altitudeRateWrtMsl_ft_min"] = -60.0 * columns["feVelocity_ft_s_Z"]
+        derived.append("altitudeRateWrtMsl_ft_min")
+    if present("mach", "speedOfSound_ft_s"):
+        airspeed = columns["mach"] * columns["speedOfSound_ft_s"]
+        if missing("trueAirspeed_nmi_h"):
+            columns["trueAirspeed_nmi_h"] = airspeed * (0.3048 * 3600.0 / 1852.0)
+            derived.append("trueAirspeed_nmi_h")
+        if missing("dynamicPressure_lbf_ft2") and present("airDensity_slug_ft3"):
+            columns["dynamicPressure_lbf_ft2"] = 0.5 * columns["airDensity_slug_ft3"] * airspeed**2
+            derived.append("dynamicPressure_lbf_ft2")
+    angle = earth_rate_rad_s * run.rows * ROW_PERIOD_S
+    cos_a, sin_a = np.cos(angle), np.sin(angle)
+    for source, target, sign in (
+        ("eiPosition", "gePosition", 1.0),
+        ("gePosition", "eiPosition", -1.0),
+    ):
+        names = [f"{source}_ft_{axis}" for axis in "XYZ"]
+        targets = [f"{target}_ft_{axis}" for axis in "XYZ"]
+        if all(missing(t) for t in targets) and present(*names):
+            x, y, z = (columns[n] for n in names)
+            columns[targets[0]] = cos_a * x + sign * sin_a * y
+            columns[targets[1]] = -sign * sin_a * x + cos_a * y
+            columns[targets[2]] = z.copy()
+            derived.extend(targets)
+    return ReferenceRun(run.tool, run.rows, columns, run.path, tuple(derived))
+
+
+def load_references(
+    case: CaseDefinition, data_dir: Path, earth_rate_rad_s: float | None = None
+) -> dict[str, ReferenceRun]:
+    """Every tool's trajectory for ``case`` (by tool id), from ``data_dir/checkcases``.
+
+    With ``earth_rate_rad_s`` (the case planet's rotation rate) the derivable columns are added
+    (:func:`derive_columns`).
+    """
+    folder = Path(data_dir) / "checkcases" / case.folder
+    runs = {}
+    for path in sorted(folder.glob(f"Atmos_{case.name}_sim_*.csv")):
+        run = _read(path)
+        if earth_rate_rad_s is not None:
+            run = derive_columns(run, earth_rate_rad_s)
+        runs[run.tool] = run
+    return runs

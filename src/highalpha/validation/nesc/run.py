@@ -1,0 +1,61 @@
+"""Running a NESC check case and comparing it with the reference tools."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from highalpha.validation.nesc.allowance import reference_allowance
+from highalpha.validation.nesc.cases import case_definition
+from highalpha.validation.nesc.compare import (
+    REFERENCE_FRAME_S,
+    CaseComparison,
+    ReferenceAllowance,
+    compare,
+)
+from highalpha.validation.nesc.references import ReferenceRun, load_references
+from highalpha.validation.nesc.simulation import Simulation, SimulationResult
+
+__all__ = ["case_summary", "run_case", "run_case_with_allowance"]
+
+
+def run_case(
+    name: str, data_dir: str | Path | None = None
+) -> tuple[SimulationResult, CaseComparison, dict[str, ReferenceRun]]:
+    """Run one case and compare it: (result, comparison, reference runs)."""
+    result, comparison, runs, _ = run_case_with_allowance(name, data_dir)
+    return result, comparison, runs
+
+
+def run_case_with_allowance(
+    name: str, data_dir: str | Path | None = None
+) -> tuple[SimulationResult, CaseComparison, dict[str, ReferenceRun], ReferenceAllowance | None]:
+    """:func:`run_case` plus the allowance the comparison used (for the plots)."""
+    case = case_definition(name)
+    simulation = Simulation(case, data_dir)
+    if case.is_f16:
+        # F-16: with the reference tools' identified discretisation (see .allowance).
+        result = simulation.run(window_s=REFERENCE_FRAME_S)
+        allowance = reference_allowance(simulation, result)
+    else:
+        result, allowance = simulation.run(), None
+    runs = load_references(case, simulation.data_dir, float(simulation.params[2]))
+    return result, compare(result, runs, allowance), runs, allowance
+
+
+def case_summary(result: SimulationResult, comparison: CaseComparison) -> dict[str, Any]:
+    """The comparison as a JSON-able dict, with the case's title, timing and trim."""
+    summary = comparison.as_dict()
+    summary["title"] = result.case.title
+    summary["duration_s"] = result.case.duration_s
+    summary["wall_time_s"] = result.wall_time_s
+    summary["real_time_factor"] = result.case.duration_s / max(result.wall_time_s, 1e-12)
+    if result.trim is not None:
+        summary["trim"] = {
+            "pitch_deg": result.trim.pitch_deg,
+            "throttle": result.trim.throttle,
+            "long_stick": result.trim.long_stick,
+            "elevator_deg": result.trim.elevator_deg,
+            "keas": result.trim.keas,
+        }
+    return summary

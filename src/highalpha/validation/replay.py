@@ -1,0 +1,375 @@
+"""Re-validation by simulation: re-fly each flight's recorded inputs with several models.
+
+Two replays per flight, as in the 1997 report's final figure:
+
+``pilot``
+    The recorded pilot inputs (stick, pedal, throttle, nozzle commands) through the FCS.
+``surfaces``
+    The recorded surface and nozzle positions, the FCS bypassed.
+
+The F-16 is statically unstable at low alpha without its FCS: on the bundled doublets at 11 deg
+alpha an open-loop surface replay with the *truth* model itself grows a 1e-7 deg start
+difference to 0.09 deg in 20 s and to 19 deg in 30 s (time to double about 0.75 s). A long
+open-loop replay therefore measures the instability, not the model. As simulator qualification
+allows for unstable aircraft, surface replays are flown in segments (default 5 s), each started
+from the flight's state at its start; with the truth model they reproduce the flight exactly.
+Pilot replays, stabilised by the FCS, are flown whole from the trim the flight started from,
+as the report does. A pilot-stabilised point (a steady sideslip at 35 deg alpha held by the
+pilot's own roll loop) departs in such a replay for any remaining model difference, so pilot
+replays can also be flown in segments (``pilot_segment_s``), each started from the flight's
+states and FCS state at its start, as the flight computer records them; restarting the FCS
+steady instead gives transients of up to 8 deg alpha even with the truth model. With the
+truth model, these segments reproduce the flight exactly (to the last digit on every bundled
+point).
+
+Each replay is compared with the flight with the simulator-qualification tolerances of
+:mod:`highalpha.validation.compare`; a replay that diverges to NaN fails with the time it did.
+
+Some replays cannot judge a model at all. :func:`replay_conditioning` flies a replay again with
+the model nudged by far less than any fit resolves (:data:`CONDITIONING_NUDGES`) and reports the
+nudges that alone move it outside the tolerances. On the bundled campaign the -20 deg sideslip
+sweeps at 34 deg alpha (aileron at 90% of full) are such replays: the truth model itself, nudged
+by CZ +0.001 or Cl +5e-5, leaves the tolerances there by more than 3 deg/s of roll rate.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from highalpha.aero import AeroModel
+from highalpha.database import Edit, apply_edits
+from highalpha.fcs import layout as FL
+from highalpha.sim import History, InitialCondition, RecordedInput, TrimResult, Vehicle, simulate
+from highalpha.sim.simulation import initial_condition_from_history
+from highalpha.validation.compare import ComparisonError, compare_histories
+
+__all__ = [
+    "CONDITIONING_NUDGES",
+    "REPLAY_CHANNELS",
+    "Flight",
+    "ReplayResult",
+    "continue_flight",
+    "replay_conditioning",
+    "replay_flight",
+]
+
+#: Channels compared (those with tolerances are judged: alpha, theta, V, p).
+REPLAY_CHANNELS = ("alpha", "beta", "theta", "phi", "V", "p", "q", "r")
+
+#: Default length of a surface-replay segment, s.
+SURFACE_SEGMENT_S = 5.0
+
+#: Table -> constant added everywhere by :func:`replay_conditioning`: 1/25 of one slice's CZ
+#: noise sigma and 1/20 of one slice's Cl sigma in the bundled campaign (0.023, 0.0011), well
+#: below what a fit of a campaign resolves in a cell.
+CONDITIONING_NUDGES = {"CZ_basic": 1e-3, "Cl_basic": 5e-5}
+
+
+@dataclass
+class ReplayResult:
+    """One replay of one flight with one model, compared with the flight.
+
+    Attributes
+    ----------
+    test_point, model, kind
+        What was replayed, with which model, and how (``"pilot"`` or ``"surfaces"``).
+    segment_s
+        Length of the surface-replay segments (s), None for one run over the whole flight.
+    frame
+        The replayed time history (segments joined), history channels.
+    comparison
+        :func:`~highalpha.validation.compare.compare_histories` table (one row per channel); empty
+        if the replay diverged to NaN.
+    diverged_at
+        Time (s) of the first NaN, or None.
+    """
+
+    test_point: str
+    model: str
+    kind: str
+    segment_s: float | None
+    frame: pd.DataFrame
+    comparison: pd.DataFrame = field(default_factory=pd.DataFrame)
+    diverged_at: float | None = None
+
+    @property
+    def passed(self) -> bool:
+        """Within every judged tolerance over the whole flight (False if it diverged)."""
+        if self.diverged_at is not None or self.comparison.empty:
+            return False
+        judged = self.comparison["passed"].dropna()
+        return bool(judged.all()) if len(judged) else False
+
+    @property
+    def failing(self) -> list[str]:
+        """Judged channels outside their tolerance."""
+        if self.diverged_at is not None or self.comparison.empty:
+            return ["diverged"]
+        judged = self.comparison["passed"].dropna()
+        return [c for c, ok in judged.items() if not ok]
+
+    def row(self) -> dict[str, Any]:
+        """Plain summary (for tables and JSON)."""
+        table = self.comparison
+
+        def value(channel: str, column: str) -> float:
+            if table.empty or channel not in table.index:
+                return float("nan")
+            return float(table.loc[channel, column])
+
+        return {
+            "test_point": self.test_point,
+            "model": self.model,
+            "replay": self.kind,
+            "segment_s": self.segment_s,
+            "passed": self.passed,
+            "failing": self.failing,
+            "alpha_rms_deg": value("alpha", "rms_difference"),
+            "alpha_max_deg": value("alpha", "max_abs_difference"),
+            "theta_max_deg": value("theta", "max_abs_difference"),
+            "V_max_ft_s": value("V", "max_abs_difference"),
+            "p_max_rad_s": value("p", "max_abs_difference"),
+            "diverged_at_s": self.diverged_at,
+        }
+
+
+@dataclass(frozen=True)
+class Flight:
+    """A flight as a replay needs it.
+
+    Attributes
+    ----------
+    label
+        The flight's name in results (e.g. ``F02/TP03``).
+    history
+        The flight at every simulation step: states (``state.*`` channels), surfaces and pilot
+        inputs; the replays are judged against it.
+    inputs
+        The recorded pilot inputs and surface positions on the flight's clock (``time`` first).
+    dt
+        Simulation step of the replays, s.
+    vehicle
+        The aircraft as it was flown, with a given aerodynamic model (FCS settings, mass).
+    start
+        The trim the flight started from, for a given vehicle (the first pilot segment).
+    restarts
+        Step -> flight state and FCS state at that step, for pilot segments after the first
+        (as a flight computer records them); empty when pilot replays are flown whole.
+    source
+        Where the inputs come from (for the replays' metadata).
+    """
+
+    label: str
+    history: History
+    inputs: pd.DataFrame
+    dt: float
+    vehicle: Callable[[AeroModel], Vehicle]
+    start: Callable[[Vehicle], TrimResult | InitialCondition]
+    restarts: Mapping[int, InitialCondition] = field(default_factory=dict)
+    source: str = ""
+
+    @property
+    def n_steps(self) -> int:
+        """Steps of the whole flight."""
+        time = self.history.time
+        return round((time[-1] - time[0]) / self.dt)
+
+
+def replay_flight(
+    flight: Flight,
+    models: Mapping[str, AeroModel],
+    surface_segment_s: float | None = SURFACE_SEGMENT_S,
+    pilot_segment_s: float | None = None,
+    channels: Sequence[str] = REPLAY_CHANNELS,
+    kinds: Sequence[str] = ("pilot", "surfaces"),
+) -> list[ReplayResult]:
+    """Replay one flight's pilot inputs and surfaces with each model; compare with the flight.
+
+    Parameters
+    ----------
+    flight
+        The flight (:class:`Flight`).
+    models
+        Label -> model (e.g. ``{"original": ..., "updated": ...}``).
+    surface_segment_s
+        Length of a surface-replay segment, s (None: one open-loop run over the whole flight).
+    pilot_segment_s
+        Length of a pilot-replay segment, s (None, the default: the whole flight from its
+        trim). A segment after the first starts from ``flight.restarts`` at its start.
+    channels
+        Channels compared.
+    kinds
+        The replays to fly: ``"pilot"``, ``"surfaces"`` or both.
+    """
+    unknown = [k for k in kinds if k not in ("pilot", "surfaces")]
+    if unknown:
+        raise ValueError(f"unknown replay kind {unknown[0]!r} (pilot or surfaces)")
+    for name, value in (
+        ("surface_segment_s", surface_segment_s),
+        ("pilot_segment_s", pilot_segment_s),
+    ):
+        if value is not None and not value > 0.0:
+            raise ValueError(f"{name} must be > 0 s, got {value!r}")
+    dt = flight.dt
+    time = flight.history.time
+    n_steps = flight.n_steps
+    lengths = {"pilot": pilot_segment_s, "surfaces": surface_segment_s}
+    results = []
+    for label, model in models.items():
+        vehicle = flight.vehicle(model)
+        trimmed = flight.start(vehicle)
+        for kind in kinds:
+            length = lengths[kind]
+            per = n_steps if length is None else max(1, round(length / dt))
+            pieces = []
+            for first in range(0, n_steps, per):
+                steps = min(per, n_steps - first)
+                if first == 0 and kind == "pilot":
+                    start = trimmed  # the flight started from this trim (FCS initialised)
+                elif kind == "pilot":
+                    if first not in flight.restarts:
+                        raise ValueError(
+                            f"{flight.label}: no flight state and FCS state at t = "
+                            f"{first * dt:g} s for a pilot segment"
+                        )
+                    start = flight.restarts[first]
+                else:
+                    start = initial_condition_from_history(flight.history, first)
+                record = _inputs_from(flight.inputs, time[first], kind, flight.source)
+                history = simulate(
+                    vehicle, start, record, duration=steps * dt, dt=dt, components=False
+                )
+                last = first + steps == n_steps  # else the next segment starts at this end
+                piece = history.frame.iloc[: steps + 1 if last else steps].copy()
+                piece["time"] = piece["time"] + time[first]
+                pieces.append(piece)
+            frame = pd.concat(pieces, ignore_index=True)
+            results.append(
+                _judged(flight.label, label, kind, length, flight.history, frame, channels)
+            )
+    return results
+
+
+def replay_conditioning(
+    flight: Flight,
+    model: AeroModel,
+    replays: Sequence[ReplayResult],
+    nudges: Mapping[str, float] = CONDITIONING_NUDGES,
+    channels: Sequence[str] = REPLAY_CHANNELS,
+) -> list[list[str]]:
+    """The nudges of ``model`` that alone move each replay outside the tolerances.
+
+    Each replay of ``replays`` (flown with ``model`` by :func:`replay_flight`) is flown again,
+    the same way, with ``model`` plus a constant in one table (``nudges``: table -> value) and
+    compared with the un-nudged replay under the same tolerances. A replay that a nudge far
+    below the fit's resolution moves outside cannot tell a good model from a slightly wrong one.
+
+    Returns
+    -------
+    list
+        Per replay, the names of the nudges (``"Cl_basic +5e-05"``) that move it outside; empty
+        when it is well conditioned for every nudge, or when it diverged itself.
+    """
+    nudged = {
+        f"{table} {value:+g}": AeroModel(
+            apply_edits(
+                model.database,
+                [Edit("add", table, value=float(value), reason="replay conditioning nudge")],
+                f"{model.name} nudged: {table} {value:+g}",
+            )
+        )
+        for table, value in nudges.items()
+    }
+    found = []
+    for replay in replays:
+        if replay.diverged_at is not None:
+            found.append([])
+            continue
+        again = replay_flight(
+            flight,
+            nudged,
+            surface_segment_s=replay.segment_s,
+            pilot_segment_s=replay.segment_s,
+            channels=channels,
+            kinds=(replay.kind,),
+        )
+        found.append(
+            [
+                r.model
+                for r in again
+                if not _judged(
+                    flight.label, r.model, r.kind, r.segment_s, replay.frame, r.frame, channels
+                ).passed
+            ]
+        )
+    return found
+
+
+def continue_flight(
+    vehicle: Vehicle,
+    start: TrimResult | InitialCondition,
+    inputs: pd.DataFrame,
+    per: int,
+    n_steps: int,
+    dt: float,
+    source: str = "",
+) -> dict[int, InitialCondition]:
+    """States and FCS states every ``per`` steps of a flight flown from ``start`` with ``inputs``.
+
+    The flight is flown on from restart to restart: each run continues the last exactly (its
+    final FCS state is the one entering the step at its last row). Step -> initial condition,
+    for every multiple of ``per`` after 0 and before ``n_steps``.
+    """
+    base = start.initial_condition(dt, vehicle) if isinstance(start, TrimResult) else start
+    restarts: dict[int, InitialCondition] = {}
+    for first in range(per, n_steps, per):
+        run = simulate(
+            vehicle,
+            start,
+            _inputs_from(inputs, (first - per) * dt, "pilot", source),
+            duration=per * dt,
+            dt=dt,
+            components=False,
+        )
+        start = restarts[first] = InitialCondition(
+            np.asarray(run.metadata["final_state"]),
+            base.pilot,
+            run.frame[list(FL.ACTUATOR_NAMES)].iloc[-1].to_numpy(float),  # surfaces at t0
+            np.asarray(run.metadata["final_fcs_state"]),
+            dt,
+            f"flight state and FCS state at t = {first * dt:g} s",
+        )
+    return restarts
+
+
+def _inputs_from(inputs: pd.DataFrame, t0: float, kind: str, source: str) -> RecordedInput:
+    """The recorded inputs from ``t0`` (s) on, on a clock starting there."""
+    window = inputs[inputs["time"] >= t0 - 1e-9].copy()
+    window["time"] -= t0
+    return RecordedInput.from_frame(window, kind=kind, source=source)
+
+
+def _judged(
+    test_point: str,
+    model: str,
+    kind: str,
+    length: float | None,
+    flight: History | pd.DataFrame,
+    frame: pd.DataFrame,
+    channels: Sequence[str],
+) -> ReplayResult:
+    result = ReplayResult(test_point, model, kind, length, frame)
+    bad = ~np.isfinite(frame[list(channels)].to_numpy()).all(axis=1)
+    if bad.any():
+        result.diverged_at = float(frame["time"].iloc[int(np.flatnonzero(bad)[0])])
+        return result
+    try:
+        result.comparison = compare_histories(flight, frame, channels=list(channels))
+    except ComparisonError:  # no overlap or NaN: judged as diverged
+        result.diverged_at = float(frame["time"].iloc[0])
+    return result
