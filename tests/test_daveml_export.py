@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from highalpha.aero import COEFFICIENTS, load_model
+from highalpha.cli.db import export_command
 from highalpha.database import bundled_databases, load_database
 from highalpha.daveml import daveml_string, parse_daveml
 from highalpha.daveml.export import (
@@ -22,7 +23,6 @@ from highalpha.daveml.export import (
     database_to_daveml,
     envelope_points,
     evaluate_exported,
-    export_command,
     export_record,
     unit_to_s119,
 )

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from highalpha.fcs import layout as L
+from highalpha.fcs import layout as fcs_layout
 from highalpha.fcs.actuators import actuator_step
 from highalpha.fcs.parameters import default_actuators
 
@@ -158,4 +158,4 @@ def test_exact_at_any_step_size():
 
 
 def test_layout_knows_every_actuator():
-    assert L.ACTUATOR_NAMES == tuple(SPECS)
+    assert fcs_layout.ACTUATOR_NAMES == tuple(SPECS)

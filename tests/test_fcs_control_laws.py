@@ -10,7 +10,7 @@ import pytest
 from scipy import signal
 
 from highalpha.fcs import F16ControlSystem, F16FcsParameters
-from highalpha.fcs import layout as L
+from highalpha.fcs import layout as fcs_layout
 from highalpha.fcs.f16_control_laws import (
     alpha_limiter_g,
     ari_gain,
@@ -31,22 +31,22 @@ PS_SEA_LEVEL = 2116.22  # psf
 def sensors(
     alpha=5.0, p_deg=0.0, q_deg=0.0, r_deg=0.0, nz=1.0, ny=0.0, qbar=250.0, ps=PS_SEA_LEVEL
 ):
-    v = np.zeros(L.N_SENSORS)
-    v[L.SN_ALPHA_DEG] = alpha
-    v[L.SN_P_RAD_S] = math.radians(p_deg)
-    v[L.SN_Q_RAD_S] = math.radians(q_deg)
-    v[L.SN_R_RAD_S] = math.radians(r_deg)
-    v[L.SN_NZ_G] = nz
-    v[L.SN_NY_G] = ny
-    v[L.SN_QBAR_PSF] = qbar
-    v[L.SN_PS_PSF] = ps
+    v = np.zeros(fcs_layout.N_SENSORS)
+    v[fcs_layout.SN_ALPHA_DEG] = alpha
+    v[fcs_layout.SN_P_RAD_S] = math.radians(p_deg)
+    v[fcs_layout.SN_Q_RAD_S] = math.radians(q_deg)
+    v[fcs_layout.SN_R_RAD_S] = math.radians(r_deg)
+    v[fcs_layout.SN_NZ_G] = nz
+    v[fcs_layout.SN_NY_G] = ny
+    v[fcs_layout.SN_QBAR_PSF] = qbar
+    v[fcs_layout.SN_PS_PSF] = ps
     return v
 
 
 def pilot(**values):
-    v = np.zeros(L.N_PILOT_INPUTS)
+    v = np.zeros(fcs_layout.N_PILOT_INPUTS)
     for name, value in values.items():
-        v[L.pilot_input_indices()[name]] = value
+        v[fcs_layout.pilot_input_indices()[name]] = value
     return v
 
 
@@ -54,7 +54,7 @@ def settle(sensor_row, pilot_row=None, seconds=8.0, fcs=FCS):
     """Outputs after holding constant inputs (open loop) from a zero state."""
     pilot_row = pilot() if pilot_row is None else pilot_row
     n = round(seconds / fcs.dt)
-    _, out = fcs.run(np.zeros(L.N_STATES), pilot_row, np.tile(sensor_row, (n, 1)))
+    _, out = fcs.run(np.zeros(fcs_layout.N_STATES), pilot_row, np.tile(sensor_row, (n, 1)))
     return out[-1], out
 
 
@@ -71,16 +71,18 @@ def settle(sensor_row, pilot_row=None, seconds=8.0, fcs=FCS):
 def test_lef_steady_state_is_the_tp1538_formula(alpha, qbar, ps):
     out, _ = settle(sensors(alpha=alpha, qbar=qbar, ps=ps), seconds=5.0)
     formula = 1.38 * alpha - 9.05 * qbar / ps + 1.45
-    assert out[L.O_LEF_SCHEDULE_DEG] == pytest.approx(formula, abs=1e-9)
-    assert out[L.O_DLEF_CMD_DEG] == pytest.approx(min(max(formula, 0.0), 25.0), abs=1e-9)
-    assert out[L.O_DLEF_DEG] == pytest.approx(min(max(formula, 0.0), 25.0), abs=1e-6)
+    assert out[fcs_layout.O_LEF_SCHEDULE_DEG] == pytest.approx(formula, abs=1e-9)
+    assert out[fcs_layout.O_DLEF_CMD_DEG] == pytest.approx(min(max(formula, 0.0), 25.0), abs=1e-9)
+    assert out[fcs_layout.O_DLEF_DEG] == pytest.approx(min(max(formula, 0.0), 25.0), abs=1e-6)
 
 
 def test_lef_limits_at_high_alpha_and_high_qbar_over_ps():
     high, _ = settle(sensors(alpha=30.0, qbar=100.0), seconds=5.0)
-    assert high[L.O_DLEF_DEG] == pytest.approx(25.0, abs=1e-6)  # 1.38*30 + ... = 42.4 -> 25
+    assert high[fcs_layout.O_DLEF_DEG] == pytest.approx(
+        25.0, abs=1e-6
+    )  # 1.38*30 + ... = 42.4 -> 25
     low, _ = settle(sensors(alpha=0.0, qbar=1500.0, ps=1000.0), seconds=5.0)
-    assert low[L.O_LEF_SCHEDULE_DEG] < 0.0 and low[L.O_DLEF_DEG] == 0.0
+    assert low[fcs_layout.O_LEF_SCHEDULE_DEG] < 0.0 and low[fcs_layout.O_DLEF_DEG] == 0.0
 
 
 def test_lef_dynamic_schedule_equals_scipy_lead_filter():
@@ -88,15 +90,18 @@ def test_lef_dynamic_schedule_equals_scipy_lead_filter():
     n = 300
     alpha = np.where(np.arange(n) * DT < 0.5, 2.0, 12.0) + np.sin(np.arange(n) * DT * 3.0)
     rows = np.tile(sensors(qbar=200.0), (n, 1))
-    rows[:, L.SN_ALPHA_DEG] = alpha
-    _, out = FCS.run(np.zeros(L.N_STATES), pilot(), rows)
+    rows[:, fcs_layout.SN_ALPHA_DEG] = alpha
+    _, out = FCS.run(np.zeros(fcs_layout.N_STATES), pilot(), rows)
     w0 = 7.25
     fs = w0 / (2.0 * math.tan(0.5 * w0 * DT))
     b, a = signal.bilinear([2.0, 7.25], [1.0, 7.25], fs=fs)
     expected = 1.38 * signal.lfilter(b, a, alpha) - 9.05 * 200.0 / PS_SEA_LEVEL + 1.45
-    np.testing.assert_allclose(out[:, L.O_LEF_SCHEDULE_DEG], expected, atol=1e-10)
+    np.testing.assert_allclose(out[:, fcs_layout.O_LEF_SCHEDULE_DEG], expected, atol=1e-10)
     # a fast alpha rise leads the flap by up to twice the static gain (lead filter HF gain 2)
-    assert out[61, L.O_LEF_SCHEDULE_DEG] - out[59, L.O_LEF_SCHEDULE_DEG] > 1.38 * 10.0 * 1.5
+    assert (
+        out[61, fcs_layout.O_LEF_SCHEDULE_DEG] - out[59, fcs_layout.O_LEF_SCHEDULE_DEG]
+        > 1.38 * 10.0 * 1.5
+    )
 
 
 # --------------------------------------------------------------------------- pitch
@@ -119,11 +124,13 @@ def test_stick_force_breakpoints(force, g):
 
 def test_g_command_limits_and_prefilter():
     out, hist = settle(sensors(), pilot(pitch_force_lb=180.0), seconds=7.0)
-    assert out[L.O_G_COMMAND] == pytest.approx(8.0, abs=1e-9)  # 0.4 + 0.067*147 = 10.25 -> +8
+    assert out[fcs_layout.O_G_COMMAND] == pytest.approx(
+        8.0, abs=1e-9
+    )  # 0.4 + 0.067*147 = 10.25 -> +8
     out, _ = settle(sensors(), pilot(pitch_force_lb=-120.0), seconds=7.0)
-    assert out[L.O_G_COMMAND] == pytest.approx(-4.0, abs=1e-9)
+    assert out[fcs_layout.O_G_COMMAND] == pytest.approx(-4.0, abs=1e-9)
     # 4/(s+4) prefilter: 63 % of the step after 0.25 s (half a sample of Tustin lead)
-    g = hist[:, L.O_G_COMMAND] / 8.0
+    g = hist[:, fcs_layout.O_G_COMMAND] / 8.0
     assert g[29] == pytest.approx(1.0 - math.exp(-4.0 * 29.5 * DT), abs=1e-3)
 
 
@@ -151,8 +158,8 @@ def test_alpha_limiter_gradient_in_each_band(alpha_low, alpha_high, slope):
     cut = alpha_limiter_g(P, alpha_high, 0.0) - alpha_limiter_g(P, alpha_low, 0.0)
     assert cut / (alpha_high - alpha_low) == pytest.approx(slope, abs=1e-12)
     # the same through the whole FCS at steady alpha (alpha_f = alpha, q_w = 0)
-    g_low = settle(sensors(alpha=alpha_low), seconds=3.0)[0][L.O_ALPHA_LIMITER_G]
-    g_high = settle(sensors(alpha=alpha_high), seconds=3.0)[0][L.O_ALPHA_LIMITER_G]
+    g_low = settle(sensors(alpha=alpha_low), seconds=3.0)[0][fcs_layout.O_ALPHA_LIMITER_G]
+    g_high = settle(sensors(alpha=alpha_high), seconds=3.0)[0][fcs_layout.O_ALPHA_LIMITER_G]
     assert (g_high - g_low) / (alpha_high - alpha_low) == pytest.approx(slope, abs=1e-6)
 
 
@@ -163,19 +170,19 @@ def test_one_g_alpha_limit_is_about_25_deg():
     full_aft = pilot(pitch_force_lb=180.0)
     below = settle(sensors(alpha=alpha_star - 0.05), full_aft, seconds=4.0)[0]
     above = settle(sensors(alpha=alpha_star + 0.05), full_aft, seconds=4.0)[0]
-    assert below[L.O_PITCH_ERROR_G] == pytest.approx(1.322 * 0.05, abs=1e-6)
-    assert above[L.O_PITCH_ERROR_G] == pytest.approx(-1.322 * 0.05, abs=1e-6)
+    assert below[fcs_layout.O_PITCH_ERROR_G] == pytest.approx(1.322 * 0.05, abs=1e-6)
+    assert above[fcs_layout.O_PITCH_ERROR_G] == pytest.approx(-1.322 * 0.05, abs=1e-6)
 
 
 def test_limiter_pitch_rate_lead_and_washout():
     """A steady q washes out (no limiter lead in steady state); a q step leads alpha by 0.7 K q."""
     steady = settle(sensors(alpha=18.0, q_deg=10.0), seconds=12.0)[0]
-    assert steady[L.O_ALPHA_LIMITER_G] == pytest.approx(0.322 * 3.0, abs=1e-4)
-    state = FCS.initial_state(sensors(alpha=18.0), np.zeros(L.N_ACTUATORS), strict=False)
+    assert steady[fcs_layout.O_ALPHA_LIMITER_G] == pytest.approx(0.322 * 3.0, abs=1e-4)
+    state = FCS.initial_state(sensors(alpha=18.0), np.zeros(fcs_layout.N_ACTUATORS), strict=False)
     _, out = FCS.step(state, None, sensors(alpha=18.0, q_deg=10.0))
     k = pitch_gain(P, 250.0)
-    base = L.P_FILTER_BASE + L.F_Q_WASHOUT * L.FILTER_PARAMETER_STRIDE
-    q_w = P[base + L.FP_B0] * 10.0  # first washout sample
+    base = fcs_layout.P_FILTER_BASE + fcs_layout.F_Q_WASHOUT * fcs_layout.FILTER_PARAMETER_STRIDE
+    q_w = P[base + fcs_layout.FP_B0] * 10.0  # first washout sample
     lead = 0.7 * k * q_w  # 6.7 deg: both limiter breakpoints are passed
     assert 18.0 + lead > 20.4
     expected = 0.322 * (18.0 + lead - 15.0) + (1.322 - 0.322) * (18.0 + lead - 20.4)
@@ -184,7 +191,7 @@ def test_limiter_pitch_rate_lead_and_washout():
 
 def test_alpha_feedback_saturates_at_30_deg():
     out = settle(sensors(alpha=45.0), seconds=3.0)[0]
-    assert out[L.O_ALPHA_FILTERED_DEG] == pytest.approx(30.0, abs=1e-9)
+    assert out[fcs_layout.O_ALPHA_FILTERED_DEG] == pytest.approx(30.0, abs=1e-9)
 
 
 # --------------------------------------------------------------------------- roll
@@ -213,21 +220,21 @@ def test_roll_gradient_slopes_match_the_transcription():
 
 def test_roll_rate_command_limited_to_308_deg_s():
     out = settle(sensors(), pilot(roll_force_lb=90.0), seconds=3.0)[0]
-    assert out[L.O_ROLL_RATE_CMD_DEG_S] == pytest.approx(308.0, abs=1e-6)
+    assert out[fcs_layout.O_ROLL_RATE_CMD_DEG_S] == pytest.approx(308.0, abs=1e-6)
     out = settle(sensors(), pilot(roll_force_lb=60.0), seconds=3.0)[0]
-    assert out[L.O_ROLL_RATE_CMD_DEG_S] == pytest.approx(80.0 + 7.5862069 * 14.0, abs=1e-5)
+    assert out[fcs_layout.O_ROLL_RATE_CMD_DEG_S] == pytest.approx(80.0 + 7.5862069 * 14.0, abs=1e-5)
 
 
 def test_roll_cas_aileron_and_differential_tail_ratio():
     """da = -K (p_cmd - p) with K = 0.2 below 400 psf; dd = da/4 (TP-1538 4:1)."""
     out = settle(sensors(qbar=250.0, p_deg=10.0), pilot(roll_force_lb=14.0), seconds=3.0)[0]
-    assert out[L.O_DA_CMD_DEG] == pytest.approx(-0.2 * (10.0 - 10.0), abs=1e-6)
+    assert out[fcs_layout.O_DA_CMD_DEG] == pytest.approx(-0.2 * (10.0 - 10.0), abs=1e-6)
     out = settle(sensors(qbar=250.0, p_deg=0.0), pilot(roll_force_lb=25.0), seconds=3.0)[0]
-    assert out[L.O_DA_CMD_DEG] == pytest.approx(-0.2 * 20.0, abs=1e-6)
-    assert out[L.O_DD_CMD_DEG] == pytest.approx(-0.2 * 20.0 / 4.0, abs=1e-6)
+    assert out[fcs_layout.O_DA_CMD_DEG] == pytest.approx(-0.2 * 20.0, abs=1e-6)
+    assert out[fcs_layout.O_DD_CMD_DEG] == pytest.approx(-0.2 * 20.0 / 4.0, abs=1e-6)
     big = settle(sensors(), pilot(roll_force_lb=75.0), seconds=3.0)[0]
-    assert big[L.O_DA_CMD_DEG] == pytest.approx(-21.5, abs=1e-9)
-    assert big[L.O_DD_CMD_DEG] == pytest.approx(-5.375, abs=1e-9)
+    assert big[fcs_layout.O_DA_CMD_DEG] == pytest.approx(-21.5, abs=1e-9)
+    assert big[fcs_layout.O_DD_CMD_DEG] == pytest.approx(-5.375, abs=1e-9)
 
 
 def test_roll_gain_schedule():
@@ -252,8 +259,10 @@ def test_ari_gain_versus_alpha(alpha, gain):
     """ARI slope 0.075/deg (TP-1538), limited 0..1.5; measured as dr_cmd/da_cmd at steady state."""
     assert ari_gain(P, alpha) == pytest.approx(gain, abs=1e-12)
     out = settle(sensors(alpha=alpha), pilot(roll_force_lb=25.0), seconds=4.0)[0]
-    assert out[L.O_DA_CMD_DEG] == pytest.approx(-4.0, abs=1e-6)
-    assert out[L.O_DR_CMD_DEG] / out[L.O_DA_CMD_DEG] == pytest.approx(gain, abs=1e-6)
+    assert out[fcs_layout.O_DA_CMD_DEG] == pytest.approx(-4.0, abs=1e-6)
+    assert out[fcs_layout.O_DR_CMD_DEG] / out[fcs_layout.O_DA_CMD_DEG] == pytest.approx(
+        gain, abs=1e-6
+    )
 
 
 @pytest.mark.parametrize(
@@ -263,13 +272,13 @@ def test_ari_gain_versus_alpha(alpha, gain):
 def test_pilot_rudder_faded_between_alpha_20_and_30(alpha, fade):
     assert rudder_fade(P, alpha) == pytest.approx(fade, abs=1e-12)
     out = settle(sensors(alpha=alpha), pilot(pedal_force_lb=200.0), seconds=6.0)[0]
-    assert out[L.O_DR_CMD_DEG] == pytest.approx(fade * -0.0739 * 156.0, abs=1e-6)
+    assert out[fcs_layout.O_DR_CMD_DEG] == pytest.approx(fade * -0.0739 * 156.0, abs=1e-6)
 
 
 def test_yaw_sas_washes_out_steady_yaw_rate_and_damps_changes():
     steady = settle(sensors(alpha=2.0, r_deg=5.0), seconds=15.0)[0]
-    assert steady[L.O_DR_CMD_DEG] == pytest.approx(0.0, abs=1e-4)
-    state = FCS.initial_state(sensors(alpha=2.0), np.zeros(L.N_ACTUATORS), strict=False)
+    assert steady[fcs_layout.O_DR_CMD_DEG] == pytest.approx(0.0, abs=1e-4)
+    state = FCS.initial_state(sensors(alpha=2.0), np.zeros(fcs_layout.N_ACTUATORS), strict=False)
     _, out = FCS.step(state, None, sensors(alpha=2.0, r_deg=5.0))
     assert out["dr_cmd_deg"] > 0.0  # nose-right rate -> trailing edge left: damping
 
@@ -279,7 +288,7 @@ def test_stability_axis_yaw_rate_cancels_rolling_about_velocity_vector():
     alpha = 10.0
     p = 30.0
     r = p * math.radians(alpha)
-    state = FCS.initial_state(sensors(alpha=alpha), np.zeros(L.N_ACTUATORS), strict=False)
+    state = FCS.initial_state(sensors(alpha=alpha), np.zeros(fcs_layout.N_ACTUATORS), strict=False)
     _, out = FCS.step(state, None, sensors(alpha=alpha, p_deg=p, r_deg=r))
     ari = ari_gain(P, alpha) * out["da_cmd_deg"]
     assert out["dr_cmd_deg"] - ari == pytest.approx(0.0, abs=1e-9)
@@ -288,7 +297,7 @@ def test_stability_axis_yaw_rate_cancels_rolling_about_velocity_vector():
 def test_lateral_acceleration_feedback_sign_reduces_sideslip():
     """beta > 0 gives ny < 0; the SAS then commands dr < 0 (nose right), towards less beta."""
     out = settle(sensors(alpha=2.0, ny=-0.1), seconds=3.0)[0]
-    assert out[L.O_DR_CMD_DEG] == pytest.approx(0.5 * 19.32 * -0.1, abs=1e-9)
+    assert out[fcs_layout.O_DR_CMD_DEG] == pytest.approx(0.5 * 19.32 * -0.1, abs=1e-9)
 
 
 # --------------------------------------------------------------------------- spin prevention
@@ -296,30 +305,34 @@ def test_spin_prevention_switches_at_alpha_29():
     r = 10.0
     below = settle(sensors(alpha=28.9, r_deg=r, p_deg=5.0), pilot(roll_force_lb=25.0), 4.0)[0]
     above = settle(sensors(alpha=29.1, r_deg=r, p_deg=5.0), pilot(roll_force_lb=25.0), 4.0)[0]
-    assert below[L.O_SPIN_MODE] == 0.0 and above[L.O_SPIN_MODE] == 1.0
+    assert below[fcs_layout.O_SPIN_MODE] == 0.0 and above[fcs_layout.O_SPIN_MODE] == 1.0
     # below: roll CAS tracks the stick (p_cmd 20 deg/s, p 5 deg/s)
-    assert below[L.O_DA_CMD_DEG] == pytest.approx(-0.2 * (20.0 - 5.0), abs=1e-6)
+    assert below[fcs_layout.O_DA_CMD_DEG] == pytest.approx(-0.2 * (20.0 - 5.0), abs=1e-6)
     # above: roll CAS disengaged, roll surfaces and rudder against the yaw rate
-    assert above[L.O_ROLL_RATE_CMD_DEG_S] == 0.0
-    assert above[L.O_DA_CMD_DEG] == pytest.approx(-0.75 * r, abs=1e-9)
-    assert above[L.O_DD_CMD_DEG] == pytest.approx(-0.75 * r / 4.0, abs=1e-9)
-    assert above[L.O_DR_CMD_DEG] == pytest.approx(0.75 * r, abs=1e-9)  # TP-1538: 0.75 deg/(deg/s)
+    assert above[fcs_layout.O_ROLL_RATE_CMD_DEG_S] == 0.0
+    assert above[fcs_layout.O_DA_CMD_DEG] == pytest.approx(-0.75 * r, abs=1e-9)
+    assert above[fcs_layout.O_DD_CMD_DEG] == pytest.approx(-0.75 * r / 4.0, abs=1e-9)
+    assert above[fcs_layout.O_DR_CMD_DEG] == pytest.approx(
+        0.75 * r, abs=1e-9
+    )  # TP-1538: 0.75 deg/(deg/s)
 
 
 def test_spin_mode_uses_filtered_alpha():
     n = 3
     rows = np.tile(sensors(alpha=40.0, r_deg=10.0), (n, 1))
-    state = FCS.initial_state(sensors(alpha=20.0), np.zeros(L.N_ACTUATORS), strict=False)
+    state = FCS.initial_state(sensors(alpha=20.0), np.zeros(fcs_layout.N_ACTUATORS), strict=False)
     _, out = FCS.run(state, pilot(), rows)
-    assert out[0, L.O_SPIN_MODE] == 0.0  # 10/(s+10) has not reached 29 deg after one sample
+    assert (
+        out[0, fcs_layout.O_SPIN_MODE] == 0.0
+    )  # 10/(s+10) has not reached 29 deg after one sample
 
 
 def test_opened_limits_remove_limiter_and_spin_mode():
     opened = F16ControlSystem(F16FcsParameters().with_opened_limits(), dt=DT)
     out = settle(sensors(alpha=45.0, r_deg=10.0), pilot(pitch_force_lb=180.0), 4.0, opened)[0]
-    assert out[L.O_ALPHA_LIMITER_G] == 0.0 and out[L.O_SPIN_MODE] == 0.0
-    assert out[L.O_ALPHA_FILTERED_DEG] == pytest.approx(45.0, abs=1e-9)
-    assert out[L.O_RUDDER_FADE] == 1.0
+    assert out[fcs_layout.O_ALPHA_LIMITER_G] == 0.0 and out[fcs_layout.O_SPIN_MODE] == 0.0
+    assert out[fcs_layout.O_ALPHA_FILTERED_DEG] == pytest.approx(45.0, abs=1e-9)
+    assert out[fcs_layout.O_RUDDER_FADE] == 1.0
 
 
 # --------------------------------------------------------------------------- switches
@@ -335,11 +348,11 @@ DIRECT = dict(
     throttle=0.7,
 )
 DIRECT_BY_OUTPUT = {
-    L.O_DH_CMD_DEG: -3.0,
-    L.O_DA_CMD_DEG: 4.0,
-    L.O_DD_CMD_DEG: 1.0,
-    L.O_DR_CMD_DEG: -5.0,
-    L.O_DLEF_CMD_DEG: 7.0,
+    fcs_layout.O_DH_CMD_DEG: -3.0,
+    fcs_layout.O_DA_CMD_DEG: 4.0,
+    fcs_layout.O_DD_CMD_DEG: 1.0,
+    fcs_layout.O_DR_CMD_DEG: -5.0,
+    fcs_layout.O_DLEF_CMD_DEG: 7.0,
 }
 
 
@@ -351,10 +364,10 @@ def _with(**switches):
     ("switch", "channel_outputs"),
     [
         ("fcs_on", list(DIRECT_BY_OUTPUT)),
-        ("pitch_on", [L.O_DH_CMD_DEG]),
-        ("roll_on", [L.O_DA_CMD_DEG, L.O_DD_CMD_DEG]),
-        ("yaw_on", [L.O_DR_CMD_DEG]),
-        ("lef_on", [L.O_DLEF_CMD_DEG]),
+        ("pitch_on", [fcs_layout.O_DH_CMD_DEG]),
+        ("roll_on", [fcs_layout.O_DA_CMD_DEG, fcs_layout.O_DD_CMD_DEG]),
+        ("yaw_on", [fcs_layout.O_DR_CMD_DEG]),
+        ("lef_on", [fcs_layout.O_DLEF_CMD_DEG]),
     ],
 )
 def test_switched_off_channels_pass_direct_commands_to_the_actuators(switch, channel_outputs):
@@ -368,15 +381,17 @@ def test_switched_off_channels_pass_direct_commands_to_the_actuators(switch, cha
         if index in channel_outputs:
             np.testing.assert_allclose(hist[:, index], DIRECT_BY_OUTPUT[index], atol=0.0)
             # the actuator follows the direct command: position equals it after settling
-            position = out[index - L.O_COMMAND_BASE]
+            position = out[index - fcs_layout.O_COMMAND_BASE]
             assert position == pytest.approx(DIRECT_BY_OUTPUT[index], abs=1e-6)
         else:
             assert out[index] != pytest.approx(DIRECT_BY_OUTPUT[index], abs=1e-3)
-            if switch != "roll_on" or index != L.O_DR_CMD_DEG:  # the ARI sees the direct aileron
+            if (
+                switch != "roll_on" or index != fcs_layout.O_DR_CMD_DEG
+            ):  # the ARI sees the direct aileron
                 assert out[index] == pytest.approx(reference[index], abs=1e-9)
-    assert out[L.O_DSB_DEG] == pytest.approx(30.0) and out[L.O_THROTTLE] == 0.7
-    assert out[L.O_NOZZLE_PITCH_DEG] == pytest.approx(2.0, abs=1e-9)
-    assert out[L.O_NOZZLE_YAW_DEG] == pytest.approx(-1.0, abs=1e-9)
+    assert out[fcs_layout.O_DSB_DEG] == pytest.approx(30.0) and out[fcs_layout.O_THROTTLE] == 0.7
+    assert out[fcs_layout.O_NOZZLE_PITCH_DEG] == pytest.approx(2.0, abs=1e-9)
+    assert out[fcs_layout.O_NOZZLE_YAW_DEG] == pytest.approx(-1.0, abs=1e-9)
 
 
 def test_pitch_channel_switch_back_on_is_bumpless():
@@ -394,10 +409,12 @@ def test_thrust_vectoring_blend_and_radial_limit():
     fcs = F16ControlSystem(replace(F16FcsParameters(), tv_pitch_per_dh=1.0), dt=DT)
     pilot_row = pilot(nozzle_pitch_deg=15.0, nozzle_yaw_deg=15.0)
     out = settle(sensors(), pilot_row, 2.0, _with(fcs_on=False))[0]
-    magnitude = math.hypot(out[L.O_NOZZLE_PITCH_CMD_DEG], out[L.O_NOZZLE_YAW_CMD_DEG])
+    magnitude = math.hypot(
+        out[fcs_layout.O_NOZZLE_PITCH_CMD_DEG], out[fcs_layout.O_NOZZLE_YAW_CMD_DEG]
+    )
     assert magnitude == pytest.approx(17.0, abs=1e-12)  # AVEN-like 17 deg in any direction
-    assert out[L.O_NOZZLE_PITCH_CMD_DEG] == pytest.approx(17.0 / math.sqrt(2.0), abs=1e-12)
-    assert out[L.O_NOZZLE_PITCH_DEG] == pytest.approx(17.0 / math.sqrt(2.0), abs=1e-9)
+    assert out[fcs_layout.O_NOZZLE_PITCH_CMD_DEG] == pytest.approx(17.0 / math.sqrt(2.0), abs=1e-12)
+    assert out[fcs_layout.O_NOZZLE_PITCH_DEG] == pytest.approx(17.0 / math.sqrt(2.0), abs=1e-9)
     # blend: nozzle pitch follows the stabilator command one to one
     state = fcs.initial_state(sensors(), {"dh": -2.0})
     _, step = fcs.step(state, None, sensors())

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from highalpha.fcs import layout as L
+from highalpha.fcs import layout as fcs_layout
 from highalpha.fcs.f16_control_laws import refresh_coefficients
 from highalpha.fcs.filters import (
     bilinear_constant,
@@ -33,19 +33,22 @@ def _scipy_coefficients(name: str, dt: float = DT, prewarp: bool = True):
 
 
 def _our_coefficients(name: str, params: np.ndarray = PARAMS):
-    base = L.P_FILTER_BASE + L.FILTER_NAMES.index(name) * L.FILTER_PARAMETER_STRIDE
-    b = params[base + L.FP_B0 : base + L.FP_B2 + 1]
-    a = np.array([1.0, params[base + L.FP_A1], params[base + L.FP_A2]])
+    base = (
+        fcs_layout.P_FILTER_BASE
+        + fcs_layout.FILTER_NAMES.index(name) * fcs_layout.FILTER_PARAMETER_STRIDE
+    )
+    b = params[base + fcs_layout.FP_B0 : base + fcs_layout.FP_B2 + 1]
+    a = np.array([1.0, params[base + fcs_layout.FP_A1], params[base + fcs_layout.FP_A2]])
     return b, a
 
 
 def _run_filter(name: str, u: np.ndarray, params: np.ndarray = PARAMS) -> np.ndarray:
-    state = np.zeros(L.N_STATES)
-    index = L.FILTER_NAMES.index(name)
+    state = np.zeros(fcs_layout.N_STATES)
+    index = fcs_layout.FILTER_NAMES.index(name)
     return np.array([biquad_step(params, state, index, float(x)) for x in u])
 
 
-@pytest.mark.parametrize("name", L.FILTER_NAMES)
+@pytest.mark.parametrize("name", fcs_layout.FILTER_NAMES)
 def test_coefficients_equal_scipy_bilinear(name):
     b_ref, a_ref = _scipy_coefficients(name)
     b, a = _our_coefficients(name)
@@ -55,7 +58,7 @@ def test_coefficients_equal_scipy_bilinear(name):
     assert np.all(b[order + 1 :] == 0.0) and np.all(a[order + 1 :] == 0.0)
 
 
-@pytest.mark.parametrize("name", L.FILTER_NAMES)
+@pytest.mark.parametrize("name", fcs_layout.FILTER_NAMES)
 def test_step_response_equals_scipy_lfilter(name):
     rng = np.random.default_rng(7)
     u = np.concatenate([np.ones(200), rng.normal(size=400)])
@@ -63,7 +66,7 @@ def test_step_response_equals_scipy_lfilter(name):
     np.testing.assert_allclose(_run_filter(name, u), signal.lfilter(b_ref, a_ref, u), atol=1e-11)
 
 
-@pytest.mark.parametrize("name", L.FILTER_NAMES)
+@pytest.mark.parametrize("name", fcs_layout.FILTER_NAMES)
 def test_prewarped_frequency_response_is_exact_at_prewarp_frequency(name):
     spec = FILTERS[name]
     w0 = spec.prewarp_rad_s
@@ -91,7 +94,7 @@ def test_unwarped_bilinear_matches_cont2discrete_and_warps_the_roll_filter_by_fo
     assert w_d == pytest.approx(77.22, abs=0.01)
 
 
-@pytest.mark.parametrize("name", L.FILTER_NAMES)
+@pytest.mark.parametrize("name", fcs_layout.FILTER_NAMES)
 def test_step_response_matches_continuous_half_a_sample_later(name):
     """Discrete step response against the exact continuous one (scipy.signal.step, fine grid).
 
@@ -113,17 +116,19 @@ def test_step_response_matches_continuous_half_a_sample_later(name):
     assert lead_error > 0.2 * w_dt * scale  # the half-sample lead is real, first order in w dt
 
 
-@pytest.mark.parametrize("name", L.FILTER_NAMES)
+@pytest.mark.parametrize("name", fcs_layout.FILTER_NAMES)
 def test_dc_gain_equals_continuous(name):
     spec = FILTERS[name]
     (_, _, n0), (_, _, d0) = spec.padded()
-    assert filter_dc_gain(PARAMS, L.FILTER_NAMES.index(name)) == pytest.approx(n0 / d0, abs=1e-14)
+    assert filter_dc_gain(PARAMS, fcs_layout.FILTER_NAMES.index(name)) == pytest.approx(
+        n0 / d0, abs=1e-14
+    )
 
 
-@pytest.mark.parametrize("name", L.FILTER_NAMES)
+@pytest.mark.parametrize("name", fcs_layout.FILTER_NAMES)
 def test_steady_state_initialisation_holds(name):
-    state = np.zeros(L.N_STATES)
-    index = L.FILTER_NAMES.index(name)
+    state = np.zeros(fcs_layout.N_STATES)
+    index = fcs_layout.FILTER_NAMES.index(name)
     y0 = biquad_set_steady_state(PARAMS, state, index, 3.7)
     ys = [biquad_step(PARAMS, state, index, 3.7) for _ in range(50)]
     np.testing.assert_allclose(ys, y0, atol=1e-12)
@@ -139,6 +144,6 @@ def test_bilinear_constant_plain_and_prewarped():
 
 def test_refresh_coefficients_after_dt_change_equals_fresh_pack():
     params = PARAMS.copy()
-    params[L.P_DT] = 1.0 / 60.0
+    params[fcs_layout.P_DT] = 1.0 / 60.0
     refresh_coefficients(params)
     np.testing.assert_allclose(params, F16FcsParameters().to_vector(1.0 / 60.0), rtol=1e-15)

@@ -16,7 +16,7 @@ from highalpha.fcs import (
     FcsTrimError,
     FilterSpec,
 )
-from highalpha.fcs import layout as L
+from highalpha.fcs import layout as fcs_layout
 
 DT = 1.0 / 120.0
 FCS = F16ControlSystem(dt=DT)
@@ -41,9 +41,9 @@ def trim_sensors(**overrides):
 
 
 def sensor_row(sensors):
-    row = np.zeros(L.N_SENSORS)
+    row = np.zeros(fcs_layout.N_SENSORS)
     for name, value in sensors.items():
-        row[L.sensor_indices()[name]] = value
+        row[fcs_layout.sensor_indices()[name]] = value
     return row
 
 
@@ -70,34 +70,36 @@ def test_trimmed_start_holds_without_transient(case):
         params = replace(params, limiter_alpha1_deg=40.0, limiter_alpha2_deg=40.0)
     fcs = F16ControlSystem(params, dt=DT)
     state = fcs.initial_state(sensors, surfaces)
-    _, out = fcs.run(state, np.zeros(L.N_PILOT_INPUTS), np.tile(sensor_row(sensors), (600, 1)))
-    expected = np.zeros(L.N_ACTUATORS)
+    _, out = fcs.run(
+        state, np.zeros(fcs_layout.N_PILOT_INPUTS), np.tile(sensor_row(sensors), (600, 1))
+    )
+    expected = np.zeros(fcs_layout.N_ACTUATORS)
     for name, value in surfaces.items():
-        expected[L.ACTUATOR_NAMES.index(name)] = value
-    expected[L.A_DLEF] = fcs.lef_schedule_deg(
+        expected[fcs_layout.ACTUATOR_NAMES.index(name)] = value
+    expected[fcs_layout.A_DLEF] = fcs.lef_schedule_deg(
         sensors["alpha_deg"], sensors["qbar_psf"], sensors["ps_psf"]
     )
     if "dd" not in surfaces:
-        expected[L.A_DD] = 0.25 * expected[L.A_DA]
+        expected[fcs_layout.A_DD] = 0.25 * expected[fcs_layout.A_DA]
     if case != "spin mode":
-        np.testing.assert_allclose(out[:, : L.N_ACTUATORS] - expected, 0.0, atol=1e-9)
+        np.testing.assert_allclose(out[:, : fcs_layout.N_ACTUATORS] - expected, 0.0, atol=1e-9)
     else:  # da is driven by the yaw rate above 29 deg: only pitch, rudder and LEF are trimmable
-        for index in (L.A_DH, L.A_DR, L.A_DLEF):
+        for index in (fcs_layout.A_DH, fcs_layout.A_DR, fcs_layout.A_DLEF):
             np.testing.assert_allclose(out[:, index], expected[index], atol=1e-9)
-        assert out[0, L.O_SPIN_MODE] == 1.0
-    assert np.max(np.abs(np.diff(out[:, L.O_PITCH_INTEGRATOR_DEG]))) < 1e-12
-    np.testing.assert_allclose(out[:, L.O_PITCH_ERROR_G], 0.0, atol=1e-12)
+        assert out[0, fcs_layout.O_SPIN_MODE] == 1.0
+    assert np.max(np.abs(np.diff(out[:, fcs_layout.O_PITCH_INTEGRATOR_DEG]))) < 1e-12
+    np.testing.assert_allclose(out[:, fcs_layout.O_PITCH_ERROR_G], 0.0, atol=1e-12)
 
 
 def test_trim_in_limiter_band_uses_a_g_trim():
     sensors, surfaces = CASES["in the limiter band"]
     state = FCS.initial_state(sensors, surfaces)
-    assert state[L.S_TRIM_PITCH_G] == pytest.approx(0.322 * 3.5, abs=1e-12)
+    assert state[fcs_layout.S_TRIM_PITCH_G] == pytest.approx(0.322 * 3.5, abs=1e-12)
     sensors, surfaces = CASES["level"]
     state = FCS.initial_state(sensors, surfaces)
-    assert state[L.S_TRIM_PITCH_G] == 0.0
+    assert state[fcs_layout.S_TRIM_PITCH_G] == 0.0
     # the integrator holds the stabilator against the alpha feedback: I = 0.5 alpha - dh
-    assert state[L.S_PITCH_INTEGRATOR] == pytest.approx(0.5 * 4.0 + 2.1, abs=1e-12)
+    assert state[fcs_layout.S_PITCH_INTEGRATOR] == pytest.approx(0.5 * 4.0 + 2.1, abs=1e-12)
 
 
 def test_trim_beyond_the_alpha_limit_is_refused():
@@ -106,7 +108,7 @@ def test_trim_beyond_the_alpha_limit_is_refused():
     with pytest.raises(FcsTrimError, match="integrator"):
         FCS.initial_state(trim_sensors(), {"dh": -24.0})  # needs I = 0.5*4 + 24 = 26 > 25
     state = FCS.initial_state(trim_sensors(alpha_deg=28.0), {"dh": -10.0}, strict=False)
-    assert state[L.S_TRIM_PITCH_G] == pytest.approx(8.0)
+    assert state[fcs_layout.S_TRIM_PITCH_G] == pytest.approx(8.0)
 
 
 def test_lef_and_differential_tail_trims_must_match_the_laws():
@@ -115,22 +117,22 @@ def test_lef_and_differential_tail_trims_must_match_the_laws():
     with pytest.raises(FcsTrimError, match="differential tail"):
         FCS.initial_state(trim_sensors(), {"dh": -2.0, "da": 2.0, "dd": 0.0})
     state = FCS.initial_state(trim_sensors(), {"dh": -2.0, "da": 2.0})  # dd defaults to da/4
-    assert state[L.S_ACTUATOR_BASE + L.A_DD] == pytest.approx(0.5)
+    assert state[fcs_layout.S_ACTUATOR_BASE + fcs_layout.A_DD] == pytest.approx(0.5)
 
 
 def test_run_equals_repeated_steps():
     sensors = trim_sensors(alpha_deg=7.0, q_rad_s=0.05)
     state = FCS.initial_state(trim_sensors(alpha_deg=7.0), {"dh": -3.0})
     rng = np.random.default_rng(11)
-    pilot_rows = np.zeros((50, L.N_PILOT_INPUTS))
-    pilot_rows[:, L.I_PITCH_FORCE_LB] = rng.uniform(-40, 60, 50)
-    pilot_rows[:, L.I_ROLL_FORCE_LB] = rng.uniform(-50, 50, 50)
+    pilot_rows = np.zeros((50, fcs_layout.N_PILOT_INPUTS))
+    pilot_rows[:, fcs_layout.I_PITCH_FORCE_LB] = rng.uniform(-40, 60, 50)
+    pilot_rows[:, fcs_layout.I_ROLL_FORCE_LB] = rng.uniform(-50, 50, 50)
     final, out = FCS.run(state, pilot_rows, sensor_row(sensors))
     stepped = state.copy()
     for k in range(50):
         stepped, named = FCS.step(stepped, pilot_rows[k], sensors)
-        assert named["dh_deg"] == out[k, L.O_DH_DEG]
-        assert named["da_cmd_deg"] == out[k, L.O_DA_CMD_DEG]
+        assert named["dh_deg"] == out[k, fcs_layout.O_DH_DEG]
+        assert named["da_cmd_deg"] == out[k, fcs_layout.O_DA_CMD_DEG]
     np.testing.assert_array_equal(stepped, final)
 
 
@@ -143,50 +145,59 @@ def test_step_does_not_modify_its_state_argument():
 
 def test_layout_indices_are_unique_and_contiguous():
     for indices, size in (
-        (L.pilot_input_indices(), L.N_PILOT_INPUTS),
-        (L.sensor_indices(), L.N_SENSORS),
-        (L.output_indices(), L.N_OUTPUTS),
+        (fcs_layout.pilot_input_indices(), fcs_layout.N_PILOT_INPUTS),
+        (fcs_layout.sensor_indices(), fcs_layout.N_SENSORS),
+        (fcs_layout.output_indices(), fcs_layout.N_OUTPUTS),
     ):
         assert sorted(indices.values()) == list(range(size))
-    parameter_names = [n for n in vars(L) if n.startswith("P_") and "BASE" not in n]
-    scalar = sorted(getattr(L, n) for n in parameter_names)
+    parameter_names = [n for n in vars(fcs_layout) if n.startswith("P_") and "BASE" not in n]
+    scalar = sorted(getattr(fcs_layout, n) for n in parameter_names)
     assert len(set(scalar)) == len(scalar)
-    assert max(scalar) < L.P_FILTER_BASE
-    assert L.N_PARAMETERS == L.P_ACTUATOR_BASE + L.ACTUATOR_PARAMETER_STRIDE * L.N_ACTUATORS
-    assert len(L.FILTER_NAMES) == L.N_FILTERS and len(L.ACTUATOR_NAMES) == L.N_ACTUATORS
-    state_names = [getattr(L, n) for n in vars(L) if n.startswith("S_") and "BASE" not in n]
-    assert max(state_names) == L.N_STATES - 1
+    assert max(scalar) < fcs_layout.P_FILTER_BASE
+    assert (
+        fcs_layout.N_PARAMETERS
+        == fcs_layout.P_ACTUATOR_BASE
+        + fcs_layout.ACTUATOR_PARAMETER_STRIDE * fcs_layout.N_ACTUATORS
+    )
+    assert (
+        len(fcs_layout.FILTER_NAMES) == fcs_layout.N_FILTERS
+        and len(fcs_layout.ACTUATOR_NAMES) == fcs_layout.N_ACTUATORS
+    )
+    state_names = [
+        getattr(fcs_layout, n) for n in vars(fcs_layout) if n.startswith("S_") and "BASE" not in n
+    ]
+    assert max(state_names) == fcs_layout.N_STATES - 1
 
 
 def test_every_parameter_slot_is_written():
     v = F16FcsParameters().to_vector(DT)
-    used = np.zeros(L.N_PARAMETERS, dtype=bool)
-    for n in vars(L):
+    used = np.zeros(fcs_layout.N_PARAMETERS, dtype=bool)
+    for n in vars(fcs_layout):
         if n.startswith("P_") and "BASE" not in n:
-            used[getattr(L, n)] = True
+            used[getattr(fcs_layout, n)] = True
     for first, count in (
-        (L.P_PITCH_SCHEDULE_Q0, 4),
-        (L.P_PITCH_SCHEDULE_K0, 4),
-        (L.P_ROLL_FORCE0_LB, 4),
-        (L.P_ROLL_RATE0, 4),
-        (L.P_ROLL_SCHEDULE_Q0, 2),
-        (L.P_ROLL_SCHEDULE_K0, 2),
+        (fcs_layout.P_PITCH_SCHEDULE_Q0, 4),
+        (fcs_layout.P_PITCH_SCHEDULE_K0, 4),
+        (fcs_layout.P_ROLL_FORCE0_LB, 4),
+        (fcs_layout.P_ROLL_RATE0, 4),
+        (fcs_layout.P_ROLL_SCHEDULE_Q0, 2),
+        (fcs_layout.P_ROLL_SCHEDULE_K0, 2),
     ):
         used[first : first + count] = True
-    used[L.P_FILTER_BASE :] = True
+    used[fcs_layout.P_FILTER_BASE :] = True
     assert used.all()
     assert np.all(np.isfinite(v))
 
 
 def test_input_errors_name_the_problem():
     with pytest.raises(FcsInputError, match="missing"):
-        FCS.step(np.zeros(L.N_STATES), None, {"alpha_deg": 3.0})
+        FCS.step(np.zeros(fcs_layout.N_STATES), None, {"alpha_deg": 3.0})
     with pytest.raises(FcsInputError, match="unknown pilot input 'stick'"):
-        FCS.step(np.zeros(L.N_STATES), {"stick": 1.0}, trim_sensors())
+        FCS.step(np.zeros(fcs_layout.N_STATES), {"stick": 1.0}, trim_sensors())
     with pytest.raises(FcsInputError, match="unknown surface"):
         FCS.initial_state(trim_sensors(), {"elevator": 1.0})
     with pytest.raises(FcsInputError, match="finite"):
-        FCS.step(np.zeros(L.N_STATES), None, trim_sensors(alpha_deg=math.nan))
+        FCS.step(np.zeros(fcs_layout.N_STATES), None, trim_sensors(alpha_deg=math.nan))
     with pytest.raises(FcsInputError, match="state must have shape"):
         FCS.step(np.zeros(3), None, trim_sensors())
 

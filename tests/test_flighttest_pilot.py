@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from highalpha.fcs import layout as FL
+from highalpha.fcs import layout as fcs_layout
 from highalpha.fcs.f16_control_laws import (
     alpha_limiter_g,
     pedal_force_to_rudder_deg,
@@ -15,7 +15,7 @@ from highalpha.fcs.f16_control_laws import (
     stick_force_to_g,
 )
 from highalpha.sim import f16, trim_level
-from highalpha.sim import layout as SL
+from highalpha.sim import layout as sim_layout
 from highalpha.sim.inputs import Doublet, InputTable, Pulse
 from highalpha.sim.runner import run_kernel
 from highalpha.synthetic.pilot import (
@@ -52,8 +52,8 @@ def test_segments_continue_exactly_like_one_run(vehicle, cruise) -> None:
     values[:, 0] = 15.0 * np.sin(2.0 * t) + np.where(t > 1.0, 20.0, 0.0)  # pitch force
     values[:, 1] = 8.0 * np.sin(3.0 * t)  # roll force
     values[:, 3] = cruise.throttle + 0.1 * (t > 2.0)  # throttle
-    codes = np.array([SL.INPUT_CHANNELS[c][0] for c in PILOT_CHANNELS])
-    modes = np.full(len(PILOT_CHANNELS), SL.INPUT_MODE_SET)
+    codes = np.array([sim_layout.INPUT_CHANNELS[c][0] for c in PILOT_CHANNELS])
+    modes = np.full(len(PILOT_CHANNELS), sim_layout.INPUT_MODE_SET)
     table = InputTable(PILOT_CHANNELS, codes, modes, np.vstack([values, values[-1:]]), "pilot")
     whole = run_kernel([vehicle], [start], [table], dt=DT, n_steps=n)
     runner = SegmentRunner(vehicle, start, DT)
@@ -62,7 +62,8 @@ def test_segments_continue_exactly_like_one_run(vehicle, cruise) -> None:
     history = runner.history()
     assert len(history) == n + 1
     np.testing.assert_array_equal(
-        history.frame.iloc[:, : SL.N_RECORD_CHANNELS].to_numpy()[:, 1:], whole.records[0][:, 1:]
+        history.frame.iloc[:, : sim_layout.N_RECORD_CHANNELS].to_numpy()[:, 1:],
+        whole.records[0][:, 1:],
     )
     np.testing.assert_allclose(history.time, np.arange(n + 1) * DT, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(runner.state, whole.final_state[0])
@@ -108,8 +109,8 @@ def test_matv_fcs_makes_full_aft_stick_an_alpha_command() -> None:
     # (at 1 g, no pitch rate).
     assert alpha_limiter_g(params, 75.0, 0.0) == pytest.approx(fcs.g_command_max)
     assert alpha_limiter_g(params, 20.0, 0.0) == 0.0
-    assert params[FL.P_SPIN_ALPHA] > 90.0  # spin prevention off
-    assert params[FL.P_TV_PITCH_PER_DH] == 1.0
+    assert params[fcs_layout.P_SPIN_ALPHA] > 90.0  # spin prevention off
+    assert params[fcs_layout.P_TV_PITCH_PER_DH] == 1.0
     assert fcs.pitch_integrator_limit_deg >= 0.5 * 90.0 + 10.0  # can cancel the alpha feedback
     assert matv_fcs(aileron_rudder_interconnect=False).ari_max == 0.0
     with pytest.raises(PilotError):
@@ -118,9 +119,9 @@ def test_matv_fcs_makes_full_aft_stick_an_alpha_command() -> None:
 
 def test_nozzle_yaw_gives_the_yawing_moment_asked_for(vehicle, cruise) -> None:
     pilot = TestPilot(vehicle)
-    row = np.zeros(SL.N_RECORD_CHANNELS)
-    row[SL.CHANNEL_INDEX["thrust"]] = 12_000.0
-    row[SL.CHANNEL_INDEX["qbar"]] = 30.0
+    row = np.zeros(sim_layout.N_RECORD_CHANNELS)
+    row[sim_layout.CHANNEL_INDEX["thrust"]] = 12_000.0
+    row[sim_layout.CHANNEL_INDEX["qbar"]] = 30.0
     geometry = vehicle.aircraft.geometry
     arm = vehicle.cg_position_ft()[0] - vehicle.aircraft.nozzle.position_ft[0]
     for moment in (-0.05, 0.01, 0.08):
@@ -201,14 +202,14 @@ def test_roll_rate_loop_trims_a_steady_roll_and_stops_winding_at_full_aileron(
     pilot = TestPilot(vehicle, gains)
     row = SegmentRunner(vehicle, cruise.initial_condition(DT, vehicle), DT).current.copy()
     p_deg = 10.0
-    row[SL.CHANNEL_INDEX["p"]] = math.radians(p_deg)
-    row[SL.CHANNEL_INDEX["q"]] = row[SL.CHANNEL_INDEX["r"]] = 0.0
-    row[SL.CHANNEL_INDEX["phi"]] = 0.0
+    row[sim_layout.CHANNEL_INDEX["p"]] = math.radians(p_deg)
+    row[sim_layout.CHANNEL_INDEX["q"]] = row[sim_layout.CHANNEL_INDEX["r"]] = 0.0
+    row[sim_layout.CHANNEL_INDEX["phi"]] = 0.0
     targets = PilotTargets(bank=Schedule.constant(0.0))
     trim = {"g": 0.0, "roll_rate": 0.0, "throttle": cruise.throttle, "cn_offset": 0.0}
     previous = {name: 0.0 for name in PILOT_CHANNELS}
     params = vehicle.fcs_vector(1.0 / 100.0)
-    assert row[SL.CHANNEL_INDEX["qbar"]] < 400.0
+    assert row[sim_layout.CHANNEL_INDEX["qbar"]] < 400.0
     period = 1.0 / gains.rate_hz
     demands = []
     for _ in range(400):
@@ -222,7 +223,7 @@ def test_roll_rate_loop_trims_a_steady_roll_and_stops_winding_at_full_aileron(
     assert demands[10] == pytest.approx(-kp * p_deg - ki * 10 * period * p_deg, abs=0.1)
     # until the aileron is at its limit, where it stops
     aileron = -0.2 * (demands - p_deg)
-    limit = params[FL.P_DA_CMD_MAX]
+    limit = params[fcs_layout.P_DA_CMD_MAX]
     step = ki * period * p_deg * 0.2 + 0.02  # one winding step, plus the inverse's error
     assert aileron.max() == pytest.approx(limit, abs=step)
     assert np.all(aileron <= limit + step)

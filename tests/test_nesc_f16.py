@@ -22,7 +22,7 @@ from highalpha.validation.nesc import (
     load_references,
     run_case,
 )
-from highalpha.validation.nesc import kernel as k
+from highalpha.validation.nesc import kernel as nesc_kernel
 from highalpha.validation.nesc.compare import _difference, _on_rows
 from highalpha.validation.nesc.emulation import sim05_emulation
 
@@ -188,7 +188,9 @@ def test_sim_05_steps_the_13p4_offset_one_frame_after_20_s():
     runs = load_references(case, NESC, float(simulation.params[2]))
     emulation = sim05_emulation(simulation, 27.0)
     on_time = Simulation(case, NESC)
-    on_time.vp[k.VP_OFFSET_STEP_T] -= 0.01  # the emulation steps at the first frame after this
+    on_time.vp[nesc_kernel.VP_OFFSET_STEP_T] -= (
+        0.01  # the emulation steps at the first frame after this
+    )
     early = sim05_emulation(on_time, 20.5)
     roll_rate = "bodyAngularRateWrtEi_deg_s_Roll"
     mine, sim05 = _row(emulation, runs, "05", roll_rate, 20.1)
@@ -203,7 +205,7 @@ def test_sim_04_flies_the_13p3_roll_in_with_the_product_of_inertia_reversed():
     case = case_definition("13p3")
     nominal = Simulation(case, NESC)
     reversed_ixz = Simulation(case, NESC)
-    reversed_ixz.vp[k.VP_IXZ] *= -1.0
+    reversed_ixz.vp[nesc_kernel.VP_IXZ] *= -1.0
     runs = load_references(case, NESC, float(nominal.params[2]))
     ours, flipped = nominal.run(15.3), reversed_ixz.run(15.3)
     column = "bodyAngularRateWrtEi_deg_s_Yaw"

@@ -15,7 +15,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from highalpha.dynamics.rotations import dcm_body_from_ned
-from highalpha.fcs import layout as FL
+from highalpha.fcs import layout as fcs_layout
 from highalpha.sim import InitialCondition, f16, simulate
 from highalpha.sim.vehicle import initial_state_from_flight
 
@@ -44,7 +44,9 @@ def start(
         body_rates_rad_s=rates,
         power_percent=0.0,
     )
-    return InitialCondition(state, np.zeros(FL.N_PILOT_INPUTS), np.zeros(FL.N_ACTUATORS))
+    return InitialCondition(
+        state, np.zeros(fcs_layout.N_PILOT_INPUTS), np.zeros(fcs_layout.N_ACTUATORS)
+    )
 
 
 def test_free_fall_is_a_parabola(inert) -> None:

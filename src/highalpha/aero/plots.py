@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from highalpha.aero.buildup import COEFFICIENTS
 from highalpha.aero.model import AeroModel
@@ -35,10 +36,6 @@ def carpet_plots(
     Returns the files written. Shaded bands are alpha regions filled by estimates rather than
     test data; a dashed line marks where the data end.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     if coefficient not in COEFFICIENTS:
         raise ValueError(f"unknown coefficient {coefficient!r} (use {', '.join(COEFFICIENTS)})")
@@ -66,7 +63,8 @@ def carpet_plots(
         axis.set_xlabel("angle of attack alpha, deg")
         axis.set_ylabel(coefficient)
 
-    figure, axis = plt.subplots(figsize=(8, 5))
+    figure = Figure(figsize=(8, 5))
+    axis = figure.subplots()
     for beta in betas:
         result = model.evaluate(keep="totals", alpha=alpha, beta=beta, V=airspeed)
         axis.plot(alpha, result.total[coefficient], label=f"beta {beta:g} deg")
@@ -76,7 +74,6 @@ def carpet_plots(
     path = folder / f"{coefficient}_alpha_beta.png"
     figure.tight_layout()
     figure.savefig(path, dpi=110)
-    plt.close(figure)
     written.append(path)
 
     for control, label in CONTROLS.items():
@@ -84,7 +81,8 @@ def carpet_plots(
             continue
         item = model.inputs[control]
         settings = np.linspace(item.low, item.high, 5)
-        figure, axis = plt.subplots(figsize=(8, 5))
+        figure = Figure(figsize=(8, 5))
+        axis = figure.subplots()
         for setting in settings:
             result = model.evaluate(keep="totals", alpha=alpha, V=airspeed, **{control: setting})
             axis.plot(alpha, result.total[coefficient], label=f"{control} {setting:g} {item.unit}")
@@ -94,6 +92,5 @@ def carpet_plots(
         path = folder / f"{coefficient}_alpha_{control}.png"
         figure.tight_layout()
         figure.savefig(path, dpi=110)
-        plt.close(figure)
         written.append(path)
     return written

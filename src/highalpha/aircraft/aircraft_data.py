@@ -30,6 +30,7 @@ from highalpha.aircraft.geometry import (
     field_units,
 )
 from highalpha.aircraft.thrust_vectoring import NozzleLimits, ThrustVectoringNozzle
+from highalpha.database import load_database
 
 __all__ = [
     "AIRCRAFT_FORMAT",
@@ -118,8 +119,6 @@ class AircraftData:
     def make_engine(self, database: Any = None) -> F16Engine:
         """The engine model this aircraft uses (database loaded unless given)."""
         if database is None:
-            from highalpha.database import load_database
-
             database = load_database(self.engine.thrust_database)
         return F16Engine(
             database,

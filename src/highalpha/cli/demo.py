@@ -24,11 +24,20 @@ from typing import Annotated, Any
 
 import numpy as np
 import typer
+from matplotlib.figure import Figure
 from rich.console import Console
 from rich.table import Table as RichTable
 
 from highalpha.aero import COEFFICIENTS, AeroModel, load_model
 from highalpha.cli.common import guarded
+from highalpha.correlation.comparison import overdrive
+from highalpha.correlation.reports import write_report
+from highalpha.database import apply_edits
+from highalpha.synthetic.campaigns import bundled_campaign, load_campaign, vista_truth_database
+from highalpha.synthetic.replays import replay_source
+from highalpha.update import fit_corrections
+from highalpha.update.plots import plot_before_after
+from highalpha.validation.replay import replay_conditioning, replay_flight
 
 FT_S_PER_KT = 6076.115485564304 / 3600.0  # one international knot
 
@@ -49,14 +58,6 @@ def _replays(
     points: list, models: dict[str, AeroModel], console: Console, out: Path
 ) -> list[dict[str, Any]]:
     """Replay every test point with each model, pilot inputs and surfaces; compare with flight."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from highalpha.synthetic.campaigns import vista_truth_database
-    from highalpha.synthetic.replays import replay_source
-    from highalpha.validation.replay import replay_conditioning, replay_flight
 
     truth = AeroModel(vista_truth_database())
     rows = []
@@ -72,7 +73,8 @@ def _replays(
         conditioning = {id(r): found for r, found in zip(failing, nudged, strict=True)}
         rows += [r.row() | {"moved_outside_by": conditioning.get(id(r), [])} for r in replays]
         shown = ("alpha", "beta", "theta", "V")
-        figure, axes = plt.subplots(len(shown), 2, figsize=(12, 9), sharex=True)
+        figure = Figure(figsize=(12, 9))
+        axes = figure.subplots(len(shown), 2, sharex=True)
         for column, kind in enumerate(("pilot", "surfaces")):
             for axis, channel in zip(axes[:, column], shown, strict=True):
                 axis.plot(
@@ -108,7 +110,6 @@ def _replays(
         path = out / "replays" / f"{point.label.replace('/', '_')}.png"
         path.parent.mkdir(parents=True, exist_ok=True)
         figure.savefig(path, dpi=90)
-        plt.close(figure)
         console.print(f"  replayed {point.label} ({point.manoeuvre().name})")
     return rows
 
@@ -136,12 +137,6 @@ def run_demo(
     out: str | Path, console: Console | None = None, campaign_folder: str | Path | None = None
 ) -> Path:
     """Run the whole demo into folder ``out`` (created; must not hold a previous demo)."""
-    from highalpha.correlation.comparison import overdrive
-    from highalpha.correlation.reports import write_report
-    from highalpha.database import apply_edits
-    from highalpha.synthetic.campaigns import bundled_campaign, load_campaign
-    from highalpha.update import fit_corrections
-    from highalpha.update.plots import plot_before_after
 
     console = console or Console()
     out = Path(out)

@@ -8,6 +8,7 @@ the component that causes it.
 
 from __future__ import annotations
 
+import json
 import os
 import threading
 import traceback
@@ -19,9 +20,11 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from rich.progress import Progress
 
 from highalpha.aero import COEFFICIENTS, AeroModel
 from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
+from highalpha.identification.extraction import extract_coefficients
 
 
 @dataclass
@@ -181,7 +184,6 @@ def overdrive(
             identifier = getattr(item, "id", None) or getattr(item, "name", None) or f"record-{k}"
             items.append((str(identifier), item))
     if extract is None:
-        from highalpha.identification.extraction import extract_coefficients
 
         def extract(item: Any) -> Any:
             if isinstance(item, Exception):  # a record that could not be read: report it
@@ -208,8 +210,6 @@ def overdrive(
     results: list[RecordResult] = []
     workers = workers or os.cpu_count() or 1
     if progress:
-        from rich.progress import Progress
-
         with Progress(transient=True) as bar, ThreadPoolExecutor(workers) as pool:
             task = bar.add_task("overdrive", total=len(items))
             for result in pool.map(one, items):
@@ -223,7 +223,6 @@ def overdrive(
 
 def write_summary(result: OverdriveResult, path: str | Path) -> Path:
     """Write the JSON summary (never over an existing file)."""
-    import json
 
     target = Path(path)
     if target.exists():

@@ -17,6 +17,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import plotly.graph_objects as go
+from matplotlib.figure import Figure
+from plotly.subplots import make_subplots
 
 from highalpha.aero import COEFFICIENTS
 from highalpha.correlation.comparison import OverdriveResult, RecordResult
@@ -34,15 +37,12 @@ def _largest_components(slices: pd.DataFrame, coefficient: str, count: int = 5) 
 
 def four_panel_figure(record: RecordResult, coefficient: str, path: str | Path) -> Path:
     """Write the four-panel overplot of one coefficient of one test point."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     slices = record.slices
     assert slices is not None
     t = slices["time"].to_numpy()
-    figure, axes = plt.subplots(4, 1, figsize=(10, 11), sharex=True)
+    figure = Figure(figsize=(10, 11))
+    axes = figure.subplots(4, 1, sharex=True)
     flight = slices[f"flight.{coefficient}"].where(slices["valid"])
     sigma = slices[f"sigma.{coefficient}"]
     axes[0].fill_between(
@@ -76,7 +76,6 @@ def four_panel_figure(record: RecordResult, coefficient: str, path: str | Path) 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=100)
-    plt.close(figure)
     return path
 
 
@@ -86,8 +85,6 @@ def _decimate(n: int) -> slice:
 
 def record_page(record: RecordResult, path: str | Path) -> Path:
     """Interactive page of one test point: coefficient dropdown, components, time zoom."""
-    import plotly.graph_objects as go
-    from plotly.subplots import make_subplots
 
     slices = record.slices
     assert slices is not None

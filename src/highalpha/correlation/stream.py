@@ -18,7 +18,9 @@ from typing import Any
 import numpy as np
 
 from highalpha.aero import COEFFICIENTS, AeroModel
+from highalpha.aircraft import load_aircraft
 from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
+from highalpha.identification.extraction import extract_coefficients
 
 DEFAULT_CHUNK = 65_536
 MARGIN = 32  # samples each side: more than any differentiation half-window we use
@@ -67,9 +69,6 @@ def overdrive_streaming(
 ) -> StreamedOverdrive:
     """Extract, evaluate, compare and attribute a record chunk by chunk."""
     if extract is None:
-        from highalpha.aircraft import load_aircraft
-        from highalpha.identification.extraction import extract_coefficients
-
         aircraft = load_aircraft(record.info.aircraft or "f16")  # read once, not per chunk
         engine = aircraft.make_engine()
 

@@ -63,6 +63,7 @@ from typing import Any
 
 import numpy as np
 
+from highalpha import __version__
 from highalpha.aero.buildup import COEFFICIENTS, CompiledBuildUp
 from highalpha.aero.model import AeroModel
 from highalpha.aero.rates import RATE_VARIABLES, kalviste
@@ -78,6 +79,7 @@ from highalpha.daveml.functions import (
 from highalpha.daveml.mathml import Apply, Constant, Identifier, Node, Number, Piecewise
 from highalpha.daveml.metadata import Author, FileHeader, Provenance, Reference
 from highalpha.daveml.model import DaveMLModel, VariableDef
+from highalpha.daveml.write import daveml_string
 from highalpha.tables import OutOfRange
 
 __all__ = [
@@ -972,7 +974,6 @@ def database_to_daveml(
 
 
 def _exporter_version() -> str:
-    from highalpha import __version__
 
     return __version__
 
@@ -989,7 +990,6 @@ def export_database(
     ``options`` are those of :func:`database_to_daveml`. An existing file is refused unless
     ``overwrite``; the file is written to a temporary name and renamed into place.
     """
-    from highalpha.daveml.write import daveml_string
 
     target = Path(path)
     if target.exists() and not overwrite:

@@ -33,8 +33,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
+from scipy.spatial import Delaunay, QhullError
 
 from highalpha.daveml.metadata import Provenance, Uncertainty
+from highalpha.tables import Breakpoints, Table, TableError
 
 if TYPE_CHECKING:
     from highalpha.tables import Table
@@ -336,7 +339,6 @@ def _gridded_evaluator(
     element: str,
     ident: str,
 ) -> FunctionEvaluator:
-    from highalpha.tables import Breakpoints, Table, TableError
 
     if len(axes) != len(function.independents):
         raise fail(
@@ -425,9 +427,6 @@ def _ungridded_evaluator(
             return np.asarray(np.interp(arrays[0], xs, ys), dtype=np.float64)
 
         return FunctionEvaluator(function, lookup_1d, [])
-
-    from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
-    from scipy.spatial import Delaunay, QhullError
 
     low = coordinates.min(axis=0)
     span = coordinates.max(axis=0) - low

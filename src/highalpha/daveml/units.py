@@ -13,6 +13,8 @@ from __future__ import annotations
 import functools
 import re
 
+import pint
+
 from highalpha.daveml.errors import DaveMLError
 
 __all__ = ["conversion", "to_pint"]
@@ -106,7 +108,6 @@ def conversion(from_units: str, to_units: str) -> tuple[float, float]:
     """
     if from_units.strip() == to_units.strip():
         return 1.0, 0.0
-    import pint
 
     registry = _registry()
     try:
@@ -121,6 +122,5 @@ def conversion(from_units: str, to_units: str) -> tuple[float, float]:
 
 @functools.lru_cache(maxsize=1)
 def _registry():  # -> pint.UnitRegistry
-    import pint
 
     return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)

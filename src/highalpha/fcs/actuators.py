@@ -28,7 +28,7 @@ import math
 import numba
 import numpy as np
 
-from highalpha.fcs import layout as L
+from highalpha.fcs import layout as fcs_layout
 
 __all__ = ["actuator_decay", "actuator_step", "actuator_step_indexed"]
 
@@ -118,16 +118,16 @@ def actuator_step_indexed(
     set by :func:`highalpha.fcs.f16_control_laws.refresh_coefficients`): no exponential on the
     common unsaturated path.
     """
-    base = L.P_ACTUATOR_BASE + actuator_index * L.ACTUATOR_PARAMETER_STRIDE
-    s = L.S_ACTUATOR_BASE + actuator_index
+    base = fcs_layout.P_ACTUATOR_BASE + actuator_index * fcs_layout.ACTUATOR_PARAMETER_STRIDE
+    s = fcs_layout.S_ACTUATOR_BASE + actuator_index
     state[s] = _lag_step(
         state[s],
         command,
-        params[base + L.AP_TAU],
-        params[base + L.AP_RATE],
-        params[base + L.AP_MIN],
-        params[base + L.AP_MAX],
-        params[L.P_DT],
-        params[base + L.AP_DECAY],
+        params[base + fcs_layout.AP_TAU],
+        params[base + fcs_layout.AP_RATE],
+        params[base + fcs_layout.AP_MIN],
+        params[base + fcs_layout.AP_MAX],
+        params[fcs_layout.P_DT],
+        params[base + fcs_layout.AP_DECAY],
     )
     return state[s]

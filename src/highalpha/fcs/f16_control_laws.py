@@ -63,7 +63,7 @@ import math
 import numba
 import numpy as np
 
-from highalpha.fcs import layout as L
+from highalpha.fcs import layout as fcs_layout
 from highalpha.fcs.actuators import actuator_decay, actuator_step_indexed
 from highalpha.fcs.filters import (
     biquad_set_steady_state,
@@ -114,11 +114,13 @@ def refresh_coefficients(params: np.ndarray) -> None:
     Every filter's Tustin coefficients, and every actuator's decay over one sample
     (:func:`highalpha.fcs.actuators.actuator_decay`).
     """
-    for k in range(L.N_FILTERS):
+    for k in range(fcs_layout.N_FILTERS):
         filter_coefficients(params, k)
-    for i in range(L.N_ACTUATORS):
-        base = L.P_ACTUATOR_BASE + i * L.ACTUATOR_PARAMETER_STRIDE
-        params[base + L.AP_DECAY] = actuator_decay(params[base + L.AP_TAU], params[L.P_DT])
+    for i in range(fcs_layout.N_ACTUATORS):
+        base = fcs_layout.P_ACTUATOR_BASE + i * fcs_layout.ACTUATOR_PARAMETER_STRIDE
+        params[base + fcs_layout.AP_DECAY] = actuator_decay(
+            params[base + fcs_layout.AP_TAU], params[fcs_layout.P_DT]
+        )
 
 
 @numba.njit(cache=True)
@@ -135,18 +137,18 @@ def _is_on(params: np.ndarray, index: int) -> bool:
 @numba.njit(cache=True)
 def stick_force_to_g(params: np.ndarray, force_lb: float) -> float:
     """Incremental g command of the pitch stick force (lb, + aft): breakout, two gradients."""
-    breakout = params[L.P_STICK_BREAKOUT_LB]
-    knee = params[L.P_STICK_KNEE_LB]
+    breakout = params[fcs_layout.P_STICK_BREAKOUT_LB]
+    knee = params[fcs_layout.P_STICK_KNEE_LB]
     magnitude = abs(force_lb)
     if magnitude <= breakout:
         return 0.0
     if force_lb > 0.0:
-        s1 = params[L.P_STICK_PULL_SLOPE1]
-        s2 = params[L.P_STICK_PULL_SLOPE2]
+        s1 = params[fcs_layout.P_STICK_PULL_SLOPE1]
+        s2 = params[fcs_layout.P_STICK_PULL_SLOPE2]
         sign = 1.0
     else:
-        s1 = params[L.P_STICK_PUSH_SLOPE1]
-        s2 = params[L.P_STICK_PUSH_SLOPE2]
+        s1 = params[fcs_layout.P_STICK_PUSH_SLOPE1]
+        s2 = params[fcs_layout.P_STICK_PUSH_SLOPE2]
         sign = -1.0
     if magnitude <= knee:
         return sign * s1 * (magnitude - breakout)
@@ -160,9 +162,9 @@ def roll_force_to_rate_deg_s(params: np.ndarray, force_lb: float) -> float:
     Piecewise linear through the gradient points, odd in the force, extended beyond the last point
     with the last slope.
     """
-    n = L.ROLL_GRADIENT_POINTS
-    f0 = L.P_ROLL_FORCE0_LB
-    r0 = L.P_ROLL_RATE0
+    n = fcs_layout.ROLL_GRADIENT_POINTS
+    f0 = fcs_layout.P_ROLL_FORCE0_LB
+    r0 = fcs_layout.P_ROLL_RATE0
     magnitude = abs(force_lb)
     sign = 1.0 if force_lb >= 0.0 else -1.0
     if magnitude <= params[f0]:
@@ -186,12 +188,14 @@ def pedal_force_to_rudder_deg(params: np.ndarray, force_lb: float) -> float:
     Right pedal yaws the nose right, which is a negative rudder deflection.
     """
     magnitude = abs(force_lb)
-    breakout = params[L.P_PEDAL_BREAKOUT_LB]
+    breakout = params[fcs_layout.P_PEDAL_BREAKOUT_LB]
     if magnitude <= breakout:
         return 0.0
     sign = 1.0 if force_lb > 0.0 else -1.0
-    limit = params[L.P_DR_PILOT_MAX]
-    return _clip(-sign * params[L.P_PEDAL_GRADIENT] * (magnitude - breakout), -limit, limit)
+    limit = params[fcs_layout.P_DR_PILOT_MAX]
+    return _clip(
+        -sign * params[fcs_layout.P_PEDAL_GRADIENT] * (magnitude - breakout), -limit, limit
+    )
 
 
 @numba.njit(cache=True)
@@ -214,10 +218,10 @@ def alpha_limiter_g(params: np.ndarray, alpha_filtered_deg: float, q_lead_deg: f
         of ``s1`` g/deg between the breakpoints and ``s2`` g/deg above the second.
     """
     a = alpha_filtered_deg + q_lead_deg
-    s1 = params[L.P_LIMITER_SLOPE1]
-    s2 = params[L.P_LIMITER_SLOPE2]
-    return s1 * max(0.0, a - params[L.P_LIMITER_ALPHA1]) + (s2 - s1) * max(
-        0.0, a - params[L.P_LIMITER_ALPHA2]
+    s1 = params[fcs_layout.P_LIMITER_SLOPE1]
+    s2 = params[fcs_layout.P_LIMITER_SLOPE2]
+    return s1 * max(0.0, a - params[fcs_layout.P_LIMITER_ALPHA1]) + (s2 - s1) * max(
+        0.0, a - params[fcs_layout.P_LIMITER_ALPHA2]
     )
 
 
@@ -225,7 +229,11 @@ def alpha_limiter_g(params: np.ndarray, alpha_filtered_deg: float, q_lead_deg: f
 def pitch_gain(params: np.ndarray, qbar_psf: float) -> float:
     """Pitch forward-path gain K(qbar), dimensionless."""
     return interpolate_clamped(
-        params, L.P_PITCH_SCHEDULE_Q0, L.P_PITCH_SCHEDULE_K0, L.PITCH_SCHEDULE_POINTS, qbar_psf
+        params,
+        fcs_layout.P_PITCH_SCHEDULE_Q0,
+        fcs_layout.P_PITCH_SCHEDULE_K0,
+        fcs_layout.PITCH_SCHEDULE_POINTS,
+        qbar_psf,
     )
 
 
@@ -233,22 +241,28 @@ def pitch_gain(params: np.ndarray, qbar_psf: float) -> float:
 def roll_gain(params: np.ndarray, qbar_psf: float) -> float:
     """Roll-rate error gain, deg aileron per deg/s."""
     return interpolate_clamped(
-        params, L.P_ROLL_SCHEDULE_Q0, L.P_ROLL_SCHEDULE_K0, L.ROLL_SCHEDULE_POINTS, qbar_psf
+        params,
+        fcs_layout.P_ROLL_SCHEDULE_Q0,
+        fcs_layout.P_ROLL_SCHEDULE_K0,
+        fcs_layout.ROLL_SCHEDULE_POINTS,
+        qbar_psf,
     )
 
 
 @numba.njit(cache=True)
 def rudder_fade(params: np.ndarray, alpha_filtered_deg: float) -> float:
     """Factor (0..1) on the pilot rudder command: 1 below the first alpha, 0 above the second."""
-    a0 = params[L.P_RUDDER_FADE_ALPHA0]
-    a1 = params[L.P_RUDDER_FADE_ALPHA1]
+    a0 = params[fcs_layout.P_RUDDER_FADE_ALPHA0]
+    a1 = params[fcs_layout.P_RUDDER_FADE_ALPHA1]
     return _clip((a1 - alpha_filtered_deg) / (a1 - a0), 0.0, 1.0)
 
 
 @numba.njit(cache=True)
 def ari_gain(params: np.ndarray, alpha_filtered_deg: float) -> float:
     """Aileron-rudder interconnect gain, deg rudder per deg aileron command."""
-    return _clip(params[L.P_ARI_SLOPE] * alpha_filtered_deg, 0.0, params[L.P_ARI_MAX])
+    return _clip(
+        params[fcs_layout.P_ARI_SLOPE] * alpha_filtered_deg, 0.0, params[fcs_layout.P_ARI_MAX]
+    )
 
 
 @numba.njit(cache=True)
@@ -265,16 +279,16 @@ def lef_schedule_deg(params: np.ndarray, alpha_lead_deg: float, qbar_psf: float,
     ``lef_schedule_deg(params, alpha, qbar, ps)[1]`` is the trimmed LEF position.
     """
     raw = (
-        params[L.P_LEF_ALPHA_GAIN] * alpha_lead_deg
-        - params[L.P_LEF_QBAR_PS_GAIN] * _qbar_over_ps(qbar_psf, ps_psf)
-        + params[L.P_LEF_BIAS]
+        params[fcs_layout.P_LEF_ALPHA_GAIN] * alpha_lead_deg
+        - params[fcs_layout.P_LEF_QBAR_PS_GAIN] * _qbar_over_ps(qbar_psf, ps_psf)
+        + params[fcs_layout.P_LEF_BIAS]
     )
-    return raw, _clip(raw, params[L.P_LEF_CMD_MIN], params[L.P_LEF_CMD_MAX])
+    return raw, _clip(raw, params[fcs_layout.P_LEF_CMD_MIN], params[fcs_layout.P_LEF_CMD_MAX])
 
 
 @numba.njit(cache=True)
 def _nozzle_commands(params: np.ndarray, pitch_deg: float, yaw_deg: float):
-    limit = params[L.P_NOZZLE_RADIAL_MAX]
+    limit = params[fcs_layout.P_NOZZLE_RADIAL_MAX]
     magnitude = math.hypot(pitch_deg, yaw_deg)
     if magnitude > limit and magnitude > 0.0:
         scale = limit / magnitude
@@ -307,136 +321,155 @@ def fcs_step(
     out
         Output vector (``O_*``), overwritten.
     """
-    fcs_on = _is_on(params, L.P_FCS_ON)
-    pitch_active = fcs_on and _is_on(params, L.P_PITCH_ON)
-    roll_active = fcs_on and _is_on(params, L.P_ROLL_ON)
-    yaw_active = fcs_on and _is_on(params, L.P_YAW_ON)
-    lef_active = fcs_on and _is_on(params, L.P_LEF_ON)
-    dt = params[L.P_DT]
+    fcs_on = _is_on(params, fcs_layout.P_FCS_ON)
+    pitch_active = fcs_on and _is_on(params, fcs_layout.P_PITCH_ON)
+    roll_active = fcs_on and _is_on(params, fcs_layout.P_ROLL_ON)
+    yaw_active = fcs_on and _is_on(params, fcs_layout.P_YAW_ON)
+    lef_active = fcs_on and _is_on(params, fcs_layout.P_LEF_ON)
+    dt = params[fcs_layout.P_DT]
 
-    alpha = sensors[L.SN_ALPHA_DEG]
-    p_deg = sensors[L.SN_P_RAD_S] * _DEG_PER_RAD
-    q_deg = sensors[L.SN_Q_RAD_S] * _DEG_PER_RAD
-    r_deg = sensors[L.SN_R_RAD_S] * _DEG_PER_RAD
-    qbar = sensors[L.SN_QBAR_PSF]
+    alpha = sensors[fcs_layout.SN_ALPHA_DEG]
+    p_deg = sensors[fcs_layout.SN_P_RAD_S] * _DEG_PER_RAD
+    q_deg = sensors[fcs_layout.SN_Q_RAD_S] * _DEG_PER_RAD
+    r_deg = sensors[fcs_layout.SN_R_RAD_S] * _DEG_PER_RAD
+    qbar = sensors[fcs_layout.SN_QBAR_PSF]
 
     # shared filtered alpha (pitch feedback, limiter, ARI, fade, spin-mode switch)
-    alpha_limited = _clip(alpha, params[L.P_ALPHA_FEEDBACK_MIN], params[L.P_ALPHA_FEEDBACK_MAX])
-    alpha_f = biquad_step(params, state, L.F_ALPHA, alpha_limited)
-    spin_mode = alpha_f > params[L.P_SPIN_ALPHA]
-    state[L.S_SPIN_MODE] = 1.0 if spin_mode else 0.0
+    alpha_limited = _clip(
+        alpha, params[fcs_layout.P_ALPHA_FEEDBACK_MIN], params[fcs_layout.P_ALPHA_FEEDBACK_MAX]
+    )
+    alpha_f = biquad_step(params, state, fcs_layout.F_ALPHA, alpha_limited)
+    spin_mode = alpha_f > params[fcs_layout.P_SPIN_ALPHA]
+    state[fcs_layout.S_SPIN_MODE] = 1.0 if spin_mode else 0.0
 
     # ---- leading-edge flap
-    alpha_lead = biquad_step(params, state, L.F_LEF_LEAD, alpha)
-    lef_raw, lef_law = lef_schedule_deg(params, alpha_lead, qbar, sensors[L.SN_PS_PSF])
-    lef_cmd = lef_law if lef_active else pilot[L.I_DLEF_DIRECT_DEG]
+    alpha_lead = biquad_step(params, state, fcs_layout.F_LEF_LEAD, alpha)
+    lef_raw, lef_law = lef_schedule_deg(params, alpha_lead, qbar, sensors[fcs_layout.SN_PS_PSF])
+    lef_cmd = lef_law if lef_active else pilot[fcs_layout.I_DLEF_DIRECT_DEG]
 
     # ---- pitch
-    g_stick = stick_force_to_g(params, pilot[L.I_PITCH_FORCE_LB])
-    g_raw = _clip(g_stick + state[L.S_TRIM_PITCH_G], params[L.P_G_CMD_MIN], params[L.P_G_CMD_MAX])
-    g_cmd = biquad_step(params, state, L.F_PITCH_CMD, g_raw)
-    nz_f = biquad_step(params, state, L.F_NZ, sensors[L.SN_NZ_G] - 1.0)
-    q_w = biquad_step(params, state, L.F_Q_WASHOUT, q_deg)
+    g_stick = stick_force_to_g(params, pilot[fcs_layout.I_PITCH_FORCE_LB])
+    g_raw = _clip(
+        g_stick + state[fcs_layout.S_TRIM_PITCH_G],
+        params[fcs_layout.P_G_CMD_MIN],
+        params[fcs_layout.P_G_CMD_MAX],
+    )
+    g_cmd = biquad_step(params, state, fcs_layout.F_PITCH_CMD, g_raw)
+    nz_f = biquad_step(params, state, fcs_layout.F_NZ, sensors[fcs_layout.SN_NZ_G] - 1.0)
+    q_w = biquad_step(params, state, fcs_layout.F_Q_WASHOUT, q_deg)
     k_pitch = pitch_gain(params, qbar)
-    limiter = alpha_limiter_g(params, alpha_f, params[L.P_LIMITER_Q_LEAD] * k_pitch * q_w)
-    error = g_cmd - nz_f - params[L.P_Q_FEEDBACK] * q_w - limiter
-    proportional = k_pitch * params[L.P_PITCH_KP] * error
-    limit = params[L.P_PITCH_INTEGRATOR_LIMIT]
-    dh_direct = pilot[L.I_DH_DIRECT_DEG]
-    alpha_term = params[L.P_ALPHA_FEEDBACK] * alpha_f
+    limiter = alpha_limiter_g(params, alpha_f, params[fcs_layout.P_LIMITER_Q_LEAD] * k_pitch * q_w)
+    error = g_cmd - nz_f - params[fcs_layout.P_Q_FEEDBACK] * q_w - limiter
+    proportional = k_pitch * params[fcs_layout.P_PITCH_KP] * error
+    limit = params[fcs_layout.P_PITCH_INTEGRATOR_LIMIT]
+    dh_direct = pilot[fcs_layout.I_DH_DIRECT_DEG]
+    alpha_term = params[fcs_layout.P_ALPHA_FEEDBACK] * alpha_f
     if pitch_active:
-        integral = state[L.S_PITCH_INTEGRATOR] + 0.5 * params[L.P_PITCH_KI] * dt * (
-            proportional + state[L.S_PITCH_INTEGRATOR_INPUT]
-        )
+        integral = state[fcs_layout.S_PITCH_INTEGRATOR] + 0.5 * params[
+            fcs_layout.P_PITCH_KI
+        ] * dt * (proportional + state[fcs_layout.S_PITCH_INTEGRATOR_INPUT])
     else:
         # bumpless transfer: hold the integrator where it would give the direct stabilator
         integral = alpha_term - dh_direct - proportional
     integral = _clip(integral, -limit, limit)
-    state[L.S_PITCH_INTEGRATOR] = integral
-    state[L.S_PITCH_INTEGRATOR_INPUT] = proportional
-    forward = biquad_step(params, state, L.F_PITCH_LEAD, integral + proportional)
-    dh_max = params[L.P_DH_CMD_MAX]
+    state[fcs_layout.S_PITCH_INTEGRATOR] = integral
+    state[fcs_layout.S_PITCH_INTEGRATOR_INPUT] = proportional
+    forward = biquad_step(params, state, fcs_layout.F_PITCH_LEAD, integral + proportional)
+    dh_max = params[fcs_layout.P_DH_CMD_MAX]
     dh_law = _clip(alpha_term - forward, -dh_max, dh_max)
     dh_cmd = dh_law if pitch_active else dh_direct
 
     # ---- roll
-    roll_force_f = biquad_step(params, state, L.F_ROLL_STICK, pilot[L.I_ROLL_FORCE_LB])
-    p_max = params[L.P_ROLL_RATE_CMD_MAX]
-    p_cmd_raw = _clip(
-        roll_force_to_rate_deg_s(params, roll_force_f) + state[L.S_TRIM_ROLL_RATE], -p_max, p_max
+    roll_force_f = biquad_step(
+        params, state, fcs_layout.F_ROLL_STICK, pilot[fcs_layout.I_ROLL_FORCE_LB]
     )
-    p_cmd = biquad_step(params, state, L.F_ROLL_CMD, p_cmd_raw)
-    p_f = biquad_step(params, state, L.F_P_FILTER, biquad_step(params, state, L.F_P_LAG, p_deg))
+    p_max = params[fcs_layout.P_ROLL_RATE_CMD_MAX]
+    p_cmd_raw = _clip(
+        roll_force_to_rate_deg_s(params, roll_force_f) + state[fcs_layout.S_TRIM_ROLL_RATE],
+        -p_max,
+        p_max,
+    )
+    p_cmd = biquad_step(params, state, fcs_layout.F_ROLL_CMD, p_cmd_raw)
+    p_f = biquad_step(
+        params, state, fcs_layout.F_P_FILTER, biquad_step(params, state, fcs_layout.F_P_LAG, p_deg)
+    )
     k_roll = roll_gain(params, qbar)
-    da_max = params[L.P_DA_CMD_MAX]
+    da_max = params[fcs_layout.P_DA_CMD_MAX]
     if spin_mode:
-        da_law = -params[L.P_SPIN_ROLL_GAIN] * r_deg
+        da_law = -params[fcs_layout.P_SPIN_ROLL_GAIN] * r_deg
     else:
         da_law = -k_roll * (p_cmd - p_f)
     da_law = _clip(da_law, -da_max, da_max)
-    dd_max = params[L.P_DD_CMD_MAX]
+    dd_max = params[fcs_layout.P_DD_CMD_MAX]
     if roll_active:
         da_cmd = da_law
-        dd_cmd = _clip(params[L.P_DD_PER_DA] * da_law, -dd_max, dd_max)
+        dd_cmd = _clip(params[fcs_layout.P_DD_PER_DA] * da_law, -dd_max, dd_max)
     else:
-        da_cmd = pilot[L.I_DA_DIRECT_DEG]
-        dd_cmd = pilot[L.I_DD_DIRECT_DEG]
+        da_cmd = pilot[fcs_layout.I_DA_DIRECT_DEG]
+        dd_cmd = pilot[fcs_layout.I_DD_DIRECT_DEG]
 
     # ---- yaw
     dr_pedal = biquad_step(
-        params, state, L.F_RUDDER_CMD, pedal_force_to_rudder_deg(params, pilot[L.I_PEDAL_FORCE_LB])
+        params,
+        state,
+        fcs_layout.F_RUDDER_CMD,
+        pedal_force_to_rudder_deg(params, pilot[fcs_layout.I_PEDAL_FORCE_LB]),
     )
     fade = rudder_fade(params, alpha_f)
     r_stability = r_deg - p_deg * alpha_f * _RAD_PER_DEG
     r_sas = biquad_step(
-        params, state, L.F_YAW_LEAD, biquad_step(params, state, L.F_YAW_WASHOUT, r_stability)
+        params,
+        state,
+        fcs_layout.F_YAW_LEAD,
+        biquad_step(params, state, fcs_layout.F_YAW_WASHOUT, r_stability),
     )
     ari = ari_gain(params, alpha_f)
     if spin_mode:
-        dr_auto = params[L.P_SPIN_RUDDER_GAIN] * r_deg
+        dr_auto = params[fcs_layout.P_SPIN_RUDDER_GAIN] * r_deg
     else:
         dr_auto = (
-            params[L.P_YAW_SAS_GAIN] * (r_sas + params[L.P_AY_GAIN] * sensors[L.SN_NY_G])
+            params[fcs_layout.P_YAW_SAS_GAIN]
+            * (r_sas + params[fcs_layout.P_AY_GAIN] * sensors[fcs_layout.SN_NY_G])
             + ari * da_cmd
         )
-    dr_max = params[L.P_DR_CMD_MAX]
-    dr_law = _clip(fade * dr_pedal + dr_auto + state[L.S_TRIM_RUDDER], -dr_max, dr_max)
-    dr_cmd = dr_law if yaw_active else pilot[L.I_DR_DIRECT_DEG]
+    dr_max = params[fcs_layout.P_DR_CMD_MAX]
+    dr_law = _clip(fade * dr_pedal + dr_auto + state[fcs_layout.S_TRIM_RUDDER], -dr_max, dr_max)
+    dr_cmd = dr_law if yaw_active else pilot[fcs_layout.I_DR_DIRECT_DEG]
 
     # ---- thrust vectoring and speed brake
     nozzle_pitch_cmd, nozzle_yaw_cmd = _nozzle_commands(
         params,
-        pilot[L.I_NOZZLE_PITCH_DEG] + params[L.P_TV_PITCH_PER_DH] * dh_cmd,
-        pilot[L.I_NOZZLE_YAW_DEG] + params[L.P_TV_YAW_PER_DR] * dr_cmd,
+        pilot[fcs_layout.I_NOZZLE_PITCH_DEG] + params[fcs_layout.P_TV_PITCH_PER_DH] * dh_cmd,
+        pilot[fcs_layout.I_NOZZLE_YAW_DEG] + params[fcs_layout.P_TV_YAW_PER_DR] * dr_cmd,
     )
-    dsb_cmd = pilot[L.I_SPEED_BRAKE_DEG]
+    dsb_cmd = pilot[fcs_layout.I_SPEED_BRAKE_DEG]
 
     # ---- actuators
-    out[L.O_DH_CMD_DEG] = dh_cmd
-    out[L.O_DA_CMD_DEG] = da_cmd
-    out[L.O_DD_CMD_DEG] = dd_cmd
-    out[L.O_DR_CMD_DEG] = dr_cmd
-    out[L.O_DLEF_CMD_DEG] = lef_cmd
-    out[L.O_DSB_CMD_DEG] = dsb_cmd
-    out[L.O_NOZZLE_PITCH_CMD_DEG] = nozzle_pitch_cmd
-    out[L.O_NOZZLE_YAW_CMD_DEG] = nozzle_yaw_cmd
-    for i in range(L.N_ACTUATORS):
-        out[i] = actuator_step_indexed(params, state, i, out[L.O_COMMAND_BASE + i])
-    out[L.O_THROTTLE] = _clip(pilot[L.I_THROTTLE], 0.0, 1.0)
+    out[fcs_layout.O_DH_CMD_DEG] = dh_cmd
+    out[fcs_layout.O_DA_CMD_DEG] = da_cmd
+    out[fcs_layout.O_DD_CMD_DEG] = dd_cmd
+    out[fcs_layout.O_DR_CMD_DEG] = dr_cmd
+    out[fcs_layout.O_DLEF_CMD_DEG] = lef_cmd
+    out[fcs_layout.O_DSB_CMD_DEG] = dsb_cmd
+    out[fcs_layout.O_NOZZLE_PITCH_CMD_DEG] = nozzle_pitch_cmd
+    out[fcs_layout.O_NOZZLE_YAW_CMD_DEG] = nozzle_yaw_cmd
+    for i in range(fcs_layout.N_ACTUATORS):
+        out[i] = actuator_step_indexed(params, state, i, out[fcs_layout.O_COMMAND_BASE + i])
+    out[fcs_layout.O_THROTTLE] = _clip(pilot[fcs_layout.I_THROTTLE], 0.0, 1.0)
 
     # ---- diagnostics
-    out[L.O_G_COMMAND] = g_cmd
-    out[L.O_ALPHA_FILTERED_DEG] = alpha_f
-    out[L.O_ALPHA_LIMITER_G] = limiter
-    out[L.O_PITCH_ERROR_G] = error
-    out[L.O_PITCH_INTEGRATOR_DEG] = integral
-    out[L.O_PITCH_GAIN] = k_pitch
-    out[L.O_ROLL_RATE_CMD_DEG_S] = 0.0 if spin_mode else p_cmd
-    out[L.O_ROLL_GAIN] = k_roll
-    out[L.O_SPIN_MODE] = state[L.S_SPIN_MODE]
-    out[L.O_ARI_GAIN] = ari
-    out[L.O_RUDDER_FADE] = fade
-    out[L.O_LEF_SCHEDULE_DEG] = lef_raw
+    out[fcs_layout.O_G_COMMAND] = g_cmd
+    out[fcs_layout.O_ALPHA_FILTERED_DEG] = alpha_f
+    out[fcs_layout.O_ALPHA_LIMITER_G] = limiter
+    out[fcs_layout.O_PITCH_ERROR_G] = error
+    out[fcs_layout.O_PITCH_INTEGRATOR_DEG] = integral
+    out[fcs_layout.O_PITCH_GAIN] = k_pitch
+    out[fcs_layout.O_ROLL_RATE_CMD_DEG_S] = 0.0 if spin_mode else p_cmd
+    out[fcs_layout.O_ROLL_GAIN] = k_roll
+    out[fcs_layout.O_SPIN_MODE] = state[fcs_layout.S_SPIN_MODE]
+    out[fcs_layout.O_ARI_GAIN] = ari
+    out[fcs_layout.O_RUDDER_FADE] = fade
+    out[fcs_layout.O_LEF_SCHEDULE_DEG] = lef_raw
 
 
 # --------------------------------------------------------------------------- trimmed start
@@ -480,105 +513,118 @@ def fcs_initialise_trim(
     """
     status = TRIM_OK
     state[:] = 0.0
-    fcs_on = _is_on(params, L.P_FCS_ON)
-    pitch_active = fcs_on and _is_on(params, L.P_PITCH_ON)
-    roll_active = fcs_on and _is_on(params, L.P_ROLL_ON)
-    lef_active = fcs_on and _is_on(params, L.P_LEF_ON)
+    fcs_on = _is_on(params, fcs_layout.P_FCS_ON)
+    pitch_active = fcs_on and _is_on(params, fcs_layout.P_PITCH_ON)
+    roll_active = fcs_on and _is_on(params, fcs_layout.P_ROLL_ON)
+    lef_active = fcs_on and _is_on(params, fcs_layout.P_LEF_ON)
 
-    alpha = sensors[L.SN_ALPHA_DEG]
-    p_deg = sensors[L.SN_P_RAD_S] * _DEG_PER_RAD
-    q_deg = sensors[L.SN_Q_RAD_S] * _DEG_PER_RAD
-    r_deg = sensors[L.SN_R_RAD_S] * _DEG_PER_RAD
-    qbar = sensors[L.SN_QBAR_PSF]
+    alpha = sensors[fcs_layout.SN_ALPHA_DEG]
+    p_deg = sensors[fcs_layout.SN_P_RAD_S] * _DEG_PER_RAD
+    q_deg = sensors[fcs_layout.SN_Q_RAD_S] * _DEG_PER_RAD
+    r_deg = sensors[fcs_layout.SN_R_RAD_S] * _DEG_PER_RAD
+    qbar = sensors[fcs_layout.SN_QBAR_PSF]
 
-    alpha_limited = _clip(alpha, params[L.P_ALPHA_FEEDBACK_MIN], params[L.P_ALPHA_FEEDBACK_MAX])
-    alpha_f = biquad_set_steady_state(params, state, L.F_ALPHA, alpha_limited)
-    spin_mode = alpha_f > params[L.P_SPIN_ALPHA]
-    state[L.S_SPIN_MODE] = 1.0 if spin_mode else 0.0
+    alpha_limited = _clip(
+        alpha, params[fcs_layout.P_ALPHA_FEEDBACK_MIN], params[fcs_layout.P_ALPHA_FEEDBACK_MAX]
+    )
+    alpha_f = biquad_set_steady_state(params, state, fcs_layout.F_ALPHA, alpha_limited)
+    spin_mode = alpha_f > params[fcs_layout.P_SPIN_ALPHA]
+    state[fcs_layout.S_SPIN_MODE] = 1.0 if spin_mode else 0.0
 
-    alpha_lead = biquad_set_steady_state(params, state, L.F_LEF_LEAD, alpha)
-    lef_law = lef_schedule_deg(params, alpha_lead, qbar, sensors[L.SN_PS_PSF])[1]
-    if lef_active and abs(lef_law - surfaces_deg[L.A_DLEF]) > 1e-6:
+    alpha_lead = biquad_set_steady_state(params, state, fcs_layout.F_LEF_LEAD, alpha)
+    lef_law = lef_schedule_deg(params, alpha_lead, qbar, sensors[fcs_layout.SN_PS_PSF])[1]
+    if lef_active and abs(lef_law - surfaces_deg[fcs_layout.A_DLEF]) > 1e-6:
         status |= TRIM_LEF_NOT_SCHEDULED
 
     # ---- pitch: g trim for zero error, integrator for the trim stabilator
-    g_stick = stick_force_to_g(params, pilot[L.I_PITCH_FORCE_LB])
-    nz_f = biquad_set_steady_state(params, state, L.F_NZ, sensors[L.SN_NZ_G] - 1.0)
-    q_w = biquad_set_steady_state(params, state, L.F_Q_WASHOUT, q_deg)
+    g_stick = stick_force_to_g(params, pilot[fcs_layout.I_PITCH_FORCE_LB])
+    nz_f = biquad_set_steady_state(
+        params, state, fcs_layout.F_NZ, sensors[fcs_layout.SN_NZ_G] - 1.0
+    )
+    q_w = biquad_set_steady_state(params, state, fcs_layout.F_Q_WASHOUT, q_deg)
     k_pitch = pitch_gain(params, qbar)
-    limiter = alpha_limiter_g(params, alpha_f, params[L.P_LIMITER_Q_LEAD] * k_pitch * q_w)
-    g_needed = nz_f + params[L.P_Q_FEEDBACK] * q_w + limiter
-    g_raw = _clip(g_needed, params[L.P_G_CMD_MIN], params[L.P_G_CMD_MAX])
+    limiter = alpha_limiter_g(params, alpha_f, params[fcs_layout.P_LIMITER_Q_LEAD] * k_pitch * q_w)
+    g_needed = nz_f + params[fcs_layout.P_Q_FEEDBACK] * q_w + limiter
+    g_raw = _clip(g_needed, params[fcs_layout.P_G_CMD_MIN], params[fcs_layout.P_G_CMD_MAX])
     if pitch_active and g_raw != g_needed:
         status |= TRIM_PITCH_COMMAND_OUT_OF_RANGE
-    state[L.S_TRIM_PITCH_G] = g_raw - g_stick
-    g_cmd = biquad_set_steady_state(params, state, L.F_PITCH_CMD, g_raw)
-    error = g_cmd - nz_f - params[L.P_Q_FEEDBACK] * q_w - limiter
-    proportional = k_pitch * params[L.P_PITCH_KP] * error
-    alpha_term = params[L.P_ALPHA_FEEDBACK] * alpha_f
-    dh_target = surfaces_deg[L.A_DH] if pitch_active else pilot[L.I_DH_DIRECT_DEG]
+    state[fcs_layout.S_TRIM_PITCH_G] = g_raw - g_stick
+    g_cmd = biquad_set_steady_state(params, state, fcs_layout.F_PITCH_CMD, g_raw)
+    error = g_cmd - nz_f - params[fcs_layout.P_Q_FEEDBACK] * q_w - limiter
+    proportional = k_pitch * params[fcs_layout.P_PITCH_KP] * error
+    alpha_term = params[fcs_layout.P_ALPHA_FEEDBACK] * alpha_f
+    dh_target = surfaces_deg[fcs_layout.A_DH] if pitch_active else pilot[fcs_layout.I_DH_DIRECT_DEG]
     integral = alpha_term - dh_target - proportional
-    limit = params[L.P_PITCH_INTEGRATOR_LIMIT]
+    limit = params[fcs_layout.P_PITCH_INTEGRATOR_LIMIT]
     if pitch_active and abs(integral) > limit:
         status |= TRIM_PITCH_INTEGRATOR_OUT_OF_RANGE
     integral = _clip(integral, -limit, limit)
-    state[L.S_PITCH_INTEGRATOR] = integral
-    state[L.S_PITCH_INTEGRATOR_INPUT] = proportional
-    biquad_set_steady_state(params, state, L.F_PITCH_LEAD, integral + proportional)
+    state[fcs_layout.S_PITCH_INTEGRATOR] = integral
+    state[fcs_layout.S_PITCH_INTEGRATOR_INPUT] = proportional
+    biquad_set_steady_state(params, state, fcs_layout.F_PITCH_LEAD, integral + proportional)
 
     # ---- roll: roll-rate trim that holds the trim aileron
-    roll_force_f = biquad_set_steady_state(params, state, L.F_ROLL_STICK, pilot[L.I_ROLL_FORCE_LB])
+    roll_force_f = biquad_set_steady_state(
+        params, state, fcs_layout.F_ROLL_STICK, pilot[fcs_layout.I_ROLL_FORCE_LB]
+    )
     p_stick = roll_force_to_rate_deg_s(params, roll_force_f)
     p_f = biquad_set_steady_state(
-        params, state, L.F_P_FILTER, biquad_set_steady_state(params, state, L.F_P_LAG, p_deg)
+        params,
+        state,
+        fcs_layout.F_P_FILTER,
+        biquad_set_steady_state(params, state, fcs_layout.F_P_LAG, p_deg),
     )
     k_roll = roll_gain(params, qbar)
-    da_trim = surfaces_deg[L.A_DA]
+    da_trim = surfaces_deg[fcs_layout.A_DA]
     p_needed = p_stick
     # da = -k (p_cmd - p_f)  =>  p_cmd = p_f - da / k
     if roll_active and not spin_mode and k_roll > 0.0:
         p_needed = p_f - da_trim / k_roll
-    p_max = params[L.P_ROLL_RATE_CMD_MAX]
+    p_max = params[fcs_layout.P_ROLL_RATE_CMD_MAX]
     p_raw = _clip(p_needed, -p_max, p_max)
     if roll_active and p_raw != p_needed:
         status |= TRIM_ROLL_COMMAND_OUT_OF_RANGE
-    state[L.S_TRIM_ROLL_RATE] = p_raw - p_stick
-    p_cmd = biquad_set_steady_state(params, state, L.F_ROLL_CMD, p_raw)
+    state[fcs_layout.S_TRIM_ROLL_RATE] = p_raw - p_stick
+    p_cmd = biquad_set_steady_state(params, state, fcs_layout.F_ROLL_CMD, p_raw)
     if spin_mode:
-        da_law = -params[L.P_SPIN_ROLL_GAIN] * r_deg
+        da_law = -params[fcs_layout.P_SPIN_ROLL_GAIN] * r_deg
     else:
         da_law = -k_roll * (p_cmd - p_f)
-    da_max = params[L.P_DA_CMD_MAX]
-    da_cmd = _clip(da_law, -da_max, da_max) if roll_active else pilot[L.I_DA_DIRECT_DEG]
-    dd_max = params[L.P_DD_CMD_MAX]
-    dd_law = _clip(params[L.P_DD_PER_DA] * da_cmd, -dd_max, dd_max)
-    if roll_active and abs(dd_law - surfaces_deg[L.A_DD]) > 1e-6:
+    da_max = params[fcs_layout.P_DA_CMD_MAX]
+    da_cmd = _clip(da_law, -da_max, da_max) if roll_active else pilot[fcs_layout.I_DA_DIRECT_DEG]
+    dd_max = params[fcs_layout.P_DD_CMD_MAX]
+    dd_law = _clip(params[fcs_layout.P_DD_PER_DA] * da_cmd, -dd_max, dd_max)
+    if roll_active and abs(dd_law - surfaces_deg[fcs_layout.A_DD]) > 1e-6:
         status |= TRIM_DD_NOT_RATIO
 
     # ---- yaw: rudder trim that holds the trim rudder
     dr_pedal = biquad_set_steady_state(
-        params, state, L.F_RUDDER_CMD, pedal_force_to_rudder_deg(params, pilot[L.I_PEDAL_FORCE_LB])
+        params,
+        state,
+        fcs_layout.F_RUDDER_CMD,
+        pedal_force_to_rudder_deg(params, pilot[fcs_layout.I_PEDAL_FORCE_LB]),
     )
     fade = rudder_fade(params, alpha_f)
     r_stability = r_deg - p_deg * alpha_f * _RAD_PER_DEG
     r_sas = biquad_set_steady_state(
         params,
         state,
-        L.F_YAW_LEAD,
-        biquad_set_steady_state(params, state, L.F_YAW_WASHOUT, r_stability),
+        fcs_layout.F_YAW_LEAD,
+        biquad_set_steady_state(params, state, fcs_layout.F_YAW_WASHOUT, r_stability),
     )
     if spin_mode:
-        dr_auto = params[L.P_SPIN_RUDDER_GAIN] * r_deg
+        dr_auto = params[fcs_layout.P_SPIN_RUDDER_GAIN] * r_deg
     else:
         dr_auto = (
-            params[L.P_YAW_SAS_GAIN] * (r_sas + params[L.P_AY_GAIN] * sensors[L.SN_NY_G])
+            params[fcs_layout.P_YAW_SAS_GAIN]
+            * (r_sas + params[fcs_layout.P_AY_GAIN] * sensors[fcs_layout.SN_NY_G])
             + ari_gain(params, alpha_f) * da_cmd
         )
-    dr_trim = surfaces_deg[L.A_DR]
-    if abs(dr_trim) > params[L.P_DR_CMD_MAX]:
+    dr_trim = surfaces_deg[fcs_layout.A_DR]
+    if abs(dr_trim) > params[fcs_layout.P_DR_CMD_MAX]:
         status |= TRIM_RUDDER_OUT_OF_RANGE
-    state[L.S_TRIM_RUDDER] = dr_trim - fade * dr_pedal - dr_auto
+    state[fcs_layout.S_TRIM_RUDDER] = dr_trim - fade * dr_pedal - dr_auto
 
-    for i in range(L.N_ACTUATORS):
-        state[L.S_ACTUATOR_BASE + i] = surfaces_deg[i]
+    for i in range(fcs_layout.N_ACTUATORS):
+        state[fcs_layout.S_ACTUATOR_BASE + i] = surfaces_deg[i]
     return status

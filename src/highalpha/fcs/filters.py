@@ -42,7 +42,7 @@ import math
 import numba
 import numpy as np
 
-from highalpha.fcs import layout as L
+from highalpha.fcs import layout as fcs_layout
 
 __all__ = [
     "bilinear_constant",
@@ -133,22 +133,22 @@ def filter_coefficients(params: np.ndarray, filter_index: int) -> None:
     filter_index
         One of the ``F_*`` constants.
     """
-    base = L.P_FILTER_BASE + filter_index * L.FILTER_PARAMETER_STRIDE
+    base = fcs_layout.P_FILTER_BASE + filter_index * fcs_layout.FILTER_PARAMETER_STRIDE
     b0, b1, b2, a1, a2 = tustin_section(
-        params[base + L.FP_N2],
-        params[base + L.FP_N1],
-        params[base + L.FP_N0],
-        params[base + L.FP_D2],
-        params[base + L.FP_D1],
-        params[base + L.FP_D0],
-        params[L.P_DT],
-        params[base + L.FP_PREWARP],
+        params[base + fcs_layout.FP_N2],
+        params[base + fcs_layout.FP_N1],
+        params[base + fcs_layout.FP_N0],
+        params[base + fcs_layout.FP_D2],
+        params[base + fcs_layout.FP_D1],
+        params[base + fcs_layout.FP_D0],
+        params[fcs_layout.P_DT],
+        params[base + fcs_layout.FP_PREWARP],
     )
-    params[base + L.FP_B0] = b0
-    params[base + L.FP_B1] = b1
-    params[base + L.FP_B2] = b2
-    params[base + L.FP_A1] = a1
-    params[base + L.FP_A2] = a2
+    params[base + fcs_layout.FP_B0] = b0
+    params[base + fcs_layout.FP_B1] = b1
+    params[base + fcs_layout.FP_B2] = b2
+    params[base + fcs_layout.FP_A1] = a1
+    params[base + fcs_layout.FP_A2] = a2
 
 
 @numba.njit(cache=True)
@@ -171,20 +171,26 @@ def biquad_step(params: np.ndarray, state: np.ndarray, filter_index: int, u: flo
     float
         Output sample ``y[k]``.
     """
-    base = L.P_FILTER_BASE + filter_index * L.FILTER_PARAMETER_STRIDE
-    s = L.S_FILTER_BASE + 2 * filter_index
-    y = params[base + L.FP_B0] * u + state[s]
-    state[s] = params[base + L.FP_B1] * u - params[base + L.FP_A1] * y + state[s + 1]
-    state[s + 1] = params[base + L.FP_B2] * u - params[base + L.FP_A2] * y
+    base = fcs_layout.P_FILTER_BASE + filter_index * fcs_layout.FILTER_PARAMETER_STRIDE
+    s = fcs_layout.S_FILTER_BASE + 2 * filter_index
+    y = params[base + fcs_layout.FP_B0] * u + state[s]
+    state[s] = (
+        params[base + fcs_layout.FP_B1] * u - params[base + fcs_layout.FP_A1] * y + state[s + 1]
+    )
+    state[s + 1] = params[base + fcs_layout.FP_B2] * u - params[base + fcs_layout.FP_A2] * y
     return y
 
 
 @numba.njit(cache=True)
 def filter_dc_gain(params: np.ndarray, filter_index: int) -> float:
     """Steady-state gain of one discrete filter, ``H(z = 1)`` (equals the continuous ``H(0)``)."""
-    base = L.P_FILTER_BASE + filter_index * L.FILTER_PARAMETER_STRIDE
-    num = params[base + L.FP_B0] + params[base + L.FP_B1] + params[base + L.FP_B2]
-    den = 1.0 + params[base + L.FP_A1] + params[base + L.FP_A2]
+    base = fcs_layout.P_FILTER_BASE + filter_index * fcs_layout.FILTER_PARAMETER_STRIDE
+    num = (
+        params[base + fcs_layout.FP_B0]
+        + params[base + fcs_layout.FP_B1]
+        + params[base + fcs_layout.FP_B2]
+    )
+    den = 1.0 + params[base + fcs_layout.FP_A1] + params[base + fcs_layout.FP_A2]
     return num / den
 
 
@@ -202,11 +208,13 @@ def biquad_set_steady_state(
     float
         The steady output ``H(1) u``.
     """
-    base = L.P_FILTER_BASE + filter_index * L.FILTER_PARAMETER_STRIDE
-    s = L.S_FILTER_BASE + 2 * filter_index
+    base = fcs_layout.P_FILTER_BASE + filter_index * fcs_layout.FILTER_PARAMETER_STRIDE
+    s = fcs_layout.S_FILTER_BASE + 2 * filter_index
     y = filter_dc_gain(params, filter_index) * u
-    state[s + 1] = params[base + L.FP_B2] * u - params[base + L.FP_A2] * y
-    state[s] = params[base + L.FP_B1] * u - params[base + L.FP_A1] * y + state[s + 1]
+    state[s + 1] = params[base + fcs_layout.FP_B2] * u - params[base + fcs_layout.FP_A2] * y
+    state[s] = (
+        params[base + fcs_layout.FP_B1] * u - params[base + fcs_layout.FP_A1] * y + state[s + 1]
+    )
     return y
 
 

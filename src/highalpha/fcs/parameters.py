@@ -38,7 +38,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from highalpha.fcs import layout as L
+from highalpha.fcs import layout as fcs_layout
+from highalpha.fcs.f16_control_laws import refresh_coefficients
 
 __all__ = [
     "ActuatorSpec",
@@ -274,13 +275,13 @@ class F16FcsParameters:
             value = getattr(self, f.name)
             if isinstance(value, float) and not math.isfinite(value):
                 raise FcsParameterError(f"{f.name} must be finite, got {value}")
-        if set(self.filters) != set(L.FILTER_NAMES):
-            missing = sorted(set(L.FILTER_NAMES) - set(self.filters))
-            extra = sorted(set(self.filters) - set(L.FILTER_NAMES))
+        if set(self.filters) != set(fcs_layout.FILTER_NAMES):
+            missing = sorted(set(fcs_layout.FILTER_NAMES) - set(self.filters))
+            extra = sorted(set(self.filters) - set(fcs_layout.FILTER_NAMES))
             raise FcsParameterError(f"filters: missing {missing}, unknown {extra}")
-        if set(self.actuators) != set(L.ACTUATOR_NAMES):
-            missing = sorted(set(L.ACTUATOR_NAMES) - set(self.actuators))
-            extra = sorted(set(self.actuators) - set(L.ACTUATOR_NAMES))
+        if set(self.actuators) != set(fcs_layout.ACTUATOR_NAMES):
+            missing = sorted(set(fcs_layout.ACTUATOR_NAMES) - set(self.actuators))
+            extra = sorted(set(self.actuators) - set(fcs_layout.ACTUATOR_NAMES))
             raise FcsParameterError(f"actuators: missing {missing}, unknown {extra}")
         for name, spec in self.filters.items():
             num, den = spec.padded()
@@ -313,12 +314,12 @@ class F16FcsParameters:
         if not self.rudder_fade_alpha0_deg < self.rudder_fade_alpha1_deg:
             raise FcsParameterError("rudder_fade_alpha0_deg must be below rudder_fade_alpha1_deg")
         for name, size in (
-            ("pitch_schedule_qbar_psf", L.PITCH_SCHEDULE_POINTS),
-            ("pitch_schedule_gain", L.PITCH_SCHEDULE_POINTS),
-            ("roll_gradient_force_lb", L.ROLL_GRADIENT_POINTS),
-            ("roll_gradient_rate_deg_s", L.ROLL_GRADIENT_POINTS),
-            ("roll_schedule_qbar_psf", L.ROLL_SCHEDULE_POINTS),
-            ("roll_schedule_gain", L.ROLL_SCHEDULE_POINTS),
+            ("pitch_schedule_qbar_psf", fcs_layout.PITCH_SCHEDULE_POINTS),
+            ("pitch_schedule_gain", fcs_layout.PITCH_SCHEDULE_POINTS),
+            ("roll_gradient_force_lb", fcs_layout.ROLL_GRADIENT_POINTS),
+            ("roll_gradient_rate_deg_s", fcs_layout.ROLL_GRADIENT_POINTS),
+            ("roll_schedule_qbar_psf", fcs_layout.ROLL_SCHEDULE_POINTS),
+            ("roll_schedule_gain", fcs_layout.ROLL_SCHEDULE_POINTS),
         ):
             value = getattr(self, name)
             if len(value) != size:
@@ -386,87 +387,96 @@ class F16FcsParameters:
         """
         if not (math.isfinite(dt) and dt > 0.0):
             raise FcsParameterError(f"dt must be a positive number of seconds, got {dt}")
-        v = np.zeros(L.N_PARAMETERS)
-        v[L.P_DT] = dt
-        v[L.P_FCS_ON] = float(self.fcs_on)
-        v[L.P_PITCH_ON] = float(self.pitch_on)
-        v[L.P_ROLL_ON] = float(self.roll_on)
-        v[L.P_YAW_ON] = float(self.yaw_on)
-        v[L.P_LEF_ON] = float(self.lef_on)
-        v[L.P_STICK_BREAKOUT_LB] = self.stick_breakout_lb
-        v[L.P_STICK_KNEE_LB] = self.stick_knee_lb
-        v[L.P_STICK_PULL_SLOPE1] = self.stick_pull_slope1_g_per_lb
-        v[L.P_STICK_PULL_SLOPE2] = self.stick_pull_slope2_g_per_lb
-        v[L.P_STICK_PUSH_SLOPE1] = self.stick_push_slope1_g_per_lb
-        v[L.P_STICK_PUSH_SLOPE2] = self.stick_push_slope2_g_per_lb
-        v[L.P_G_CMD_MIN] = self.g_command_min
-        v[L.P_G_CMD_MAX] = self.g_command_max
-        v[L.P_ALPHA_FEEDBACK_MIN] = self.alpha_feedback_min_deg
-        v[L.P_ALPHA_FEEDBACK_MAX] = self.alpha_feedback_max_deg
-        v[L.P_LIMITER_ALPHA1] = self.limiter_alpha1_deg
-        v[L.P_LIMITER_SLOPE1] = self.limiter_slope1_g_per_deg
-        v[L.P_LIMITER_ALPHA2] = self.limiter_alpha2_deg
-        v[L.P_LIMITER_SLOPE2] = self.limiter_slope2_g_per_deg
-        v[L.P_LIMITER_Q_LEAD] = self.limiter_q_lead_deg_per_deg_s
-        v[L.P_Q_FEEDBACK] = self.q_feedback_g_per_deg_s
-        v[L.P_PITCH_KP] = self.pitch_kp_deg_per_g
-        v[L.P_PITCH_KI] = self.pitch_ki_per_s
-        v[L.P_PITCH_INTEGRATOR_LIMIT] = self.pitch_integrator_limit_deg
-        v[L.P_ALPHA_FEEDBACK] = self.alpha_feedback_deg_per_deg
-        n = L.PITCH_SCHEDULE_POINTS
-        v[L.P_PITCH_SCHEDULE_Q0 : L.P_PITCH_SCHEDULE_Q0 + n] = self.pitch_schedule_qbar_psf
-        v[L.P_PITCH_SCHEDULE_K0 : L.P_PITCH_SCHEDULE_K0 + n] = self.pitch_schedule_gain
-        v[L.P_DH_CMD_MAX] = self.dh_command_max_deg
-        n = L.ROLL_GRADIENT_POINTS
-        v[L.P_ROLL_FORCE0_LB : L.P_ROLL_FORCE0_LB + n] = self.roll_gradient_force_lb
-        v[L.P_ROLL_RATE0 : L.P_ROLL_RATE0 + n] = self.roll_gradient_rate_deg_s
-        v[L.P_ROLL_RATE_CMD_MAX] = self.roll_rate_command_max_deg_s
-        n = L.ROLL_SCHEDULE_POINTS
-        v[L.P_ROLL_SCHEDULE_Q0 : L.P_ROLL_SCHEDULE_Q0 + n] = self.roll_schedule_qbar_psf
-        v[L.P_ROLL_SCHEDULE_K0 : L.P_ROLL_SCHEDULE_K0 + n] = self.roll_schedule_gain
-        v[L.P_DA_CMD_MAX] = self.da_command_max_deg
-        v[L.P_DD_PER_DA] = self.dd_per_da
-        v[L.P_DD_CMD_MAX] = self.dd_command_max_deg
-        v[L.P_SPIN_ALPHA] = self.spin_alpha_deg
-        v[L.P_SPIN_ROLL_GAIN] = self.spin_roll_gain_deg_per_deg_s
-        v[L.P_SPIN_RUDDER_GAIN] = self.spin_rudder_gain_deg_per_deg_s
-        v[L.P_PEDAL_BREAKOUT_LB] = self.pedal_breakout_lb
-        v[L.P_PEDAL_GRADIENT] = self.pedal_gradient_deg_per_lb
-        v[L.P_DR_PILOT_MAX] = self.dr_pilot_max_deg
-        v[L.P_RUDDER_FADE_ALPHA0] = self.rudder_fade_alpha0_deg
-        v[L.P_RUDDER_FADE_ALPHA1] = self.rudder_fade_alpha1_deg
-        v[L.P_YAW_SAS_GAIN] = self.yaw_sas_gain
-        v[L.P_AY_GAIN] = self.ay_gain_deg_s_per_g
-        v[L.P_ARI_SLOPE] = self.ari_slope_per_deg
-        v[L.P_ARI_MAX] = self.ari_max
-        v[L.P_DR_CMD_MAX] = self.dr_command_max_deg
-        v[L.P_LEF_ALPHA_GAIN] = self.lef_alpha_gain
-        v[L.P_LEF_QBAR_PS_GAIN] = self.lef_qbar_ps_gain_deg
-        v[L.P_LEF_BIAS] = self.lef_bias_deg
-        v[L.P_LEF_CMD_MIN] = self.lef_command_min_deg
-        v[L.P_LEF_CMD_MAX] = self.lef_command_max_deg
-        v[L.P_TV_PITCH_PER_DH] = self.tv_pitch_per_dh
-        v[L.P_TV_YAW_PER_DR] = self.tv_yaw_per_dr
-        v[L.P_NOZZLE_RADIAL_MAX] = self.nozzle_radial_max_deg
-        for index, name in enumerate(L.FILTER_NAMES):
+        v = np.zeros(fcs_layout.N_PARAMETERS)
+        v[fcs_layout.P_DT] = dt
+        v[fcs_layout.P_FCS_ON] = float(self.fcs_on)
+        v[fcs_layout.P_PITCH_ON] = float(self.pitch_on)
+        v[fcs_layout.P_ROLL_ON] = float(self.roll_on)
+        v[fcs_layout.P_YAW_ON] = float(self.yaw_on)
+        v[fcs_layout.P_LEF_ON] = float(self.lef_on)
+        v[fcs_layout.P_STICK_BREAKOUT_LB] = self.stick_breakout_lb
+        v[fcs_layout.P_STICK_KNEE_LB] = self.stick_knee_lb
+        v[fcs_layout.P_STICK_PULL_SLOPE1] = self.stick_pull_slope1_g_per_lb
+        v[fcs_layout.P_STICK_PULL_SLOPE2] = self.stick_pull_slope2_g_per_lb
+        v[fcs_layout.P_STICK_PUSH_SLOPE1] = self.stick_push_slope1_g_per_lb
+        v[fcs_layout.P_STICK_PUSH_SLOPE2] = self.stick_push_slope2_g_per_lb
+        v[fcs_layout.P_G_CMD_MIN] = self.g_command_min
+        v[fcs_layout.P_G_CMD_MAX] = self.g_command_max
+        v[fcs_layout.P_ALPHA_FEEDBACK_MIN] = self.alpha_feedback_min_deg
+        v[fcs_layout.P_ALPHA_FEEDBACK_MAX] = self.alpha_feedback_max_deg
+        v[fcs_layout.P_LIMITER_ALPHA1] = self.limiter_alpha1_deg
+        v[fcs_layout.P_LIMITER_SLOPE1] = self.limiter_slope1_g_per_deg
+        v[fcs_layout.P_LIMITER_ALPHA2] = self.limiter_alpha2_deg
+        v[fcs_layout.P_LIMITER_SLOPE2] = self.limiter_slope2_g_per_deg
+        v[fcs_layout.P_LIMITER_Q_LEAD] = self.limiter_q_lead_deg_per_deg_s
+        v[fcs_layout.P_Q_FEEDBACK] = self.q_feedback_g_per_deg_s
+        v[fcs_layout.P_PITCH_KP] = self.pitch_kp_deg_per_g
+        v[fcs_layout.P_PITCH_KI] = self.pitch_ki_per_s
+        v[fcs_layout.P_PITCH_INTEGRATOR_LIMIT] = self.pitch_integrator_limit_deg
+        v[fcs_layout.P_ALPHA_FEEDBACK] = self.alpha_feedback_deg_per_deg
+        n = fcs_layout.PITCH_SCHEDULE_POINTS
+        v[fcs_layout.P_PITCH_SCHEDULE_Q0 : fcs_layout.P_PITCH_SCHEDULE_Q0 + n] = (
+            self.pitch_schedule_qbar_psf
+        )
+        v[fcs_layout.P_PITCH_SCHEDULE_K0 : fcs_layout.P_PITCH_SCHEDULE_K0 + n] = (
+            self.pitch_schedule_gain
+        )
+        v[fcs_layout.P_DH_CMD_MAX] = self.dh_command_max_deg
+        n = fcs_layout.ROLL_GRADIENT_POINTS
+        v[fcs_layout.P_ROLL_FORCE0_LB : fcs_layout.P_ROLL_FORCE0_LB + n] = (
+            self.roll_gradient_force_lb
+        )
+        v[fcs_layout.P_ROLL_RATE0 : fcs_layout.P_ROLL_RATE0 + n] = self.roll_gradient_rate_deg_s
+        v[fcs_layout.P_ROLL_RATE_CMD_MAX] = self.roll_rate_command_max_deg_s
+        n = fcs_layout.ROLL_SCHEDULE_POINTS
+        v[fcs_layout.P_ROLL_SCHEDULE_Q0 : fcs_layout.P_ROLL_SCHEDULE_Q0 + n] = (
+            self.roll_schedule_qbar_psf
+        )
+        v[fcs_layout.P_ROLL_SCHEDULE_K0 : fcs_layout.P_ROLL_SCHEDULE_K0 + n] = (
+            self.roll_schedule_gain
+        )
+        v[fcs_layout.P_DA_CMD_MAX] = self.da_command_max_deg
+        v[fcs_layout.P_DD_PER_DA] = self.dd_per_da
+        v[fcs_layout.P_DD_CMD_MAX] = self.dd_command_max_deg
+        v[fcs_layout.P_SPIN_ALPHA] = self.spin_alpha_deg
+        v[fcs_layout.P_SPIN_ROLL_GAIN] = self.spin_roll_gain_deg_per_deg_s
+        v[fcs_layout.P_SPIN_RUDDER_GAIN] = self.spin_rudder_gain_deg_per_deg_s
+        v[fcs_layout.P_PEDAL_BREAKOUT_LB] = self.pedal_breakout_lb
+        v[fcs_layout.P_PEDAL_GRADIENT] = self.pedal_gradient_deg_per_lb
+        v[fcs_layout.P_DR_PILOT_MAX] = self.dr_pilot_max_deg
+        v[fcs_layout.P_RUDDER_FADE_ALPHA0] = self.rudder_fade_alpha0_deg
+        v[fcs_layout.P_RUDDER_FADE_ALPHA1] = self.rudder_fade_alpha1_deg
+        v[fcs_layout.P_YAW_SAS_GAIN] = self.yaw_sas_gain
+        v[fcs_layout.P_AY_GAIN] = self.ay_gain_deg_s_per_g
+        v[fcs_layout.P_ARI_SLOPE] = self.ari_slope_per_deg
+        v[fcs_layout.P_ARI_MAX] = self.ari_max
+        v[fcs_layout.P_DR_CMD_MAX] = self.dr_command_max_deg
+        v[fcs_layout.P_LEF_ALPHA_GAIN] = self.lef_alpha_gain
+        v[fcs_layout.P_LEF_QBAR_PS_GAIN] = self.lef_qbar_ps_gain_deg
+        v[fcs_layout.P_LEF_BIAS] = self.lef_bias_deg
+        v[fcs_layout.P_LEF_CMD_MIN] = self.lef_command_min_deg
+        v[fcs_layout.P_LEF_CMD_MAX] = self.lef_command_max_deg
+        v[fcs_layout.P_TV_PITCH_PER_DH] = self.tv_pitch_per_dh
+        v[fcs_layout.P_TV_YAW_PER_DR] = self.tv_yaw_per_dr
+        v[fcs_layout.P_NOZZLE_RADIAL_MAX] = self.nozzle_radial_max_deg
+        for index, name in enumerate(fcs_layout.FILTER_NAMES):
             spec = self.filters[name]
             (n2, n1, n0), (d2, d1, d0) = spec.padded()
-            base = L.P_FILTER_BASE + index * L.FILTER_PARAMETER_STRIDE
-            v[base + L.FP_N2] = n2
-            v[base + L.FP_N1] = n1
-            v[base + L.FP_N0] = n0
-            v[base + L.FP_D2] = d2
-            v[base + L.FP_D1] = d1
-            v[base + L.FP_D0] = d0
-            v[base + L.FP_PREWARP] = spec.prewarp_rad_s
-        for index, name in enumerate(L.ACTUATOR_NAMES):
+            base = fcs_layout.P_FILTER_BASE + index * fcs_layout.FILTER_PARAMETER_STRIDE
+            v[base + fcs_layout.FP_N2] = n2
+            v[base + fcs_layout.FP_N1] = n1
+            v[base + fcs_layout.FP_N0] = n0
+            v[base + fcs_layout.FP_D2] = d2
+            v[base + fcs_layout.FP_D1] = d1
+            v[base + fcs_layout.FP_D0] = d0
+            v[base + fcs_layout.FP_PREWARP] = spec.prewarp_rad_s
+        for index, name in enumerate(fcs_layout.ACTUATOR_NAMES):
             act = self.actuators[name]
-            base = L.P_ACTUATOR_BASE + index * L.ACTUATOR_PARAMETER_STRIDE
-            v[base + L.AP_TAU] = act.tau_s
-            v[base + L.AP_RATE] = act.rate_deg_s
-            v[base + L.AP_MIN] = act.min_deg
-            v[base + L.AP_MAX] = act.max_deg
-        from highalpha.fcs.f16_control_laws import refresh_coefficients
+            base = fcs_layout.P_ACTUATOR_BASE + index * fcs_layout.ACTUATOR_PARAMETER_STRIDE
+            v[base + fcs_layout.AP_TAU] = act.tau_s
+            v[base + fcs_layout.AP_RATE] = act.rate_deg_s
+            v[base + fcs_layout.AP_MIN] = act.min_deg
+            v[base + fcs_layout.AP_MAX] = act.max_deg
 
         refresh_coefficients(v)
         return v

@@ -19,7 +19,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from highalpha.fcs import layout as L
+from highalpha.fcs import layout as fcs_layout
 from highalpha.fcs.f16_control_laws import (
     TRIM_DD_NOT_RATIO,
     TRIM_LEF_NOT_SCHEDULED,
@@ -93,8 +93,8 @@ def _pack(values: Mapping[str, float] | ArrayLike, names: dict[str, int], size: 
 def pack_pilot_inputs(pilot: Mapping[str, float] | ArrayLike | None) -> NDArray[np.float64]:
     """Pilot-input vector from names (``pitch_force_lb``, ``throttle``, ...); missing entries 0."""
     if pilot is None:
-        return np.zeros(L.N_PILOT_INPUTS)
-    return _pack(pilot, L.pilot_input_indices(), L.N_PILOT_INPUTS, "pilot input")
+        return np.zeros(fcs_layout.N_PILOT_INPUTS)
+    return _pack(pilot, fcs_layout.pilot_input_indices(), fcs_layout.N_PILOT_INPUTS, "pilot input")
 
 
 def pack_sensors(sensors: Mapping[str, float] | ArrayLike) -> NDArray[np.float64]:
@@ -103,7 +103,7 @@ def pack_sensors(sensors: Mapping[str, float] | ArrayLike) -> NDArray[np.float64
         missing = [name for name in REQUIRED_SENSORS if name not in sensors]
         if missing:
             raise FcsInputError(f"sensors missing {missing} (units are in the names)")
-    vector = _pack(sensors, L.sensor_indices(), L.N_SENSORS, "sensor")
+    vector = _pack(sensors, fcs_layout.sensor_indices(), fcs_layout.N_SENSORS, "sensor")
     if not np.all(np.isfinite(vector)):
         raise FcsInputError(f"sensors must be finite, got {vector}")
     return vector
@@ -175,20 +175,22 @@ class F16ControlSystem:
         """
         sensor_vector = pack_sensors(sensors)
         pilot_vector = pack_pilot_inputs(pilot)
-        names = {name: i for i, name in enumerate(L.ACTUATOR_NAMES)}
+        names = {name: i for i, name in enumerate(fcs_layout.ACTUATOR_NAMES)}
         if isinstance(surfaces, Mapping):
-            surface_vector = _pack(surfaces, names, L.N_ACTUATORS, "surface")
+            surface_vector = _pack(surfaces, names, fcs_layout.N_ACTUATORS, "surface")
             if "dlef" not in surfaces:
-                surface_vector[L.A_DLEF] = self.lef_schedule_deg(
-                    sensor_vector[L.SN_ALPHA_DEG],
-                    sensor_vector[L.SN_QBAR_PSF],
-                    sensor_vector[L.SN_PS_PSF],
+                surface_vector[fcs_layout.A_DLEF] = self.lef_schedule_deg(
+                    sensor_vector[fcs_layout.SN_ALPHA_DEG],
+                    sensor_vector[fcs_layout.SN_QBAR_PSF],
+                    sensor_vector[fcs_layout.SN_PS_PSF],
                 )
             if "dd" not in surfaces:
-                surface_vector[L.A_DD] = self.parameters.dd_per_da * surface_vector[L.A_DA]
+                surface_vector[fcs_layout.A_DD] = (
+                    self.parameters.dd_per_da * surface_vector[fcs_layout.A_DA]
+                )
         else:
-            surface_vector = _pack(surfaces, names, L.N_ACTUATORS, "surface")
-        state = np.zeros(L.N_STATES)
+            surface_vector = _pack(surfaces, names, fcs_layout.N_ACTUATORS, "surface")
+        state = np.zeros(fcs_layout.N_STATES)
         status = fcs_initialise_trim(
             state, self.vector, pilot_vector, sensor_vector, surface_vector
         )
@@ -205,11 +207,13 @@ class F16ControlSystem:
     ) -> tuple[NDArray[np.float64], dict[str, float]]:
         """One sample: returns the new state (the argument is not modified) and named outputs."""
         state = np.array(state, dtype=np.float64, copy=True)
-        if state.shape != (L.N_STATES,):
-            raise FcsInputError(f"state must have shape ({L.N_STATES},), got {state.shape}")
-        out = np.zeros(L.N_OUTPUTS)
+        if state.shape != (fcs_layout.N_STATES,):
+            raise FcsInputError(
+                f"state must have shape ({fcs_layout.N_STATES},), got {state.shape}"
+            )
+        out = np.zeros(fcs_layout.N_OUTPUTS)
         fcs_step(state, self.vector, pack_pilot_inputs(inputs), pack_sensors(sensors), out)
-        return state, {name: float(out[i]) for name, i in L.output_indices().items()}
+        return state, {name: float(out[i]) for name, i in fcs_layout.output_indices().items()}
 
     def run(
         self,
@@ -225,14 +229,15 @@ class F16ControlSystem:
         pilot = np.atleast_2d(np.asarray(pilot_history, dtype=np.float64))
         sensors = np.atleast_2d(np.asarray(sensor_history, dtype=np.float64))
         n = max(pilot.shape[0], sensors.shape[0])
-        if pilot.shape[1] != L.N_PILOT_INPUTS or sensors.shape[1] != L.N_SENSORS:
+        if pilot.shape[1] != fcs_layout.N_PILOT_INPUTS or sensors.shape[1] != fcs_layout.N_SENSORS:
             raise FcsInputError(
-                f"histories need {L.N_PILOT_INPUTS} pilot and {L.N_SENSORS} sensor columns, "
+                f"histories need {fcs_layout.N_PILOT_INPUTS} pilot and "
+                f"{fcs_layout.N_SENSORS} sensor columns, "
                 f"got {pilot.shape[1]} and {sensors.shape[1]}"
             )
-        pilot = np.ascontiguousarray(np.broadcast_to(pilot, (n, L.N_PILOT_INPUTS)))
-        sensors = np.ascontiguousarray(np.broadcast_to(sensors, (n, L.N_SENSORS)))
+        pilot = np.ascontiguousarray(np.broadcast_to(pilot, (n, fcs_layout.N_PILOT_INPUTS)))
+        sensors = np.ascontiguousarray(np.broadcast_to(sensors, (n, fcs_layout.N_SENSORS)))
         state = np.array(state, dtype=np.float64, copy=True)
-        out = np.zeros((n, L.N_OUTPUTS))
+        out = np.zeros((n, fcs_layout.N_OUTPUTS))
         fcs_run(state, self.vector, pilot, sensors, out)
         return state, out

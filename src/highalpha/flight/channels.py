@@ -61,6 +61,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pint
 import yaml
 
 from highalpha.flight.errors import ChannelMapError, UnitError
@@ -212,7 +213,6 @@ def quantity_table() -> str:
 @functools.lru_cache(maxsize=1)
 def unit_registry() -> Any:  # -> pint.UnitRegistry
     """The shared pint registry (created on first use: building it takes a fraction of a second)."""
-    import pint
 
     registry = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
     registry.define("psf = lbf / foot ** 2")
@@ -300,7 +300,6 @@ class Conversion:
 
 @functools.lru_cache(maxsize=512)
 def _conversion(unit: str, target: str, quantity_name: str) -> Conversion:
-    import pint
 
     registry = unit_registry()
     source_text = _pint_spelling(unit, target)

@@ -29,7 +29,13 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+import h5py
 import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.csv as pa_csv
+import pyarrow.parquet as pq
+import scipy.io
 
 from highalpha.flight.errors import OutputExistsError, RecordFileError
 
@@ -142,7 +148,6 @@ def _missing(path: Path, wanted: list[str], available: Iterable[str]) -> None:
 
 
 def _read_csv(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dict[str, Any]:
-    import pandas as pd
 
     try:
         raw = path.read_bytes()
@@ -236,7 +241,6 @@ def _check_field_counts(path: Path, lines: _Lines, expected: int) -> None:
 
 
 def _read_parquet(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dict[str, Any]:
-    import pyarrow.parquet as pq
 
     try:
         table = pq.read_table(path)
@@ -249,7 +253,6 @@ def _read_parquet(path: Path, wanted: list[str], options: Mapping[str, Any]) -> 
 
 
 def _read_hdf5(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dict[str, Any]:
-    import h5py
 
     try:
         handle = h5py.File(path, "r")
@@ -264,7 +267,6 @@ def _read_hdf5(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dic
 def _columns_from_h5(
     path: Path, handle: Any, wanted: list[str], group_name: str, dataset_name: str | None
 ) -> dict[str, Any]:
-    import h5py
 
     if group_name not in handle:
         raise RecordFileError(f"{path}: HDF5 group {group_name!r} not found")
@@ -284,14 +286,12 @@ def _columns_from_h5(
 
 
 def _read_mat(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dict[str, Any]:
-    import scipy.io
 
     variable = options.get("variable")
     try:
         contents = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)
     except NotImplementedError:
         # MATLAB v7.3 files are HDF5 files.
-        import h5py
 
         with h5py.File(path, "r") as handle:
             return _columns_from_h5(path, handle, wanted, variable or "/", None)
@@ -319,20 +319,14 @@ def read_embedded_metadata(
     kind = file_format(path, (options or {}).get("format"))
     try:
         if kind == "parquet":
-            import pyarrow.parquet as pq
-
             metadata = pq.read_schema(path).metadata or {}
             value = metadata.get(METADATA_KEY.encode())
             return value.decode("utf-8") if value is not None else None
         if kind == "hdf5":
-            import h5py
-
             with h5py.File(path, "r") as handle:
                 value = handle.attrs.get(METADATA_KEY)
                 return value.decode("utf-8") if isinstance(value, bytes) else value
         if kind == "mat":
-            import scipy.io
-
             contents = scipy.io.loadmat(path, squeeze_me=True, variable_names=[METADATA_KEY])
             value = contents.get(METADATA_KEY)
             return None if value is None else str(value)
@@ -387,21 +381,11 @@ def write_columns(
 
 
 def _write_csv(path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Any):
-    try:
-        import pyarrow as pa
-        import pyarrow.csv as pa_csv
-    except ImportError:  # pyarrow is an optional dependency: pandas writes the same numbers
-        import pandas as pd
-
-        pd.DataFrame(arrays).to_csv(path, index=False, na_rep="")
-        return
     # Arrow writes the shortest round-tripping form of each float, and fast; NaN as "nan".
     pa_csv.write_csv(pa.table(arrays), path)
 
 
 def _write_parquet(path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Any):
-    import pyarrow as pa
-    import pyarrow.parquet as pq
 
     table = pa.table(arrays)
     if metadata is not None:
@@ -410,7 +394,6 @@ def _write_parquet(path: Path, arrays: dict[str, np.ndarray], metadata: str | No
 
 
 def _write_hdf5(path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Any):
-    import h5py
 
     group_name = options.get("group", "/")
     with h5py.File(path, "w") as handle:
@@ -422,7 +405,6 @@ def _write_hdf5(path: Path, arrays: dict[str, np.ndarray], metadata: str | None,
 
 
 def _write_mat(path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Any):
-    import scipy.io
 
     too_long = [n for n in arrays if len(n) > 31 or not n.isidentifier()]
     if too_long:

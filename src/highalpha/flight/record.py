@@ -37,9 +37,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import yaml
 
+from highalpha.aircraft import load_aircraft
+from highalpha.dynamics.atmosphere import ALTITUDE_MAX_M, ALTITUDE_MIN_M, FT_TO_M, us1976
 from highalpha.flight import checks
+from highalpha.flight.airdata import flow_at_cg
 from highalpha.flight.channels import (
     DERIVABLE,
     MASS_PROPERTY_QUANTITIES,
@@ -58,6 +62,7 @@ from highalpha.flight.errors import (
     ChannelMapError,
     FlightRecordError,
     MissingChannelError,
+    OutputExistsError,
     RecordFileError,
 )
 from highalpha.flight.readers import (
@@ -65,6 +70,7 @@ from highalpha.flight.readers import (
     read_embedded_metadata,
     write_columns,
 )
+from highalpha.state import AeroState
 
 __all__ = [
     "DERIVATIONS",
@@ -91,7 +97,6 @@ class RecordInfo:
 # -- derivations ---------------------------------------------------------------------------------
 def _atmosphere(altitude_ft: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Density (slug/ft^3) and speed of sound (ft/s); NaN where the altitude is NaN or outside."""
-    from highalpha.dynamics.atmosphere import ALTITUDE_MAX_M, ALTITUDE_MIN_M, FT_TO_M, us1976
 
     altitude_ft = np.asarray(altitude_ft, dtype=float)
     density = np.full(altitude_ft.shape, np.nan)
@@ -421,8 +426,6 @@ class FlightRecord:
             ``{"p", "q", "r"}`` arrays to use for the lever-arm corrections (e.g. smoothed rates);
             the recorded rates when omitted.
         """
-        from highalpha.flight.airdata import flow_at_cg
-        from highalpha.state import AeroState
 
         aircraft = _aircraft(aircraft, self.info.aircraft)
         geometry = aircraft.geometry
@@ -466,7 +469,6 @@ class FlightRecord:
 
     def to_frame(self, include_derived: bool = True) -> Any:
         """The channels as a pandas DataFrame (project units; constants are not repeated)."""
-        import pandas as pd
 
         names = [n for n in self.channels if include_derived or n not in self.derived]
         return pd.DataFrame({name: self.channels[name] for name in names})
@@ -531,8 +533,6 @@ class FlightRecord:
         if not overwrite:
             for target in (path, sidecar):
                 if target.exists():
-                    from highalpha.flight.errors import OutputExistsError
-
                     raise OutputExistsError(
                         f"{target}: exists; not overwriting (pass overwrite=True)"
                     )
@@ -558,7 +558,6 @@ def sidecar_path(path: str | os.PathLike[str]) -> Path:
 
 
 def _aircraft(aircraft: Any, name: str) -> Any:
-    from highalpha.aircraft import load_aircraft
 
     if aircraft is None:
         return load_aircraft(name or "f16")

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.signal import savgol_coeffs
 
 from highalpha.flight.checks import DEFAULT_GAP_TOLERANCE, irregular_intervals
 
@@ -129,7 +130,6 @@ def local_polynomial_weights(
 
     ``interval`` is the sample interval (s); the derivative weights are in 1/s.
     """
-    from scipy.signal import savgol_coeffs
 
     value = savgol_coeffs(window, polyorder, deriv=0, use="dot")
     derivative = savgol_coeffs(window, polyorder, deriv=1, delta=interval, use="dot")

@@ -76,6 +76,11 @@ from typing import Any
 
 import numba
 import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.csv as pa_csv
+import pyarrow.parquet as pq
+import yaml
 
 from highalpha.aircraft import STANDARD_GRAVITY_FT_S2
 from highalpha.aircraft.engine import commanded_power, power_level_step
@@ -86,7 +91,7 @@ from highalpha.flight.errors import (
     MissingChannelError,
     OutputExistsError,
 )
-from highalpha.flight.record import FlightRecord
+from highalpha.flight.record import DERIVATIONS, FlightRecord, _aircraft, _propagated_noise
 from highalpha.identification.differentiation import (
     FLAG_DROPOUT,
     FLAG_EDGE,
@@ -274,7 +279,6 @@ class Extraction:
 
     def to_frame(self, terms: bool = False) -> Any:
         """A pandas DataFrame: time, coefficients, sigma_*, states, valid, flags (+ terms)."""
-        import pandas as pd
 
         columns = self._columns()
         if terms:
@@ -296,7 +300,6 @@ class Extraction:
         Parquet carries the units and settings in its key-value metadata; a CSV gets them in a
         ``<path>.yaml`` file next to it. An existing file is never replaced unless ``overwrite``.
         """
-        import yaml
 
         path = Path(path)
         suffix = path.suffix.lower()
@@ -321,9 +324,6 @@ class Extraction:
             if suffix == ".csv":
                 _write_frame_csv(frame, temporary)
             else:
-                import pyarrow as pa
-                import pyarrow.parquet as pq
-
                 table = pa.Table.from_pandas(frame, preserve_index=False)
 
                 table = table.replace_schema_metadata(
@@ -341,12 +341,6 @@ class Extraction:
 
 
 def _write_frame_csv(frame: Any, path: Path) -> None:
-    try:
-        import pyarrow as pa
-        import pyarrow.csv as pa_csv
-    except ImportError:  # optional dependency: pandas writes the same numbers, slower
-        frame.to_csv(path, index=False, na_rep="")
-        return
     pa_csv.write_csv(pa.Table.from_pandas(frame, preserve_index=False), path)
 
 
@@ -482,7 +476,6 @@ def _lag_compensated(
     data (e.g. qbar from V and altitude) are derived again from the compensated channels, their
     noise propagated again.
     """
-    from highalpha.flight.record import DERIVATIONS, _propagated_noise
 
     n = len(record)
     air = {name: record.get(name) for name in _LAGGED_AIR_DATA if record.has(name)}
@@ -577,7 +570,6 @@ def extract_coefficients(
     -------
     Extraction
     """
-    from highalpha.flight.record import _aircraft
 
     if not isinstance(record, FlightRecord):
         raise ExtractionError(f"expected a FlightRecord, got {type(record).__name__}")

@@ -36,7 +36,8 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from highalpha.sim import layout as SL
+from highalpha.sim import layout as sim_layout
+from highalpha.sim.inputs import InputError, read_input_file
 from highalpha.state import AeroState
 
 __all__ = ["History", "HistoryError", "read_history"]
@@ -185,7 +186,6 @@ _COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
 
 def read_history(path: str | os.PathLike[str]) -> History:
     """Read a history written by :meth:`History.write` (or any CSV/Parquet with a time column)."""
-    from highalpha.sim.inputs import InputError, read_input_file
 
     try:
         frame = read_input_file(path)
@@ -212,7 +212,7 @@ def read_history(path: str | os.PathLike[str]) -> History:
     if not state_names:
         state_names = tuple(c[len("state.") :] for c in frame.columns if c.startswith("state."))
     if not units:
-        units = {name: unit for name, unit in SL.CHANNELS if name in frame.columns}
+        units = {name: unit for name, unit in sim_layout.CHANNELS if name in frame.columns}
     return History(frame, units, metadata, state_names)
 
 

@@ -41,7 +41,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from highalpha.sim import layout as SL
+from highalpha.sim import layout as sim_layout
 
 __all__ = [
     "REQUIRED_SURFACE_CHANNELS",
@@ -70,9 +70,9 @@ class InputError(ValueError):
 
 
 def _check_channel(channel: str) -> str:
-    if channel not in SL.INPUT_CHANNELS:
+    if channel not in sim_layout.INPUT_CHANNELS:
         raise InputError(
-            f"unknown input channel {channel!r}; use one of {', '.join(SL.INPUT_CHANNELS)}"
+            f"unknown input channel {channel!r}; use one of {', '.join(sim_layout.INPUT_CHANNELS)}"
         )
     return channel
 
@@ -311,8 +311,8 @@ class ScriptedInput:
         values = np.zeros((time.size, len(channels)))
         for signal in self.signals:
             values[:, channels.index(signal.channel)] += signal.values(time)
-        codes = np.array([SL.INPUT_CHANNELS[c][0] for c in channels], dtype=np.int64)
-        modes = np.full(len(channels), SL.INPUT_MODE_ADD, dtype=np.int64)
+        codes = np.array([sim_layout.INPUT_CHANNELS[c][0] for c in channels], dtype=np.int64)
+        modes = np.full(len(channels), sim_layout.INPUT_MODE_ADD, dtype=np.int64)
         return InputTable(tuple(channels), codes, modes, np.ascontiguousarray(values), kind)
 
 
@@ -391,16 +391,16 @@ class RecordedInput:
                 f"{source}: {time_column} is not strictly increasing at row {i} "
                 f"({time[i]:g} s after {time[i - 1]:g} s)"
             )
-        present = [c for c in frame.columns if c in SL.INPUT_CHANNELS]
+        present = [c for c in frame.columns if c in sim_layout.INPUT_CHANNELS]
         if kind is None:
             kind = "surfaces" if all(c in present for c in REQUIRED_SURFACE_CHANNELS) else "pilot"
         if kind not in ("pilot", "surfaces"):
             raise InputError(f"{source}: kind must be 'pilot' or 'surfaces', got {kind!r}")
         if channels is None:
             if kind == "surfaces":
-                wanted = [c for c in present if c in SL.SURFACE_CHANNELS or c == "throttle"]
+                wanted = [c for c in present if c in sim_layout.SURFACE_CHANNELS or c == "throttle"]
             else:
-                wanted = [c for c in present if c in SL.PILOT_CHANNELS]
+                wanted = [c for c in present if c in sim_layout.PILOT_CHANNELS]
         else:
             wanted = [_check_channel(c) for c in channels]
         if kind == "surfaces":
@@ -410,7 +410,7 @@ class RecordedInput:
                     f"{source}: a surface replay needs channels {list(REQUIRED_SURFACE_CHANNELS)}; "
                     f"missing {missing}"
                 )
-            pilot_like = [c for c in wanted if c in SL.PILOT_CHANNELS and c != "throttle"]
+            pilot_like = [c for c in wanted if c in sim_layout.PILOT_CHANNELS and c != "throttle"]
             if pilot_like:
                 raise InputError(
                     f"{source}: pilot channel {pilot_like[0]!r} in a surface replay (the FCS is "
@@ -420,10 +420,10 @@ class RecordedInput:
             if not wanted:
                 raise InputError(
                     f"{source}: no pilot input channel; expected one of "
-                    f"{', '.join(SL.PILOT_CHANNELS)} (or kind='surfaces' with "
+                    f"{', '.join(sim_layout.PILOT_CHANNELS)} (or kind='surfaces' with "
                     f"{', '.join(REQUIRED_SURFACE_CHANNELS)})"
                 )
-            surface_like = [c for c in wanted if c in SL.SURFACE_CHANNELS]
+            surface_like = [c for c in wanted if c in sim_layout.SURFACE_CHANNELS]
             if surface_like:
                 raise InputError(
                     f"{source}: surface channel {surface_like[0]!r} in a pilot-input replay; "
@@ -469,8 +469,8 @@ class RecordedInput:
         values = np.empty((time.size, len(names)))
         for j, name in enumerate(names):
             values[:, j] = np.interp(time, self.time, self.channels[name])
-        codes = np.array([SL.INPUT_CHANNELS[c][0] for c in names], dtype=np.int64)
-        modes = np.full(len(names), SL.INPUT_MODE_SET, dtype=np.int64)
+        codes = np.array([sim_layout.INPUT_CHANNELS[c][0] for c in names], dtype=np.int64)
+        modes = np.full(len(names), sim_layout.INPUT_MODE_SET, dtype=np.int64)
         return InputTable(names, codes, modes, np.ascontiguousarray(values), self.kind)
 
 

@@ -28,7 +28,7 @@ record channels (:data:`CHANNELS`, ``R_*``)
 
 from __future__ import annotations
 
-from highalpha.fcs import layout as FL
+from highalpha.fcs import layout as fcs_layout
 
 # --------------------------------------------------------------------------- state
 N_EARTH_STATES = 13
@@ -62,9 +62,9 @@ VP_WEIGHT = 22  # lbf (reported)
 N_VEHICLE_PARAMETERS = 23
 
 # --------------------------------------------------------------------------- input codes
-N_PILOT_INPUTS = FL.N_PILOT_INPUTS
+N_PILOT_INPUTS = fcs_layout.N_PILOT_INPUTS
 IN_SURFACE_BASE = N_PILOT_INPUTS  # + actuator index
-N_INPUT_CODES = IN_SURFACE_BASE + FL.N_ACTUATORS
+N_INPUT_CODES = IN_SURFACE_BASE + fcs_layout.N_ACTUATORS
 INPUT_MODE_ADD = 0  # the column is added to the base value (scripted increments)
 INPUT_MODE_SET = 1  # the column replaces the base value (recorded absolute values)
 
@@ -320,21 +320,24 @@ R_FCS_LEF_SCHEDULE = CHANNEL_INDEX["fcs.lef_schedule"]
 
 #: Input channel names of input tables and scripted inputs -> (input code, unit).
 INPUT_CHANNELS: dict[str, tuple[int, str]] = {
-    "pitch_force": (FL.I_PITCH_FORCE_LB, "lbf"),  # + aft (pull)
-    "roll_force": (FL.I_ROLL_FORCE_LB, "lbf"),  # + right
-    "pedal_force": (FL.I_PEDAL_FORCE_LB, "lbf"),  # + right pedal (nose right)
-    "throttle": (FL.I_THROTTLE, "1"),  # 0..1
-    "speed_brake": (FL.I_SPEED_BRAKE_DEG, "deg"),  # speed brake command through the FCS
-    "nozzle_pitch_command": (FL.I_NOZZLE_PITCH_DEG, "deg"),  # pilot nozzle commands via the FCS
-    "nozzle_yaw_command": (FL.I_NOZZLE_YAW_DEG, "deg"),
-    "dh": (IN_SURFACE_BASE + FL.A_DH, "deg"),
-    "da": (IN_SURFACE_BASE + FL.A_DA, "deg"),
-    "dd": (IN_SURFACE_BASE + FL.A_DD, "deg"),
-    "dr": (IN_SURFACE_BASE + FL.A_DR, "deg"),
-    "dlef": (IN_SURFACE_BASE + FL.A_DLEF, "deg"),
-    "dsb": (IN_SURFACE_BASE + FL.A_DSB, "deg"),
-    "nozzle_pitch": (IN_SURFACE_BASE + FL.A_NOZZLE_PITCH, "deg"),
-    "nozzle_yaw": (IN_SURFACE_BASE + FL.A_NOZZLE_YAW, "deg"),
+    "pitch_force": (fcs_layout.I_PITCH_FORCE_LB, "lbf"),  # + aft (pull)
+    "roll_force": (fcs_layout.I_ROLL_FORCE_LB, "lbf"),  # + right
+    "pedal_force": (fcs_layout.I_PEDAL_FORCE_LB, "lbf"),  # + right pedal (nose right)
+    "throttle": (fcs_layout.I_THROTTLE, "1"),  # 0..1
+    "speed_brake": (fcs_layout.I_SPEED_BRAKE_DEG, "deg"),  # speed brake command through the FCS
+    "nozzle_pitch_command": (
+        fcs_layout.I_NOZZLE_PITCH_DEG,
+        "deg",
+    ),  # pilot nozzle commands via the FCS
+    "nozzle_yaw_command": (fcs_layout.I_NOZZLE_YAW_DEG, "deg"),
+    "dh": (IN_SURFACE_BASE + fcs_layout.A_DH, "deg"),
+    "da": (IN_SURFACE_BASE + fcs_layout.A_DA, "deg"),
+    "dd": (IN_SURFACE_BASE + fcs_layout.A_DD, "deg"),
+    "dr": (IN_SURFACE_BASE + fcs_layout.A_DR, "deg"),
+    "dlef": (IN_SURFACE_BASE + fcs_layout.A_DLEF, "deg"),
+    "dsb": (IN_SURFACE_BASE + fcs_layout.A_DSB, "deg"),
+    "nozzle_pitch": (IN_SURFACE_BASE + fcs_layout.A_NOZZLE_PITCH, "deg"),
+    "nozzle_yaw": (IN_SURFACE_BASE + fcs_layout.A_NOZZLE_YAW, "deg"),
 }
 PILOT_CHANNELS = tuple(k for k, (code, _) in INPUT_CHANNELS.items() if code < IN_SURFACE_BASE)
 SURFACE_CHANNELS = tuple(k for k, (code, _) in INPUT_CHANNELS.items() if code >= IN_SURFACE_BASE)

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from highalpha.sim.history import History
 
@@ -53,17 +54,12 @@ def strip_chart(
     strips: Sequence[tuple[str, Sequence[tuple[str, float, str]]]] = DEFAULT_STRIPS,
 ) -> Path:
     """Write a strip chart PNG of one or more histories (overlaid) and return its path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     runs = [histories] if isinstance(histories, History) else list(histories)
     labels = list(labels) if labels is not None else [f"run {i + 1}" for i in range(len(runs))]
     present = [s for s in strips if any(c in runs[0].frame.columns for c, _, _ in s[1])]
-    figure, axes = plt.subplots(
-        len(present), 1, figsize=(10, 1.9 * len(present) + 0.8), sharex=True, squeeze=False
-    )
+    figure = Figure(figsize=(10, 1.9 * len(present) + 0.8))
+    axes = figure.subplots(len(present), 1, sharex=True, squeeze=False)
     styles = ("-", "--", ":", "-.")
     for axis, (strip_title, channels) in zip(axes[:, 0], present, strict=True):
         for run_index, (run, label) in enumerate(zip(runs, labels, strict=True)):
@@ -89,5 +85,4 @@ def strip_chart(
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)
-    plt.close(figure)
     return path

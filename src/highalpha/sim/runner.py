@@ -9,17 +9,17 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from highalpha.fcs import layout as FL
-from highalpha.sim import layout as SL
+from highalpha.fcs import layout as fcs_layout
+from highalpha.sim import layout as sim_layout
 from highalpha.sim.inputs import InputTable
 from highalpha.sim.step import simulate_kernel
 from highalpha.sim.vehicle import SimulationError, Vehicle
 
 __all__ = ["InitialCondition", "KernelResult", "evaluate_points", "run_kernel"]
 
-MODES = {"pilot": SL.MODE_FCS, "surfaces": SL.MODE_SURFACES}
-STAGE_RULES = {"linear": SL.STAGE_LINEAR, "exact": SL.STAGE_EXACT}
-METHODS = {"rk4": SL.METHOD_RK4, "ab2": SL.METHOD_AB2}
+MODES = {"pilot": sim_layout.MODE_FCS, "surfaces": sim_layout.MODE_SURFACES}
+STAGE_RULES = {"linear": sim_layout.STAGE_LINEAR, "exact": sim_layout.STAGE_EXACT}
+METHODS = {"rk4": sim_layout.METHOD_RK4, "ab2": sim_layout.METHOD_AB2}
 #: Most vehicles in one lockstep group by default (the group's work arrays stay in cache).
 MAX_GROUP = 256
 
@@ -98,7 +98,7 @@ def _merge_tables(tables: Sequence[InputTable], n_rows: int) -> tuple[NDArray, N
         for j, key in enumerate(columns):
             if key in present:
                 values[v, :, j] = table.values[:, present[key]]
-            elif key[2] == SL.INPUT_MODE_SET:
+            elif key[2] == sim_layout.INPUT_MODE_SET:
                 values[v, :, j] = np.nan  # replaced below by the vehicle's base value
     return codes, modes, values
 
@@ -153,8 +153,8 @@ def run_kernel(
         )
     fcs_mode = MODES[mode]
     codes, modes, values = _merge_tables(tables, n_steps + 1)
-    if fcs_mode == SL.MODE_FCS and np.any(
-        (codes >= SL.IN_SURFACE_BASE) & (modes == SL.INPUT_MODE_SET)
+    if fcs_mode == sim_layout.MODE_FCS and np.any(
+        (codes >= sim_layout.IN_SURFACE_BASE) & (modes == sim_layout.INPUT_MODE_SET)
     ):
         raise SimulationError(
             "absolute surface positions need the FCS bypassed (mode 'surfaces'); with the FCS on "
@@ -162,21 +162,21 @@ def run_kernel(
         )
     vehicle_params = np.stack([v.parameter_vector() for v in vehicles])
     fcs_vectors = {}
-    fcs_params = np.empty((n, FL.N_PARAMETERS))
+    fcs_params = np.empty((n, fcs_layout.N_PARAMETERS))
     for i, v in enumerate(vehicles):
         key = id(v.fcs)
         if key not in fcs_vectors:
             fcs_vectors[key] = v.fcs_vector(dt)
         fcs_params[i] = fcs_vectors[key]
-    x0 = np.empty((n, SL.N_SIM_STATES))
-    fcs0 = np.zeros((n, FL.N_STATES))
-    base_pilot = np.empty((n, FL.N_PILOT_INPUTS))
-    base_surfaces = np.empty((n, FL.N_ACTUATORS))
+    x0 = np.empty((n, sim_layout.N_SIM_STATES))
+    fcs0 = np.zeros((n, fcs_layout.N_STATES))
+    base_pilot = np.empty((n, fcs_layout.N_PILOT_INPUTS))
+    base_surfaces = np.empty((n, fcs_layout.N_ACTUATORS))
     for i, start in enumerate(starts):
         x0[i] = start.state
         base_pilot[i] = start.pilot
         base_surfaces[i] = start.surfaces
-        if fcs_mode == SL.MODE_FCS:
+        if fcs_mode == sim_layout.MODE_FCS:
             if start.fcs_state is None:
                 raise SimulationError(
                     "the start has no FCS state (a pilot-input run needs a trimmed start)"
@@ -188,7 +188,7 @@ def run_kernel(
             fcs0[i] = start.fcs_state
     # Set-mode columns a vehicle's table lacks take that vehicle's base value.
     for j in range(codes.size):
-        if modes[j] != SL.INPUT_MODE_SET:
+        if modes[j] != sim_layout.INPUT_MODE_SET:
             continue
         for i in range(n):
             holes = np.isnan(values[i, :, j])
@@ -196,17 +196,17 @@ def run_kernel(
                 code = codes[j]
                 base = (
                     base_pilot[i, code]
-                    if code < SL.IN_SURFACE_BASE
-                    else base_surfaces[i, code - SL.IN_SURFACE_BASE]
+                    if code < sim_layout.IN_SURFACE_BASE
+                    else base_surfaces[i, code - sim_layout.IN_SURFACE_BASE]
                 )
                 values[i, holes, j] = base
     codes_aero, defaults = first.aero_input_map()
     n_records = n_steps // record_every + 1
     n_components = len(first.component_keys)
-    records = np.empty((n, n_records, SL.N_RECORD_CHANNELS))
+    records = np.empty((n, n_records, sim_layout.N_RECORD_CHANNELS))
     components = np.empty((n, n_records if keep_components else 0, max(n_components, 1)))
-    final_x = np.empty((n, SL.N_SIM_STATES))
-    final_fcs = np.empty((n, FL.N_STATES))
+    final_x = np.empty((n, sim_layout.N_SIM_STATES))
+    final_fcs = np.empty((n, fcs_layout.N_STATES))
     status = np.empty(n, dtype=np.int64)
     engine = first.engine.tables
     if group_size is None:
@@ -271,8 +271,8 @@ def evaluate_points(
     n = states.shape[0]
     starts = []
     for i in range(n):
-        pilot = np.zeros(FL.N_PILOT_INPUTS)
-        pilot[FL.I_THROTTLE] = throttle[i]
+        pilot = np.zeros(fcs_layout.N_PILOT_INPUTS)
+        pilot[fcs_layout.I_THROTTLE] = throttle[i]
         starts.append(InitialCondition(states[i], pilot, surfaces[i]))
     empty = InputTable.empty(1)
     result = run_kernel(

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from highalpha.fcs import layout as fcs_layout
 from highalpha.sim.history import History, history_from_arrays
 from highalpha.sim.inputs import (
     InputTable,
@@ -355,13 +356,12 @@ def initial_condition_from_history(history: History, row: int = 0) -> InitialCon
 
     Good for a surface replay (no FCS state is recovered).
     """
-    from highalpha.fcs import layout as FL
 
     frame = history.frame
     state = history.states()[row].copy()
-    surfaces = np.array([frame[name].iloc[row] for name in FL.ACTUATOR_NAMES], dtype=float)
-    pilot = np.zeros(FL.N_PILOT_INPUTS)
-    pilot[FL.I_THROTTLE] = float(frame["throttle"].iloc[row])
+    surfaces = np.array([frame[name].iloc[row] for name in fcs_layout.ACTUATOR_NAMES], dtype=float)
+    pilot = np.zeros(fcs_layout.N_PILOT_INPUTS)
+    pilot[fcs_layout.I_THROTTLE] = float(frame["throttle"].iloc[row])
     return InitialCondition(
         state, pilot, surfaces, None, None, f"history row {row} (t = {frame['time'].iloc[row]:g} s)"
     )

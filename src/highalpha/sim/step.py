@@ -81,10 +81,10 @@ from highalpha.dynamics.earth import (
     wgs84_euler_angles,
 )
 from highalpha.dynamics.rotations import euler_from_quaternion
-from highalpha.fcs import layout as FL
+from highalpha.fcs import layout as fcs_layout
 from highalpha.fcs.actuators import actuator_step
 from highalpha.fcs.f16_control_laws import fcs_step
-from highalpha.sim import layout as SL
+from highalpha.sim import layout as sim_layout
 from highalpha.tables.table import _locate as _locate_cell  # the engine lookups match the tables'
 
 _DEG = 180.0 / math.pi
@@ -94,7 +94,7 @@ _P0_PSF = 2116.2166236739372
 _RHO0_SLUG_FT3 = 0.0023768924
 _A0_FT_S = 1116.4499224539
 # Air data (of :func:`_air_data`) that a stage keeps per vehicle between its two passes.
-_N_AIR = SL.AX_TEMPERATURE + 1  # AX_ALTITUDE .. AX_TEMPERATURE
+_N_AIR = sim_layout.AX_TEMPERATURE + 1  # AX_ALTITUDE .. AX_TEMPERATURE
 _N_AIR_RATES = 3  # AX_P_AIR .. AX_R_AIR
 
 __all__ = ["calibrated_airspeed_ft_s", "simulate_kernel"]
@@ -179,14 +179,14 @@ def _engine_thrust(power, altitude_ft, mach, engine):
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _air_motion(earth_kind, x, earth_params):
     """``(altitude_ft, u, v, w, p, q, r)`` relative to the air mass (still air)."""
-    if earth_kind == SL.EARTH_WGS84:
+    if earth_kind == sim_layout.EARTH_WGS84:
         return wgs84_air_relative_motion(x, earth_params)
     return flat_earth_air_relative_motion(x, earth_params)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _rigid_body(earth_kind, x, force, moment, mass, inertia, engine_momentum, earth_params, out):
-    if earth_kind == SL.EARTH_WGS84:
+    if earth_kind == sim_layout.EARTH_WGS84:
         wgs84_derivatives_into(x, force, moment, mass, inertia, engine_momentum, earth_params, out)
     else:
         flat_earth_derivatives_into(
@@ -222,36 +222,38 @@ def _air_data(x, earth_kind, earth_params, aux):
     altitude, u, v, w, p_air, q_air, r_air = _air_motion(earth_kind, x, earth_params)
     temperature, pressure, density, sound, _ = us1976_us_kernel(altitude)
     airspeed = math.sqrt(u * u + v * v + w * w)
-    aux[SL.AX_ALTITUDE] = altitude
-    aux[SL.AX_V] = airspeed
-    aux[SL.AX_ALPHA] = math.atan2(w, u)
-    aux[SL.AX_BETA] = math.asin(min(1.0, max(-1.0, v / airspeed))) if airspeed > 0.0 else 0.0
-    aux[SL.AX_QBAR] = 0.5 * density * airspeed * airspeed
-    aux[SL.AX_MACH] = airspeed / sound
-    aux[SL.AX_PS] = pressure
-    aux[SL.AX_RHO] = density
-    aux[SL.AX_SOUND] = sound
-    aux[SL.AX_TEMPERATURE] = temperature
-    aux[SL.AX_P_AIR] = p_air
-    aux[SL.AX_Q_AIR] = q_air
-    aux[SL.AX_R_AIR] = r_air
+    aux[sim_layout.AX_ALTITUDE] = altitude
+    aux[sim_layout.AX_V] = airspeed
+    aux[sim_layout.AX_ALPHA] = math.atan2(w, u)
+    aux[sim_layout.AX_BETA] = (
+        math.asin(min(1.0, max(-1.0, v / airspeed))) if airspeed > 0.0 else 0.0
+    )
+    aux[sim_layout.AX_QBAR] = 0.5 * density * airspeed * airspeed
+    aux[sim_layout.AX_MACH] = airspeed / sound
+    aux[sim_layout.AX_PS] = pressure
+    aux[sim_layout.AX_RHO] = density
+    aux[sim_layout.AX_SOUND] = sound
+    aux[sim_layout.AX_TEMPERATURE] = temperature
+    aux[sim_layout.AX_P_AIR] = p_air
+    aux[sim_layout.AX_Q_AIR] = q_air
+    aux[sim_layout.AX_R_AIR] = r_air
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _simulation_variables(sim_vars, aux, surfaces, vp):
     """The quantities an aerodynamic-model input can read (``SV_*``)."""
-    sim_vars[SL.SV_ALPHA] = aux[SL.AX_ALPHA] * _DEG
-    sim_vars[SL.SV_BETA] = aux[SL.AX_BETA] * _DEG
-    for i in range(FL.N_ACTUATORS):
-        sim_vars[SL.SV_SURFACE_BASE + i] = surfaces[i]
-    sim_vars[SL.SV_P] = aux[SL.AX_P_AIR]
-    sim_vars[SL.SV_Q] = aux[SL.AX_Q_AIR]
-    sim_vars[SL.SV_R] = aux[SL.AX_R_AIR]
-    sim_vars[SL.SV_V] = aux[SL.AX_V]
-    sim_vars[SL.SV_XCG] = vp[SL.VP_XCG]
-    sim_vars[SL.SV_MACH] = aux[SL.AX_MACH]
-    sim_vars[SL.SV_QBAR] = aux[SL.AX_QBAR]
-    sim_vars[SL.SV_ALTITUDE] = aux[SL.AX_ALTITUDE]
+    sim_vars[sim_layout.SV_ALPHA] = aux[sim_layout.AX_ALPHA] * _DEG
+    sim_vars[sim_layout.SV_BETA] = aux[sim_layout.AX_BETA] * _DEG
+    for i in range(fcs_layout.N_ACTUATORS):
+        sim_vars[sim_layout.SV_SURFACE_BASE + i] = surfaces[i]
+    sim_vars[sim_layout.SV_P] = aux[sim_layout.AX_P_AIR]
+    sim_vars[sim_layout.SV_Q] = aux[sim_layout.AX_Q_AIR]
+    sim_vars[sim_layout.SV_R] = aux[sim_layout.AX_R_AIR]
+    sim_vars[sim_layout.SV_V] = aux[sim_layout.AX_V]
+    sim_vars[sim_layout.SV_XCG] = vp[sim_layout.VP_XCG]
+    sim_vars[sim_layout.SV_MACH] = aux[sim_layout.AX_MACH]
+    sim_vars[sim_layout.SV_QBAR] = aux[sim_layout.AX_QBAR]
+    sim_vars[sim_layout.SV_ALTITUDE] = aux[sim_layout.AX_ALTITUDE]
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -278,34 +280,34 @@ def _finish_derivative(
     """
     earth_kind, earth_params = earth
     force, moment, inertia = work[0], work[1], work[2]
-    altitude = aux[SL.AX_ALTITUDE]
-    mach = aux[SL.AX_MACH]
+    altitude = aux[sim_layout.AX_ALTITUDE]
+    mach = aux[sim_layout.AX_MACH]
     fx_aero = 0.0
     fy_aero = 0.0
     fz_aero = 0.0
     l_aero = 0.0
     m_aero = 0.0
     n_aero = 0.0
-    if vp[SL.VP_AERO_ON] > 0.5:
-        qs = aux[SL.AX_QBAR] * vp[SL.VP_S]
+    if vp[sim_layout.VP_AERO_ON] > 0.5:
+        qs = aux[sim_layout.AX_QBAR] * vp[sim_layout.VP_S]
         fx_aero = qs * totals[0]
         fy_aero = qs * totals[1]
         fz_aero = qs * totals[2]
         # The build-up transfers the moments along x (xcg); a lateral or vertical c.g. offset from
         # the reference point adds (r_ref - r_cg) x F with only its y, z parts.
-        cg_y = vp[SL.VP_CG_Y]
-        cg_z = vp[SL.VP_CG_Z]
-        l_aero = qs * vp[SL.VP_B] * totals[3] - cg_y * fz_aero + cg_z * fy_aero
-        m_aero = qs * vp[SL.VP_CBAR] * totals[4] - cg_z * fx_aero
-        n_aero = qs * vp[SL.VP_B] * totals[5] + cg_y * fx_aero
+        cg_y = vp[sim_layout.VP_CG_Y]
+        cg_z = vp[sim_layout.VP_CG_Z]
+        l_aero = qs * vp[sim_layout.VP_B] * totals[3] - cg_y * fz_aero + cg_z * fy_aero
+        m_aero = qs * vp[sim_layout.VP_CBAR] * totals[4] - cg_z * fx_aero
+        n_aero = qs * vp[sim_layout.VP_B] * totals[5] + cg_y * fx_aero
 
     # propulsion: net thrust turned by the nozzle, moment about the c.g.
-    power = x[SL.X_POWER]
+    power = x[sim_layout.X_POWER]
     thrust = 0.0
-    if vp[SL.VP_THRUST_ON] > 0.5:
+    if vp[sim_layout.VP_THRUST_ON] > 0.5:
         thrust = _engine_thrust(power, altitude, mach, engine)
-    dp = surfaces[FL.A_NOZZLE_PITCH]
-    dy = surfaces[FL.A_NOZZLE_YAW]
+    dp = surfaces[fcs_layout.A_NOZZLE_PITCH]
+    dy = surfaces[fcs_layout.A_NOZZLE_YAW]
     if dp == 0.0 and dy == 0.0:
         ux, uy, uz = 1.0, 0.0, 0.0
     else:
@@ -316,9 +318,9 @@ def _finish_derivative(
     fx_t = thrust * ux
     fy_t = thrust * uy
     fz_t = thrust * uz
-    rx = vp[SL.VP_NOZZLE_X] - vp[SL.VP_CG_X]
-    ry = vp[SL.VP_NOZZLE_Y] - vp[SL.VP_CG_Y]
-    rz = vp[SL.VP_NOZZLE_Z] - vp[SL.VP_CG_Z]
+    rx = vp[sim_layout.VP_NOZZLE_X] - vp[sim_layout.VP_CG_X]
+    ry = vp[sim_layout.VP_NOZZLE_Y] - vp[sim_layout.VP_CG_Y]
+    rz = vp[sim_layout.VP_NOZZLE_Z] - vp[sim_layout.VP_CG_Z]
     l_t = ry * fz_t - rz * fy_t
     m_t = rz * fx_t - rx * fz_t
     n_t = rx * fy_t - ry * fx_t
@@ -334,113 +336,119 @@ def _finish_derivative(
         x,
         force,
         moment,
-        vp[SL.VP_MASS],
+        vp[sim_layout.VP_MASS],
         inertia,
-        vp[SL.VP_ENGINE_MOMENTUM],
+        vp[sim_layout.VP_ENGINE_MOMENTUM],
         earth_params,
         out,
     )
     power_command = commanded_power(throttle)
-    out[SL.X_POWER] = power_rate(power, power_command)
+    out[sim_layout.X_POWER] = power_rate(power, power_command)
     if not by_products:
         return
-    aux[SL.AX_THRUST] = thrust
-    aux[SL.AX_FX] = force[0]
-    aux[SL.AX_FY] = force[1]
-    aux[SL.AX_FZ] = force[2]
-    aux[SL.AX_AERO_X] = fx_aero
-    aux[SL.AX_AERO_Y] = fy_aero
-    aux[SL.AX_AERO_Z] = fz_aero
-    aux[SL.AX_AERO_L] = l_aero
-    aux[SL.AX_AERO_M] = m_aero
-    aux[SL.AX_AERO_N] = n_aero
-    aux[SL.AX_THRUST_X] = fx_t
-    aux[SL.AX_THRUST_Y] = fy_t
-    aux[SL.AX_THRUST_Z] = fz_t
-    aux[SL.AX_THRUST_L] = l_t
-    aux[SL.AX_THRUST_M] = m_t
-    aux[SL.AX_THRUST_N] = n_t
+    aux[sim_layout.AX_THRUST] = thrust
+    aux[sim_layout.AX_FX] = force[0]
+    aux[sim_layout.AX_FY] = force[1]
+    aux[sim_layout.AX_FZ] = force[2]
+    aux[sim_layout.AX_AERO_X] = fx_aero
+    aux[sim_layout.AX_AERO_Y] = fy_aero
+    aux[sim_layout.AX_AERO_Z] = fz_aero
+    aux[sim_layout.AX_AERO_L] = l_aero
+    aux[sim_layout.AX_AERO_M] = m_aero
+    aux[sim_layout.AX_AERO_N] = n_aero
+    aux[sim_layout.AX_THRUST_X] = fx_t
+    aux[sim_layout.AX_THRUST_Y] = fy_t
+    aux[sim_layout.AX_THRUST_Z] = fz_t
+    aux[sim_layout.AX_THRUST_L] = l_t
+    aux[sim_layout.AX_THRUST_M] = m_t
+    aux[sim_layout.AX_THRUST_N] = n_t
     for k in range(6):
-        aux[SL.AX_CX + k] = totals[k]
-    aux[SL.AX_FLAGS] = flags
-    aux[SL.AX_POWER_COMMAND] = power_command
+        aux[sim_layout.AX_CX + k] = totals[k]
+    aux[sim_layout.AX_FLAGS] = flags
+    aux[sim_layout.AX_POWER_COMMAND] = power_command
 
 
 # --------------------------------------------------------------------------- sensors, records
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _fill_sensors(sensors, x, aux, vp):
     """FCS sensors at the c.g.: flow angles (deg), gyro rates (rad/s), load factors (g), air."""
-    weight = vp[SL.VP_MASS] * vp[SL.VP_G0]
-    sensors[FL.SN_ALPHA_DEG] = aux[SL.AX_ALPHA] * _DEG
-    sensors[FL.SN_BETA_DEG] = aux[SL.AX_BETA] * _DEG
-    sensors[FL.SN_P_RAD_S] = x[10]
-    sensors[FL.SN_Q_RAD_S] = x[11]
-    sensors[FL.SN_R_RAD_S] = x[12]
-    sensors[FL.SN_NZ_G] = -aux[SL.AX_FZ] / weight
-    sensors[FL.SN_NY_G] = aux[SL.AX_FY] / weight
-    sensors[FL.SN_QBAR_PSF] = aux[SL.AX_QBAR]
-    sensors[FL.SN_PS_PSF] = aux[SL.AX_PS]
-    sensors[FL.SN_MACH] = aux[SL.AX_MACH]
-    sensors[FL.SN_VT_FPS] = aux[SL.AX_V]
+    weight = vp[sim_layout.VP_MASS] * vp[sim_layout.VP_G0]
+    sensors[fcs_layout.SN_ALPHA_DEG] = aux[sim_layout.AX_ALPHA] * _DEG
+    sensors[fcs_layout.SN_BETA_DEG] = aux[sim_layout.AX_BETA] * _DEG
+    sensors[fcs_layout.SN_P_RAD_S] = x[10]
+    sensors[fcs_layout.SN_Q_RAD_S] = x[11]
+    sensors[fcs_layout.SN_R_RAD_S] = x[12]
+    sensors[fcs_layout.SN_NZ_G] = -aux[sim_layout.AX_FZ] / weight
+    sensors[fcs_layout.SN_NY_G] = aux[sim_layout.AX_FY] / weight
+    sensors[fcs_layout.SN_QBAR_PSF] = aux[sim_layout.AX_QBAR]
+    sensors[fcs_layout.SN_PS_PSF] = aux[sim_layout.AX_PS]
+    sensors[fcs_layout.SN_MACH] = aux[sim_layout.AX_MACH]
+    sensors[fcs_layout.SN_VT_FPS] = aux[sim_layout.AX_V]
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _write_record(row, t, x, dx, aux, surfaces, commands, pilot, fcs_out, fcs_ran, vp, earth):
     """Fill one record row (layout ``R_*``) from the stage-1 evaluation of a step."""
     earth_kind, earth_params = earth
-    mass = vp[SL.VP_MASS]
-    g0 = vp[SL.VP_G0]
-    airspeed = aux[SL.AX_V]
-    alpha = aux[SL.AX_ALPHA]
-    beta = aux[SL.AX_BETA]
-    row[SL.R_TIME] = t
-    row[SL.R_ALTITUDE] = aux[SL.AX_ALTITUDE]
-    row[SL.R_V] = airspeed
-    row[SL.R_VTAS_KT] = airspeed / _FT_S_PER_KT
-    row[SL.R_VCAS_KT] = calibrated_airspeed_ft_s(aux[SL.AX_PS], aux[SL.AX_MACH]) / _FT_S_PER_KT
-    row[SL.R_VEAS_KT] = airspeed * math.sqrt(aux[SL.AX_RHO] / _RHO0_SLUG_FT3) / _FT_S_PER_KT
-    row[SL.R_MACH] = aux[SL.AX_MACH]
-    row[SL.R_QBAR] = aux[SL.AX_QBAR]
-    row[SL.R_PS] = aux[SL.AX_PS]
-    row[SL.R_RHO] = aux[SL.AX_RHO]
-    row[SL.R_ALPHA] = alpha * _DEG
-    row[SL.R_BETA] = beta * _DEG
+    mass = vp[sim_layout.VP_MASS]
+    g0 = vp[sim_layout.VP_G0]
+    airspeed = aux[sim_layout.AX_V]
+    alpha = aux[sim_layout.AX_ALPHA]
+    beta = aux[sim_layout.AX_BETA]
+    row[sim_layout.R_TIME] = t
+    row[sim_layout.R_ALTITUDE] = aux[sim_layout.AX_ALTITUDE]
+    row[sim_layout.R_V] = airspeed
+    row[sim_layout.R_VTAS_KT] = airspeed / _FT_S_PER_KT
+    row[sim_layout.R_VCAS_KT] = (
+        calibrated_airspeed_ft_s(aux[sim_layout.AX_PS], aux[sim_layout.AX_MACH]) / _FT_S_PER_KT
+    )
+    row[sim_layout.R_VEAS_KT] = (
+        airspeed * math.sqrt(aux[sim_layout.AX_RHO] / _RHO0_SLUG_FT3) / _FT_S_PER_KT
+    )
+    row[sim_layout.R_MACH] = aux[sim_layout.AX_MACH]
+    row[sim_layout.R_QBAR] = aux[sim_layout.AX_QBAR]
+    row[sim_layout.R_PS] = aux[sim_layout.AX_PS]
+    row[sim_layout.R_RHO] = aux[sim_layout.AX_RHO]
+    row[sim_layout.R_ALPHA] = alpha * _DEG
+    row[sim_layout.R_BETA] = beta * _DEG
     u, v, w = x[3], x[4], x[5]
     ud, vd, wd = dx[3], dx[4], dx[5]
     uw2 = u * u + w * w
-    row[SL.R_ALPHA_DOT] = (u * wd - w * ud) / uw2 * _DEG
+    row[sim_layout.R_ALPHA_DOT] = (u * wd - w * ud) / uw2 * _DEG
     vdot_total = (u * ud + v * vd + w * wd) / airspeed
-    row[SL.R_BETA_DOT] = (airspeed * vd - v * vdot_total) / (airspeed * math.sqrt(uw2)) * _DEG
-    if earth_kind == SL.EARTH_WGS84:
+    row[sim_layout.R_BETA_DOT] = (
+        (airspeed * vd - v * vdot_total) / (airspeed * math.sqrt(uw2)) * _DEG
+    )
+    if earth_kind == sim_layout.EARTH_WGS84:
         phi, theta, psi = wgs84_euler_angles(x, earth_params)
     else:
         phi, theta, psi = euler_from_quaternion(x[6:10])
-    row[SL.R_PHI] = phi * _DEG
-    row[SL.R_THETA] = theta * _DEG
-    row[SL.R_PSI] = psi * _DEG
+    row[sim_layout.R_PHI] = phi * _DEG
+    row[sim_layout.R_THETA] = theta * _DEG
+    row[sim_layout.R_PSI] = psi * _DEG
     st, ct = math.sin(theta), math.cos(theta)
     sp, cp = math.sin(phi), math.cos(phi)
     hdot = u * st - v * sp * ct - w * cp * ct
-    row[SL.R_HDOT] = hdot
-    row[SL.R_GAMMA] = math.asin(min(1.0, max(-1.0, hdot / airspeed))) * _DEG
+    row[sim_layout.R_HDOT] = hdot
+    row[sim_layout.R_GAMMA] = math.asin(min(1.0, max(-1.0, hdot / airspeed))) * _DEG
     for i in range(3):
-        row[SL.R_U + i] = x[3 + i]
-        row[SL.R_UDOT + i] = dx[3 + i]
-        row[SL.R_P + i] = x[10 + i]
-        row[SL.R_PDOT + i] = dx[10 + i]
-    ax = aux[SL.AX_FX] / mass
-    ay = aux[SL.AX_FY] / mass
-    az = aux[SL.AX_FZ] / mass
-    row[SL.R_AX] = ax
-    row[SL.R_AX + 1] = ay
-    row[SL.R_AX + 2] = az
-    row[SL.R_NX] = ax / g0
-    row[SL.R_NX + 1] = ay / g0
-    row[SL.R_NX + 2] = -az / g0
+        row[sim_layout.R_U + i] = x[3 + i]
+        row[sim_layout.R_UDOT + i] = dx[3 + i]
+        row[sim_layout.R_P + i] = x[10 + i]
+        row[sim_layout.R_PDOT + i] = dx[10 + i]
+    ax = aux[sim_layout.AX_FX] / mass
+    ay = aux[sim_layout.AX_FY] / mass
+    az = aux[sim_layout.AX_FZ] / mass
+    row[sim_layout.R_AX] = ax
+    row[sim_layout.R_AX + 1] = ay
+    row[sim_layout.R_AX + 2] = az
+    row[sim_layout.R_NX] = ax / g0
+    row[sim_layout.R_NX + 1] = ay / g0
+    row[sim_layout.R_NX + 2] = -az / g0
     # accelerometer at the sensor: f_cg + omega_dot x r + omega x (omega x r)
-    rx = vp[SL.VP_SENSOR_X] - vp[SL.VP_CG_X]
-    ry = vp[SL.VP_SENSOR_Y] - vp[SL.VP_CG_Y]
-    rz = vp[SL.VP_SENSOR_Z] - vp[SL.VP_CG_Z]
+    rx = vp[sim_layout.VP_SENSOR_X] - vp[sim_layout.VP_CG_X]
+    ry = vp[sim_layout.VP_SENSOR_Y] - vp[sim_layout.VP_CG_Y]
+    rz = vp[sim_layout.VP_SENSOR_Z] - vp[sim_layout.VP_CG_Z]
     p, q, r = x[10], x[11], x[12]
     pd, qd, rd = dx[10], dx[11], dx[12]
     dot = p * rx + q * ry + r * rz
@@ -448,51 +456,51 @@ def _write_record(row, t, x, dx, aux, surfaces, commands, pilot, fcs_out, fcs_ra
     axs = ax + (qd * rz - rd * ry) + (p * dot - rx * omega2)
     ays = ay + (rd * rx - pd * rz) + (q * dot - ry * omega2)
     azs = az + (pd * ry - qd * rx) + (r * dot - rz * omega2)
-    row[SL.R_AX_SENSOR] = axs
-    row[SL.R_AX_SENSOR + 1] = ays
-    row[SL.R_AX_SENSOR + 2] = azs
-    row[SL.R_NX_SENSOR] = axs / g0
-    row[SL.R_NX_SENSOR + 1] = ays / g0
-    row[SL.R_NX_SENSOR + 2] = -azs / g0
-    for i in range(FL.N_ACTUATORS):
-        row[SL.R_SURFACE_BASE + i] = surfaces[i]
-        row[SL.R_COMMAND_BASE + i] = commands[i]
-    row[SL.R_PITCH_FORCE] = pilot[FL.I_PITCH_FORCE_LB]
-    row[SL.R_ROLL_FORCE] = pilot[FL.I_ROLL_FORCE_LB]
-    row[SL.R_PEDAL_FORCE] = pilot[FL.I_PEDAL_FORCE_LB]
-    row[SL.R_THROTTLE] = min(max(pilot[FL.I_THROTTLE], 0.0), 1.0)
-    row[SL.R_SPEED_BRAKE] = pilot[FL.I_SPEED_BRAKE_DEG]
-    row[SL.R_NOZZLE_PITCH_COMMAND] = pilot[FL.I_NOZZLE_PITCH_DEG]
-    row[SL.R_NOZZLE_YAW_COMMAND] = pilot[FL.I_NOZZLE_YAW_DEG]
-    row[SL.R_POWER] = x[SL.X_POWER]
-    row[SL.R_POWER_COMMAND] = aux[SL.AX_POWER_COMMAND]
-    row[SL.R_THRUST] = aux[SL.AX_THRUST]
+    row[sim_layout.R_AX_SENSOR] = axs
+    row[sim_layout.R_AX_SENSOR + 1] = ays
+    row[sim_layout.R_AX_SENSOR + 2] = azs
+    row[sim_layout.R_NX_SENSOR] = axs / g0
+    row[sim_layout.R_NX_SENSOR + 1] = ays / g0
+    row[sim_layout.R_NX_SENSOR + 2] = -azs / g0
+    for i in range(fcs_layout.N_ACTUATORS):
+        row[sim_layout.R_SURFACE_BASE + i] = surfaces[i]
+        row[sim_layout.R_COMMAND_BASE + i] = commands[i]
+    row[sim_layout.R_PITCH_FORCE] = pilot[fcs_layout.I_PITCH_FORCE_LB]
+    row[sim_layout.R_ROLL_FORCE] = pilot[fcs_layout.I_ROLL_FORCE_LB]
+    row[sim_layout.R_PEDAL_FORCE] = pilot[fcs_layout.I_PEDAL_FORCE_LB]
+    row[sim_layout.R_THROTTLE] = min(max(pilot[fcs_layout.I_THROTTLE], 0.0), 1.0)
+    row[sim_layout.R_SPEED_BRAKE] = pilot[fcs_layout.I_SPEED_BRAKE_DEG]
+    row[sim_layout.R_NOZZLE_PITCH_COMMAND] = pilot[fcs_layout.I_NOZZLE_PITCH_DEG]
+    row[sim_layout.R_NOZZLE_YAW_COMMAND] = pilot[fcs_layout.I_NOZZLE_YAW_DEG]
+    row[sim_layout.R_POWER] = x[sim_layout.X_POWER]
+    row[sim_layout.R_POWER_COMMAND] = aux[sim_layout.AX_POWER_COMMAND]
+    row[sim_layout.R_THRUST] = aux[sim_layout.AX_THRUST]
     for i in range(12):
-        row[SL.R_X_AERO + i] = aux[SL.AX_AERO_X + i]
+        row[sim_layout.R_X_AERO + i] = aux[sim_layout.AX_AERO_X + i]
     for i in range(6):
-        row[SL.R_CX + i] = aux[SL.AX_CX + i]
-    cx = aux[SL.AX_CX]
-    cz = aux[SL.AX_CX + 2]
+        row[sim_layout.R_CX + i] = aux[sim_layout.AX_CX + i]
+    cx = aux[sim_layout.AX_CX]
+    cz = aux[sim_layout.AX_CX + 2]
     sa, ca = math.sin(alpha), math.cos(alpha)
-    row[SL.R_CL] = cx * sa - cz * ca
-    row[SL.R_CD] = -(cx * ca + cz * sa)
-    row[SL.R_AERO_FLAGS] = aux[SL.AX_FLAGS]
-    row[SL.R_XCG] = vp[SL.VP_XCG]
-    row[SL.R_WEIGHT] = vp[SL.VP_WEIGHT]
+    row[sim_layout.R_CL] = cx * sa - cz * ca
+    row[sim_layout.R_CD] = -(cx * ca + cz * sa)
+    row[sim_layout.R_AERO_FLAGS] = aux[sim_layout.AX_FLAGS]
+    row[sim_layout.R_XCG] = vp[sim_layout.VP_XCG]
+    row[sim_layout.R_WEIGHT] = vp[sim_layout.VP_WEIGHT]
     if fcs_ran:
-        row[SL.R_FCS_G_COMMAND] = fcs_out[FL.O_G_COMMAND]
-        row[SL.R_FCS_ALPHA_FILTERED] = fcs_out[FL.O_ALPHA_FILTERED_DEG]
-        row[SL.R_FCS_ALPHA_LIMITER] = fcs_out[FL.O_ALPHA_LIMITER_G]
-        row[SL.R_FCS_PITCH_ERROR] = fcs_out[FL.O_PITCH_ERROR_G]
-        row[SL.R_FCS_PITCH_INTEGRATOR] = fcs_out[FL.O_PITCH_INTEGRATOR_DEG]
-        row[SL.R_FCS_ROLL_RATE_COMMAND] = fcs_out[FL.O_ROLL_RATE_CMD_DEG_S]
-        row[SL.R_FCS_SPIN_MODE] = fcs_out[FL.O_SPIN_MODE]
-        row[SL.R_FCS_LEF_SCHEDULE] = fcs_out[FL.O_LEF_SCHEDULE_DEG]
+        row[sim_layout.R_FCS_G_COMMAND] = fcs_out[fcs_layout.O_G_COMMAND]
+        row[sim_layout.R_FCS_ALPHA_FILTERED] = fcs_out[fcs_layout.O_ALPHA_FILTERED_DEG]
+        row[sim_layout.R_FCS_ALPHA_LIMITER] = fcs_out[fcs_layout.O_ALPHA_LIMITER_G]
+        row[sim_layout.R_FCS_PITCH_ERROR] = fcs_out[fcs_layout.O_PITCH_ERROR_G]
+        row[sim_layout.R_FCS_PITCH_INTEGRATOR] = fcs_out[fcs_layout.O_PITCH_INTEGRATOR_DEG]
+        row[sim_layout.R_FCS_ROLL_RATE_COMMAND] = fcs_out[fcs_layout.O_ROLL_RATE_CMD_DEG_S]
+        row[sim_layout.R_FCS_SPIN_MODE] = fcs_out[fcs_layout.O_SPIN_MODE]
+        row[sim_layout.R_FCS_LEF_SCHEDULE] = fcs_out[fcs_layout.O_LEF_SCHEDULE_DEG]
     else:
-        for i in range(SL.R_FCS_G_COMMAND, SL.R_FCS_LEF_SCHEDULE + 1):
+        for i in range(sim_layout.R_FCS_G_COMMAND, sim_layout.R_FCS_LEF_SCHEDULE + 1):
             row[i] = np.nan
-    for i in range(SL.N_SIM_STATES):
-        row[SL.R_STATE_BASE + i] = x[i]
+    for i in range(sim_layout.N_SIM_STATES):
+        row[sim_layout.R_STATE_BASE + i] = x[i]
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -502,21 +510,21 @@ def _input_row(v, row, table, pilot, surface_in):
     ``table`` is ``(inputs, codes, modes, base_pilot, base_surfaces, mode)`` (kernel arguments).
     """
     inputs, codes, modes, base_pilot, base_surfaces, mode = table
-    for i in range(FL.N_PILOT_INPUTS):
+    for i in range(fcs_layout.N_PILOT_INPUTS):
         pilot[i] = base_pilot[v, i]
-    for i in range(FL.N_ACTUATORS):
-        surface_in[i] = base_surfaces[v, i] if mode == SL.MODE_SURFACES else 0.0
+    for i in range(fcs_layout.N_ACTUATORS):
+        surface_in[i] = base_surfaces[v, i] if mode == sim_layout.MODE_SURFACES else 0.0
     for c in range(codes.shape[0]):
         code = codes[c]
         value = inputs[v, row, c]
-        if code < SL.IN_SURFACE_BASE:
-            if modes[c] == SL.INPUT_MODE_SET:
+        if code < sim_layout.IN_SURFACE_BASE:
+            if modes[c] == sim_layout.INPUT_MODE_SET:
                 pilot[code] = value
             else:
                 pilot[code] += value
         else:
-            j = code - SL.IN_SURFACE_BASE
-            if modes[c] == SL.INPUT_MODE_SET:
+            j = code - sim_layout.IN_SURFACE_BASE
+            if modes[c] == sim_layout.INPUT_MODE_SET:
                 surface_in[j] = value
             else:
                 surface_in[j] += value
@@ -543,57 +551,57 @@ def _control_step(
     if run_fcs:
         _fill_sensors(sensors, x, aux, vp)
         fcs_step(fs, fp, pilot, sensors, fcs_out)
-        for i in range(FL.N_ACTUATORS):
-            commands[i] = fcs_out[FL.O_COMMAND_BASE + i]
+        for i in range(fcs_layout.N_ACTUATORS):
+            commands[i] = fcs_out[fcs_layout.O_COMMAND_BASE + i]
         if has_surface_inputs:
             # programmed test input added at the actuator: re-run those actuators exactly
-            for i in range(FL.N_ACTUATORS):
+            for i in range(fcs_layout.N_ACTUATORS):
                 if surface_in[i] != 0.0:
                     commands[i] += surface_in[i]
-                    base = FL.P_ACTUATOR_BASE + i * FL.ACTUATOR_PARAMETER_STRIDE
-                    fs[FL.S_ACTUATOR_BASE + i] = actuator_step(
+                    base = fcs_layout.P_ACTUATOR_BASE + i * fcs_layout.ACTUATOR_PARAMETER_STRIDE
+                    fs[fcs_layout.S_ACTUATOR_BASE + i] = actuator_step(
                         surf0[i],
                         commands[i],
-                        fp[base + FL.AP_TAU],
-                        fp[base + FL.AP_RATE],
-                        fp[base + FL.AP_MIN],
-                        fp[base + FL.AP_MAX],
+                        fp[base + fcs_layout.AP_TAU],
+                        fp[base + fcs_layout.AP_RATE],
+                        fp[base + fcs_layout.AP_MIN],
+                        fp[base + fcs_layout.AP_MAX],
                         dt,
                     )
-        for i in range(FL.N_ACTUATORS):
-            surf1[i] = fs[FL.S_ACTUATOR_BASE + i]
-        if stage_rule == SL.STAGE_EXACT:
-            for i in range(FL.N_ACTUATORS):
-                base = FL.P_ACTUATOR_BASE + i * FL.ACTUATOR_PARAMETER_STRIDE
+        for i in range(fcs_layout.N_ACTUATORS):
+            surf1[i] = fs[fcs_layout.S_ACTUATOR_BASE + i]
+        if stage_rule == sim_layout.STAGE_EXACT:
+            for i in range(fcs_layout.N_ACTUATORS):
+                base = fcs_layout.P_ACTUATOR_BASE + i * fcs_layout.ACTUATOR_PARAMETER_STRIDE
                 surf_mid[i] = actuator_step(
                     surf0[i],
                     commands[i],
-                    fp[base + FL.AP_TAU],
-                    fp[base + FL.AP_RATE],
-                    fp[base + FL.AP_MIN],
-                    fp[base + FL.AP_MAX],
+                    fp[base + fcs_layout.AP_TAU],
+                    fp[base + fcs_layout.AP_RATE],
+                    fp[base + fcs_layout.AP_MIN],
+                    fp[base + fcs_layout.AP_MAX],
                     half,
                 )
         else:
-            for i in range(FL.N_ACTUATORS):
+            for i in range(fcs_layout.N_ACTUATORS):
                 surf_mid[i] = 0.5 * (surf0[i] + surf1[i])
     else:
-        for i in range(FL.N_ACTUATORS):
+        for i in range(fcs_layout.N_ACTUATORS):
             commands[i] = surf0[i]
         if k < n_steps:
             _input_row(vehicle, k + 1, table, pilot_next, surface_next)
-            for i in range(FL.N_ACTUATORS):
+            for i in range(fcs_layout.N_ACTUATORS):
                 surf1[i] = surface_next[i]
                 surf_mid[i] = 0.5 * (surf0[i] + surf1[i])
         else:
-            for i in range(FL.N_ACTUATORS):
+            for i in range(fcs_layout.N_ACTUATORS):
                 surf1[i] = surf0[i]
                 surf_mid[i] = surf0[i]
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _all_finite(x, slope):
-    for i in range(SL.N_SIM_STATES):
+    for i in range(sim_layout.N_SIM_STATES):
         if not (np.isfinite(x[i]) and np.isfinite(slope[i])):
             return False
     return True
@@ -613,36 +621,36 @@ def _fail_records(records, components_out, vehicle, record, keep_components):
 def _stage_state(stage, dt, x, slopes, j, xs):
     """RK4 stage state of vehicle ``j``: x, x + dt/2 k1, x + dt/2 k2, x + dt k3 (into ``xs``)."""
     if stage == 0:
-        for i in range(SL.N_SIM_STATES):
+        for i in range(sim_layout.N_SIM_STATES):
             xs[i] = x[j, i]
     elif stage == 1:
-        for i in range(SL.N_SIM_STATES):
+        for i in range(sim_layout.N_SIM_STATES):
             xs[i] = x[j, i] + 0.5 * dt * slopes[0, j, i]
     elif stage == 2:
-        for i in range(SL.N_SIM_STATES):
+        for i in range(sim_layout.N_SIM_STATES):
             xs[i] = x[j, i] + 0.5 * dt * slopes[1, j, i]
     else:
-        for i in range(SL.N_SIM_STATES):
+        for i in range(sim_layout.N_SIM_STATES):
             xs[i] = x[j, i] + dt * slopes[2, j, i]
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _advance(method, dt, x, slopes, previous, j, have_previous):
     """RK4 update of vehicle ``j``, or AB2 (forward Euler on the first step) from ``k1`` only."""
-    if method == SL.METHOD_RK4:
+    if method == sim_layout.METHOD_RK4:
         sixth = dt / 6.0
-        for i in range(SL.N_SIM_STATES):
+        for i in range(sim_layout.N_SIM_STATES):
             x[j, i] += sixth * (
                 slopes[0, j, i] + 2.0 * (slopes[1, j, i] + slopes[2, j, i]) + slopes[3, j, i]
             )
     else:
         if have_previous:
-            for i in range(SL.N_SIM_STATES):
+            for i in range(sim_layout.N_SIM_STATES):
                 x[j, i] += dt * (1.5 * slopes[0, j, i] - 0.5 * previous[j, i])
         else:
-            for i in range(SL.N_SIM_STATES):
+            for i in range(sim_layout.N_SIM_STATES):
                 x[j, i] += dt * slopes[0, j, i]
-        for i in range(SL.N_SIM_STATES):
+        for i in range(sim_layout.N_SIM_STATES):
             previous[j, i] = slopes[0, j, i]
 
 
@@ -728,36 +736,36 @@ def simulate_kernel(
     n_components = max(aero_build.component_table.shape[0], 1)
     n_aero_inputs = aero_codes.shape[0]
     n_fcs_states = fcs_state0.shape[1]
-    n_stages = 4 if method == SL.METHOD_RK4 else 1
-    run_fcs = mode == SL.MODE_FCS
+    n_stages = 4 if method == sim_layout.METHOD_RK4 else 1
+    run_fcs = mode == sim_layout.MODE_FCS
     n_groups = (n_vehicles + group_size - 1) // group_size
     shared_axes = _same_axes(engine_military, engine_idle) and _same_axes(
         engine_military, engine_maximum
     )
     has_surface_inputs = False
     for c in range(n_columns):
-        if input_codes[c] >= SL.IN_SURFACE_BASE:
+        if input_codes[c] >= sim_layout.IN_SURFACE_BASE:
             has_surface_inputs = True
     for group in numba.prange(n_groups):
         first = group * group_size
         m = min(n_vehicles, first + group_size) - first
         # The group: one row per vehicle.
-        x = np.empty((m, SL.N_SIM_STATES))
+        x = np.empty((m, sim_layout.N_SIM_STATES))
         fs = np.empty((m, n_fcs_states))
         for j in range(m):
-            for i in range(SL.N_SIM_STATES):
+            for i in range(sim_layout.N_SIM_STATES):
                 x[j, i] = x0[first + j, i]
             for i in range(n_fcs_states):
                 fs[j, i] = fcs_state0[first + j, i]
-        slopes = np.empty((4, m, SL.N_SIM_STATES))  # k1 .. k4
-        previous = np.zeros((m, SL.N_SIM_STATES))  # AB2: k1 of the step before
-        stage_x = np.empty((m, SL.N_SIM_STATES))
+        slopes = np.empty((4, m, sim_layout.N_SIM_STATES))  # k1 .. k4
+        previous = np.zeros((m, sim_layout.N_SIM_STATES))  # AB2: k1 of the step before
+        stage_x = np.empty((m, sim_layout.N_SIM_STATES))
         stage_air = np.empty((m, _N_AIR + _N_AIR_RATES))
-        pilot = np.empty((m, FL.N_PILOT_INPUTS))
-        surface_in = np.empty((m, FL.N_ACTUATORS))
-        surfaces = np.empty((3, m, FL.N_ACTUATORS))  # at t_k, mid-step, t_(k+1)
-        commands = np.empty((m, FL.N_ACTUATORS))
-        fcs_out = np.zeros((m, FL.N_OUTPUTS))
+        pilot = np.empty((m, fcs_layout.N_PILOT_INPUTS))
+        surface_in = np.empty((m, fcs_layout.N_ACTUATORS))
+        surfaces = np.empty((3, m, fcs_layout.N_ACTUATORS))  # at t_k, mid-step, t_(k+1)
+        commands = np.empty((m, fcs_layout.N_ACTUATORS))
+        fcs_out = np.zeros((m, fcs_layout.N_OUTPUTS))
         throttle = np.empty(m)
         failed = np.zeros(m, np.bool_)
         aero_in = np.zeros((max(n_aero_inputs, 1), m))
@@ -766,15 +774,15 @@ def simulate_kernel(
         block_flags = np.zeros(m, np.int64)
         scratch = make_block_scratch(aero_tables, aero_build, m)
         # One vehicle's work vectors.
-        xs = np.empty(SL.N_SIM_STATES)
-        slope = np.empty(SL.N_SIM_STATES)
-        aux = np.empty(SL.N_AUX)
-        surf = np.empty(FL.N_ACTUATORS)
+        xs = np.empty(sim_layout.N_SIM_STATES)
+        slope = np.empty(sim_layout.N_SIM_STATES)
+        aux = np.empty(sim_layout.N_AUX)
+        surf = np.empty(fcs_layout.N_ACTUATORS)
         totals = np.zeros(6)
-        sim_vars = np.zeros(SL.N_SIM_VARIABLES)
-        sensors = np.zeros(FL.N_SENSORS)
-        surface_next = np.empty(FL.N_ACTUATORS)
-        pilot_next = np.empty(FL.N_PILOT_INPUTS)
+        sim_vars = np.zeros(sim_layout.N_SIM_VARIABLES)
+        sensors = np.zeros(fcs_layout.N_SENSORS)
+        surface_next = np.empty(fcs_layout.N_ACTUATORS)
+        pilot_next = np.empty(fcs_layout.N_PILOT_INPUTS)
         inertia = np.empty(4)
         work = (np.empty(3), np.empty(3), inertia, sensors, pilot_next, surface_next)
         settings = (n_steps, run_fcs, stage_rule, dt, has_surface_inputs)
@@ -791,10 +799,10 @@ def simulate_kernel(
                 if failed[j]:
                     continue
                 _input_row(first + j, k, table, pilot[j], surface_in[j])
-                throttle[j] = min(max(pilot[j, FL.I_THROTTLE], 0.0), 1.0)
-                for i in range(FL.N_ACTUATORS):
+                throttle[j] = min(max(pilot[j, fcs_layout.I_THROTTLE], 0.0), 1.0)
+                for i in range(fcs_layout.N_ACTUATORS):
                     surfaces[0, j, i] = (
-                        fs[j, FL.S_ACTUATOR_BASE + i] if run_fcs else surface_in[j, i]
+                        fs[j, fcs_layout.S_ACTUATOR_BASE + i] if run_fcs else surface_in[j, i]
                     )
             for stage in range(n_stages):
                 # surfaces of the stage: at t_k, mid-step (stages 2 and 3), at t_(k+1)
@@ -807,13 +815,13 @@ def simulate_kernel(
                     vp = vehicle_params[first + j]
                     _stage_state(stage, dt, x, slopes, j, xs)
                     _air_data(xs, earth_kind, earth_params, aux)
-                    for i in range(SL.N_SIM_STATES):
+                    for i in range(sim_layout.N_SIM_STATES):
                         stage_x[j, i] = xs[i]
                     for i in range(_N_AIR):
                         stage_air[j, i] = aux[i]
                     for i in range(_N_AIR_RATES):
-                        stage_air[j, _N_AIR + i] = aux[SL.AX_P_AIR + i]
-                    for i in range(FL.N_ACTUATORS):
+                        stage_air[j, _N_AIR + i] = aux[sim_layout.AX_P_AIR + i]
+                    for i in range(fcs_layout.N_ACTUATORS):
                         surf[i] = surfaces[which, j, i]
                     _simulation_variables(sim_vars, aux, surf, vp)
                     for c in range(n_aero_inputs):
@@ -838,22 +846,22 @@ def simulate_kernel(
                         continue
                     v = first + j
                     vp = vehicle_params[v]
-                    for i in range(SL.N_SIM_STATES):
+                    for i in range(sim_layout.N_SIM_STATES):
                         xs[i] = stage_x[j, i]
                     for i in range(_N_AIR):
                         aux[i] = stage_air[j, i]
                     for i in range(_N_AIR_RATES):
-                        aux[SL.AX_P_AIR + i] = stage_air[j, _N_AIR + i]
-                    for i in range(FL.N_ACTUATORS):
+                        aux[sim_layout.AX_P_AIR + i] = stage_air[j, _N_AIR + i]
+                    for i in range(fcs_layout.N_ACTUATORS):
                         surf[i] = surfaces[which, j, i]
-                    aero_on = vp[SL.VP_AERO_ON] > 0.5
+                    aero_on = vp[sim_layout.VP_AERO_ON] > 0.5
                     for c in range(6):
                         totals[c] = block_totals[c, j] if aero_on else 0.0
                     flags = float(block_flags[j]) if aero_on else 0.0
-                    inertia[0] = vp[SL.VP_IXX]
-                    inertia[1] = vp[SL.VP_IYY]
-                    inertia[2] = vp[SL.VP_IZZ]
-                    inertia[3] = vp[SL.VP_IXZ]
+                    inertia[0] = vp[sim_layout.VP_IXX]
+                    inertia[1] = vp[sim_layout.VP_IYY]
+                    inertia[2] = vp[sim_layout.VP_IZZ]
+                    inertia[3] = vp[sim_layout.VP_IXZ]
                     _finish_derivative(
                         xs,
                         surf,
@@ -868,7 +876,7 @@ def simulate_kernel(
                         aux,
                         first_stage,
                     )
-                    for i in range(SL.N_SIM_STATES):
+                    for i in range(sim_layout.N_SIM_STATES):
                         slopes[stage, j, i] = slope[i]
                     if not first_stage:
                         continue
@@ -930,7 +938,7 @@ def simulate_kernel(
                 if not failed[j]:
                     _advance(method, dt, x, slopes, previous, j, k > 0)
         for j in range(m):
-            for i in range(SL.N_SIM_STATES):
+            for i in range(sim_layout.N_SIM_STATES):
                 final_x[first + j, i] = x[j, i]
             if failed[j]:  # where it stopped (the others are set at the last row)
                 for i in range(n_fcs_states):

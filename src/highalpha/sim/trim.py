@@ -44,9 +44,9 @@ from highalpha.aircraft.geometry import STANDARD_GRAVITY_FT_S2
 from highalpha.dynamics.atmosphere import AltitudeOutOfRange, us1976
 from highalpha.dynamics.earth import ecef_from_geodetic, j2_gravity_ecef
 from highalpha.fcs import F16ControlSystem, FcsTrimError
-from highalpha.fcs import layout as FL
+from highalpha.fcs import layout as fcs_layout
 from highalpha.fcs.f16_control_laws import lef_schedule_deg
-from highalpha.sim import layout as SL
+from highalpha.sim import layout as sim_layout
 from highalpha.sim.runner import InitialCondition, evaluate_points
 from highalpha.sim.vehicle import Vehicle, initial_state_from_flight
 
@@ -61,7 +61,7 @@ __all__ = [
 ]
 
 _FT_S_PER_KT = 6076.115485564304 / 3600.0
-_SURFACE_NAMES = FL.ACTUATOR_NAMES
+_SURFACE_NAMES = fcs_layout.ACTUATOR_NAMES
 # Residual acceptance: accelerations below these are round-off of the force build-up.
 TRANSLATIONAL_TOLERANCE_FT_S2 = 1e-6
 ROTATIONAL_TOLERANCE_RAD_S2 = 1e-7
@@ -127,33 +127,33 @@ class TrimResult:
 
     def pilot_vector(self) -> NDArray[np.float64]:
         """Base pilot inputs: throttle, speed brake, nozzle commands and direct surfaces = trim."""
-        pilot = np.zeros(FL.N_PILOT_INPUTS)
-        pilot[FL.I_THROTTLE] = self.throttle
-        pilot[FL.I_SPEED_BRAKE_DEG] = self.surfaces["dsb"]
-        pilot[FL.I_NOZZLE_PITCH_DEG] = self.surfaces["nozzle_pitch"]
-        pilot[FL.I_NOZZLE_YAW_DEG] = self.surfaces["nozzle_yaw"]
-        pilot[FL.I_DH_DIRECT_DEG] = self.surfaces["dh"]
-        pilot[FL.I_DA_DIRECT_DEG] = self.surfaces["da"]
-        pilot[FL.I_DD_DIRECT_DEG] = self.surfaces["dd"]
-        pilot[FL.I_DR_DIRECT_DEG] = self.surfaces["dr"]
-        pilot[FL.I_DLEF_DIRECT_DEG] = self.surfaces["dlef"]
+        pilot = np.zeros(fcs_layout.N_PILOT_INPUTS)
+        pilot[fcs_layout.I_THROTTLE] = self.throttle
+        pilot[fcs_layout.I_SPEED_BRAKE_DEG] = self.surfaces["dsb"]
+        pilot[fcs_layout.I_NOZZLE_PITCH_DEG] = self.surfaces["nozzle_pitch"]
+        pilot[fcs_layout.I_NOZZLE_YAW_DEG] = self.surfaces["nozzle_yaw"]
+        pilot[fcs_layout.I_DH_DIRECT_DEG] = self.surfaces["dh"]
+        pilot[fcs_layout.I_DA_DIRECT_DEG] = self.surfaces["da"]
+        pilot[fcs_layout.I_DD_DIRECT_DEG] = self.surfaces["dd"]
+        pilot[fcs_layout.I_DR_DIRECT_DEG] = self.surfaces["dr"]
+        pilot[fcs_layout.I_DLEF_DIRECT_DEG] = self.surfaces["dlef"]
         return pilot
 
     def sensor_vector(self) -> NDArray[np.float64]:
         """What the FCS sensors read at trim (the compiled step's sensor definitions)."""
         rec = self.record
-        sensors = np.zeros(FL.N_SENSORS)
-        sensors[FL.SN_ALPHA_DEG] = rec["alpha"]
-        sensors[FL.SN_BETA_DEG] = rec["beta"]
-        sensors[FL.SN_P_RAD_S] = rec["p"]
-        sensors[FL.SN_Q_RAD_S] = rec["q"]
-        sensors[FL.SN_R_RAD_S] = rec["r"]
-        sensors[FL.SN_NZ_G] = rec["nz"]
-        sensors[FL.SN_NY_G] = rec["ny"]
-        sensors[FL.SN_QBAR_PSF] = rec["qbar"]
-        sensors[FL.SN_PS_PSF] = rec["ps"]
-        sensors[FL.SN_MACH] = rec["mach"]
-        sensors[FL.SN_VT_FPS] = rec["V"]
+        sensors = np.zeros(fcs_layout.N_SENSORS)
+        sensors[fcs_layout.SN_ALPHA_DEG] = rec["alpha"]
+        sensors[fcs_layout.SN_BETA_DEG] = rec["beta"]
+        sensors[fcs_layout.SN_P_RAD_S] = rec["p"]
+        sensors[fcs_layout.SN_Q_RAD_S] = rec["q"]
+        sensors[fcs_layout.SN_R_RAD_S] = rec["r"]
+        sensors[fcs_layout.SN_NZ_G] = rec["nz"]
+        sensors[fcs_layout.SN_NY_G] = rec["ny"]
+        sensors[fcs_layout.SN_QBAR_PSF] = rec["qbar"]
+        sensors[fcs_layout.SN_PS_PSF] = rec["ps"]
+        sensors[fcs_layout.SN_MACH] = rec["mach"]
+        sensors[fcs_layout.SN_VT_FPS] = rec["V"]
         return sensors
 
     def initial_condition(self, dt: float, vehicle: Vehicle | None = None) -> InitialCondition:
@@ -440,15 +440,15 @@ def trim(
 
     def residual_rows(records: NDArray[np.float64]) -> NDArray[np.float64]:
         rows = [
-            records[:, SL.R_UDOT] / gravity,
-            records[:, SL.R_UDOT + 1] / gravity,
-            records[:, SL.R_UDOT + 2] / gravity,
-            records[:, SL.R_PDOT],
-            records[:, SL.R_PDOT + 1],
-            records[:, SL.R_PDOT + 2],
+            records[:, sim_layout.R_UDOT] / gravity,
+            records[:, sim_layout.R_UDOT + 1] / gravity,
+            records[:, sim_layout.R_UDOT + 2] / gravity,
+            records[:, sim_layout.R_PDOT],
+            records[:, sim_layout.R_PDOT + 1],
+            records[:, sim_layout.R_PDOT + 2],
         ]
         if ball:
-            rows.append(records[:, SL.R_NX + 1])
+            rows.append(records[:, sim_layout.R_NX + 1])
         return np.stack(rows, axis=1)
 
     def evaluate(points: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -520,7 +520,7 @@ def trim(
         solve_vehicle, state[None, :], surfaces[None, :], np.array([throttle])
     )
     row = records[0]
-    record = {name: float(row[i]) for i, (name, _) in enumerate(SL.CHANNELS)}
+    record = {name: float(row[i]) for i, (name, _) in enumerate(sim_layout.CHANNELS)}
     residuals = {
         "udot": record["udot"],
         "vdot": record["vdot"],
@@ -545,7 +545,7 @@ def trim(
         rates_rad_s=tuple(float(r) for r in rates),
         surfaces={name: float(surfaces[i]) for i, name in enumerate(_SURFACE_NAMES)},
         throttle=throttle,
-        power_percent=float(state[SL.X_POWER]),
+        power_percent=float(state[sim_layout.X_POWER]),
         thrust_lbf=record["thrust"],
         mach=record["mach"],
         qbar_psf=record["qbar"],

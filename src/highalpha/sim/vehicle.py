@@ -36,12 +36,12 @@ from highalpha.dynamics.earth import (
 from highalpha.dynamics.rigid_body import check_mass_properties
 from highalpha.dynamics.rotations import dcm_body_from_ned, quaternion_from_euler
 from highalpha.fcs import F16FcsParameters
-from highalpha.sim import layout as SL
+from highalpha.sim import layout as sim_layout
 
 __all__ = ["EARTH_KINDS", "SimulationError", "Vehicle", "f16", "initial_state_from_flight"]
 
 #: Earth-model names the compiled step knows, and their codes.
-EARTH_KINDS = {"flat": SL.EARTH_FLAT, "wgs84": SL.EARTH_WGS84}
+EARTH_KINDS = {"flat": sim_layout.EARTH_FLAT, "wgs84": sim_layout.EARTH_WGS84}
 
 
 class SimulationError(ValueError):
@@ -99,12 +99,12 @@ class Vehicle:
         unknown = [
             item.name
             for item in self.model.compiled.inputs
-            if item.name not in SL.SIM_VARIABLES and item.default is None
+            if item.name not in sim_layout.SIM_VARIABLES and item.default is None
         ]
         if unknown:
             raise SimulationError(
                 f"aerodynamic model input {unknown[0]!r} has no default and is not a simulation "
-                f"variable ({', '.join(SL.SIM_VARIABLES)})"
+                f"variable ({', '.join(sim_layout.SIM_VARIABLES)})"
             )
 
     # ------------------------------------------------------------------ variants
@@ -145,26 +145,28 @@ class Vehicle:
         mass = self.aircraft.mass
         geometry = self.aircraft.geometry
         cg = self.cg_position_ft()
-        vector = np.zeros(SL.N_VEHICLE_PARAMETERS)
-        vector[SL.VP_MASS] = mass.mass
-        vector[SL.VP_IXX] = mass.ixx
-        vector[SL.VP_IYY] = mass.iyy
-        vector[SL.VP_IZZ] = mass.izz
-        vector[SL.VP_IXZ] = mass.ixz
-        vector[SL.VP_CG_X : SL.VP_CG_Z + 1] = cg
-        vector[SL.VP_XCG] = mass.xcg
-        vector[SL.VP_S] = geometry.wing_area
-        vector[SL.VP_B] = geometry.span
-        vector[SL.VP_CBAR] = geometry.mean_aerodynamic_chord
-        vector[SL.VP_ENGINE_MOMENTUM] = (
+        vector = np.zeros(sim_layout.N_VEHICLE_PARAMETERS)
+        vector[sim_layout.VP_MASS] = mass.mass
+        vector[sim_layout.VP_IXX] = mass.ixx
+        vector[sim_layout.VP_IYY] = mass.iyy
+        vector[sim_layout.VP_IZZ] = mass.izz
+        vector[sim_layout.VP_IXZ] = mass.ixz
+        vector[sim_layout.VP_CG_X : sim_layout.VP_CG_Z + 1] = cg
+        vector[sim_layout.VP_XCG] = mass.xcg
+        vector[sim_layout.VP_S] = geometry.wing_area
+        vector[sim_layout.VP_B] = geometry.span
+        vector[sim_layout.VP_CBAR] = geometry.mean_aerodynamic_chord
+        vector[sim_layout.VP_ENGINE_MOMENTUM] = (
             self.engine.angular_momentum if self.engine_momentum is None else self.engine_momentum
         )
-        vector[SL.VP_NOZZLE_X : SL.VP_NOZZLE_Z + 1] = self.aircraft.nozzle.position_ft
-        vector[SL.VP_SENSOR_X : SL.VP_SENSOR_Z + 1] = self.sensor_position_ft
-        vector[SL.VP_AERO_ON] = float(self.aerodynamics)
-        vector[SL.VP_THRUST_ON] = float(self.thrust)
-        vector[SL.VP_G0] = STANDARD_GRAVITY_FT_S2
-        vector[SL.VP_WEIGHT] = mass.weight
+        vector[sim_layout.VP_NOZZLE_X : sim_layout.VP_NOZZLE_Z + 1] = (
+            self.aircraft.nozzle.position_ft
+        )
+        vector[sim_layout.VP_SENSOR_X : sim_layout.VP_SENSOR_Z + 1] = self.sensor_position_ft
+        vector[sim_layout.VP_AERO_ON] = float(self.aerodynamics)
+        vector[sim_layout.VP_THRUST_ON] = float(self.thrust)
+        vector[sim_layout.VP_G0] = STANDARD_GRAVITY_FT_S2
+        vector[sim_layout.VP_WEIGHT] = mass.weight
         return vector
 
     def aero_input_map(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
@@ -172,8 +174,8 @@ class Vehicle:
         codes = np.full(len(self.model.compiled.inputs), -1, dtype=np.int64)
         defaults = np.zeros(len(self.model.compiled.inputs))
         for k, item in enumerate(self.model.compiled.inputs):
-            if item.name in SL.SIM_VARIABLES:
-                codes[k] = SL.SIM_VARIABLES.index(item.name)
+            if item.name in sim_layout.SIM_VARIABLES:
+                codes[k] = sim_layout.SIM_VARIABLES.index(item.name)
             else:
                 defaults[k] = float(item.default)  # checked in __post_init__
         return codes, defaults
@@ -193,14 +195,14 @@ class Vehicle:
     def channel_names(self) -> list[str]:
         """Record channels: fixed channels, ``state.<name>``, then ``<coefficient>.<component>``."""
         return [
-            *(name for name, _ in SL.CHANNELS),
+            *(name for name, _ in sim_layout.CHANNELS),
             *(f"state.{name}" for name in self.state_names()),
             *self.component_keys,
         ]
 
     def channel_units(self) -> dict[str, str]:
         """Unit of every record channel."""
-        units = dict(SL.CHANNELS)
+        units = dict(sim_layout.CHANNELS)
         units |= {
             f"state.{n}": u for n, u in zip(self.state_names(), self.state_units(), strict=True)
         }
@@ -264,7 +266,7 @@ def initial_state_from_flight(
     added, so the state holds inertial rates, and the velocity is Earth-relative.
     ``latitude_deg``/``longitude_deg`` are used by WGS-84 only.
     """
-    state = np.empty(SL.N_SIM_STATES)
+    state = np.empty(sim_layout.N_SIM_STATES)
     if vehicle.earth.name == "flat":
         state[:13] = flat_earth_initial_state(
             altitude_ft=altitude_ft,
@@ -307,5 +309,5 @@ def initial_state_from_flight(
         )
     else:  # pragma: no cover - guarded by Vehicle.__post_init__
         raise SimulationError(f"no initial-state conversion for Earth model {vehicle.earth.name!r}")
-    state[SL.X_POWER] = power_percent
+    state[sim_layout.X_POWER] = power_percent
     return state

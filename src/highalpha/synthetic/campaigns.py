@@ -51,11 +51,15 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import yaml
 
 from highalpha.aero import AeroModel
 from highalpha.database import Database, load_database
 from highalpha.database.edits import Edit, apply_edits
 from highalpha.flight.record import FlightRecord, read_record
+from highalpha.sim import RecordedInput
 from highalpha.synthetic.manoeuvres import (
     Manoeuvre,
     check_flight,
@@ -240,8 +244,6 @@ def _write_parquet(frame: pd.DataFrame, path: Path, metadata: Mapping[str, Any])
     lets zstd compress smooth floats about twice as well. No column statistics (min/max per
     column: nothing reads them, and they are 5 % of a file).
     """
-    import pyarrow as pa
-    import pyarrow.parquet as pq
 
     data = {}
     for name in frame.columns:
@@ -273,7 +275,6 @@ def _recompress_record(path: Path, quantised: Any) -> None:
     (a few thousand distinct steps) best, byte-stream-split the unquantised ones (noise in every
     mantissa bit, but smooth sign/exponent bytes), 35 % smaller than the defaults.
     """
-    import pyarrow.parquet as pq
 
     table = pq.read_table(path)
     split = [
@@ -370,7 +371,6 @@ class TestPoint:
         The file leaves out what the inputs file holds and the components identically zero
         (its ``highalpha.layout`` metadata says which); they are put back here.
         """
-        import pyarrow.parquet as pq
 
         table = pq.read_table(self.folder / TRUTH_FILE)
         frame = table.to_pandas()
@@ -393,7 +393,6 @@ class TestPoint:
 
     def recorded_input(self, kind: str = "pilot") -> Any:
         """The inputs as a :class:`~highalpha.sim.RecordedInput` (``"pilot"`` or ``"surfaces"``)."""
-        from highalpha.sim import RecordedInput
 
         return RecordedInput.from_frame(self.inputs(), kind=kind, source=str(self.folder))
 
@@ -664,7 +663,6 @@ class CampaignPlan:
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> CampaignPlan:
         """Read a plan from a ``.json`` or ``.yaml`` file."""
-        import yaml
 
         path = Path(path)
         try:

@@ -100,6 +100,8 @@ from typing import Any
 
 import numpy as np
 
+from highalpha.aero import AeroModel
+from highalpha.database import Database
 from highalpha.sim.inputs import Doublet, Pulse, Ramp, Signal
 from highalpha.sim.trim import TrimResult, trim
 from highalpha.sim.vehicle import Vehicle, f16
@@ -868,8 +870,6 @@ def manoeuvre(name: str | Manoeuvre) -> Manoeuvre:
 
 def vehicle_for(item: Manoeuvre, aero: Any = "f16") -> Vehicle:
     """The F-16 with the manoeuvre's FCS and the given aerodynamic model or database."""
-    from highalpha.aero import AeroModel
-    from highalpha.database import Database
 
     if isinstance(aero, Database):
         aero = AeroModel(aero)

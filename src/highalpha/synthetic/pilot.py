@@ -92,19 +92,21 @@ from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 from typing import Any
 
+import numba
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from highalpha.aero import load_model
 from highalpha.fcs import F16FcsParameters
-from highalpha.fcs import layout as FL
+from highalpha.fcs import layout as fcs_layout
 from highalpha.fcs.f16_control_laws import (
     pedal_force_to_rudder_deg,
     roll_force_to_rate_deg_s,
     roll_gain,
     stick_force_to_g,
 )
-from highalpha.sim import layout as SL
+from highalpha.sim import layout as sim_layout
 from highalpha.sim.history import History
 from highalpha.sim.inputs import InputTable, Signal
 from highalpha.sim.runner import InitialCondition, run_kernel
@@ -134,7 +136,7 @@ PILOT_CHANNELS = (
     "nozzle_yaw_command",
 )
 _AXES = ("pitch", "roll", "yaw", "throttle")
-_CH = SL.CHANNEL_INDEX
+_CH = sim_layout.CHANNEL_INDEX
 _G0 = 32.174049  # ft/s^2, standard gravity (load factors)
 
 
@@ -409,7 +411,6 @@ def single_thread() -> Iterator[None]:
     thread pool each call waits for worker threads, which on a loaded machine costs milliseconds
     (measured: 3 ms instead of 0.15 ms per call on two shared cores).
     """
-    import numba
 
     previous = numba.get_num_threads()
     numba.set_num_threads(1)
@@ -449,8 +450,10 @@ class SegmentRunner:
         self.vehicle = vehicle
         self.dt = float(dt)
         self.channels = tuple(channels)
-        self.codes = np.array([SL.INPUT_CHANNELS[c][0] for c in self.channels], dtype=np.int64)
-        self.modes = np.full(len(self.channels), SL.INPUT_MODE_SET, dtype=np.int64)
+        self.codes = np.array(
+            [sim_layout.INPUT_CHANNELS[c][0] for c in self.channels], dtype=np.int64
+        )
+        self.modes = np.full(len(self.channels), sim_layout.INPUT_MODE_SET, dtype=np.int64)
         self.keep_components = keep_components
         self.base = start
         self.state = start.state.copy()
@@ -497,7 +500,7 @@ class SegmentRunner:
             keep_components=self.keep_components,
         )  # fmt: skip
         rows = run.records[0, :m].copy()
-        rows[:, SL.R_TIME] = (self.step + np.arange(m)) * self.dt
+        rows[:, sim_layout.R_TIME] = (self.step + np.arange(m)) * self.dt
         self._records.append(rows)
         if self.keep_components:
             self._components.append(run.components[0, :m].copy())
@@ -507,7 +510,7 @@ class SegmentRunner:
         self.fcs_state = run.final_fcs_state[0].copy()
         self.step += m
         self.current = run.records[0, m].copy()
-        self.current[SL.R_TIME] = self.step * self.dt
+        self.current[sim_layout.R_TIME] = self.step * self.dt
         return rows
 
     def history(self, metadata: Mapping[str, Any] | None = None) -> History:
@@ -566,7 +569,6 @@ class _InverseGradient:
 @lru_cache(maxsize=4)
 def _normal_force_curve(model_name: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The pilot's mental model: CN(alpha) of a reference database at zero sideslip and dh."""
-    from highalpha.aero import load_model
 
     model = load_model(model_name)
     alpha = np.arange(-20.0, 90.01, 1.0)
@@ -611,13 +613,16 @@ class TestPilot:
         self.params = params
         g = self.gains
         self.stick = _InverseGradient(
-            stick_force_to_g, params, params[FL.P_STICK_BREAKOUT_LB], 400.0
+            stick_force_to_g, params, params[fcs_layout.P_STICK_BREAKOUT_LB], 400.0
         )
         self.roll_stick = _InverseGradient(
-            roll_force_to_rate_deg_s, params, params[FL.P_ROLL_FORCE0_LB], 200.0
+            roll_force_to_rate_deg_s, params, params[fcs_layout.P_ROLL_FORCE0_LB], 200.0
         )
         self.pedals = _InverseGradient(
-            pedal_force_to_rudder_deg, params, params[FL.P_PEDAL_BREAKOUT_LB], g.max_pedal_lb
+            pedal_force_to_rudder_deg,
+            params,
+            params[fcs_layout.P_PEDAL_BREAKOUT_LB],
+            g.max_pedal_lb,
         )
         self.curve_alpha, self.curve_cn = _normal_force_curve(reference_model)
         self.curve_slope = np.gradient(self.curve_cn, self.curve_alpha)
@@ -628,8 +633,8 @@ class TestPilot:
             vehicle.cg_position_ft()[0] - aircraft.nozzle.position_ft[0]
         )  # ft, nozzle aft of the c.g.
         self.weight = aircraft.mass.weight
-        self.limiter_alpha = float(params[FL.P_LIMITER_ALPHA1])
-        self.limiter_slope = float(params[FL.P_LIMITER_SLOPE2])
+        self.limiter_alpha = float(params[fcs_layout.P_LIMITER_ALPHA1])
+        self.limiter_slope = float(params[fcs_layout.P_LIMITER_SLOPE2])
         self.loops = {axis: _LoopState() for axis in (*_AXES, "roll_rate")}
 
     def nozzle_yaw_for(self, moment: float, row: NDArray[np.float64]) -> float:
@@ -645,8 +650,8 @@ class TestPilot:
     def limiter_g(self, alpha: float) -> float:
         """The FCS alpha-limiter term at ``alpha`` (g), as the pilot anticipates it."""
         p = self.params
-        a1, a2 = p[FL.P_LIMITER_ALPHA1], p[FL.P_LIMITER_ALPHA2]
-        s1, s2 = p[FL.P_LIMITER_SLOPE1], p[FL.P_LIMITER_SLOPE2]
+        a1, a2 = p[fcs_layout.P_LIMITER_ALPHA1], p[fcs_layout.P_LIMITER_ALPHA2]
+        s1, s2 = p[fcs_layout.P_LIMITER_SLOPE1], p[fcs_layout.P_LIMITER_SLOPE2]
         return s1 * max(0.0, alpha - a1) + (s2 - s1) * max(0.0, alpha - a2)
 
     def commands(
@@ -738,7 +743,7 @@ class TestPilot:
                 )
                 saturated = (
                     abs(force) >= g.max_roll_force_lb
-                    or abs(aileron) >= self.params[FL.P_DA_CMD_MAX]
+                    or abs(aileron) >= self.params[fcs_layout.P_DA_CMD_MAX]
                 )
                 if g.ki_roll_rate_per_s > 0 and (
                     not saturated or (aileron > 0) == (rate_error > 0)
@@ -760,9 +765,9 @@ class TestPilot:
             loop = self.loops["yaw"]
             channel = "nozzle_yaw_command" if g.beta_with_nozzle else "pedal_force"
             limit_deg = (
-                self.params[FL.P_NOZZLE_RADIAL_MAX]
+                self.params[fcs_layout.P_NOZZLE_RADIAL_MAX]
                 if g.beta_with_nozzle
-                else self.params[FL.P_DR_PILOT_MAX]
+                else self.params[fcs_layout.P_DR_PILOT_MAX]
             )
             if targets.is_hands_off("yaw", time):
                 if g.beta_with_nozzle:
@@ -856,7 +861,7 @@ class FlownManoeuvre:
         out = {"time": frame["time"].to_numpy()}
         out |= {name: frame[name].to_numpy() for name in PILOT_CHANNELS}
         out["speed_brake"] = frame["dsb_cmd"].to_numpy()
-        out |= {name: frame[name].to_numpy() for name in FL.ACTUATOR_NAMES}
+        out |= {name: frame[name].to_numpy() for name in fcs_layout.ACTUATOR_NAMES}
         return pd.DataFrame(out)
 
 
@@ -941,8 +946,8 @@ def _fly(
     # stabilator, flap and thrust effects it leaves out, and by whatever the truth differs by).
     cn_trim = row[_CH["nz"]] * pilot.weight / (row[_CH["qbar"]] * pilot.area)
     trim = {
-        "g": float(fcs_state[FL.S_TRIM_PITCH_G]),
-        "roll_rate": float(fcs_state[FL.S_TRIM_ROLL_RATE]),
+        "g": float(fcs_state[fcs_layout.S_TRIM_PITCH_G]),
+        "roll_rate": float(fcs_state[fcs_layout.S_TRIM_ROLL_RATE]),
         "throttle": float(start.throttle),
         "cn_offset": float(
             cn_trim - np.interp(row[_CH["alpha"]], pilot.curve_alpha, pilot.curve_cn)

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from highalpha.aircraft import load_aircraft
 from highalpha.flight.airdata import flow_at_sensors
 from highalpha.flight.record import FlightRecord
 
@@ -172,7 +173,6 @@ def record_flight(
         Aircraft data (geometry for the c.g. position; mass properties for the inertias and,
         unless the history has them, ycg and zcg); the F-16 when omitted.
     """
-    from highalpha.aircraft import load_aircraft
 
     sensors = sensors or SensorSuite()
     aircraft = aircraft or load_aircraft("f16")

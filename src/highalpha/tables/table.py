@@ -17,11 +17,14 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping, Sequence
 from enum import StrEnum
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = [
     "MAX_DIMENSIONS",
@@ -562,13 +565,13 @@ class Table:
         return indices, weights
 
     # -- xarray ------------------------------------------------------------------------------
-    def to_xarray(self) -> Any:
+    def to_xarray(self) -> xr.DataArray:
         """The table as an ``xarray.DataArray`` (dims = variables, coords = breakpoints).
 
         Units, breakpoint-set names, policies and provenance go in ``attrs`` (provenance as a JSON
         string so the array can be written to netCDF).
         """
-        import xarray as xr
+        import xarray as xr  # half a second to import, and only the conversions need it
 
         coords = {
             a.variable: xr.Variable(
@@ -589,7 +592,7 @@ class Table:
         )
 
     @classmethod
-    def from_xarray(cls, array: Any, name: str | None = None) -> Table:
+    def from_xarray(cls, array: xr.DataArray, name: str | None = None) -> Table:
         """Build a table from a ``DataArray`` as written by :meth:`to_xarray` (or any 1-8-D one)."""
         table_name = name or array.name
         if not table_name:

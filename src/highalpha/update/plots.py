@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
 import numpy as np
+from matplotlib.figure import Figure
 
 from highalpha.aero.model import AeroModel
 
@@ -20,14 +22,11 @@ def plot_before_after(
     **inputs: float,
 ) -> Path:
     """Original (dashed) and modified (solid) coefficient against alpha for several beta."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     alpha = np.linspace(*alpha_range, 441)
-    figure, axis = plt.subplots(figsize=(8, 5))
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    figure = Figure(figsize=(8, 5))
+    axis = figure.subplots()
+    colors = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     inputs.setdefault("V", 500.0)
     for k, beta in enumerate(betas):
         color = colors[k % len(colors)]
@@ -49,5 +48,4 @@ def plot_before_after(
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)
-    plt.close(figure)
     return path

@@ -43,7 +43,7 @@ import pandas as pd
 
 from highalpha.aero import AeroModel
 from highalpha.database import Edit, apply_edits
-from highalpha.fcs import layout as FL
+from highalpha.fcs import layout as fcs_layout
 from highalpha.sim import History, InitialCondition, RecordedInput, TrimResult, Vehicle, simulate
 from highalpha.sim.simulation import initial_condition_from_history
 from highalpha.validation.compare import ComparisonError, compare_histories
@@ -339,7 +339,7 @@ def continue_flight(
         start = restarts[first] = InitialCondition(
             np.asarray(run.metadata["final_state"]),
             base.pilot,
-            run.frame[list(FL.ACTUATOR_NAMES)].iloc[-1].to_numpy(float),  # surfaces at t0
+            run.frame[list(fcs_layout.ACTUATOR_NAMES)].iloc[-1].to_numpy(float),  # surfaces at t0
             np.asarray(run.metadata["final_fcs_state"]),
             dt,
             f"flight state and FCS state at t = {first * dt:g} s",

@@ -45,7 +45,7 @@ import numpy as np
 from highalpha.dynamics.earth import P_OMEGA, j2_gravity_ecef
 from highalpha.dynamics.rigid_body import angular_acceleration
 from highalpha.dynamics.rotations import dcm_elements, quaternion_from_dcm
-from highalpha.validation.nesc import kernel as k
+from highalpha.validation.nesc import kernel as nesc_kernel
 from highalpha.validation.nesc.simulation import Simulation, SimulationResult, control_columns
 
 __all__ = ["SIM05_FRAME_S", "sim05_emulation", "simulate_sim05"]
@@ -89,12 +89,12 @@ def _derivative(t, y, args, x, out):
     params, vp = args[0], args[1]
     hold, aux, force, moment, inertia = args[7], args[8], args[9], args[10], args[11]
     _kernel_state(t, y, params, x)
-    k.evaluate_vehicle(hold[k.H_T], x, args, force, moment, aux)
+    nesc_kernel.evaluate_vehicle(hold[nesc_kernel.H_T], x, args, force, moment, aux)
     omega = params[P_OMEGA]
     c, s = np.cos(omega * t), np.sin(omega * t)
     g0, g1, g2 = j2_gravity_ecef(x[0], x[1], x[2], params)
     b = dcm_elements(y[6], y[7], y[8], y[9])
-    inv_mass = 1.0 / vp[k.VP_MASS]
+    inv_mass = 1.0 / vp[nesc_kernel.VP_MASS]
     fx, fy, fz = force[0] * inv_mass, force[1] * inv_mass, force[2] * inv_mass
     out[0], out[1], out[2] = y[3], y[4], y[5]
     out[3] = b[0] * fx + b[3] * fy + b[6] * fz + c * g0 - s * g1
@@ -111,10 +111,12 @@ def _derivative(t, y, args, x, out):
         p, q, r, moment[0], moment[1], moment[2], ixx, iyy, izz, ixz, 0.0
     )
     out[13] = 0.0
-    if vp[k.VP_OFFSET_ON] != 0.0 and hold[k.H_OFFSET_ACTIVE] != 0.0:
-        v_n, v_e = aux[k.AX_VN], aux[k.AX_VE]
+    if vp[nesc_kernel.VP_OFFSET_ON] != 0.0 and hold[nesc_kernel.H_OFFSET_ACTIVE] != 0.0:
+        v_n, v_e = aux[nesc_kernel.AX_VN], aux[nesc_kernel.AX_VE]
         course = np.arctan2(v_e, v_n)
-        out[13] = np.sqrt(v_n * v_n + v_e * v_e) * np.sin(course - np.radians(vp[k.VP_CHI_CMD]))
+        out[13] = np.sqrt(v_n * v_n + v_e * v_e) * np.sin(
+            course - np.radians(vp[nesc_kernel.VP_CHI_CMD])
+        )
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -142,7 +144,7 @@ def _seen_deviation(t, y, args, x, f, dt):
     """Evaluate at ``y`` with the 13.4 deviation the autopilot sees: the running sum so far
     plus this frame's cross-track rate times ``dt`` (the first pass gives that rate)."""
     vp = args[1]
-    if vp[k.VP_OFFSET_ON] == 0.0:
+    if vp[nesc_kernel.VP_OFFSET_ON] == 0.0:
         _derivative(t, y, args, x, f)
         return
     kept = y[13]
@@ -173,33 +175,33 @@ def simulate_sim05(x0, dt, n_steps, record_every, args):
         y[i] = x0[i]
     n_records = n_steps // record_every + 1
     states = np.empty((n_records, _N))
-    auxes = np.empty((n_records, k.N_AUX))
+    auxes = np.empty((n_records, nesc_kernel.N_AUX))
     x = np.empty(_N)
     f = np.empty(_N)
     previous = np.empty(_N)
-    hold[k.H_T] = 0.0
-    hold[k.H_OFFSET_ACTIVE] = 0.0
-    sas, autopilot = vp[k.VP_SAS], vp[k.VP_AP]
-    if vp[k.VP_ENGAGE_AFTER_START] != 0.0:
-        vp[k.VP_SAS] = 0.0
-        vp[k.VP_AP] = 0.0
+    hold[nesc_kernel.H_T] = 0.0
+    hold[nesc_kernel.H_OFFSET_ACTIVE] = 0.0
+    sas, autopilot = vp[nesc_kernel.VP_SAS], vp[nesc_kernel.VP_AP]
+    if vp[nesc_kernel.VP_ENGAGE_AFTER_START] != 0.0:
+        vp[nesc_kernel.VP_SAS] = 0.0
+        vp[nesc_kernel.VP_AP] = 0.0
     _kernel_state(0.0, y, params, x)
-    k.evaluate_vehicle(0.0, x, args, force, moment, aux)
-    vp[k.VP_SAS], vp[k.VP_AP] = sas, autopilot
+    nesc_kernel.evaluate_vehicle(0.0, x, args, force, moment, aux)
+    vp[nesc_kernel.VP_SAS], vp[nesc_kernel.VP_AP] = sas, autopilot
     states[0] = x
     auxes[0] = aux
     record = 1
     for step in range(n_steps):
         t = step * dt
-        hold[k.H_T] = t
+        hold[nesc_kernel.H_T] = t
         # sim_05 applies the 13.4 offset at the first frame after its time (module docstring).
         if (
-            vp[k.VP_OFFSET_ON] != 0.0
-            and hold[k.H_OFFSET_ACTIVE] == 0.0
-            and t > vp[k.VP_OFFSET_STEP_T] + k.STEP_TIME_TOLERANCE_S
+            vp[nesc_kernel.VP_OFFSET_ON] != 0.0
+            and hold[nesc_kernel.H_OFFSET_ACTIVE] == 0.0
+            and t > vp[nesc_kernel.VP_OFFSET_STEP_T] + nesc_kernel.STEP_TIME_TOLERANCE_S
         ):
-            y[13] += vp[k.VP_OFFSET_STEP]
-            hold[k.H_OFFSET_ACTIVE] = 1.0
+            y[13] += vp[nesc_kernel.VP_OFFSET_STEP]
+            hold[nesc_kernel.H_OFFSET_ACTIVE] = 1.0
         _seen_deviation(t, y, args, x, f, dt)
         if step == 0:
             previous[:] = f
@@ -214,7 +216,7 @@ def simulate_sim05(x0, dt, n_steps, record_every, args):
         previous[:] = f
         if (step + 1) % record_every == 0:
             t_next = (step + 1) * dt
-            hold[k.H_T] = t_next
+            hold[nesc_kernel.H_T] = t_next
             _seen_deviation(t_next, y, args, x, f, dt)
             states[record] = x
             auxes[record] = aux

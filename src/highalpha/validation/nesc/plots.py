@@ -15,6 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from highalpha.validation.nesc.compare import (
     CaseComparison,
@@ -73,10 +74,6 @@ def plot_case(
         The allowance the comparison was made with (``None``: the plain rule); its widened band
         is the one shaded.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     folder = Path(output_dir)
     folder.mkdir(parents=True, exist_ok=True)
@@ -86,9 +83,8 @@ def plot_case(
         present = [c for c in columns if c in comparison.variables]
         if not present:
             continue
-        figure, axes = plt.subplots(
-            2, len(present), figsize=(4.2 * len(present), 6.5), sharex=True, squeeze=False
-        )
+        figure = Figure(figsize=(4.2 * len(present), 6.5))
+        axes = figure.subplots(2, len(present), sharex=True, squeeze=False)
         for k, column in enumerate(present):
             top, bottom = axes[0, k], axes[1, k]
             verdict = comparison.variables[column]
@@ -167,6 +163,5 @@ def plot_case(
         figure.tight_layout()
         path = folder / f"nesc_{result.case.name}_{group}.png"
         figure.savefig(path, dpi=110)
-        plt.close(figure)
         paths.append(path)
     return paths

@@ -28,6 +28,7 @@ tools; the package documentation of :mod:`highalpha.validation.nesc` gives the e
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -48,7 +49,7 @@ from highalpha.dynamics.earth import (
     wgs84_parameters,
 )
 from highalpha.dynamics.rotations import dcm_body_from_ned, quaternion_from_euler
-from highalpha.validation.nesc import kernel as k
+from highalpha.validation.nesc import kernel as nesc_kernel
 from highalpha.validation.nesc.cases import SPHERE_RADIUS_M, CaseDefinition
 
 __all__ = [
@@ -61,7 +62,7 @@ __all__ = [
     "planet_parameters",
 ]
 
-FT_S_TO_KT = k.FT_S_TO_KT
+FT_S_TO_KT = nesc_kernel.FT_S_TO_KT
 
 
 class NescDataNotFound(ValueError):
@@ -209,10 +210,10 @@ def control_columns(case: CaseDefinition, aux: np.ndarray) -> dict[str, np.ndarr
     if not case.is_f16:
         return {}
     return {
-        "elevator_deg": aux[:, k.AX_EL].copy(),
-        "aileron_deg": aux[:, k.AX_AIL].copy(),
-        "rudder_deg": aux[:, k.AX_RDR].copy(),
-        "power_lever_pct": aux[:, k.AX_PWR].copy(),
+        "elevator_deg": aux[:, nesc_kernel.AX_EL].copy(),
+        "aileron_deg": aux[:, nesc_kernel.AX_AIL].copy(),
+        "rudder_deg": aux[:, nesc_kernel.AX_RDR].copy(),
+        "power_lever_pct": aux[:, nesc_kernel.AX_PWR].copy(),
     }
 
 
@@ -256,11 +257,15 @@ class Simulation:
         record = 0.1 / dt
         if dt <= 0.0 or abs(record - round(record)) > 1e-9:
             raise ValueError(f"dt must divide 0.1 s into whole steps, got {dt!r}")
-        rate_codes = {"inertial": k.RATES_INERTIAL, "earth": k.RATES_EARTH, "ned": k.RATES_NED}
+        rate_codes = {
+            "inertial": nesc_kernel.RATES_INERTIAL,
+            "earth": nesc_kernel.RATES_EARTH,
+            "ned": nesc_kernel.RATES_NED,
+        }
         for label, value in (("aero_rates", aero_rates), ("control_rates", control_rates)):
             if value not in rate_codes:
                 raise ValueError(f"{label} must be one of {sorted(rate_codes)}, got {value!r}")
-        integrators = {"rk4": k.INTEGRATOR_RK4, "ab2": k.INTEGRATOR_AB2}
+        integrators = {"rk4": nesc_kernel.INTEGRATOR_RK4, "ab2": nesc_kernel.INTEGRATOR_AB2}
         if integrator not in integrators:
             raise ValueError(f"integrator must be 'rk4' or 'ab2', got {integrator!r}")
         if case.design_point not in ("trim", "file"):
@@ -270,14 +275,19 @@ class Simulation:
         self.record_every = round(record)
         self.data_dir = locate_data_dir(data_dir)
         self.params = planet_parameters(case.earth)
-        self.vp = np.zeros(k.N_VP)
-        self.slots = np.full(k.N_SLOTS, -1, dtype=np.int64)
-        self.vp[k.VP_AERO_RATES] = rate_codes[aero_rates]
-        self.vp[k.VP_CONTROL_RATES] = rate_codes[control_rates]
-        self.vp[k.VP_INTEGRATOR] = integrators[integrator]
+        self.vp = np.zeros(nesc_kernel.N_VP)
+        self.slots = np.full(nesc_kernel.N_SLOTS, -1, dtype=np.int64)
+        self.vp[nesc_kernel.VP_AERO_RATES] = rate_codes[aero_rates]
+        self.vp[nesc_kernel.VP_CONTROL_RATES] = rate_codes[control_rates]
+        self.vp[nesc_kernel.VP_INTEGRATOR] = integrators[integrator]
         self.integrator = integrator
-        self.vp[k.VP_RHO0] = float(us1976(0.0, "US").density)
-        for step_time in (k.VP_KEAS_STEP_T, k.VP_ALT_STEP_T, k.VP_CHI_STEP_T, k.VP_OFFSET_STEP_T):
+        self.vp[nesc_kernel.VP_RHO0] = float(us1976(0.0, "US").density)
+        for step_time in (
+            nesc_kernel.VP_KEAS_STEP_T,
+            nesc_kernel.VP_ALT_STEP_T,
+            nesc_kernel.VP_CHI_STEP_T,
+            nesc_kernel.VP_OFFSET_STEP_T,
+        ):
             self.vp[step_time] = np.inf
         self.models: dict[str, CompiledModel] = {}
         self._aero_overrides: dict[str, float] = {}
@@ -297,12 +307,12 @@ class Simulation:
             inertia = self._model("cannonball_inertia.dml")
             if case.vehicle == "cannonball":
                 self.models["aero"] = self._model("cannonball_aero.dml")
-                vp[k.VP_AERO_KIND] = k.AERO_WIND_AXES
+                vp[nesc_kernel.VP_AERO_KIND] = nesc_kernel.AERO_WIND_AXES
         elif case.vehicle in ("brick", "brick_damped"):
             inertia = self._model("brick_inertia.dml")
             if case.vehicle == "brick_damped":
                 self.models["aero"] = self._model("brick_aero.dml")
-                vp[k.VP_AERO_KIND] = k.AERO_WIND_AXES
+                vp[nesc_kernel.VP_AERO_KIND] = nesc_kernel.AERO_WIND_AXES
                 self._aero_overrides["totalCoefficientOfDrag"] = 0.0
         elif case.vehicle == "f16":
             inertia = self._model(f16 + "F16_inertia.dml")
@@ -310,9 +320,11 @@ class Simulation:
             self.models["prop"] = self._model(f16 + "F16_prop.dml")
             controller = {"control": "F16_control.dml", "gnc": "F16_gnc.dml"}[case.controller]
             self.models["control"] = self._model(f16 + controller)
-            vp[k.VP_AERO_KIND] = k.AERO_BODY_AXES
-            vp[k.VP_HAS_PROP] = 1.0
-            vp[k.VP_CONTROL_KIND] = k.CONTROL_F16 if case.controller == "control" else k.CONTROL_GNC
+            vp[nesc_kernel.VP_AERO_KIND] = nesc_kernel.AERO_BODY_AXES
+            vp[nesc_kernel.VP_HAS_PROP] = 1.0
+            vp[nesc_kernel.VP_CONTROL_KIND] = (
+                nesc_kernel.CONTROL_F16 if case.controller == "control" else nesc_kernel.CONTROL_GNC
+            )
         else:
             raise ValueError(f"unknown vehicle {case.vehicle!r}")
         for name in case.aero_unlimited:
@@ -320,82 +332,82 @@ class Simulation:
         self.models["inertia"] = inertia
         self._mass_properties(inertia)
         # Reference geometry for aero models that give none (the cannonball gives only the area).
-        vp[k.VP_AREA], vp[k.VP_SPAN], vp[k.VP_CHORD] = 1.0, 1.0, 1.0
+        vp[nesc_kernel.VP_AREA], vp[nesc_kernel.VP_SPAN], vp[nesc_kernel.VP_CHORD] = 1.0, 1.0, 1.0
         aero = self.models.get("aero")
         if aero is not None:
             m = aero.model
             names = {
-                k.SA_VT: "trueAirspeed",
-                k.SA_ALPHA: "angleOfAttack",
-                k.SA_BETA: "angleOfSideslip",
-                k.SA_P: "bodyAngularRate_Roll",
-                k.SA_Q: "bodyAngularRate_Pitch",
-                k.SA_R: "bodyAngularRate_Yaw",
-                k.SA_EL: "elevatorDeflection",
-                k.SA_AIL: "aileronDeflection",
-                k.SA_RDR: "rudderDeflection",
-                k.SA_C2: "aeroBodyForceCoefficient_Y",
-                k.SA_C4: "aeroBodyMomentCoefficient_Roll",
-                k.SA_C5: "aeroBodyMomentCoefficient_Pitch",
-                k.SA_C6: "aeroBodyMomentCoefficient_Yaw",
-                k.SA_AREA: "referenceWingArea",
-                k.SA_SPAN: "referenceWingSpan",
-                k.SA_CHORD: "referenceWingChord",
+                nesc_kernel.SA_VT: "trueAirspeed",
+                nesc_kernel.SA_ALPHA: "angleOfAttack",
+                nesc_kernel.SA_BETA: "angleOfSideslip",
+                nesc_kernel.SA_P: "bodyAngularRate_Roll",
+                nesc_kernel.SA_Q: "bodyAngularRate_Pitch",
+                nesc_kernel.SA_R: "bodyAngularRate_Yaw",
+                nesc_kernel.SA_EL: "elevatorDeflection",
+                nesc_kernel.SA_AIL: "aileronDeflection",
+                nesc_kernel.SA_RDR: "rudderDeflection",
+                nesc_kernel.SA_C2: "aeroBodyForceCoefficient_Y",
+                nesc_kernel.SA_C4: "aeroBodyMomentCoefficient_Roll",
+                nesc_kernel.SA_C5: "aeroBodyMomentCoefficient_Pitch",
+                nesc_kernel.SA_C6: "aeroBodyMomentCoefficient_Yaw",
+                nesc_kernel.SA_AREA: "referenceWingArea",
+                nesc_kernel.SA_SPAN: "referenceWingSpan",
+                nesc_kernel.SA_CHORD: "referenceWingChord",
             }
-            if vp[k.VP_AERO_KIND] == k.AERO_BODY_AXES:
-                names[k.SA_C1] = "aeroBodyForceCoefficient_X"
-                names[k.SA_C3] = "aeroBodyForceCoefficient_Z"
+            if vp[nesc_kernel.VP_AERO_KIND] == nesc_kernel.AERO_BODY_AXES:
+                names[nesc_kernel.SA_C1] = "aeroBodyForceCoefficient_X"
+                names[nesc_kernel.SA_C3] = "aeroBodyForceCoefficient_Z"
             else:
-                names[k.SA_C1] = "totalCoefficientOfDrag"
-                names[k.SA_C3] = "totalCoefficientOfLift"
+                names[nesc_kernel.SA_C1] = "totalCoefficientOfDrag"
+                names[nesc_kernel.SA_C3] = "totalCoefficientOfLift"
             for index, name in names.items():
                 sl[index] = _by_name(m, name)
         prop = self.models.get("prop")
         if prop is not None:
             for index, name in {
-                k.SP_PWR: "powerLeverAngle",
-                k.SP_ALT: "altitudeMSL",
-                k.SP_MACH: "mach",
-                k.SP_FX: "thrustBodyForce_X",
-                k.SP_FY: "thrustBodyForce_Y",
-                k.SP_FZ: "thrustBodyForce_Z",
-                k.SP_L: "thrustBodyMoment_Roll",
-                k.SP_M: "thrustBodyMoment_Pitch",
-                k.SP_N: "thrustBodyMoment_Yaw",
+                nesc_kernel.SP_PWR: "powerLeverAngle",
+                nesc_kernel.SP_ALT: "altitudeMSL",
+                nesc_kernel.SP_MACH: "mach",
+                nesc_kernel.SP_FX: "thrustBodyForce_X",
+                nesc_kernel.SP_FY: "thrustBodyForce_Y",
+                nesc_kernel.SP_FZ: "thrustBodyForce_Z",
+                nesc_kernel.SP_L: "thrustBodyMoment_Roll",
+                nesc_kernel.SP_M: "thrustBodyMoment_Pitch",
+                nesc_kernel.SP_N: "thrustBodyMoment_Yaw",
             }.items():
                 sl[index] = _by_name(prop.model, name)
         control = self.models.get("control")
         if control is not None:
             for index, name in {
-                k.SC_THROTTLE: "pilotControl_throttle",
-                k.SC_LONG: "pilotControl_long",
-                k.SC_LAT: "pilotControl_lat",
-                k.SC_PEDAL: "pilotControl_yaw",
-                k.SC_SAS: "stabilityAugmentationOn_disc",
-                k.SC_AP: "autopilotOn_disc",
-                k.SC_KEAS_CMD: "equivalentAirspeedCommand",
-                k.SC_ALT_CMD: "altitudeMslCommand",
-                k.SC_LAT_OFFSET: "lateralDeviationError",
-                k.SC_CHI_CMD: "trueBaseCourseCommand",
-                k.SC_CIRCLE: "selectCircumnavigator_disc",
-                k.SC_LATITUDE: "geLatitude",
-                k.SC_LONGITUDE: "geLongitude",
-                k.SC_ALT: "altitudeMsl",
-                k.SC_VEQ: "equivalentAirspeed",
-                k.SC_ALPHA: "angleOfAttack",
-                k.SC_BETA: "angleOfSideslip",
-                k.SC_PHI: "eulerAngle_Roll",
-                k.SC_THETA: "eulerAngle_Pitch",
-                k.SC_PSI: "eulerAngle_Yaw",
-                k.SC_PB: "bodyAngularRate_Roll",
-                k.SC_QB: "bodyAngularRate_Pitch",
-                k.SC_RB: "bodyAngularRate_Yaw",
-                k.SC_THROTTLE_TRIM: "trimmedPilotControl_throttle",
-                k.SC_LONG_TRIM: "trimmedPilotControl_long",
-                k.SC_EL: "elevatorDeflection",
-                k.SC_AIL: "aileronDeflection",
-                k.SC_RDR: "rudderDeflection",
-                k.SC_PWR: "powerLeverAngle",
+                nesc_kernel.SC_THROTTLE: "pilotControl_throttle",
+                nesc_kernel.SC_LONG: "pilotControl_long",
+                nesc_kernel.SC_LAT: "pilotControl_lat",
+                nesc_kernel.SC_PEDAL: "pilotControl_yaw",
+                nesc_kernel.SC_SAS: "stabilityAugmentationOn_disc",
+                nesc_kernel.SC_AP: "autopilotOn_disc",
+                nesc_kernel.SC_KEAS_CMD: "equivalentAirspeedCommand",
+                nesc_kernel.SC_ALT_CMD: "altitudeMslCommand",
+                nesc_kernel.SC_LAT_OFFSET: "lateralDeviationError",
+                nesc_kernel.SC_CHI_CMD: "trueBaseCourseCommand",
+                nesc_kernel.SC_CIRCLE: "selectCircumnavigator_disc",
+                nesc_kernel.SC_LATITUDE: "geLatitude",
+                nesc_kernel.SC_LONGITUDE: "geLongitude",
+                nesc_kernel.SC_ALT: "altitudeMsl",
+                nesc_kernel.SC_VEQ: "equivalentAirspeed",
+                nesc_kernel.SC_ALPHA: "angleOfAttack",
+                nesc_kernel.SC_BETA: "angleOfSideslip",
+                nesc_kernel.SC_PHI: "eulerAngle_Roll",
+                nesc_kernel.SC_THETA: "eulerAngle_Pitch",
+                nesc_kernel.SC_PSI: "eulerAngle_Yaw",
+                nesc_kernel.SC_PB: "bodyAngularRate_Roll",
+                nesc_kernel.SC_QB: "bodyAngularRate_Pitch",
+                nesc_kernel.SC_RB: "bodyAngularRate_Yaw",
+                nesc_kernel.SC_THROTTLE_TRIM: "trimmedPilotControl_throttle",
+                nesc_kernel.SC_LONG_TRIM: "trimmedPilotControl_long",
+                nesc_kernel.SC_EL: "elevatorDeflection",
+                nesc_kernel.SC_AIL: "aileronDeflection",
+                nesc_kernel.SC_RDR: "rudderDeflection",
+                nesc_kernel.SC_PWR: "powerLeverAngle",
             }.items():
                 sl[index] = _by_name(control.model, name)
 
@@ -413,46 +425,49 @@ class Simulation:
         if value("bodyProductOfInertia_XY") != 0.0 or value("bodyProductOfInertia_YZ") != 0.0:
             raise ValueError(f"{m.source}: products of inertia Ixy, Iyz are not supported")
         vp = self.vp
-        vp[k.VP_MASS] = value("totalMass")
-        vp[k.VP_IXX] = value("bodyMomentOfInertia_Roll")
-        vp[k.VP_IYY] = value("bodyMomentOfInertia_Pitch")
-        vp[k.VP_IZZ] = value("bodyMomentOfInertia_Yaw")
-        vp[k.VP_IXZ] = value("bodyProductOfInertia_ZX")
-        vp[k.VP_CM_X] = value("bodyPositionOfCmWrtMrc_X")
-        vp[k.VP_CM_Y] = value("bodyPositionOfCmWrtMrc_Y")
-        vp[k.VP_CM_Z] = value("bodyPositionOfCmWrtMrc_Z")
+        vp[nesc_kernel.VP_MASS] = value("totalMass")
+        vp[nesc_kernel.VP_IXX] = value("bodyMomentOfInertia_Roll")
+        vp[nesc_kernel.VP_IYY] = value("bodyMomentOfInertia_Pitch")
+        vp[nesc_kernel.VP_IZZ] = value("bodyMomentOfInertia_Yaw")
+        vp[nesc_kernel.VP_IXZ] = value("bodyProductOfInertia_ZX")
+        vp[nesc_kernel.VP_CM_X] = value("bodyPositionOfCmWrtMrc_X")
+        vp[nesc_kernel.VP_CM_Y] = value("bodyPositionOfCmWrtMrc_Y")
+        vp[nesc_kernel.VP_CM_Z] = value("bodyPositionOfCmWrtMrc_Z")
 
     def _build_environment(self) -> None:
         case, vp = self.case, self.vp
         if case.wind == "steady_east":
-            vp[k.VP_WIND_KIND] = k.WIND_CONSTANT
-            vp[k.VP_WIND_E] = 20.0
+            vp[nesc_kernel.VP_WIND_KIND] = nesc_kernel.WIND_CONSTANT
+            vp[nesc_kernel.VP_WIND_E] = 20.0
         elif case.wind == "east_shear":
             # 70 ft/s at 30,000 ft, -20 ft/s at sea level, linear in altitude.
-            vp[k.VP_WIND_KIND] = k.WIND_EAST_SHEAR
-            vp[k.VP_WIND_E] = 70.0
-            vp[k.VP_WIND_REF_ALT] = 30_000.0
-            vp[k.VP_WIND_E_SLOPE] = (70.0 - (-20.0)) / 30_000.0
+            vp[nesc_kernel.VP_WIND_KIND] = nesc_kernel.WIND_EAST_SHEAR
+            vp[nesc_kernel.VP_WIND_E] = 70.0
+            vp[nesc_kernel.VP_WIND_REF_ALT] = 30_000.0
+            vp[nesc_kernel.VP_WIND_E_SLOPE] = (70.0 - (-20.0)) / 30_000.0
         elif case.wind != "none":
             raise ValueError(f"unknown wind model {case.wind!r}")
         commands = case.commands
-        vp[k.VP_CHI_CMD] = case.euler_deg[2]
-        vp[k.VP_ALT_CMD] = case.altitude_ft
-        vp[k.VP_KEAS_STEP_T], vp[k.VP_KEAS_STEP] = commands.keas_step_time_s, commands.keas_step_kt
-        vp[k.VP_ALT_STEP_T], vp[k.VP_ALT_STEP] = (
+        vp[nesc_kernel.VP_CHI_CMD] = case.euler_deg[2]
+        vp[nesc_kernel.VP_ALT_CMD] = case.altitude_ft
+        vp[nesc_kernel.VP_KEAS_STEP_T], vp[nesc_kernel.VP_KEAS_STEP] = (
+            commands.keas_step_time_s,
+            commands.keas_step_kt,
+        )
+        vp[nesc_kernel.VP_ALT_STEP_T], vp[nesc_kernel.VP_ALT_STEP] = (
             commands.altitude_step_time_s,
             commands.altitude_step_ft,
         )
-        vp[k.VP_CHI_STEP_T], vp[k.VP_CHI_STEP] = (
+        vp[nesc_kernel.VP_CHI_STEP_T], vp[nesc_kernel.VP_CHI_STEP] = (
             commands.course_step_time_s,
             commands.course_step_deg,
         )
-        vp[k.VP_OFFSET_ON] = float(commands.integrate_lateral_offset)
-        vp[k.VP_OFFSET_STEP_T], vp[k.VP_OFFSET_STEP] = (
+        vp[nesc_kernel.VP_OFFSET_ON] = float(commands.integrate_lateral_offset)
+        vp[nesc_kernel.VP_OFFSET_STEP_T], vp[nesc_kernel.VP_OFFSET_STEP] = (
             commands.offset_step_time_s,
             commands.offset_step_ft,
         )
-        vp[k.VP_CIRCLE_POLE] = float(commands.circle_north_pole)
+        vp[nesc_kernel.VP_CIRCLE_POLE] = float(commands.circle_north_pole)
 
     def _args(self, vp: np.ndarray) -> tuple:
         # Every slot of the tuple needs a compiled program; unused ones repeat the inertia model.
@@ -477,7 +492,14 @@ class Simulation:
             values.append(np.nan_to_num(buffer))
             given.append(mask)
             workspaces.append(make_workspace(model.code))
-        inertia = np.array([vp[k.VP_IXX], vp[k.VP_IYY], vp[k.VP_IZZ], vp[k.VP_IXZ]])
+        inertia = np.array(
+            [
+                vp[nesc_kernel.VP_IXX],
+                vp[nesc_kernel.VP_IYY],
+                vp[nesc_kernel.VP_IZZ],
+                vp[nesc_kernel.VP_IXZ],
+            ]
+        )
         return (
             self.params,
             vp,
@@ -486,8 +508,8 @@ class Simulation:
             tuple(values),
             tuple(given),
             tuple(workspaces),
-            np.zeros(k.N_HOLD),
-            np.zeros(k.N_AUX),
+            np.zeros(nesc_kernel.N_HOLD),
+            np.zeros(nesc_kernel.N_AUX),
             np.zeros(3),
             np.zeros(3),
             inertia,
@@ -522,9 +544,9 @@ class Simulation:
 
     def _trim_residual(self, unknowns: np.ndarray, vp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pitch, throttle, stick = unknowns
-        vp[k.VP_THROTTLE_TRIM], vp[k.VP_LONG_TRIM] = throttle, stick
+        vp[nesc_kernel.VP_THROTTLE_TRIM], vp[nesc_kernel.VP_LONG_TRIM] = throttle, stick
         state = self.initial_state(np.degrees(pitch))
-        derivative, aux = k.derivative_at(0.0, state, self._args(vp))
+        derivative, aux = nesc_kernel.derivative_at(0.0, state, self._args(vp))
         latitude, longitude = (
             np.radians(self.case.latitude_deg),
             np.radians(self.case.longitude_deg),
@@ -544,7 +566,7 @@ class Simulation:
         if not self.case.is_f16:
             raise ValueError(f"case {self.case.name} has no F-16 to trim")
         vp = self.vp.copy()
-        vp[k.VP_SAS] = vp[k.VP_AP] = 0.0
+        vp[nesc_kernel.VP_SAS] = vp[nesc_kernel.VP_AP] = 0.0
         # Scaled unknowns (pitch in rad, fractions) and a start near the published trim.
         start = np.array([np.radians(2.65), 0.14, 0.13])
         solution = optimize.root(
@@ -559,12 +581,12 @@ class Simulation:
         pitch, throttle, stick = solution.x
         self.trim_result = TrimResult(
             pitch_deg=float(np.degrees(pitch)),
-            alpha_deg=float(np.degrees(aux[k.AX_ALPHA])),
+            alpha_deg=float(np.degrees(aux[nesc_kernel.AX_ALPHA])),
             throttle=float(throttle),
             long_stick=float(stick),
-            elevator_deg=float(aux[k.AX_EL]),
-            power_lever_pct=float(aux[k.AX_PWR]),
-            keas=float(aux[k.AX_VEQ_KT]),
+            elevator_deg=float(aux[nesc_kernel.AX_EL]),
+            power_lever_pct=float(aux[nesc_kernel.AX_PWR]),
+            keas=float(aux[nesc_kernel.AX_VEQ_KT]),
             residual=tuple(float(r) for r in residual),
         )
         return self.trim_result
@@ -577,13 +599,13 @@ class Simulation:
         if self.case.is_f16:
             trim = self.trim_result or self.trim()
             pitch = trim.pitch_deg
-            vp[k.VP_THROTTLE_TRIM] = trim.throttle
-            vp[k.VP_LONG_TRIM] = trim.long_stick
+            vp[nesc_kernel.VP_THROTTLE_TRIM] = trim.throttle
+            vp[nesc_kernel.VP_LONG_TRIM] = trim.long_stick
             commanded = self.case.commands.keas_command_kt
-            vp[k.VP_KEAS_CMD] = trim.keas if commanded is None else commanded
-            vp[k.VP_SAS] = float(self.case.commands.sas_on)
-            vp[k.VP_AP] = float(self.case.commands.autopilot_on)
-            vp[k.VP_ENGAGE_AFTER_START] = 1.0
+            vp[nesc_kernel.VP_KEAS_CMD] = trim.keas if commanded is None else commanded
+            vp[nesc_kernel.VP_SAS] = float(self.case.commands.sas_on)
+            vp[nesc_kernel.VP_AP] = float(self.case.commands.autopilot_on)
+            vp[nesc_kernel.VP_ENGAGE_AFTER_START] = 1.0
             if self.case.design_point == "trim":
                 # The control laws' design point (designAngleOfAttack, designEulerAngle_Pitch,
                 # 2.6538 deg in the files) moved to this trim, so that engaging the autopilot
@@ -599,7 +621,6 @@ class Simulation:
         (``SimulationResult.neighbourhood``), for the timing allowance of
         :mod:`highalpha.validation.nesc.compare`.
         """
-        import time
 
         duration = self.case.duration_s if duration_s is None else float(duration_s)
         n_steps = round(duration / self.dt)
@@ -607,7 +628,7 @@ class Simulation:
         window = min(int(np.floor(window_s / self.dt + 1e-9)), (every - 1) // 2)
         state0, args = self.prepared()
         start = time.perf_counter()
-        states, aux = k.simulate(state0, self.dt, n_steps, every, window, args)
+        states, aux = nesc_kernel.simulate(state0, self.dt, n_steps, every, window, args)
         steps = np.arange(n_steps + 1)
         phase = steps % every
         steps = steps[(phase <= window) | (phase >= every - window)]
@@ -644,17 +665,17 @@ class Simulation:
         """NESC columns from recorded states and auxiliary outputs."""
         columns = {"time": times}
         columns.update(wgs84_outputs(times, np.ascontiguousarray(states[:, :13]), self.params))
-        columns["speedOfSound_ft_s"] = aux[:, k.AX_SOUND].copy()
-        columns["airDensity_slug_ft3"] = aux[:, k.AX_DENSITY].copy()
-        columns["ambientPressure_lbf_ft2"] = aux[:, k.AX_PRESSURE].copy()
-        columns["ambientTemperature_dgR"] = aux[:, k.AX_TEMPERATURE].copy()
-        columns["aero_bodyForce_lbf_X"] = aux[:, k.AX_FX].copy()
-        columns["aero_bodyForce_lbf_Y"] = aux[:, k.AX_FY].copy()
-        columns["aero_bodyForce_lbf_Z"] = aux[:, k.AX_FZ].copy()
-        columns["aero_bodyMoment_ftlbf_L"] = aux[:, k.AX_L].copy()
-        columns["aero_bodyMoment_ftlbf_M"] = aux[:, k.AX_M].copy()
-        columns["aero_bodyMoment_ftlbf_N"] = aux[:, k.AX_N].copy()
-        columns["mach"] = aux[:, k.AX_MACH].copy()
-        columns["dynamicPressure_lbf_ft2"] = aux[:, k.AX_QBAR].copy()
-        columns["trueAirspeed_nmi_h"] = aux[:, k.AX_AIRSPEED] * FT_S_TO_KT
+        columns["speedOfSound_ft_s"] = aux[:, nesc_kernel.AX_SOUND].copy()
+        columns["airDensity_slug_ft3"] = aux[:, nesc_kernel.AX_DENSITY].copy()
+        columns["ambientPressure_lbf_ft2"] = aux[:, nesc_kernel.AX_PRESSURE].copy()
+        columns["ambientTemperature_dgR"] = aux[:, nesc_kernel.AX_TEMPERATURE].copy()
+        columns["aero_bodyForce_lbf_X"] = aux[:, nesc_kernel.AX_FX].copy()
+        columns["aero_bodyForce_lbf_Y"] = aux[:, nesc_kernel.AX_FY].copy()
+        columns["aero_bodyForce_lbf_Z"] = aux[:, nesc_kernel.AX_FZ].copy()
+        columns["aero_bodyMoment_ftlbf_L"] = aux[:, nesc_kernel.AX_L].copy()
+        columns["aero_bodyMoment_ftlbf_M"] = aux[:, nesc_kernel.AX_M].copy()
+        columns["aero_bodyMoment_ftlbf_N"] = aux[:, nesc_kernel.AX_N].copy()
+        columns["mach"] = aux[:, nesc_kernel.AX_MACH].copy()
+        columns["dynamicPressure_lbf_ft2"] = aux[:, nesc_kernel.AX_QBAR].copy()
+        columns["trueAirspeed_nmi_h"] = aux[:, nesc_kernel.AX_AIRSPEED] * FT_S_TO_KT
         return columns
