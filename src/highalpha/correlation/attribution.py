@@ -39,6 +39,9 @@ BETA_EDGES = np.array(BETA_BIN_EDGES)
 MOMENT_COEFFICIENTS = ("Cl", "Cm", "Cn")
 #: Residuals smaller than these are not findings, whatever the statistics (forces, moments).
 ABSOLUTE_FLOOR = {"force": 5e-3, "moment": 5e-4}
+#: The accuracy of flight-extracted coefficients beyond their noise, per coefficient: a model
+#: error (or a correction's effect) smaller than this is not a finding, however significant.
+ACCURACY_FLOOR = {"CX": 5e-3, "CY": 5e-3, "CZ": 5e-3, "Cl": 2e-4, "Cm": 2e-3, "Cn": 1e-3}
 
 
 def _structural_mask(table: Table) -> np.ndarray:

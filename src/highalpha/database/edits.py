@@ -12,9 +12,11 @@ stated width beyond the region's edges, so no step is introduced at the edge eit
 Kinds:
 
 ``mirror_sideslip``
-    Make a table's sideslip dependence the mirror image of the other side over an alpha band,
-    about its zero-sideslip value: odd parity (lateral: CY, Cl, Cn)
-    ``C(b) = 2 C(0) - C(-b)``; even parity (longitudinal) ``C(b) = C(-b)``.
+    Make a table's sideslip dependence the mirror image of the other side over an alpha band.
+    Parity ``odd`` (lateral: CY, Cl, Cn) mirrors about the zero-sideslip value,
+    ``C(b) = 2 C(0) - C(-b)`` (the offset at zero sideslip is kept); ``odd_zero`` mirrors about
+    zero together with that offset, ``C(b) = -C(-b)`` and ``C(0) = 0`` (a table whose
+    zero-sideslip value is an asymmetry of its own); ``even`` (longitudinal) ``C(b) = C(-b)``.
 ``add`` / ``scale`` / ``replace``
     Add ``value``, multiply by ``value``, or set to ``value`` inside a region of any of the
     table's variables (``{"alpha": [22.5, 50]}``), blended at the edges.
@@ -22,7 +24,11 @@ Kinds:
     New values for the whole table on the same breakpoints.
 ``add_table``
     Add an array of the table's shape (a fitted correction, zero where flights did not
-    reach).
+    determine the cell); ``cells`` lists every changed cell with its correction, its sigma and
+    its information, and goes into the table's provenance.
+
+:func:`describe_edit` turns a recorded edit into one line (a fitted edit as its number of cells
+changed, largest change and where, and flights, not cell by cell).
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ from highalpha.database.files import DatabaseError
 from highalpha.tables import Table
 
 KINDS = ("mirror_sideslip", "add", "scale", "replace", "replace_table", "add_table")
+PARITIES = ("odd", "odd_zero", "even")
 
 
 class EditError(ValueError):
@@ -65,9 +72,12 @@ class Edit:
     blend
         Variable -> width of the cosine ramp outside the region (same units as the variable).
     parity
-        ``"odd"`` or ``"even"`` for ``mirror_sideslip``.
+        ``"odd"``, ``"odd_zero"`` or ``"even"`` for ``mirror_sideslip``.
     reason, flights
         Why, and the flights (test points) that showed it.
+    cells
+        For a fitted ``add_table``: every changed cell, ``{"at": {variable: breakpoint},
+        "correction": ..., "sigma": ..., "information_slices": ...}``.
     """
 
     kind: str
@@ -78,14 +88,15 @@ class Edit:
     parity: str = "odd"
     reason: str = ""
     flights: tuple[str, ...] = ()
+    cells: tuple[dict[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise EditError(f"unknown edit kind {self.kind!r} (use {', '.join(KINDS)})")
         if self.kind in ("add", "scale", "replace") and not isinstance(self.value, int | float):
             raise EditError(f"edit {self.kind} of {self.table!r}: value must be a number")
-        if self.kind == "mirror_sideslip" and self.parity not in ("odd", "even"):
-            raise EditError(f"edit of {self.table!r}: parity must be 'odd' or 'even'")
+        if self.kind == "mirror_sideslip" and self.parity not in PARITIES:
+            raise EditError(f"edit of {self.table!r}: parity must be one of {', '.join(PARITIES)}")
         for variable, bounds in self.region.items():
             if len(bounds) != 2 or not bounds[0] <= bounds[1]:
                 raise EditError(f"edit of {self.table!r}: region {variable} must be [low, high]")
@@ -95,6 +106,7 @@ class Edit:
         document = asdict(self)
         document["region"] = {k: list(v) for k, v in self.region.items()}
         document["flights"] = list(self.flights)
+        document["cells"] = [dict(c) for c in self.cells]
         return {k: v for k, v in document.items() if v not in (None, {}, [], "")}
 
     @classmethod
@@ -113,6 +125,7 @@ class Edit:
         }
         values["blend"] = {k: float(v) for k, v in values.get("blend", {}).items()}
         values["flights"] = tuple(values.get("flights", ()))
+        values["cells"] = tuple(dict(c) for c in values.get("cells", ()))
         return cls(**values)
 
 
@@ -177,11 +190,20 @@ def _mirror(table: Table, edit: Edit) -> np.ndarray:
         raise EditError("mirror_sideslip needs region beta: [-30, 0] or [0, 30] (side to replace)")
     values = np.moveaxis(table.values, axis, -1)
     flipped = values[..., ::-1]
-    zero = values[..., np.flatnonzero(beta == 0.0)[0]][..., None]
-    mirrored = 2.0 * zero - flipped if edit.parity == "odd" else flipped
+    centre = np.flatnonzero(beta == 0.0)[0]
+    zero = values[..., centre][..., None]
+    if edit.parity == "odd":
+        mirrored = 2.0 * zero - flipped
+    elif edit.parity == "odd_zero":
+        mirrored = -flipped
+    else:
+        mirrored = flipped
     region = {k: v for k, v in edit.region.items() if k != "beta"}
     weights = np.moveaxis(region_weights(table, region, edit.blend), axis, -1)
     on_side = ((beta >= side[0]) & (beta <= side[1])).astype(float)
+    if edit.parity == "odd_zero":
+        on_side[centre] = 1.0  # the zero-sideslip offset goes too: -C(-0) = -C(0) means C(0) = 0
+        mirrored[..., centre] = 0.0
     weights = weights * on_side
     new = values + weights * (mirrored - values)
     return np.moveaxis(new, -1, axis)
@@ -240,12 +262,9 @@ def apply_edits(
         if "flight-updated" not in method:
             provenance["method"] = f"{method}, flight-updated" if method else "flight-updated"
         tables[edit.table] = table.replace(values=values, provenance=provenance)
-    history_edits = []
-    for edit in edits:
-        entry = edit.to_dict()
-        if edit.kind == "replace_table":
-            entry["value"] = "(new values on the same breakpoints)"
-        history_edits.append(entry)
+    # the history keeps each edit as its provenance record (values of a whole table are in
+    # the table file, not repeated in the manifest)
+    history_edits = [_record(edit) for edit in edits]
     try:
         return database.derive(description, version=new_version, tables=tables, edits=history_edits)
     except DatabaseError as error:
@@ -253,7 +272,8 @@ def apply_edits(
 
 
 def _record(edit: Edit) -> dict[str, Any]:
-    """The edit as recorded in provenance and history (a replaced table's values omitted)."""
+    """The edit as recorded in provenance and history (a replaced table's values omitted; a
+    fitted correction's values summarised, its changed cells kept)."""
     entry = edit.to_dict()
     if edit.kind in ("replace_table", "add_table"):
         values = np.asarray(edit.value, dtype=float)
@@ -265,9 +285,60 @@ def _record(edit: Edit) -> dict[str, Any]:
     return entry
 
 
+def _where(at: Mapping[str, float]) -> str:
+    return ", ".join(f"{k} {v:g}" for k, v in at.items())
+
+
+def describe_edit(entry: Mapping[str, Any]) -> str:
+    """One line for a recorded edit (history or provenance entry, or :meth:`Edit.to_dict`).
+
+    A fitted correction reads as its cells changed, the largest change and where, and the
+    flights, never cell by cell.
+    """
+    kind, table = entry.get("kind", "?"), entry.get("table", "?")
+    flights = list(entry.get("flights", []))
+    if flights:
+        shown = ", ".join(flights[:4]) + (
+            f" and {len(flights) - 4} more" if len(flights) > 4 else ""
+        )
+        flight_text = f"; flights {shown}"
+    else:
+        flight_text = ""
+    reason = f" ({entry['reason']})" if entry.get("reason") else ""
+    region = ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in entry.get("region", {}).items())
+    if kind == "add_table":
+        cells = list(entry.get("cells", []))
+        if cells:
+            largest = max(cells, key=lambda c: abs(c["correction"]))
+            sigma = largest.get("sigma")
+            size = f"{largest['correction']:+.4g}" + (f" (sigma {sigma:.2g})" if sigma else "")
+            text = (
+                f"fitted correction of {table}: {len(cells)} cells changed, largest {size} at "
+                f"{_where(largest['at'])}"
+            )
+        else:
+            text = f"correction added to {table}: {entry.get('value', '')}"
+    elif kind == "replace_table":
+        text = f"{table} replaced on the same breakpoints"
+    elif kind == "mirror_sideslip":
+        about = {
+            "odd": "about its zero-sideslip value",
+            "odd_zero": "about zero, with its zero-sideslip offset",
+            "even": "(even)",
+        }.get(entry.get("parity", "odd"), "")
+        text = f"{table} mirrored in sideslip {about} over {region}"
+    else:
+        text = f"{kind} {entry.get('value')} to {table} over {region or 'the whole table'}"
+    return text + reason + flight_text
+
+
 @dataclass(frozen=True)
 class TableChange:
-    """How one table differs between two databases."""
+    """How one table differs between two databases.
+
+    ``largest_at`` is the breakpoint of the largest change; ``flights`` the flights of the
+    edits recorded in the newer table's provenance since the older version.
+    """
 
     table: str
     status: str  # "changed", "added", "removed", "breakpoints changed"
@@ -275,6 +346,9 @@ class TableChange:
     ranges: dict[str, tuple[float, float]] = field(default_factory=dict)
     max_abs_change: float = 0.0
     mean_change: float = 0.0
+    largest_at: dict[str, float] = field(default_factory=dict)
+    largest_change: float = 0.0
+    flights: tuple[str, ...] = ()
 
 
 def diff_databases(a: Database, b: Database) -> list[TableChange]:
@@ -300,6 +374,11 @@ def diff_databases(a: Database, b: Database) -> list[TableChange]:
             axis.variable: (float(axis.values[idx].min()), float(axis.values[idx].max()))
             for axis, idx in zip(new.axes, where, strict=True)
         }
+        largest = np.unravel_index(int(np.argmax(np.abs(delta))), delta.shape)
+        known = len(old.provenance.get("edits", []))
+        flights = []
+        for record in new.provenance.get("edits", [])[known:]:
+            flights += [f for f in record.get("flights", []) if f not in flights]
         changes.append(
             TableChange(
                 name,
@@ -308,6 +387,12 @@ def diff_databases(a: Database, b: Database) -> list[TableChange]:
                 ranges=ranges,
                 max_abs_change=float(np.abs(delta).max()),
                 mean_change=float(delta[changed].mean()),
+                largest_at={
+                    axis.variable: float(axis.values[i])
+                    for axis, i in zip(new.axes, largest, strict=True)
+                },
+                largest_change=float(delta[largest]),
+                flights=tuple(flights),
             )
         )
     return changes

@@ -1,23 +1,52 @@
-"""Fit corrections to table values from flight-minus-model residuals.
+"""Fit corrections to table values from flight-minus-model residuals, only where flights tell.
 
 The model is linear in each table's values: a component is ``table(args) * factor`` and the
 table's value at a slice is a weighted sum of its cell corners (:meth:`Table.corner_weights`).
 So the residual of a coefficient over many slices and records is, to first order,
-``r = A delta + noise`` with ``delta`` the corrections to the chosen tables' cells. The fit
-minimises
+``r = A delta + e`` with ``delta`` the corrections to the chosen tables' cells. With whitened
+rows ``z_i = a_i / sigma_i`` (``sigma_i`` the extraction's stated uncertainty), ``H = Z^T Z``
+and ``g = Z^T r~``, every cell the flights touch is estimated jointly,
 
-    sum_k (r_k - (A delta)_k)^2 / sigma_k^2  +  lambda * |D delta|^2
+    delta^ = S^-1 g,      S = H + lambda_0 I  (+ lambda_s D^T D)
 
-where ``D`` takes second differences along each table axis (the correction stays smooth from
-cell to cell) and ``lambda`` is set relative to the data's information. The system is solved
-for every cell, so the smoothing carries the data's correction across thinly observed cells
-(pinning the unobserved ones at zero during the solve biased the observed cells next to them:
-on a 9-point campaign the worst well-observed CZ_basic cell was 18% off the truth that way, 9%
-this way). Only cells the flights excite take the correction: a cell whose information (the
-diagonal of ``A^T W A``) is below a threshold keeps its value (delta 0). Tables are multilinear,
-so the corrected model stays continuous. Each fitted cell carries a 1-sigma uncertainty from the
-posterior covariance. The result is an :class:`~highalpha.database.edits.Edit` to review before
-applying.
+``lambda_0`` pulls every correction towards zero with the weight of ``ridge`` slices of
+information (1e-2: it only settles directions the data do not see at all, a trend along a short
+axis or two cells always seen in the same proportion, at zero instead of along a trend); ``D``
+(second differences between touched cells along each axis, ``smoothness``) is off by default:
+it carries corrections across cells, which biases those next to a sharp change, and the
+intervals below do not hold that bias. Estimating every touched cell keeps the thinly touched
+ones from biasing their neighbours (tying them to zero makes a well-observed neighbour take
+their share of the residual), but only well-observed ones are ever applied:
+
+Which cells change
+    A cell is *observed* when its information (diagonal of ``H``) reaches ``min_information``
+    slices' worth at full weight (``10 / median(sigma)^2``); *determined* when, besides, its
+    own correction makes at least ``min_resolution`` of its estimate (diagonal of the
+    resolution matrix ``S^-1 H``) and its estimate responds to a correction of 1 everywhere by
+    1 within 10 % (the row sum of ``S^-1 H``: the pull towards zero has not shrunk it). Cells
+    that are not determined keep their values exactly. A determined cell changes only when its
+    correction is significant, ``|delta^| >= z* sigma`` with ``sigma`` from coloured residuals
+    (below) and by default ``z*`` the Bonferroni bound for a family-wise false-change
+    probability of ``significance`` = 5 % over the determined cells
+    (``z* = Phi^-1(1 - 0.05 / (2 m))``: 3.5 for 100 cells, 4.1 for 1000), so that flights that
+    show no model error change no cell with 95 % probability; and only when its largest effect
+    on the coefficient (the correction times the largest design value of a slice at the cell)
+    reaches the accuracy of flight-extracted coefficients
+    (:data:`~highalpha.correlation.attribution.ACCURACY_FLOOR`): a difference the extraction
+    cannot vouch for is not a model error, however many slices see it. ``z_threshold`` and
+    ``min_change`` override them.
+
+Uncertainty
+    The covariance of the estimate is the sandwich ``S^-1 M S^-1`` with Morelli and Klein's
+    middle term from the autocorrelation of the residuals after the fit
+    (:mod:`highalpha.correlation.colour`); ``sigma_white`` is the usual
+    ``rho_0 S^-1 H S^-1`` (residuals taken as white, scaled by their fitted variance). The
+    stated sigmas only weight the slices: the scale comes from the residuals, so records from
+    ideal sensors (stated sigma 0) fit too, with unit weights.
+
+Tables are multilinear, so the corrected model stays continuous. The result is an
+:class:`~highalpha.database.edits.Edit` to review before applying; its ``cells`` list every
+changed cell with its correction, sigma and information.
 """
 
 from __future__ import annotations
@@ -28,9 +57,19 @@ from typing import Any
 
 import numpy as np
 from scipy import sparse
+from scipy.stats import norm
 
 from highalpha.aero.model import AeroModel
+from highalpha.correlation.attribution import ACCURACY_FLOOR
+from highalpha.correlation.colour import (
+    MAX_LAG_S,
+    coloured_middle,
+    residual_autocorrelation,
+)
 from highalpha.database.edits import Edit, EditError
+
+#: Two-sided normal quantile of a 95 % interval.
+Z95 = float(norm.isf(0.025))
 
 
 class FitError(ValueError):
@@ -39,105 +78,156 @@ class FitError(ValueError):
 
 @dataclass
 class TableFit:
-    """The fitted correction of one table."""
+    """The fitted correction of one table (arrays of the table's shape).
+
+    Attributes
+    ----------
+    delta
+        The correction applied: the estimate where the cell changed, 0 elsewhere.
+    estimate
+        The joint estimate of every cell the data touch (0 where untouched).
+    sigma, sigma_white
+        1-sigma of the estimate from coloured residuals, and as if they were white (NaN where
+        untouched).
+    information
+        Diagonal of ``A^T W A`` (``1 / sigma^2`` units; times the median stated variance it is
+        in slices' worth at full weight).
+    resolution
+        Diagonal of ``S^-1 H`` (0 where untouched).
+    determined, changed
+        Cells the flights determine; cells changed (determined and significant).
+    """
 
     table: str
     coefficient: str
-    delta: np.ndarray  # table shape; 0 where not observed
-    sigma: np.ndarray  # table shape; NaN where not observed
-    observed: np.ndarray  # table shape, bool
-    information: np.ndarray  # table shape: diagonal of A^T W A
+    axes: tuple[tuple[str, np.ndarray], ...]
+    delta: np.ndarray
+    estimate: np.ndarray
+    sigma: np.ndarray
+    sigma_white: np.ndarray
+    information: np.ndarray
+    resolution: np.ndarray
+    determined: np.ndarray
+    changed: np.ndarray
     summary: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def observed(self) -> np.ndarray:
+        """Cells the flights determine (see :attr:`determined`)."""
+        return self.determined
+
+    def interval(self, level: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of the ``level`` interval of :attr:`estimate` (coloured)."""
+        z = float(norm.isf((1.0 - level) / 2.0))
+        return self.estimate - z * self.sigma, self.estimate + z * self.sigma
+
+    def cell_at(self, index: tuple[int, ...]) -> dict[str, float]:
+        """Breakpoint values of a cell, by variable."""
+        return {name: float(values[i]) for (name, values), i in zip(self.axes, index, strict=True)}
+
+    def cells(self, which: str = "changed") -> list[dict[str, Any]]:
+        """Every ``changed`` (or ``determined``) cell: where, correction, sigma, information."""
+        mask = self.changed if which == "changed" else self.determined
+        scale = float(self.summary.get("median_sigma", 1.0)) ** 2
+        out = []
+        for index in zip(*np.nonzero(mask), strict=True):
+            estimate, sigma = float(self.estimate[index]), float(self.sigma[index])
+            out.append(
+                {
+                    "at": self.cell_at(tuple(int(i) for i in index)),
+                    "correction": float(self.delta[index]) if which == "changed" else estimate,
+                    "sigma": sigma,
+                    "sigma_white": float(self.sigma_white[index]),
+                    "interval95": [estimate - Z95 * sigma, estimate + Z95 * sigma],
+                    "information_slices": float(self.information[index] * scale),
+                    "resolution": float(self.resolution[index]),
+                }
+            )
+        return out
+
+    def largest(self) -> dict[str, Any] | None:
+        """The largest change: where and how much (None when nothing changed)."""
+        if not self.changed.any():
+            return None
+        index = np.unravel_index(int(np.argmax(np.abs(self.delta))), self.delta.shape)
+        return {
+            "at": self.cell_at(tuple(int(i) for i in index)),
+            "correction": float(self.delta[index]),
+            "sigma": float(self.sigma[index]),
+        }
+
     def edit(self, reason: str = "", flights: Sequence[str] = ()) -> Edit:
-        """The correction as a reviewable ``add_table`` edit."""
+        """The correction as a reviewable ``add_table`` edit (with every changed cell)."""
         return Edit(
             "add_table",
             self.table,
             value=self.delta.tolist(),
             reason=reason or f"fitted from {self.summary.get('slices', 0)} flight slices",
             flights=tuple(flights),
+            cells=tuple(
+                {k: v for k, v in cell.items() if k in ("at", "correction", "sigma")}
+                | {"information_slices": cell["information_slices"]}
+                for cell in self.cells()
+            ),
         )
 
     def report(self) -> dict[str, Any]:
-        """Which cells were observed, how well, and how much the fit explains."""
-        table_cells = int(self.observed.size)
+        """Cells determined and changed, the largest change, the residual colour."""
+        determined = self.determined
         return {
             "table": self.table,
             "coefficient": self.coefficient,
-            "cells": table_cells,
-            "observed_cells": int(self.observed.sum()),
+            "cells": int(determined.size),
+            "observed_cells": int(determined.sum()),
+            "determined_cells": int(determined.sum()),
+            "changed_cells": int(self.changed.sum()),
             "max_abs_delta": float(np.max(np.abs(self.delta))) if self.delta.size else 0.0,
-            "median_sigma_observed": float(np.nanmedian(self.sigma[self.observed]))
-            if self.observed.any()
+            "largest": self.largest(),
+            "median_sigma_determined": float(np.nanmedian(self.sigma[determined]))
+            if determined.any()
             else None,
             **self.summary,
         }
 
 
-def _second_differences(shape: tuple[int, ...]) -> sparse.csr_matrix:
-    """Rows of second differences along every axis of a grid of ``shape``."""
+def _second_differences(shape: tuple[int, ...], solved: np.ndarray) -> sparse.csr_matrix:
+    """Second differences along every axis of a grid, for triplets of solved cells only.
+
+    ``solved`` maps a flat cell to its unknown (-1 for cells that are not unknowns).
+    """
     size = int(np.prod(shape))
     index = np.arange(size).reshape(shape)
-    rows, columns, values = [], [], []
-    count = 0
+    blocks = []
     for axis in range(len(shape)):
         if shape[axis] < 3:
             continue
         moved = np.moveaxis(index, axis, 0)
-        for k in range(shape[axis] - 2):
-            for j, weight in enumerate((1.0, -2.0, 1.0)):
-                cells = moved[k + j].ravel()
-                rows.append(count + np.arange(cells.size))
-                columns.append(cells)
-                values.append(np.full(cells.size, weight))
-            count += moved[k].size
-    if not rows:
-        return sparse.csr_matrix((0, size))
-    return sparse.csr_matrix(
-        (np.concatenate(values), (np.concatenate(rows), np.concatenate(columns))),
-        shape=(count, size),
-    )
+        triplets = np.stack([moved[:-2], moved[1:-1], moved[2:]], axis=-1).reshape(-1, 3)
+        unknowns = solved[triplets]
+        keep = np.all(unknowns >= 0, axis=1)
+        if keep.any():
+            blocks.append(unknowns[keep])
+    count = int(solved.max()) + 1 if solved.size else 0
+    if not blocks:
+        return sparse.csr_matrix((0, count))
+    triplets = np.concatenate(blocks)
+    rows = np.repeat(np.arange(triplets.shape[0]), 3)
+    values = np.tile([1.0, -2.0, 1.0], triplets.shape[0])
+    return sparse.csr_matrix((values, (rows, triplets.ravel())), shape=(triplets.shape[0], count))
 
 
-def fit_corrections(
-    model: AeroModel,
-    slices: Iterable[Mapping[str, Any]],
-    tables: Sequence[str],
-    smoothness: float = 1e-4,
-    min_information: float = 0.1,
-    well_observed: float = 50.0,
-) -> dict[str, TableFit]:
-    """Fit corrections of ``tables`` to the residuals of many slices (e.g. Overdrive output).
+@dataclass
+class _Chunk:
+    """One record's rows for one coefficient: cell indices, design values, residual, sigma."""
 
-    Parameters
-    ----------
-    model
-        The model the residuals were computed against.
-    slices
-        Chunks (e.g. one per record), each a mapping with the model inputs (``alpha``,
-        ``beta``, ...), ``residual.<C>`` (flight minus model) and ``sigma.<C>`` for the
-        coefficients of the chosen tables, and optionally ``valid``. A pandas DataFrame works.
-    tables
-        Tables to correct; tables of the same coefficient are fitted jointly.
-    smoothness
-        Weight of the second-difference penalty relative to the mean information per cell.
-        On the bundled 24-point campaign 1e-4 (the default) leaves a Cl model error of 9e-5
-        RMS at the flown states against 1.7e-4 with 1e-3 (smoothing blurs the mirrored
-        rolling moment, which is rough in beta); below 1e-4 nothing improves.
-    min_information
-        A cell is observed (it takes the fitted correction) when its information reaches this
-        many slices' worth at full weight (``sum (w factor)^2 / sigma^2 >= min_information /
-        median(sigma)^2``); the smoothing sets the thinly observed ones. The default, a tenth
-        of a slice, takes every cell the flights touch: on the 9-point campaign a threshold
-        of one slice left corrected cells next to uncorrected ones inside the changed region
-        (a 0.10 CZ residual at alpha 50..55 deg) and a model-error RMS of 0.013 in CZ against
-        0.007 with the default.
-    well_observed
-        Cells with this much information are reported as well observed: there the fit is
-        set by the data rather than by the smoothing. (The 1-sigma uncertainties are from
-        the measurement noise; the smoothing's bias near sharp changes is not in them.)
-    """
+    index: np.ndarray  # (n, m) flat cell index in the coefficient's cell vector
+    value: np.ndarray  # (n, m) design values a_i (0 where the slice is left out)
+    residual: np.ndarray  # (n,) NaN where left out
+    sigma: np.ndarray  # (n,) stated sigma (NaN where left out)
+    dt: float
+
+
+def _table_specs(model: AeroModel, tables: Sequence[str]) -> dict[str, list[Any]]:
     specs = {}
     for name in tables:
         if name not in model.database.tables:
@@ -149,10 +239,121 @@ def fit_corrections(
         if len(coefficients) > 1:
             raise FitError(f"table {name!r} feeds several coefficients {sorted(coefficients)}")
         specs[name] = users
+    return specs
+
+
+def _chunks(
+    model: AeroModel,
+    slices: Iterable[Mapping[str, Any]],
+    specs: Mapping[str, list[Any]],
+    by_coefficient: Mapping[str, list[str]],
+    offsets: Mapping[str, int],
+) -> dict[str, list[_Chunk]]:
+    """Every record's design rows, per coefficient (kept for the residual pass)."""
+    out: dict[str, list[_Chunk]] = {c: [] for c in by_coefficient}
+    for chunk in slices:
+        inputs = {k: np.asarray(chunk[k], float) for k in model.inputs if k in chunk}
+        valid = np.asarray(chunk["valid"], bool) if "valid" in chunk else None
+        variables = model.variables(**inputs)
+        time = np.asarray(chunk["time"], float) if "time" in chunk else None
+        steps = np.diff(time) if time is not None and time.size > 1 else np.zeros(0)
+        dt = float(np.median(steps)) if steps.size and np.median(steps) > 0 else 0.02
+        for coefficient, names in by_coefficient.items():
+            key = f"residual.{coefficient}"
+            if key not in chunk:
+                raise FitError(f"the slices have no {key} column")
+            residual = np.asarray(chunk[key], float)
+            sigma = np.asarray(chunk.get(f"sigma.{coefficient}", np.zeros_like(residual)), float)
+            use = np.isfinite(residual)
+            if valid is not None:
+                use &= valid
+            columns, values = [], []
+            for name in names:
+                table = model.database.tables[name]
+                for spec in specs[name]:
+                    terms = model.component_terms(spec.key, variables)
+                    index, weights = table.corner_weights(*terms["args"])
+                    factor = np.broadcast_to(terms["factor"], residual.shape)
+                    columns.append(index + offsets[name])
+                    values.append(weights * factor[:, None])
+            index = np.concatenate(columns, axis=1)
+            value = np.concatenate(values, axis=1)
+            use &= np.all(np.isfinite(value), axis=1)
+            value = np.where(use[:, None], value, 0.0)
+            out[coefficient].append(
+                _Chunk(
+                    index.astype(np.int64),
+                    value,
+                    np.where(use, residual, np.nan),
+                    np.where(use, sigma, np.nan),
+                    dt,
+                )
+            )
+    return out
+
+
+def _weights(chunks: Sequence[_Chunk]) -> tuple[list[np.ndarray], float]:
+    """Sigma per slice used for weighting (stated; zero ones take the smallest stated) and the
+    median of them."""
+    stated = np.concatenate([c.sigma for c in chunks]) if chunks else np.zeros(0)
+    positive = stated[np.isfinite(stated) & (stated > 0)]
+    floor = float(positive.min()) if positive.size else 1.0
+    used = [np.where(np.isfinite(c.sigma) & (c.sigma > 0), c.sigma, floor) for c in chunks]
+    every = np.concatenate([u[np.isfinite(c.residual)] for u, c in zip(used, chunks, strict=True)])
+    return used, float(np.median(every)) if every.size else 1.0
+
+
+def fit_corrections(
+    model: AeroModel,
+    slices: Iterable[Mapping[str, Any]],
+    tables: Sequence[str],
+    smoothness: float = 0.0,
+    *,
+    min_information: float = 10.0,
+    ridge: float = 1e-2,
+    min_resolution: float = 0.5,
+    significance: float = 0.05,
+    z_threshold: float | None = None,
+    min_change: float | None = None,
+    max_lag_s: float = MAX_LAG_S,
+) -> dict[str, TableFit]:
+    """Fit corrections of ``tables`` to the residuals of many slices (e.g. Overdrive output).
+
+    Parameters
+    ----------
+    model
+        The model the residuals were computed against.
+    slices
+        Chunks (one per record, in time order), each a mapping with the model inputs
+        (``alpha``, ``beta``, ...), ``residual.<C>`` (flight minus model), optionally
+        ``sigma.<C>``, ``time`` and ``valid``. A pandas DataFrame works.
+    tables
+        Tables to correct; tables of the same coefficient are fitted jointly.
+    smoothness
+        Weight of the second-difference penalty relative to the mean information per touched
+        cell (0, the default: no smoothing).
+    min_information
+        Information a cell needs to be observed, in slices' worth at full weight.
+    ridge
+        Weight of the pull towards zero, in slices' worth at full weight
+        (``ridge / median(sigma)^2``).
+    min_resolution
+        Share of its own estimate a determined cell's correction must make.
+    significance
+        Family-wise probability of changing a cell where the flights show no error (Bonferroni
+        over the determined cells); ignored when ``z_threshold`` is given.
+    z_threshold
+        Keep a correction when ``|delta| >= z_threshold * sigma`` (0: every determined cell).
+    min_change
+        Smallest effect on the coefficient a change may have (default: the coefficient's
+        :data:`~highalpha.correlation.attribution.ACCURACY_FLOOR`; 0: none).
+    max_lag_s
+        Longest lag of the residual autocorrelation (s).
+    """
+    specs = _table_specs(model, tables)
     by_coefficient: dict[str, list[str]] = {}
     for name, users in specs.items():
         by_coefficient.setdefault(users[0].coefficient, []).append(name)
-
     sizes = {name: model.database.tables[name].values.size for name in tables}
     offsets = {}
     for names in by_coefficient.values():
@@ -160,94 +361,172 @@ def fit_corrections(
         for name in names:
             offsets[name] = start
             start += sizes[name]
-    normal = {
-        c: np.zeros((sum(sizes[n] for n in names),) * 2) for c, names in by_coefficient.items()
-    }
-    rhs = {c: np.zeros(normal[c].shape[0]) for c in by_coefficient}
-    totals = {c: [0.0, 0, []] for c in by_coefficient}  # sum r^2/s^2, n, sigmas
-
-    for chunk in slices:
-        inputs = {k: np.asarray(chunk[k], float) for k in model.inputs if k in chunk}
-        valid = np.asarray(chunk["valid"], bool) if "valid" in chunk else None
-        variables = model.variables(**inputs)
-        for coefficient, names in by_coefficient.items():
-            residual = np.asarray(chunk[f"residual.{coefficient}"], float)
-            sigma = np.asarray(chunk[f"sigma.{coefficient}"], float)
-            use = np.isfinite(residual) & np.isfinite(sigma) & (sigma > 0)
-            if valid is not None:
-                use &= valid
-            if not use.any():
-                continue
-            weight = 1.0 / sigma[use] ** 2
-            columns, values = [], []
-            for name in names:
-                table = model.database.tables[name]
-                for spec in specs[name]:
-                    terms = model.component_terms(spec.key, variables)
-                    args = [np.asarray(a)[use] for a in terms["args"]]
-                    index, w = table.corner_weights(*args)
-                    columns.append(index + offsets[name])
-                    values.append(w * terms["factor"][use][:, None])
-            index = np.concatenate(columns, axis=1)
-            value = np.concatenate(values, axis=1)
-            r = residual[use]
-            size = normal[coefficient].shape[0]
-            rows = np.repeat(np.arange(r.size), index.shape[1])
-            design = sparse.csr_matrix((value.ravel(), (rows, index.ravel())), shape=(r.size, size))
-            weighted = sparse.diags(weight) @ design
-            normal[coefficient] += (design.T @ weighted).toarray()
-            rhs[coefficient] += weighted.T @ r
-            totals[coefficient][0] += float(np.sum(r * r * weight))
-            totals[coefficient][1] += int(r.size)
-            totals[coefficient][2].append(sigma[use])
-
+    rows = _chunks(model, slices, specs, by_coefficient, offsets)
     fits: dict[str, TableFit] = {}
     for coefficient, names in by_coefficient.items():
-        n_slices = totals[coefficient][1]
-        if n_slices == 0:
-            raise FitError(f"no valid slices with residual.{coefficient}")
-        ata, atr = normal[coefficient], rhs[coefficient]
-        sigma_typical = float(np.median(np.concatenate(totals[coefficient][2])))
-        information = np.diag(ata)
-        observed = information >= min_information / sigma_typical**2
-        if not observed.any():
-            raise FitError(f"the flights excite no cell of {names} enough to fit")
-        penalty = np.zeros_like(ata)
+        total = sum(sizes[n] for n in names)
+        solution = _solve(
+            rows[coefficient],
+            total,
+            coefficient,
+            smoothness=smoothness,
+            ridge=ridge,
+            min_resolution=min_resolution,
+            min_information=min_information,
+            significance=significance,
+            z_threshold=z_threshold,
+            min_change=min_change,
+            max_lag_s=max_lag_s,
+            shapes=[(offsets[n], model.database.tables[n].shape) for n in names],
+        )
         for name in names:
-            shape = model.database.tables[name].shape
-            curvature = _second_differences(shape)
+            table = model.database.tables[name]
             block = slice(offsets[name], offsets[name] + sizes[name])
-            penalty[block, block] += (curvature.T @ curvature).toarray()
-        scale = smoothness * float(information[observed].mean())
-        # Solve for every cell, so the smoothing carries the data's correction across thinly
-        # observed cells instead of tying them to zeros next door; then keep only the
-        # observed cells (the rest of the table stays as it is).
-        system = ata + scale * penalty + 1e-9 * scale * np.eye(ata.shape[0])
-        covariance = np.linalg.inv(system)
-        delta = np.where(observed, covariance @ atr, 0.0)
-        sigma_delta = np.where(observed, np.sqrt(np.clip(np.diag(covariance), 0.0, None)), np.nan)
-        chi2_before = totals[coefficient][0]
-        chi2_after = chi2_before - 2 * delta @ atr + delta @ ata @ delta
-        for name in names:
-            block = slice(offsets[name], offsets[name] + sizes[name])
-            shape = model.database.tables[name].shape
+            arrays = {k: v[block].reshape(table.shape) for k, v in solution["arrays"].items()}
             fits[name] = TableFit(
                 table=name,
                 coefficient=coefficient,
-                delta=delta[block].reshape(shape),
-                sigma=sigma_delta[block].reshape(shape),
-                observed=observed[block].reshape(shape),
-                information=information[block].reshape(shape),
-                summary={
-                    "slices": n_slices,
-                    "well_observed_cells": int(
-                        np.sum(information[block] * sigma_typical**2 >= well_observed)
-                    ),
-                    "weighted_rms_before": float(np.sqrt(chi2_before / n_slices)),
-                    "weighted_rms_after": float(np.sqrt(max(chi2_after, 0.0) / n_slices)),
-                },
+                axes=tuple((a.variable, a.values.copy()) for a in table.axes),
+                summary=dict(solution["summary"]),
+                **arrays,
             )
     return fits
+
+
+def _solve(
+    chunks: list[_Chunk],
+    total: int,
+    coefficient: str,
+    *,
+    smoothness: float,
+    ridge: float,
+    min_resolution: float,
+    min_information: float,
+    significance: float,
+    z_threshold: float | None,
+    min_change: float | None,
+    max_lag_s: float,
+    shapes: Sequence[tuple[int, tuple[int, ...]]],
+) -> dict[str, Any]:
+    """The joint fit of one coefficient's cells (see the module docstring)."""
+    slices = int(sum(np.isfinite(c.residual).sum() for c in chunks))
+    if slices == 0:
+        raise FitError(f"no valid slices with residual.{coefficient}")
+    sigmas, sigma_typical = _weights(chunks)
+    # whitened rows and the cells they touch
+    information = np.zeros(total)
+    reach = np.zeros(total)  # largest |a| of a slice at the cell: its change's largest effect
+    for chunk, sigma in zip(chunks, sigmas, strict=True):
+        z = chunk.value / sigma[:, None]
+        z[~np.isfinite(z)] = 0.0
+        np.add.at(information, chunk.index.ravel(), (z * z).ravel())
+        np.maximum.at(reach, chunk.index.ravel(), np.abs(chunk.value).ravel())
+    touched = information > 1e-12 * max(float(information.max()), 1e-300)
+    supported = information * sigma_typical**2 >= min_information
+    if not supported.any():
+        raise FitError(
+            f"no cell of the tables of {coefficient} has {min_information:g} slices' worth of "
+            "information"
+        )
+    unknown = np.full(total, -1, dtype=np.int64)
+    unknown[touched] = np.arange(int(touched.sum()))
+    p = int(touched.sum())
+    hessian = np.zeros((p, p))
+    gradient = np.zeros(p)
+    whitened_rows = []
+    for chunk, sigma in zip(chunks, sigmas, strict=True):
+        use = np.isfinite(chunk.residual)
+        z = np.where(use[:, None], chunk.value / sigma[:, None], 0.0)
+        r = np.where(use, chunk.residual / sigma, 0.0)
+        index = unknown[chunk.index]
+        index = np.where(z != 0.0, index, -1)
+        whitened_rows.append((index, z, r, use))
+        n, m = index.shape
+        flat = index.ravel()
+        keep = flat >= 0
+        design = sparse.csr_matrix(
+            (z.ravel()[keep], (np.repeat(np.arange(n), m)[keep], flat[keep])), shape=(n, p)
+        )
+        hessian += (design.T @ design).toarray()
+        gradient += design.T @ r
+    penalty = sparse.csr_matrix((p, p))
+    for offset, shape in shapes:
+        size = int(np.prod(shape))
+        block = unknown[offset : offset + size]
+        curvature = _second_differences(shape, block)
+        if curvature.shape[0]:
+            penalty = penalty + curvature.T @ curvature
+    diagonal = np.diag(hessian)
+    lambda_s = smoothness * float(diagonal.mean())
+    smooth = hessian + lambda_s * penalty.toarray()
+    inverse = np.linalg.inv(smooth + (ridge / sigma_typical**2) * np.eye(p))
+    estimate = inverse @ gradient
+    # residuals after the fit, whitened, for their autocorrelation
+    residuals = []
+    chi2_before = 0.0
+    for index, z, r, use in whitened_rows:
+        predicted = np.where(index >= 0, z * estimate[np.maximum(index, 0)], 0.0).sum(axis=1)
+        residuals.append(np.where(use, r - predicted, np.nan))
+        chi2_before += float(np.sum(r[use] ** 2))
+    dt = float(np.median([c.dt for c in chunks]))
+    autocorrelation = residual_autocorrelation(residuals, dt, max_lag_s)
+    middle = coloured_middle([(i, z) for i, z, _, _ in whitened_rows], p, autocorrelation)
+    covariance = inverse @ middle @ inverse
+    white = autocorrelation.rho[0] * (inverse @ hessian @ inverse)
+    sigma = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
+    sigma_white = np.sqrt(np.clip(np.diag(white), 0.0, None))
+    # own share: the part of a cell's estimate its own correction makes (the rest comes from
+    # its neighbours through the smoothing); response to a correction of 1 everywhere (the
+    # smoothing keeps constants, the pull towards zero does not): 1 where the data set it
+    resolution = np.einsum("ij,ji->i", inverse, hessian)
+    constant = inverse @ hessian.sum(axis=1)
+    # determined: observed, set by its own data, unshrunk, and independent of what the cells
+    # the flights barely see are taken to be (free, or pulled towards zero)
+    determined = (
+        supported[touched] & (resolution >= min_resolution) & (np.abs(constant - 1.0) <= 0.1)
+    )
+    count = int(determined.sum())
+    if z_threshold is None:
+        z_threshold = float(norm.isf(significance / (2.0 * max(count, 1))))
+    floor = ACCURACY_FLOOR.get(coefficient, 0.0) if min_change is None else float(min_change)
+    changed = (
+        determined
+        & (np.abs(estimate) >= z_threshold * sigma)
+        & (sigma > 0)
+        & (np.abs(estimate) * reach[touched] >= floor)
+    )
+    applied = np.where(changed, estimate, 0.0)
+
+    def full(values: np.ndarray, fill: float) -> np.ndarray:
+        out = np.full(total, fill)
+        out[touched] = values
+        return out
+
+    chi2_after = 0.0
+    for index, z, r, use in whitened_rows:
+        predicted = np.where(index >= 0, z * applied[np.maximum(index, 0)], 0.0).sum(axis=1)
+        chi2_after += float(np.sum((r - predicted)[use] ** 2))
+    return {
+        "arrays": {
+            "delta": full(applied, 0.0),
+            "estimate": full(estimate, 0.0),
+            "sigma": full(sigma, np.nan),
+            "sigma_white": full(sigma_white, np.nan),
+            "information": np.where(touched, information, 0.0),
+            "resolution": full(resolution, 0.0),
+            "determined": full(determined.astype(float), 0.0) > 0.5,
+            "changed": full(changed.astype(float), 0.0) > 0.5,
+        },
+        "summary": {
+            "slices": slices,
+            "median_sigma": sigma_typical,
+            "z_threshold": float(z_threshold),
+            "min_change": floor,
+            "colour": autocorrelation.to_dict(),
+            "weighted_rms_before": float(np.sqrt(chi2_before / slices)),
+            "weighted_rms_after": float(np.sqrt(chi2_after / slices)),
+        },
+    }
 
 
 def fit_edits(
