@@ -1,35 +1,54 @@
 """Which model component, and where in the envelope, explains a flight-minus-model residual.
 
 Overdrive evaluates the model on the recorded states, so a residual at a slice is a local model
-error. For each coefficient this module answers "CZ is 0.25 too large between 25 and 50 deg
-alpha, and it is the basic normal-force table":
+error. For each coefficient this module answers "between alpha 25 and 50 deg the model's CZ is
+0.25 too negative (its normal force too large), and it is the basic normal-force table":
 
-1. **Where**: residuals are binned in alpha and beta; a bin is significant when its mean differs
-   from zero by more than three standard errors *and* more than a floor (the extraction
-   uncertainty, so noise alone does not make a finding). Adjacent significant alpha bins with a
-   residual of the same sign form the worst region.
-2. **Which component**: a local error in component j's table shows in the coefficient as
-   ``delta_j(alpha, sign of beta) * s_j`` where ``s_j`` is the component's *sensitivity*: its
-   factor times the interpolation weight of the table's non-structural cells (cells that are
-   zero across a whole axis, like a control table at zero deflection or a rotary table at zero
-   rate, are the structure of the data and not free to change). Each component is fitted to the
-   residual with hat functions of alpha (on the component's own alpha breakpoints) for each sign
-   of beta; components are ranked by the share of the residual they explain, adjusted for the
-   number of parameters, and discounted when the correction they would need is larger than the
-   whole range of their table's values (a weakly excited term can fit anything with a large
-   enough change, but such a change is not a plausible explanation).
+1. **Where**: residuals are binned in alpha (5 deg) and beta; a bin is significant when its
+   mean differs from zero by more than ``z*`` standard errors *and* more than the accuracy of
+   flight-extracted coefficients (:data:`ACCURACY_FLOOR`, so that neither noise nor the
+   extraction's own systematic errors make a finding). ``z*`` is 3, or the Bonferroni bound for
+   a family-wise false-finding probability of 5 % over the bins tested when that is larger. The
+   standard errors come from coloured residuals: the autocorrelation of the residual about its
+   bin means, pooled over bins, over pairs of slices in the same bin (Morelli and Klein; see
+   :mod:`highalpha.correlation.colour`). Every set of connected significant bins of one sign
+   (neighbours in alpha or in beta) is a **region**, reported with its mean residual and the
+   95 % interval of it.
+2. **Which component**, region by region: a local error in component j's table shows in the
+   coefficient as ``delta_j * s_j`` where ``s_j`` is the component's *sensitivity*: its factor
+   times the interpolation weight of the table's non-structural cells (cells that are zero
+   across a whole axis, like a control table at zero deflection or a rotary table at zero rate,
+   are the structure of the data and not free to change). Over a region each component's
+   constant correction ``c_j = sum(s_j r) / sum(s_j^2)`` explains ``sum(s_j r)^2 / sum(s_j^2)``
+   of the region's sum of squares; components are ranked by that share, discounted when the
+   correction they would need is larger than the whole range of their table's values (a weakly
+   excited term can fit anything with a large enough change, but such a change is not a
+   plausible explanation). Components whose sensitivities correlate at least 0.9 over the
+   region and explain within 5 % of the best are one **ambiguous group**: the flights cannot
+   tell them apart. The correction the best one needs, and where, comes from its fit over the
+   whole record with hat functions of alpha (on its own alpha breakpoints) for each sign of
+   beta, taken over the region's alpha range and side.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
 import numba
 import numpy as np
+from scipy.stats import norm
 
 from highalpha.aero.model import AeroModel
+from highalpha.correlation.colour import lag_weights
+from highalpha.correlation.findings import (
+    AMBIGUOUS_CORRELATION,
+    AMBIGUOUS_SHARE,
+    ComponentFit,
+    Finding,
+    Region,
+    RegionFit,
+)
 from highalpha.database import Database
 from highalpha.tables import Table
 
@@ -41,7 +60,7 @@ MOMENT_COEFFICIENTS = ("Cl", "Cm", "Cn")
 ABSOLUTE_FLOOR = {"force": 5e-3, "moment": 5e-4}
 #: The accuracy of flight-extracted coefficients beyond their noise, per coefficient: a model
 #: error (or a correction's effect) smaller than this is not a finding, however significant.
-ACCURACY_FLOOR = {"CX": 5e-3, "CY": 5e-3, "CZ": 5e-3, "Cl": 2e-4, "Cm": 2e-3, "Cn": 1e-3}
+ACCURACY_FLOOR = {"CX": 5e-3, "CY": 5e-3, "CZ": 5e-3, "Cl": 5e-4, "Cm": 2e-3, "Cn": 1e-3}
 
 
 def _structural_mask(table: Table) -> np.ndarray:
@@ -81,172 +100,93 @@ def sensitivity_model(model: AeroModel) -> AeroModel:
     return result
 
 
-@dataclass
-class ComponentFit:
-    """How well one component's table correction explains a residual."""
-
-    component: str
-    explained: float  # adjusted share of the residual's sum of squares, discounted, 0..1
-    parameters: int
-    correction: dict[str, Any] = field(default_factory=dict)  # side -> {alpha: fitted delta}
-    plausibility: float = 1.0  # table value range / largest correction, at most 1
-    standard_error: dict[str, Any] = field(default_factory=dict)  # side -> {alpha: 1 sigma}
-
-    def main_correction(self) -> dict[str, Any]:
-        """Where the fitted table correction is at least half its largest value, and its size.
-
-        Only corrections at least three standard errors from zero count (all of them if none
-        is): a barely excited breakpoint can take a large, meaningless value.
-        """
-        entries = [
-            (side, a, d) for side, values in self.correction.items() for a, d in values.items()
-        ]
-        significant = [
-            (side, a, d)
-            for side, a, d in entries
-            if abs(d) >= 3.0 * self.standard_error.get(side, {}).get(a, 0.0)
-        ]
-        entries = significant or entries
-        if not entries:
-            return {}
-        largest = max(abs(d) for _, _, d in entries)
-        sign = np.sign(max(entries, key=lambda e: abs(e[2]))[2])
-        main = [
-            (side, a, d) for side, a, d in entries if abs(d) >= 0.5 * largest and np.sign(d) == sign
-        ]
-        sides = sorted({side for side, _, _ in main})
-        return {
-            "alpha": (min(a for _, a, _ in main), max(a for _, a, _ in main)),
-            "beta_side": sides[0] if len(sides) == 1 else "both",
-            "delta": float(np.mean([d for _, _, d in main])),
-        }
-
-
-@dataclass
-class Finding:
-    """The attribution of one coefficient's residual in one record or campaign."""
-
-    coefficient: str
-    rms: float
-    bias: float
-    significant: bool
-    floor: float
-    worst_region: dict[str, Any] | None
-    ranking: list[ComponentFit]
-    bins: list[dict[str, Any]]
-
-    @property
-    def top_component(self) -> str | None:
-        """The component that best explains the residual (None without a finding)."""
-        return self.ranking[0].component if self.significant and self.ranking else None
-
-    def sentence(self) -> str:
-        """The finding as a sentence an engineer would write."""
-        if not self.significant:
-            return f"{self.coefficient}: no significant residual (RMS {self.rms:.4f})"
-        region = self.worst_region or {}
-        size = -region.get("mean_residual", 0.0)
-        direction = "too large" if size > 0 else "too small"
-        beta = region.get("beta")
-        beta_text = f", beta {beta[0]:g}..{beta[1]:g} deg" if beta else ""
-        alpha = region.get("alpha", (np.nan, np.nan))
-        top = self.ranking[0]
-        text = (
-            f"{self.coefficient} of the model is {abs(size):.3g} {direction} between alpha "
-            f"{alpha[0]:g} and {alpha[1]:g} deg{beta_text}; best explained by "
-            f"{self.coefficient}.{top.component} ({top.explained:.0%} of the residual)"
-        )
-        main = top.main_correction()
-        if main:
-            side = "" if main["beta_side"] == "both" else f" for {main['beta_side']}"
-            text += (
-                f": its table needs {main['delta']:+.3g} at alpha {main['alpha'][0]:g}.."
-                f"{main['alpha'][1]:g} deg{side}"
-            )
-        return text
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-friendly summary."""
-        return {
-            "rms": self.rms,
-            "bias": self.bias,
-            "significant": self.significant,
-            "top_component": self.top_component,
-            "worst_region": self.worst_region,
-            "ranking": [
-                {"component": f.component, "explained": f.explained} for f in self.ranking[:5]
-            ],
-            "table_correction": self.ranking[0].main_correction() if self.significant else {},
-            "finding": self.sentence(),
-        }
-
-
 ALPHA_BIN_EDGES = np.arange(-80.0, 90.0 + ALPHA_BIN_WIDTH, ALPHA_BIN_WIDTH)
 _N_ALPHA_BINS, _N_BETA_BINS = ALPHA_BIN_EDGES.size - 1, len(BETA_BIN_EDGES) - 1
+#: Lags (samples) of the within-bin residual autocorrelation: 1 s at the usual 50 Hz.
+LAGS = 50
+#: Bins need this many slices to be judged.
+MIN_BIN_SLICES = 5
 
 
-def _bins(stats: np.ndarray, floor: float) -> list[dict[str, Any]]:
-    """Bins from accumulated (count, sum r, sum r^2, sum sigma^2) per alpha/beta bin."""
+def _bin_threshold(tested: int, significance: float = 0.05) -> float:
+    """Standard errors a bin's mean must differ from zero by: 3, or the Bonferroni bound for a
+    family-wise false-finding probability of ``significance`` over the bins tested."""
+    return max(3.0, float(norm.isf(significance / (2.0 * max(tested, 1)))))
+
+
+def _pooled_autocorrelation(stats: np.ndarray, lagged: np.ndarray) -> tuple[np.ndarray, int]:
+    """Autocovariance of the residual about its bin means, pooled over bins (lag 0..LAGS)."""
+    n = stats[0]
+    mean = np.divide(stats[1], n, out=np.zeros_like(n), where=n > 0)
+    products, sums, counts = lagged
+    numerator = (products - mean[:, None] * sums + mean[:, None] ** 2 * counts).sum(axis=0)
+    pairs = counts.sum(axis=0)
+    rho = np.divide(numerator, pairs, out=np.zeros_like(numerator), where=pairs > 0)
+    return rho, int(pairs[0])
+
+
+def _bins(stats, lagged, weights, floor, threshold) -> list[dict[str, Any]]:
+    """Bins of at least :data:`MIN_BIN_SLICES` slices with their coloured standard errors."""
     bins = []
-    for index in np.flatnonzero(stats[0] >= 5):
+    normalised = weights / weights[0] if weights[0] > 0 else weights[:1] * 0.0 + 1.0
+    for index in np.flatnonzero(stats[0] >= MIN_BIN_SLICES):
         n, total, squares, variance = stats[:, index]
         mean = total / n
-        scatter = np.sqrt(max(squares / n - mean * mean, 0.0) * n / max(n - 1, 1))
-        # Standard error from the scatter or the extraction uncertainty, whichever is larger;
-        # slices within a differentiation window are correlated, so count about n/10 samples.
-        spread = max(scatter, np.sqrt(variance / n))
-        error = spread / np.sqrt(max(n / 10.0, 1.0))
+        scatter = max(squares / n - mean * mean, 0.0) * n / max(n - 1, 1)
+        # per-slice variance: the scatter about the bin mean or the extraction's stated
+        # uncertainty, whichever is larger; correlated slices (the pooled autocorrelation
+        # over pairs within the bin) make the mean's variance larger or smaller than n of them
+        spread = max(scatter, variance / n)
+        pairs = lagged[2, index, 1 : normalised.size]
+        factor = max(1.0, n + 2.0 * float(normalised[1:] @ pairs))
+        # the extraction's systematic errors are no noise: a third of the accuracy floor is
+        # counted as their 1-sigma in every bin (so that a bin needs more than the floor plus
+        # its noise to be significant at 3 sigma)
+        error = float(np.hypot(np.sqrt(spread * factor) / n, floor / 3.0))
         a, b = divmod(int(index), _N_BETA_BINS)
         bins.append(
             {
+                "index": (a, b),
                 "alpha": (float(ALPHA_BIN_EDGES[a]), float(ALPHA_BIN_EDGES[a + 1])),
                 "beta": (BETA_BIN_EDGES[b], BETA_BIN_EDGES[b + 1]),
                 "n": int(n),
                 "mean_residual": float(mean),
-                "standard_error": float(error),
-                "significant": bool(abs(mean) > max(3.0 * error, floor)),
+                "standard_error": error,
+                "significant": bool(abs(mean) > max(threshold * error, floor)),
             }
         )
     return bins
 
 
-def _worst_region(bins: list[dict[str, Any]]) -> dict[str, Any] | None:
-    significant = [b for b in bins if b["significant"]]
-    if not significant:
-        return None
-    worst = max(significant, key=lambda b: abs(b["mean_residual"]) * np.sqrt(b["n"]))
-    sign = np.sign(worst["mean_residual"])
-    same = [b for b in significant if np.sign(b["mean_residual"]) == sign]
-    # Grow the alpha range through adjacent significant bins of the same sign.
-    alpha_low, alpha_high = worst["alpha"]
-    changed = True
-    while changed:
-        changed = False
-        for b in same:
-            if b["alpha"][1] == alpha_low or b["alpha"][0] == alpha_high:
-                alpha_low, alpha_high = (
-                    min(alpha_low, b["alpha"][0]),
-                    max(alpha_high, b["alpha"][1]),
-                )
-                changed = True
-                same = [x for x in same if x is not b]
-                break
-    members = [
-        b
-        for b in significant
-        if np.sign(b["mean_residual"]) == sign
-        and b["alpha"][0] >= alpha_low
-        and b["alpha"][1] <= alpha_high
-    ]
-    beta_low = min(b["beta"][0] for b in members)
-    beta_high = max(b["beta"][1] for b in members)
-    n = sum(b["n"] for b in members)
-    mean = sum(b["mean_residual"] * b["n"] for b in members) / n
-    region: dict[str, Any] = {"alpha": (alpha_low, alpha_high), "mean_residual": mean, "n": n}
-    all_beta = (BETA_BIN_EDGES[0], BETA_BIN_EDGES[-1])
-    if (beta_low, beta_high) != all_beta:
-        region["beta"] = (beta_low, beta_high)
-    return region
+def _regions(bins: list[dict[str, Any]]) -> list[list[dict[str, Any]]]:
+    """Connected significant bins of one sign (neighbours in alpha or in beta)."""
+    significant = {b["index"]: b for b in bins if b["significant"]}
+    seen: set[tuple[int, int]] = set()
+    groups = []
+    for start in significant:
+        if start in seen:
+            continue
+        sign = np.sign(significant[start]["mean_residual"])
+        stack, members = [start], []
+        seen.add(start)
+        while stack:
+            a, b = stack.pop()
+            members.append(significant[(a, b)])
+            for near in ((a - 1, b), (a + 1, b), (a, b - 1), (a, b + 1)):
+                if (
+                    near in significant
+                    and near not in seen
+                    and np.sign(significant[near]["mean_residual"]) == sign
+                ):
+                    seen.add(near)
+                    stack.append(near)
+        groups.append(members)
+    return sorted(
+        groups,
+        key=lambda g: (
+            -abs(sum(b["mean_residual"] * b["n"] for b in g)) / np.sqrt(sum(b["n"] for b in g))
+        ),
+    )
 
 
 class _ComponentAccumulator:
@@ -266,7 +206,8 @@ class _ComponentAccumulator:
         self.gram = np.zeros((k, k))
         self.moment = np.zeros(k)
 
-    def fit(self, total: float, n: int) -> ComponentFit | None:
+    def fit(self, total: float, n: int, colour: float = 1.0) -> ComponentFit | None:
+        """The fit; ``colour`` scales the white standard errors' variance (at least 1)."""
         used = np.flatnonzero(np.diag(self.gram) > 1e-18 * max(np.diag(self.gram).max(), 1e-300))
         if used.size == 0 or total <= 0:
             return None
@@ -281,7 +222,7 @@ class _ComponentAccumulator:
         ssr = total - 2.0 * coefficients @ moment + coefficients @ gram @ coefficients
         explained = 1.0 - max(ssr, 0.0) / total
         adjusted = 1.0 - (1.0 - explained) * (n - 1) / max(n - used.size - 1, 1)
-        variance = max(ssr, 0.0) / max(n - used.size, 1)  # of one residual, unweighted fit
+        variance = max(ssr, 0.0) / max(n - used.size, 1) * max(colour, 1.0)
         errors = np.sqrt(variance * np.clip(np.diag(inverse), 0.0, None)) / scale
         correction: dict[str, Any] = {}
         standard_error: dict[str, Any] = {}
@@ -318,8 +259,13 @@ def _accumulate_chunk(
     grams,
     moments,
     sums,
+    lagged,
+    cross,
+    region_moments,
+    sensitivity_lags,
 ):
-    """One chunk: bin statistics, then each component's normal equations.
+    """One chunk: bin statistics and their lagged products, each component's normal equations
+    (hat functions of alpha), and per bin the components' cross products and lagged products.
 
     Loops run component by component over contiguous rows of ``matrix``, and each distinct
     alpha breakpoint set is located once per slice.
@@ -328,6 +274,7 @@ def _accumulate_chunk(
     n_beta = BETA_EDGES.shape[0] - 1
     use = np.empty(n, np.bool_)
     side = np.empty(n, np.int64)
+    where = np.full(n, -1, np.int64)
     for k in range(n):
         r, a, b = residual[k], alpha[k], beta[k]
         use[k] = np.isfinite(r) and np.isfinite(a) and np.isfinite(b)
@@ -341,6 +288,7 @@ def _accumulate_chunk(
             if b >= BETA_EDGES[edge]:
                 ib = edge
         index = ia * n_beta + ib
+        where[k] = index
         stats[0, index] += 1.0
         stats[1, index] += r
         stats[2, index] += r * r
@@ -349,6 +297,17 @@ def _accumulate_chunk(
         sums[1] += r
         sums[2] += r * r
         side[k] = 1 if b >= 0.0 else 0
+    n_lags = lagged.shape[2]
+    for k in range(n):
+        index = where[k]
+        if index < 0:
+            continue
+        for lag in range(min(n_lags, n - k)):
+            if where[k + lag] != index:
+                continue
+            lagged[0, index, lag] += residual[k] * residual[k + lag]
+            lagged[1, index, lag] += residual[k] + residual[k + lag]
+            lagged[2, index, lag] += 1.0
     n_sets = bp_set.max() + 1 if bp_set.shape[0] else 0
     cells = np.zeros((n_sets, n), np.int64)
     fractions = np.zeros((n_sets, n))
@@ -368,7 +327,8 @@ def _accumulate_chunk(
             left = bp[first + cell]
             cells[which, k] = cell
             fractions[which, k] = min(max((a - left) / (bp[first + cell + 1] - left), 0.0), 1.0)
-    for j in range(rows.shape[0]):
+    m_components = rows.shape[0]
+    for j in range(m_components):
         row = matrix[rows[j]]
         cell_row = cells[bp_set[j]]
         fraction_row = fractions[bp_set[j]]
@@ -390,22 +350,35 @@ def _accumulate_chunk(
             gram[c1, c1] += v1 * v1
             gram[c0, c1] += v0 * v1
             gram[c1, c0] += v0 * v1
+            index = where[k]
+            region_moments[index, j] += g * r
+            for lag in range(min(n_lags, n - k)):
+                if where[k + lag] != index:
+                    continue
+                h = matrix[rows[j], k + lag]
+                if np.isfinite(h):
+                    sensitivity_lags[index, j, lag] += g * h
+            for i in range(m_components):
+                h = matrix[rows[i], k]
+                if np.isfinite(h):
+                    cross[index, j, i] += g * h
 
 
 class Attribution:
     """Accumulates one coefficient's residual statistics over chunks of slices.
 
-    ``add`` (or ``add_matrix``, without copies) takes a chunk: residual, sigma, alpha, beta
-    and every component's sensitivity; ``finding`` gives the :class:`Finding` for everything
-    added so far. Memory does not grow with the number of slices.
+    ``add`` (or ``add_matrix``, without copies) takes a chunk in time order: residual, sigma,
+    alpha, beta and every component's sensitivity; ``finding`` gives the :class:`Finding` for
+    everything added so far. Memory does not grow with the number of slices.
     """
 
     def __init__(self, coefficient: str, model: AeroModel) -> None:
         self.coefficient = coefficient
-        kind = "moment" if coefficient in MOMENT_COEFFICIENTS else "force"
-        self.floor = ABSOLUTE_FLOOR[kind]
-        self.stats = np.zeros((4, _N_ALPHA_BINS * _N_BETA_BINS))
+        self.floor = ACCURACY_FLOOR.get(coefficient, ABSOLUTE_FLOOR["force"])
+        n_bins = _N_ALPHA_BINS * _N_BETA_BINS
+        self.stats = np.zeros((4, n_bins))
         self.sums = np.zeros(3)  # count, sum r, sum r^2
+        self.lagged = np.zeros((3, n_bins, LAGS + 1))
         self.components: dict[str, _ComponentAccumulator] = {}
         for spec in model.compiled.components:
             if spec.coefficient != coefficient or spec.table is None:
@@ -430,8 +403,12 @@ class Attribution:
             [distinct.setdefault(b.tobytes(), len(distinct)) for b in sets], dtype=np.int64
         )
         width = 2 * int(self.bp_length.max()) if sets else 2
-        self.grams = np.zeros((len(sets), width, width))
-        self.moments = np.zeros((len(sets), width))
+        m = len(sets)
+        self.grams = np.zeros((m, width, width))
+        self.moments = np.zeros((m, width))
+        self.cross = np.zeros((n_bins, m, m))
+        self.region_moments = np.zeros((n_bins, m))
+        self.sensitivity_lags = np.zeros((n_bins, m, LAGS + 1))
         self.n_model_components = len(model.component_keys)
 
     @property
@@ -457,6 +434,10 @@ class Attribution:
             self.grams,
             self.moments,
             self.sums,
+            self.lagged,
+            self.cross,
+            self.region_moments,
+            self.sensitivity_lags,
         )
 
     def add(self, residual, sigma, alpha, beta, sensitivities: Mapping[str, np.ndarray]) -> None:
@@ -471,9 +452,13 @@ class Attribution:
     def finding(self) -> Finding:
         """The attribution of everything added so far."""
         if self.n == 0:
-            return Finding(self.coefficient, np.nan, np.nan, False, self.floor, None, [], [])
-        bins = _bins(self.stats, self.floor)
-        region = _worst_region(bins)
+            return Finding(self.coefficient, np.nan, np.nan, self.floor, [], [], [])
+        rho, pairs = _pooled_autocorrelation(self.stats, self.lagged)
+        weights = lag_weights(rho, pairs)
+        factor = float((weights[0] + 2.0 * weights[1:].sum()) / rho[0]) if rho[0] > 0 else 1.0
+        tested = int(np.count_nonzero(self.stats[0] >= MIN_BIN_SLICES))
+        threshold = _bin_threshold(tested)
+        bins = _bins(self.stats, self.lagged, weights, self.floor, threshold)
         total = float(self.sums[2])
         ranking = []
         for j, key in enumerate(self.keys):
@@ -481,17 +466,94 @@ class Attribution:
             size = 2 * accumulator.breakpoints.size
             accumulator.gram = self.grams[j, :size, :size].copy()
             accumulator.moment = self.moments[j, :size].copy()
-            fit = accumulator.fit(total, self.n)
+            fit = accumulator.fit(total, self.n, factor)
             if fit is not None:
                 ranking.append(fit)
         ranking.sort(key=lambda f: f.explained, reverse=True)
+        hats = {f.component: f for f in ranking}
+        regions = [self._region(members, rho, weights, hats) for members in _regions(bins)]
         return Finding(
             coefficient=self.coefficient,
             rms=float(np.sqrt(total / self.n)),
             bias=float(self.sums[1] / self.n),
-            significant=region is not None,
             floor=self.floor,
-            worst_region=region,
+            regions=regions,
             ranking=ranking,
-            bins=bins,
+            bins=[{k: v for k, v in b.items() if k != "index"} for b in bins],
+            colour={
+                "lag_s_samples": int(weights.size - 1),
+                "variance_factor": factor,
+                "bin_threshold": threshold,
+            },
+        )
+
+    def _region(self, members, rho, weights, hats) -> Region:
+        """One region: statistics, each component's constant correction, ambiguous group."""
+        index = np.array([b["index"][0] * _N_BETA_BINS + b["index"][1] for b in members])
+        n = sum(b["n"] for b in members)
+        mean = sum(b["mean_residual"] * b["n"] for b in members) / n
+        error = float(np.sqrt(sum((b["standard_error"] * b["n"]) ** 2 for b in members)) / n)
+        alpha = (min(b["alpha"][0] for b in members), max(b["alpha"][1] for b in members))
+        beta = (min(b["beta"][0] for b in members), max(b["beta"][1] for b in members))
+        squares = float(self.stats[2, index].sum())
+        noise = max(float(rho[0]), float(self.stats[3, index].sum() / n))
+        normalised = weights / weights[0] if weights[0] > 0 else np.ones(1)
+        cross = self.cross[index].sum(axis=0)
+        moments = self.region_moments[index].sum(axis=0)
+        lags = self.sensitivity_lags[index].sum(axis=0)
+        fits, used = [], []
+        for j, key in enumerate(self.keys):
+            q = cross[j, j]
+            if not q > 1e-12 * max(float(np.max(np.diag(cross))), 1e-300):
+                continue
+            correction = float(moments[j] / q)
+            explained = float(moments[j] ** 2 / q / squares) if squares > 0 else 0.0
+            middle = lags[j, 0] + 2.0 * float(normalised[1:] @ lags[j, 1 : normalised.size])
+            sigma = float(np.sqrt(noise * max(middle, lags[j, 0] / max(n, 1))) / q)
+            value_range = self.components[key].value_range
+            plausibility = min(1.0, value_range / abs(correction)) if correction else 1.0
+            fits.append(
+                RegionFit(
+                    self.components[key].name,
+                    explained * plausibility,
+                    correction,
+                    sigma,
+                    plausibility,
+                )
+            )
+            used.append(j)
+        order = np.argsort([-f.explained for f in fits], kind="stable")
+        fits = [fits[k] for k in order]
+        used = [used[k] for k in order]
+        group, correlation = [], 1.0
+        if fits:
+            top = used[0]
+            group = [fits[0].component]
+            for fit, j in zip(fits[1:], used[1:], strict=True):
+                r = cross[top, j] / np.sqrt(cross[top, top] * cross[j, j])
+                if abs(r) >= AMBIGUOUS_CORRELATION and fit.explained >= (
+                    fits[0].explained - AMBIGUOUS_SHARE
+                ):
+                    group.append(fit.component)
+                    correlation = min(correlation, float(abs(r)))
+        sides: tuple[str, ...] = ()
+        if beta[1] <= 0.0:
+            sides = ("beta<0",)
+        elif beta[0] >= 0.0:
+            sides = ("beta>=0",)
+        shape = {}
+        if fits and fits[0].component in hats:
+            shape = hats[fits[0].component].main_correction(alpha, sides)
+        whole = (BETA_BIN_EDGES[0], BETA_BIN_EDGES[-1])
+        return Region(
+            alpha=alpha,
+            beta=None if beta == whole else beta,
+            n=int(n),
+            mean_residual=float(mean),
+            standard_error=error,
+            bins=len(members),
+            ranking=fits,
+            group=group,
+            correlation=correlation,
+            shape=shape,
         )

@@ -32,6 +32,8 @@ from numpy.typing import NDArray
 __all__ = [
     "Autocorrelation",
     "coloured_middle",
+    "lag_weights",
+    "parzen",
     "residual_autocorrelation",
     "scalar_variance",
 ]
@@ -139,14 +141,23 @@ def residual_autocorrelation(
     if samples == 0:
         return Autocorrelation.white(1.0, dt)
     rho = np.where(counts > 0, sums / np.maximum(counts, 1.0), 0.0)
-    if rho[0] <= 0.0:
-        return Autocorrelation(rho[:1], rho[:1].copy(), samples, dt)
+    return Autocorrelation(rho, lag_weights(rho, samples), samples, dt)
+
+
+def lag_weights(rho: NDArray[np.float64], samples: int) -> NDArray[np.float64]:
+    """The windowed autocovariance ``rho[k] w(k / (L + 1))`` used in a covariance.
+
+    ``L`` is :data:`WINDOW_SPAN` times the first lag at which ``rho`` falls inside its noise
+    band (``NOISE_BAND / sqrt(samples)``), at most the lags estimated; ``w`` is :func:`parzen`.
+    """
+    if rho[0] <= 0.0 or samples <= 0:
+        return np.asarray(rho[:1], dtype=float).copy()
+    max_lag = rho.size - 1
     band = NOISE_BAND / np.sqrt(samples)
     inside = np.flatnonzero(np.abs(rho[1:] / rho[0]) < band)
     first = int(inside[0]) + 1 if inside.size else max_lag
     lags = min(max_lag, WINDOW_SPAN * first)
-    weights = rho[: lags + 1] * parzen(np.arange(lags + 1) / (lags + 1.0))
-    return Autocorrelation(rho, weights, samples, dt)
+    return rho[: lags + 1] * parzen(np.arange(lags + 1) / (lags + 1.0))
 
 
 def parzen(x: NDArray[np.float64]) -> NDArray[np.float64]:
