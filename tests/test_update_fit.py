@@ -35,12 +35,15 @@ def test_fit_recovers_the_truth_in_well_excited_cells(f16_model, campaign) -> No
     sigma2 = np.median(result.slices["sigma.CZ"]) ** 2
     well = (fit.information * sigma2 >= 50) & (difference != 0)
     assert well.sum() >= 15
-    assert np.max(np.abs(fit.delta - difference)[well]) <= 0.15 * 0.25
-    assert np.all(fit.delta[~fit.observed] == 0.0)  # unobserved cells keep their values
+    assert np.all(fit.changed[well])  # every well-excited cell with an error changes ...
+    assert np.max(np.abs(fit.delta - difference)[well | fit.changed]) <= 0.15 * 0.25  # ... right
+    assert not np.any(fit.changed & (difference == 0))  # and none where the truth is the model
+    assert np.all(fit.delta[~fit.observed] == 0.0)  # undetermined cells keep their values
     assert np.all(np.isfinite(fit.sigma[fit.observed]))
     report = fit.report()
     assert report["observed_cells"] == int(fit.observed.sum()) < report["cells"]
-    assert report["weighted_rms_after"] < report["weighted_rms_before"] / 5
+    assert report["changed_cells"] == int(fit.changed.sum())
+    assert report["weighted_rms_after"] < report["weighted_rms_before"]
 
 
 def test_the_fitted_edit_removes_the_residual(f16_model, campaign, tmp_path: Path) -> None:
@@ -54,9 +57,21 @@ def test_the_fitted_edit_removes_the_residual(f16_model, campaign, tmp_path: Pat
     assert updated.database.tables["CZ_basic"].provenance["edits"][-1]["kind"] == "add_table"
     extractions = [(r.id, _as_extraction(r)) for r in result.records]
     again = overdrive(extractions, updated)
-    before = np.sqrt(np.nanmean(result.slices["residual.CZ"] ** 2))
-    after = np.sqrt(np.nanmean(again.slices["residual.CZ"] ** 2))
-    assert after < before / 5
+    # where the correction acts (at least 80 % of a slice's interpolation weight on changed
+    # cells) at most the rest of the error remains; cells the flights do not determine (the
+    # stabilator axis, seen only along one line dh(alpha) in these states) keep their values
+    share = np.concatenate([fits["CZ_basic"].acts_on(f16_model, r.slices) for r in result.records])
+    acts = share >= 0.8
+    before = result.slices["residual.CZ"].to_numpy()
+    after = again.slices["residual.CZ"].to_numpy()
+    assert acts.sum() > 1000
+    assert np.sqrt(np.nanmean(after[acts] ** 2)) < 0.25 * np.sqrt(np.nanmean(before[acts] ** 2))
+    np.testing.assert_allclose(
+        after[(share == 0) & (np.abs(before) < 0.01)],
+        before[(share == 0) & (np.abs(before) < 0.01)],
+        atol=1e-12,
+    )
+    assert np.sqrt(np.nanmean(after**2)) < np.sqrt(np.nanmean(before**2))
 
 
 def _as_extraction(record):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -11,7 +10,7 @@ import typer
 from highalpha.builders.f16_database import build_f16_database
 from highalpha.builders.f100_engine import build_f100_engine_database
 from highalpha.cli.common import fail, guarded
-from highalpha.database import diff_databases, load_database
+from highalpha.database import describe_edit, diff_databases, load_database
 from highalpha.daveml import read_daveml
 from highalpha.daveml.export import DaveMLExportError, export_database
 from highalpha.daveml.import_database import import_daveml
@@ -58,7 +57,7 @@ def db_log(db: Annotated[str, typer.Argument(help="Database name or folder.")] =
         parent = entry.get("parent") or "-"
         typer.echo(f"{entry['version']:>8}  parent {parent:>6}  {entry.get('description', '')}")
         for edit in entry.get("edits", []):
-            typer.echo(f"{'':>10}edit: {json.dumps(edit, sort_keys=True)}")
+            typer.echo(f"{'':>10}edit: {describe_edit(edit)}")
     typer.echo(f"digest {database.digest}")
 
 
@@ -77,12 +76,18 @@ def db_diff(
     )
     for change in changes:
         extent = ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in change.ranges.items())
-        detail = (
-            f"{change.cells} cells, max |change| {change.max_abs_change:.4g}, "
-            f"mean change {change.mean_change:+.4g}; {extent}"
-            if change.status == "changed"
-            else ""
-        )
+        detail = ""
+        if change.status == "changed":
+            where = ", ".join(f"{k} {v:g}" for k, v in change.largest_at.items())
+            detail = (
+                f"{change.cells} cells, max |change| {change.max_abs_change:.4g} "
+                f"({change.largest_change:+.4g} at {where}), mean change "
+                f"{change.mean_change:+.4g}; {extent}"
+            )
+            if change.flights:
+                shown = ", ".join(change.flights[:4])
+                more = len(change.flights) - 4
+                detail += f"; flights {shown}" + (f" and {more} more" if more > 0 else "")
         typer.echo(f"  {change.table}: {change.status} {detail}".rstrip())
 
 

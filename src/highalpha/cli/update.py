@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Annotated
 
@@ -37,6 +38,15 @@ def update_apply(
     typer.echo(f"wrote {new.name} v{new.version} (parent v{database.version}) to {path}")
 
 
+def _labels(paths: list[Path]) -> list[str]:
+    """Record labels: file names, or the two folders above them when names repeat
+    (``F01/TP01`` for ``.../F01/TP01/record.parquet``)."""
+    names = [path.stem for path in paths]
+    if len(set(names)) < len(names):
+        names = ["/".join(path.parts[-3:-1]) for path in paths]
+    return names if len(set(names)) == len(names) else [str(path) for path in paths]
+
+
 @app.command("fit")
 @guarded
 def update_fit(
@@ -50,35 +60,74 @@ def update_fit(
     edit_out: Annotated[
         Path | None, typer.Option(help="Where to write the fitted edit (default OUT.edit.json).")
     ] = None,
+    z_threshold: Annotated[
+        float | None,
+        typer.Option(help="Keep corrections this many sigma from zero (default: Bonferroni 5 %)."),
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print every changed cell (information, sigma) as JSON.")
+    ] = False,
 ) -> None:
-    """Fit corrections of tables to the flights' residuals; write the edit and the new version."""
+    """Fit corrections of tables to the flights' residuals; write the edit and the new version.
+
+    Only cells the flights determine change, and only where the correction is significant; a
+    fit that changes nothing writes neither the edit nor a new version.
+    """
     model = load_model(db)
-    result = overdrive(read_records(records, channel_map), model, progress=True)
+    labelled = [
+        (label, item)
+        for label, (_, item) in zip(
+            _labels(records), read_records(records, channel_map), strict=True
+        )
+    ]
+    result = overdrive(labelled, model, progress=not as_json)
     failed = [r for r in result.records if not r.ok]
     for record in failed:
         typer.echo(f"highalpha: error: {record.id}: {record.error}", err=True)
     chunks = [r.slices for r in result.records if r.ok]
     if not chunks:
         fail("no record could be used")
-    fits = fit_corrections(model, chunks, table)
+    fits = fit_corrections(model, chunks, table, z_threshold=z_threshold)
     flights = [r.id for r in result.records if r.ok]
-    edits = [
-        fit.edit(f"fitted from flights {', '.join(flights)}", flights) for fit in fits.values()
-    ]
-    edit_path = save_edits(edits, edit_out or out.with_name(out.name + ".edit.json"))
-    for fit in fits.values():
-        report = fit.report()
-        typer.echo(
-            f"{report['table']}: {report['observed_cells']} of {report['cells']} cells observed "
-            f"({report['well_observed_cells']} well), max |correction| "
-            f"{report['max_abs_delta']:.4g}, weighted RMS {report['weighted_rms_before']:.3g} -> "
-            f"{report['weighted_rms_after']:.3g}"
-        )
-    database = apply_edits(model.database, edits, f"fitted from {len(flights)} flight(s)")
-    path = database.save(out)
-    typer.echo(f"edit: {edit_path}")
-    typer.echo(
-        f"wrote {database.name} v{database.version} (parent v{model.database.version}) to {path}"
-    )
+    changed = [fit for fit in fits.values() if fit.changed.any()]
+    edits = [fit.edit(f"fitted from {len(flights)} flight record(s)", flights) for fit in changed]
+    written: dict[str, str] = {}
+    if edits:
+        edit_path = save_edits(edits, edit_out or out.with_name(out.name + ".edit.json"))
+        database = apply_edits(model.database, edits, f"fitted from {len(flights)} flight(s)")
+        path = database.save(out)
+        written = {"edit": str(edit_path), "database": str(path), "version": database.version}
+    if as_json:
+        document = {
+            "tables": {name: fit.report() | {"changed": fit.cells()} for name, fit in fits.items()},
+            "flights": flights,
+            **written,
+        }
+        typer.echo(json.dumps(document, indent=1, default=float))
+    else:
+        for fit in fits.values():
+            report = fit.report()
+            largest = report["largest"]
+            where = (
+                f"largest {largest['correction']:+.4g} (sigma {largest['sigma']:.2g}) at "
+                + ", ".join(f"{k} {v:g}" for k, v in largest["at"].items())
+                if largest
+                else "nothing significant"
+            )
+            typer.echo(
+                f"{report['table']}: {report['changed_cells']} of {report['determined_cells']} "
+                f"determined cells changed ({report['cells']} in the table), {where}; "
+                f"weighted RMS {report['weighted_rms_before']:.3g} -> "
+                f"{report['weighted_rms_after']:.3g}; residual colour x"
+                f"{report['colour']['variance_factor']:.2f} over {report['colour']['lag_s']:.2g} s"
+            )
+        if written:
+            typer.echo(f"edit: {written['edit']}")
+            typer.echo(
+                f"wrote {model.database.name} v{written['version']} (parent "
+                f"v{model.database.version}) to {written['database']}"
+            )
+        else:
+            typer.echo("no cell changed: no edit and no new version written")
     if failed:
         raise typer.Exit(code=1)

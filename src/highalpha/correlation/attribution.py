@@ -60,7 +60,7 @@ MOMENT_COEFFICIENTS = ("Cl", "Cm", "Cn")
 ABSOLUTE_FLOOR = {"force": 5e-3, "moment": 5e-4}
 #: The accuracy of flight-extracted coefficients beyond their noise, per coefficient: a model
 #: error (or a correction's effect) smaller than this is not a finding, however significant.
-ACCURACY_FLOOR = {"CX": 5e-3, "CY": 5e-3, "CZ": 5e-3, "Cl": 5e-4, "Cm": 2e-3, "Cn": 1e-3}
+ACCURACY_FLOOR = {"CX": 1e-2, "CY": 1e-2, "CZ": 1e-2, "Cl": 5e-4, "Cm": 3e-3, "Cn": 2.5e-3}
 
 
 def _structural_mask(table: Table) -> np.ndarray:

@@ -19,14 +19,19 @@ ones from biasing their neighbours (tying them to zero makes a well-observed nei
 their share of the residual), but only well-observed ones are ever applied:
 
 Which cells change
-    A cell is *observed* when its information (diagonal of ``H``) reaches ``min_information``
-    slices' worth at full weight (``10 / median(sigma)^2``); *determined* when, besides, its
-    own correction makes at least ``min_resolution`` of its estimate (diagonal of the
-    resolution matrix ``S^-1 H``) and its estimate responds to a correction of 1 everywhere by
-    1 within 10 % (the row sum of ``S^-1 H``: the pull towards zero has not shrunk it). Cells
-    that are not determined keep their values exactly. A determined cell changes only when its
-    correction is significant, ``|delta^| >= z* sigma`` with ``sigma`` from coloured residuals
-    (below) and by default ``z*`` the Bonferroni bound for a family-wise false-change
+    A cell is *observed* when the slices nearer it than any other corner give it
+    ``min_information`` slices' worth of information at full weight (``5 / median(sigma)^2``):
+    a slice's weight on a distant corner is small, and a small systematic error of its record
+    divided by that weight is a large correction the slices at the cell do not show. It is
+    *determined* when, besides, its own correction makes at least ``min_resolution`` of its
+    estimate (diagonal of the resolution matrix ``S^-1 H``), its estimate responds to a
+    correction of 1 everywhere by 1 within 10 % (row sum of ``S^-1 H``: the pull towards zero
+    has not shrunk it), and it does not move (by more than two sigma or a fifth of itself) when
+    the cells outside the support are tied to their neighbours instead of left free (a cell that
+    moves was held up by a see-saw with cells the flights barely see, not by its own data).
+    Cells that are not determined keep their values exactly. A determined cell changes only
+    when its correction is significant, ``|delta^| >= z* sigma`` with ``sigma`` from coloured
+    residuals (below) and by default ``z*`` the Bonferroni bound for a family-wise false-change
     probability of ``significance`` = 5 % over the determined cells
     (``z* = Phi^-1(1 - 0.05 / (2 m))``: 3.5 for 100 cells, 4.1 for 1000), so that flights that
     show no model error change no cell with 95 % probability; and only when its largest effect
@@ -70,6 +75,8 @@ from highalpha.database.edits import Edit, EditError
 
 #: Two-sided normal quantile of a 95 % interval.
 Z95 = float(norm.isf(0.025))
+#: Weight of the ties of cells outside the support to their neighbours, in slices' worth.
+TIE_WEIGHT = 10.0
 
 
 class FitError(ValueError):
@@ -156,6 +163,22 @@ class TableFit:
             "sigma": float(self.sigma[index]),
         }
 
+    def acts_on(self, model: AeroModel, slices: Mapping[str, Any]) -> np.ndarray:
+        """Per slice, the share of its interpolation weight on changed cells (the smallest
+        over the components using the table): 1 where the correction acts on every corner."""
+        inputs = {k: np.asarray(slices[k], float) for k in model.inputs if k in slices}
+        variables = model.variables(**inputs)
+        table = model.database.tables[self.table]
+        out = np.ones(np.shape(variables["alpha"]))
+        for spec in model.compiled.components:
+            if spec.table != self.table:
+                continue
+            terms = model.component_terms(spec.key, variables)
+            index, weights = table.corner_weights(*terms["args"])
+            share = (weights * self.changed.ravel()[index]).sum(axis=1)
+            out = np.minimum(out, share.reshape(out.shape))
+        return out
+
     def edit(self, reason: str = "", flights: Sequence[str] = ()) -> Edit:
         """The correction as a reviewable ``add_table`` edit (with every changed cell)."""
         return Edit(
@@ -216,12 +239,34 @@ def _second_differences(shape: tuple[int, ...], solved: np.ndarray) -> sparse.cs
     return sparse.csr_matrix((values, (rows, triplets.ravel())), shape=(triplets.shape[0], count))
 
 
+def _ties(shape: tuple[int, ...], solved: np.ndarray, supported: np.ndarray) -> sparse.csr_matrix:
+    """First differences between neighbouring unknowns of a grid where one of the two is
+    outside the support (``solved``: the unknown of each flat cell, -1 for none)."""
+    size = int(np.prod(shape))
+    index = np.arange(size).reshape(shape)
+    pairs = []
+    for axis in range(len(shape)):
+        moved = np.moveaxis(index, axis, 0)
+        pair = np.stack([moved[:-1], moved[1:]], axis=-1).reshape(-1, 2)
+        keep = np.all(solved[pair] >= 0, axis=1) & ~np.all(supported[pair], axis=1)
+        if keep.any():
+            pairs.append(solved[pair[keep]])
+    count = int(solved.max()) + 1 if solved.size else 0
+    if not pairs:
+        return sparse.csr_matrix((0, count))
+    pair = np.concatenate(pairs)
+    rows = np.repeat(np.arange(pair.shape[0]), 2)
+    values = np.tile([1.0, -1.0], pair.shape[0])
+    return sparse.csr_matrix((values, (rows, pair.ravel())), shape=(pair.shape[0], count))
+
+
 @dataclass
 class _Chunk:
     """One record's rows for one coefficient: cell indices, design values, residual, sigma."""
 
     index: np.ndarray  # (n, m) flat cell index in the coefficient's cell vector
     value: np.ndarray  # (n, m) design values a_i (0 where the slice is left out)
+    nearest: np.ndarray  # (n, m) the corner nearest the slice (its largest weight)
     residual: np.ndarray  # (n,) NaN where left out
     sigma: np.ndarray  # (n,) stated sigma (NaN where left out)
     dt: float
@@ -267,7 +312,7 @@ def _chunks(
             use = np.isfinite(residual)
             if valid is not None:
                 use &= valid
-            columns, values = [], []
+            columns, values, nearest = [], [], []
             for name in names:
                 table = model.database.tables[name]
                 for spec in specs[name]:
@@ -276,6 +321,7 @@ def _chunks(
                     factor = np.broadcast_to(terms["factor"], residual.shape)
                     columns.append(index + offsets[name])
                     values.append(weights * factor[:, None])
+                    nearest.append(weights >= weights.max(axis=1, keepdims=True))
             index = np.concatenate(columns, axis=1)
             value = np.concatenate(values, axis=1)
             use &= np.all(np.isfinite(value), axis=1)
@@ -284,6 +330,7 @@ def _chunks(
                 _Chunk(
                     index.astype(np.int64),
                     value,
+                    np.concatenate(nearest, axis=1),
                     np.where(use, residual, np.nan),
                     np.where(use, sigma, np.nan),
                     dt,
@@ -309,7 +356,7 @@ def fit_corrections(
     tables: Sequence[str],
     smoothness: float = 0.0,
     *,
-    min_information: float = 10.0,
+    min_information: float = 5.0,
     ridge: float = 1e-2,
     min_resolution: float = 0.5,
     significance: float = 0.05,
@@ -415,14 +462,16 @@ def _solve(
     sigmas, sigma_typical = _weights(chunks)
     # whitened rows and the cells they touch
     information = np.zeros(total)
+    near = np.zeros(total)  # information of the slices nearer the cell than any other corner
     reach = np.zeros(total)  # largest |a| of a slice at the cell: its change's largest effect
     for chunk, sigma in zip(chunks, sigmas, strict=True):
         z = chunk.value / sigma[:, None]
         z[~np.isfinite(z)] = 0.0
         np.add.at(information, chunk.index.ravel(), (z * z).ravel())
+        np.add.at(near, chunk.index.ravel(), np.where(chunk.nearest, z * z, 0.0).ravel())
         np.maximum.at(reach, chunk.index.ravel(), np.abs(chunk.value).ravel())
     touched = information > 1e-12 * max(float(information.max()), 1e-300)
-    supported = information * sigma_typical**2 >= min_information
+    supported = near * sigma_typical**2 >= min_information
     if not supported.any():
         raise FitError(
             f"no cell of the tables of {coefficient} has {min_information:g} slices' worth of "
@@ -440,7 +489,7 @@ def _solve(
         r = np.where(use, chunk.residual / sigma, 0.0)
         index = unknown[chunk.index]
         index = np.where(z != 0.0, index, -1)
-        whitened_rows.append((index, z, r, use))
+        whitened_rows.append((index, z, r, use, chunk.nearest))
         n, m = index.shape
         flat = index.ravel()
         keep = flat >= 0
@@ -459,18 +508,19 @@ def _solve(
     diagonal = np.diag(hessian)
     lambda_s = smoothness * float(diagonal.mean())
     smooth = hessian + lambda_s * penalty.toarray()
-    inverse = np.linalg.inv(smooth + (ridge / sigma_typical**2) * np.eye(p))
+    pull = np.full(p, ridge / sigma_typical**2)
+    inverse = np.linalg.inv(smooth + np.diag(pull))
     estimate = inverse @ gradient
     # residuals after the fit, whitened, for their autocorrelation
     residuals = []
     chi2_before = 0.0
-    for index, z, r, use in whitened_rows:
+    for index, z, r, use, _ in whitened_rows:
         predicted = np.where(index >= 0, z * estimate[np.maximum(index, 0)], 0.0).sum(axis=1)
         residuals.append(np.where(use, r - predicted, np.nan))
         chi2_before += float(np.sum(r[use] ** 2))
     dt = float(np.median([c.dt for c in chunks]))
     autocorrelation = residual_autocorrelation(residuals, dt, max_lag_s)
-    middle = coloured_middle([(i, z) for i, z, _, _ in whitened_rows], p, autocorrelation)
+    middle = coloured_middle([(i, z) for i, z, *_ in whitened_rows], p, autocorrelation)
     covariance = inverse @ middle @ inverse
     white = autocorrelation.rho[0] * (inverse @ hessian @ inverse)
     sigma = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
@@ -482,8 +532,23 @@ def _solve(
     constant = inverse @ hessian.sum(axis=1)
     # determined: observed, set by its own data, unshrunk, and independent of what the cells
     # the flights barely see are taken to be (free, or pulled towards zero)
+    # The same fit with each cell outside the support tied to its neighbours (it carries what
+    # they carry, no trend of its own): a cell whose estimate moves is held up by a see-saw
+    # with cells the flights barely see (a distant slice's small weight on them turns a small
+    # systematic error of its record into large, opposite corrections), not by its own data.
+    tied = smooth.copy()
+    for offset, shape in shapes:
+        size = int(np.prod(shape))
+        ties = _ties(shape, unknown[offset : offset + size], supported[offset : offset + size])
+        if ties.shape[0]:
+            tied += (TIE_WEIGHT / sigma_typical**2) * (ties.T @ ties).toarray()
+    tied_estimate = np.linalg.solve(tied + np.diag(pull), gradient)
+    consistent = np.abs(tied_estimate - estimate) <= np.maximum(2.0 * sigma, 0.2 * np.abs(estimate))
     determined = (
-        supported[touched] & (resolution >= min_resolution) & (np.abs(constant - 1.0) <= 0.1)
+        supported[touched]
+        & (resolution >= min_resolution)
+        & (np.abs(constant - 1.0) <= 0.1)
+        & consistent
     )
     count = int(determined.sum())
     if z_threshold is None:
@@ -503,7 +568,7 @@ def _solve(
         return out
 
     chi2_after = 0.0
-    for index, z, r, use in whitened_rows:
+    for index, z, r, use, _ in whitened_rows:
         predicted = np.where(index >= 0, z * applied[np.maximum(index, 0)], 0.0).sum(axis=1)
         chi2_after += float(np.sum((r - predicted)[use] ** 2))
     return {
