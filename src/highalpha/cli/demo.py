@@ -34,20 +34,24 @@ from highalpha.correlation.comparison import overdrive
 from highalpha.correlation.reports import write_report
 from highalpha.database import apply_edits
 from highalpha.synthetic.campaigns import bundled_campaign, load_campaign, vista_truth_database
+from highalpha.synthetic.design import annotate_findings
 from highalpha.synthetic.replays import replay_source
 from highalpha.update import fit_corrections
-from highalpha.update.plots import plot_before_after
+from highalpha.update.plots import plot_before_after, plot_before_after_beta, plot_fitted_table
 from highalpha.validation.replay import replay_conditioning, replay_flight
 
 FT_S_PER_KT = 6076.115485564304 / 3600.0  # one international knot
 
 
 def _tables_to_fit(campaign: dict, model: AeroModel) -> list[str]:
-    """The tables of the components the campaign attribution names, one per coefficient."""
+    """The tables of the components the campaign attribution names: each region's best
+    explanation (of an ambiguous group too: the fit then shows what the flights determine)."""
     tables = []
     for coefficient, finding in campaign.items():
-        if finding.significant and finding.top_component:
-            key = f"{coefficient}.{finding.top_component}"
+        for region in finding.regions:
+            if region.top is None:
+                continue
+            key = f"{coefficient}.{region.top.component}"
             spec = next(c for c in model.compiled.components if c.key == key)
             if spec.table and spec.table not in tables:
                 tables.append(spec.table)
@@ -155,6 +159,7 @@ def run_demo(
     console.rule("1. Overdrive of the baseline model")
     records = [(p.label, p.record()) for p in points]
     before = overdrive(records, model, progress=True)
+    annotate_findings(before.campaign, model)  # the manoeuvre that separates an ambiguous group
     # PNGs of the coefficients the campaign finds wrong (the interactive pages have all six).
     shown = [c for c, finding in before.campaign.items() if finding.significant]
     write_report(before, out / "overdrive-baseline", png=shown)
@@ -169,9 +174,13 @@ def run_demo(
     edits = [fit.edit("fitted from the demo campaign", flights) for fit in fits.values()]
     for fit in fits.values():
         report = fit.report()
+        largest = report["largest"] or {}
+        where = ", ".join(f"{k} {v:g}" for k, v in largest.get("at", {}).items())
         console.print(
-            f"  {report['table']}: {report['observed_cells']} of {report['cells']} "
-            f"cells observed, max |correction| {report['max_abs_delta']:.3f}"
+            f"  {report['table']}: {report['changed_cells']} of {report['determined_cells']} "
+            f"determined cells changed ({report['cells']} in the table), largest "
+            f"{largest.get('correction', 0.0):+.3g} (sigma {largest.get('sigma', 0.0):.2g}) at "
+            f"{where or '-'}"
         )
     updated_database = (
         apply_edits(model.database, edits, "fitted from the demo campaign")
@@ -183,15 +192,34 @@ def run_demo(
     updated = AeroModel(updated_database)
     figures = []
     for fit in fits.values():
-        path = plot_before_after(
-            model,
-            updated,
-            fit.coefficient,
-            out / "figures" / f"{fit.table}_before_after.png",
-            alpha_range=(0.0, 70.0),
-            dlef=25.0,
+        # the fitted table with its 95 % band against alpha and beta, then the coefficient
+        # before and after against alpha and beta (the 1997 report's Figures 5 and 9)
+        for against in ("alpha", "beta"):
+            if against in model.database.tables[fit.table].variables:
+                figures.append(
+                    plot_fitted_table(
+                        fit, model, out / "figures" / f"{fit.table}_fit_{against}.png", against
+                    )
+                )
+        figures.append(
+            plot_before_after(
+                model,
+                updated,
+                fit.coefficient,
+                out / "figures" / f"{fit.table}_before_after.png",
+                alpha_range=(0.0, 70.0),
+                dlef=25.0,
+            )
         )
-        figures.append(path)
+        figures.append(
+            plot_before_after_beta(
+                model,
+                updated,
+                fit.coefficient,
+                out / "figures" / f"{fit.table}_before_after_beta.png",
+                dlef=25.0,
+            )
+        )
 
     console.rule("3. Overdrive of the updated model")
     after = overdrive(records, updated, progress=True)
@@ -298,8 +326,10 @@ def _write_index(out: Path, model, updated, before, after, rms, replays, figures
         f"<ul>{findings(before)}</ul><p><a href='overdrive-baseline/index.html'>"
         "test points, overplots and components</a></p>"
         f"<h2>2. Update: {html.escape(updated.name)}</h2>"
-        "<p>Fitted corrections of the tables the attribution named; the new database version "
-        "is in <code>f16-updated/</code> (its history records the parent and the flights).</p>"
+        "<p>Fitted corrections of the tables the attribution named, only in the cells the flights "
+        "determine and where the correction is significant (95 % bands from coloured "
+        "residuals in the figures); the new database version is in <code>f16-updated/</code> "
+        "(its history records the parent, the cells changed and the flights).</p>"
         "<h2>3. Overdrive of the updated model</h2>"
         f"<ul>{findings(after)}</ul><table><tr><th>coefficient</th><th>RMS baseline</th>"
         "<th>RMS updated</th><th>noise (RMS sigma)</th><th>model error baseline</th>"

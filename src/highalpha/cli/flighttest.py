@@ -1,7 +1,8 @@
-"""``highalpha flighttest generate | campaign | list``: synthetic flight tests."""
+"""``highalpha flighttest generate | campaign | design | list``: synthetic flight tests."""
 
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import replace
 from pathlib import Path
@@ -9,7 +10,8 @@ from typing import Annotated, Any
 
 import typer
 
-from highalpha.cli.common import guarded
+from highalpha.aero import load_model
+from highalpha.cli.common import DatabaseOption, guarded
 from highalpha.synthetic.campaigns import (
     VISTA_DEMO_PLAN,
     CampaignPlan,
@@ -18,6 +20,7 @@ from highalpha.synthetic.campaigns import (
     generate_campaign,
     truth_database,
 )
+from highalpha.synthetic.design import design_data, design_table
 from highalpha.synthetic.manoeuvres import MANOEUVRES
 from highalpha.synthetic.sensors import SensorSuite
 
@@ -113,6 +116,49 @@ def flighttest_campaign(
     """Fly and record every test point of a campaign plan."""
     points = campaign_command(truth, plan, out)
     typer.echo(f"wrote {len(points)} test points to {out}")
+
+
+@app.command("design")
+@guarded
+def flighttest_design(
+    table: Annotated[str, typer.Option(help="Table whose cells the flights should determine.")],
+    db: DatabaseOption = "f16",
+    alpha: Annotated[
+        tuple[float, float] | None,
+        typer.Option(help="Alpha band A0 A1, deg (default: each 10 deg from 0 to 60)."),
+    ] = None,
+    error: Annotated[float, typer.Option(help="Error looked for, fraction of the values.")] = 0.1,
+    fly: Annotated[
+        bool, typer.Option(help="Fly the manoeuvres the design set lacks (slow).")
+    ] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the design as JSON.")] = False,
+) -> None:
+    """Rank the library manoeuvres by the information they give on a table's cells."""
+    model = load_model(db)
+    records = design_data(model.database, fly_missing=fly)
+    band = None if alpha is None or alpha[0] is None else (float(alpha[0]), float(alpha[1]))
+    result = design_table(model, records, table, band, error)
+    if as_json:
+        typer.echo(json.dumps(result, indent=1, default=float))
+        return
+    typer.echo(
+        f"{table} ({result['coefficient']}): a {error:.0%} error per alpha band, how many sigma "
+        f"it stands out with the default instrumentation ({len(records)} manoeuvres)"
+    )
+    for entry in result["bands"]:
+        low, high = entry["alpha"]
+        if not entry["applies"]:
+            typer.echo(f"  alpha {low:g}..{high:g}: the table is zero there")
+            continue
+        ranked = ", ".join(
+            f"{r['manoeuvre']} {r['detectability']:.1f} ({r['cells_resolved']} of "
+            f"{r['cells_seen']} cells resolved)"
+            for r in entry["ranking"][:3]
+        )
+        mark = "" if entry["detectable"] else "  NOT DETECTABLE"
+        typer.echo(f"  alpha {low:g}..{high:g}: {ranked}{mark}")
+    for proposal in result["proposals"]:
+        typer.echo(f"  proposed: {proposal}")
 
 
 @app.command("list")

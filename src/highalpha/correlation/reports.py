@@ -1,6 +1,8 @@
 """Overdrive reports: four-panel overplots (PNG), interactive pages (plotly), campaign summary.
 
-Per test point and coefficient, one figure of four panels, as the 1997 report's overplots:
+Per coefficient, the campaign's residual by alpha and sideslip bin with the 95 % intervals of
+the bin means (:func:`regional_mismatch_figure`). Per test point and coefficient, one figure of
+four panels, as the 1997 report's overplots:
 model total against the flight-extracted total; the largest model components; alpha and beta;
 control surfaces and nozzle. The HTML report has a campaign page (one row per test point, RMS
 residual per coefficient and the top attributed component, sortable, linking to each point) and
@@ -23,6 +25,7 @@ from plotly.subplots import make_subplots
 
 from highalpha.aero import COEFFICIENTS
 from highalpha.correlation.comparison import OverdriveResult, RecordResult
+from highalpha.correlation.findings import Finding
 
 SURFACES = ("dh", "da", "dr", "dlef", "dsb", "nozzle_pitch", "nozzle_yaw")
 MAX_POINTS = 3000  # per trace in the interactive pages
@@ -73,6 +76,38 @@ def four_panel_figure(record: RecordResult, coefficient: str, path: str | Path) 
         axis.grid(True, alpha=0.3)
     # Fixed margins: tight_layout took a third of the drawing time of a campaign's report.
     figure.subplots_adjust(left=0.08, right=0.98, bottom=0.05, top=0.95, hspace=0.12)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=100)
+    return path
+
+
+def regional_mismatch_figure(finding: Finding, path: str | Path) -> Path:
+    """The campaign's residual of one coefficient by alpha bin, one line per sideslip bin, with
+    the 95 % intervals of the bin means (coloured residuals); significant regions shaded."""
+    figure = Figure(figsize=(9, 5))
+    axis = figure.subplots()
+    by_beta: dict[tuple[float, float], list[dict]] = {}
+    for entry in finding.bins:
+        by_beta.setdefault(tuple(entry["beta"]), []).append(entry)
+    for beta, entries in sorted(by_beta.items()):
+        entries.sort(key=lambda e: e["alpha"][0])
+        centre = np.array([0.5 * (e["alpha"][0] + e["alpha"][1]) for e in entries])
+        mean = np.array([e["mean_residual"] for e in entries])
+        error = 1.96 * np.array([e["standard_error"] for e in entries])
+        axis.errorbar(
+            centre + 0.3 * (beta[0] / 10.0), mean, yerr=error, fmt="o-", ms=3, lw=0.8,
+            capsize=2, label=f"beta {beta[0]:g}..{beta[1]:g} deg",
+        )  # fmt: skip
+    for region in finding.regions:
+        axis.axvspan(*region.alpha, color="tab:red", alpha=0.08)
+    axis.axhline(0.0, color="k", lw=0.8)
+    axis.set_xlabel("alpha, deg (bins of 5 deg)")
+    axis.set_ylabel(f"flight - model {finding.coefficient}")
+    axis.set_title(textwrap.fill(finding.sentence(), 120), fontsize=7, loc="left")
+    axis.grid(True, alpha=0.3)
+    axis.legend(fontsize=7, ncol=3)
+    figure.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=100)
@@ -227,13 +262,22 @@ def write_report(
         f"<th>{c} RMS</th><th>{c} top component</th>" for c in COEFFICIENTS
     )
     campaign = "".join(f"<li>{html.escape(f.sentence())}</li>" for f in result.campaign.values())
+    regions = ""
+    for coefficient in drawn:
+        finding = result.campaign.get(coefficient)
+        if finding is not None and finding.bins:
+            figure = regional_mismatch_figure(
+                finding, folder / "png" / f"campaign_{coefficient}_regions.png"
+            )
+            regions += f'<p><img src="png/{figure.name}" width="760"></p>'
+
     page = folder / "index.html"
     page.write_text(
         "<!doctype html><meta charset=utf-8><title>Overdrive</title>"
         "<style>body{font-family:sans-serif} td,th{padding:3px 8px;border:1px solid #ccc}"
         "th{cursor:pointer;background:#eee} table{border-collapse:collapse}</style>"
         f"<h1>Overdrive: {html.escape(result.model.name)}</h1>"
-        f"<h2>Campaign findings</h2><ul>{campaign}</ul>"
+        f"<h2>Campaign findings</h2><ul>{campaign}</ul>{regions}"
         "<h2>Test points</h2><p>RMS of flight minus model per coefficient (* significant "
         "finding); click a header to sort, a test point to open it.</p>"
         f"<table><thead><tr>{header}</tr></thead><tbody>{''.join(rows)}</tbody></table>"

@@ -278,6 +278,10 @@ class Manoeuvre:
         """The trimmed start of this point for ``vehicle``."""
         return trim(vehicle, self.altitude_ft, self.airspeed_ft_s, gamma_deg=self.gamma_deg)
 
+    def flight_control(self) -> Any:
+        """The FCS parameters this point is flown with (:func:`matv_fcs` of :attr:`fcs`)."""
+        return matv_fcs(**dict(self.fcs))
+
     def targets(self, start: TrimResult) -> PilotTargets:
         """Target schedules with ``"trim"`` replaced by the start's values."""
         return PilotTargets(
@@ -852,6 +856,10 @@ def _library() -> dict[str, Manoeuvre]:
 
 #: The library, by name.
 MANOEUVRES: dict[str, Manoeuvre] = _library()
+# input-design families (multisines, held-alpha surface sweeps, configurations): their module
+from highalpha.synthetic.excitation import excitation_manoeuvres  # noqa: E402
+
+MANOEUVRES |= {m.name: m for m in excitation_manoeuvres()}
 
 
 def manoeuvre_names() -> list[str]:
@@ -873,7 +881,7 @@ def vehicle_for(item: Manoeuvre, aero: Any = "f16") -> Vehicle:
 
     if isinstance(aero, Database):
         aero = AeroModel(aero)
-    return f16(fcs=matv_fcs(**dict(item.fcs)), aero=aero)
+    return f16(fcs=item.flight_control(), aero=aero)
 
 
 def fly_manoeuvre(

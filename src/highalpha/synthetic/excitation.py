@@ -1,0 +1,267 @@
+"""Test points designed for information: multisines, held-alpha stabilator sweeps, configurations.
+
+The classic points of the library (doublets, sweeps, rolls) move one control at a time and
+leave some surfaces barely moving at high alpha; these families excite every table of the
+build-up where it matters (:mod:`highalpha.synthetic.design` ranks them by the information they
+give on a table's cells):
+
+``multisine-<alpha>`` (5, 15, 25, 35, 45, 55)
+    Alpha and sideslip held (the pilot's loops on: at high alpha the F-16 departs without them;
+    the aircraft free in roll), then 20 s of mutually orthogonal, phase-optimised multisines
+    (:mod:`highalpha.synthetic.multisine`, 0.2..1.5 Hz) on the pitch stick, roll stick and
+    pedals at once, and above 20 deg on the pilot's nozzle-pitch and nozzle-yaw commands too:
+    the stabilator, ailerons, rudder and nozzle all move together, with roll and yaw rates, and
+    their effects stay separable (the inputs are orthogonal over the excitation).
+``stabilator-sweep-<alpha>`` (35, 45, 55)
+    Alpha held with the alpha-command FCS while the pilot's nozzle-pitch command sweeps slowly
+    to +12 deg, through zero to -12 deg and back: to hold alpha the FCS moves the stabilator
+    against the nozzle's pitching moment, so the stabilator sweeps at constant alpha (the
+    nozzle holds alpha while the surface sweeps): CX, CZ, Cm against the stabilator at high
+    alpha, where pitch doublets move it a few degrees.
+``sideslip-rolls-<alpha>`` (10, 30, 50)
+    Velocity-vector rolls (roll-stick pulses right, left, left, right) with the sideslip held
+    at 5..6 deg: rotation and sideslip together, where the rotary tables of CX, CZ and Cm act
+    (they are zero at zero sideslip).
+``multisine-<alpha>-lef-up`` (25, 35, 45, 55)
+    The multisine with the leading-edge flap locked retracted (0 deg; the FCS schedules it
+    fully down, 25 deg, above about 17 deg alpha, where every ``*_lef`` increment is multiplied
+    by ``1 - dlef / 25 = 0`` and cannot be seen).
+``multisine-<alpha>-speed-brake`` (5, 15, 25, 35, 45, 55)
+    The multisine with the speed brake open 60 deg (it stays closed in every other point: the
+    speed-brake increments are multiplied by ``dsb / 60``).
+
+Configuration points are :class:`ConfiguredManoeuvre`: the trim and the FCS carry the locked
+flap and the open speed brake (as test-point configuration, not a pilot input).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+from highalpha.sim.inputs import Pulse, Ramp, Signal
+from highalpha.sim.trim import TrimResult, trim
+from highalpha.sim.vehicle import Vehicle
+from highalpha.synthetic.manoeuvres import (
+    HIGH_ALPHA_FCS,
+    HIGH_ALPHA_PILOT,
+    TRIM,
+    Check,
+    Manoeuvre,
+)
+from highalpha.synthetic.multisine import orthogonal_multisines
+from highalpha.synthetic.pilot import PilotGains, matv_fcs
+
+__all__ = [
+    "LEF_LOCKED",
+    "MULTISINE_ALPHAS",
+    "ConfiguredManoeuvre",
+    "excitation_manoeuvres",
+]
+
+#: Alphas of the multisine points, their starts (altitude ft, airspeed ft/s: a level trim near
+#: that alpha, or below it for the post-stall ones, which pull up to it) and peak inputs
+#: (pitch, roll stick lb, pedal lb, nozzle-pitch and nozzle-yaw deg).
+MULTISINE_ALPHAS: dict[float, tuple[float, float, tuple[float, ...]]] = {
+    5.0: (20_000.0, 510.0, (30.0, 25.0, 150.0)),
+    15.0: (20_000.0, 310.0, (30.0, 25.0, 150.0)),
+    25.0: (15_000.0, 242.5, (30.0, 35.0, 200.0, 5.0, 3.0)),
+    35.0: (15_000.0, 196.0, (30.0, 35.0, 200.0, 5.0, 3.0)),
+    45.0: (15_000.0, 205.0, (30.0, 35.0, 200.0, 5.0, 3.0)),
+    55.0: (20_000.0, 240.0, (30.0, 35.0, 200.0, 5.0, 3.0)),
+}
+#: FCS key of a configuration point's locked leading-edge flap (deg).
+LEF_LOCKED = "lef_locked_deg"
+#: Seconds of multisine excitation, its band (Hz).
+EXCITATION_S = 20.0
+BAND_HZ = (0.2, 1.5)
+
+
+@dataclass(frozen=True)
+class ConfiguredManoeuvre(Manoeuvre):
+    """A manoeuvre flown in a configuration: speed brake open, leading-edge flap locked.
+
+    ``fcs`` may hold :data:`LEF_LOCKED` (the flap's locked position, deg: the FCS's flap
+    schedule is off and the flap stays there); ``speed_brake_deg`` opens the speed brake at
+    the trim (and it stays open).
+    """
+
+    speed_brake_deg: float = 0.0
+
+    def start(self, vehicle: Vehicle) -> TrimResult:
+        lef = dict(self.fcs).get(LEF_LOCKED)
+        return trim(
+            vehicle,
+            self.altitude_ft,
+            self.airspeed_ft_s,
+            gamma_deg=self.gamma_deg,
+            speed_brake_deg=self.speed_brake_deg,
+            lef_deg=None if lef is None else float(lef),
+        )
+
+    def flight_control(self) -> Any:
+        options = dict(self.fcs)
+        lef = options.pop(LEF_LOCKED, None)
+        fcs = matv_fcs(**options)
+        if lef is not None:
+            fcs = replace(fcs, lef_on=False)
+        return fcs
+
+    def describe(self) -> dict[str, Any]:
+        out = super().describe()
+        out["configuration"] = {
+            "speed_brake_deg": self.speed_brake_deg,
+            "lef_locked_deg": dict(self.fcs).get(LEF_LOCKED),
+        }
+        return out
+
+
+def _checks(
+    duration: float, alpha_tolerance: float, beta_tolerance: float, bank: bool = True
+) -> tuple[Check, ...]:
+    checks = [
+        Check("track", "alpha", (0.0, duration), alpha_tolerance),
+        Check("track", "beta", (0.0, duration), beta_tolerance),
+        Check("envelope", "aero_flags", (0.0, duration), 0.0),
+    ]
+    if bank:
+        checks.append(Check("track", "phi", (0.0, duration), 45.0))
+    return tuple(checks)
+
+
+def _multisine(
+    alpha: float,
+    suffix: str = "",
+    fcs: dict[str, Any] | None = None,
+    speed_brake_deg: float = 0.0,
+    title: str = "",
+) -> Manoeuvre:
+    altitude, speed, amplitudes = MULTISINE_ALPHAS[alpha]
+    high = alpha > 20.0
+    channels = ["pitch_force", "roll_force", "pedal_force"] + (
+        ["nozzle_pitch_command", "nozzle_yaw_command"] if high else []
+    )
+    settle = 12.0 if high else 4.0
+    signals: tuple[Signal, ...] = orthogonal_multisines(
+        channels, settle, EXCITATION_S, amplitudes[: len(channels)], BAND_HZ
+    )
+    duration = settle + EXCITATION_S + 2.0
+    # the aileron kept within the 20 deg of its data (the model holds the 20-deg value beyond)
+    options = {**(HIGH_ALPHA_FCS if high else {}), "aileron_limit_deg": 20.0, **(fcs or {})}
+    item = dict(
+        name=f"multisine-{alpha:g}{suffix}",
+        title=f"orthogonal multisines on every control at {alpha:g} deg alpha{title}",
+        excites=(
+            f"every control surface at once at {alpha:g} deg alpha (stabilator, ailerons, rudder"
+            + (", nozzle" if high else "")
+            + "), mutually orthogonal over 0.2..1.5 Hz: control, damping and static tables "
+            "together, separable" + title
+        ),
+        altitude_ft=altitude,
+        airspeed_ft_s=speed,
+        duration_s=duration,
+        alpha=((0.0, TRIM), (2.0, TRIM), (8.0, alpha)) if high else TRIM,
+        beta=0.0,
+        bank=None,  # free in roll: the roll multisine makes roll rates, not bank errors
+        throttle=1.0 if alpha >= 40.0 else TRIM,
+        open_loop=signals,
+        gains=HIGH_ALPHA_PILOT if high else PilotGains(),
+        fcs=options,
+        checks=_checks(duration, 6.0, 8.0, bank=False),
+        analysis_window=(1.0, duration - 1.0),
+    )
+    if fcs or speed_brake_deg:
+        return ConfiguredManoeuvre(**item, speed_brake_deg=speed_brake_deg)
+    return Manoeuvre(**item)
+
+
+def _stabilator_sweep(alpha: float, altitude: float, speed: float, nozzle_deg: float) -> Manoeuvre:
+    """Alpha held; the pilot's nozzle-pitch command swept +-``nozzle_deg``: the stabilator
+    sweeps against it at constant alpha."""
+    hold = 12.0  # alpha reached and settled
+    ramps = (
+        Ramp("nozzle_pitch_command", hold, duration=6.0, amplitude=nozzle_deg),
+        Ramp("nozzle_pitch_command", hold + 9.0, duration=12.0, amplitude=-2.0 * nozzle_deg),
+        Ramp("nozzle_pitch_command", hold + 24.0, duration=6.0, amplitude=nozzle_deg),
+    )
+    duration = hold + 32.0
+    return Manoeuvre(
+        name=f"stabilator-sweep-{alpha:g}",
+        title=f"stabilator sweep at a held {alpha:g} deg alpha (the nozzle holds alpha)",
+        excites=(
+            f"CX, CZ and Cm against the stabilator at {alpha:g} deg alpha: the pilot's nozzle-"
+            f"pitch command sweeps +-{nozzle_deg:g} deg and the alpha-command FCS moves the "
+            "stabilator against its pitching moment, at constant alpha"
+        ),
+        altitude_ft=altitude,
+        airspeed_ft_s=speed,
+        duration_s=duration,
+        alpha=((0.0, TRIM), (2.0, TRIM), (8.0, alpha)),
+        beta=0.0,
+        bank=0.0,
+        throttle=1.0,
+        open_loop=ramps,
+        gains=HIGH_ALPHA_PILOT,
+        fcs=HIGH_ALPHA_FCS,
+        checks=_checks(duration, 5.0, 5.0),
+        analysis_window=(1.0, duration - 1.0),
+    )
+
+
+def _sideslip_rolls(
+    alpha: float, altitude: float, speed: float, beta: float, force: float
+) -> Manoeuvre:
+    """Velocity-vector rolls (roll-stick pulses both ways) with the sideslip held at ``beta``:
+    rotation with sideslip, where the rotary tables of the longitudinal coefficients (zero at
+    zero sideslip) act."""
+    high = alpha > 20.0
+    pulses = tuple(
+        Pulse("roll_force", start, width=2.5, amplitude=sign * force)
+        for start, sign in ((10.0, 1.0), (14.0, -1.0), (20.0, -1.0), (24.0, 1.0))
+    )
+    duration = 32.0
+    return Manoeuvre(
+        name=f"sideslip-rolls-{alpha:g}",
+        title=f"velocity-vector rolls at {alpha:g} deg alpha and {beta:g} deg sideslip",
+        excites=(
+            f"rotary terms at {alpha:g} deg alpha with sideslip (rotation rate and sideslip "
+            "together: the longitudinal rotary tables, zero without sideslip), roll damping"
+        ),
+        altitude_ft=altitude,
+        airspeed_ft_s=speed,
+        duration_s=duration,
+        alpha=((0.0, TRIM), (2.0, TRIM), (8.0, alpha)) if high else TRIM,
+        beta=((0.0, 0.0), (3.0, 0.0), (8.0, beta)),
+        bank=None,
+        throttle=1.0 if high else TRIM,
+        open_loop=pulses,
+        gains=HIGH_ALPHA_PILOT if high else PilotGains(),
+        fcs={**(HIGH_ALPHA_FCS if high else {}), "aileron_limit_deg": 20.0},
+        # the rolls couple alpha and sideslip (alpha' ~ -p tan(beta)): wide tolerances
+        checks=_checks(duration, 10.0, 8.0, bank=False),
+        analysis_window=(1.0, duration - 1.0),
+    )
+
+
+def excitation_manoeuvres() -> list[Manoeuvre]:
+    """The families of this module (see its docstring), in flying order."""
+    items = [_multisine(alpha) for alpha in MULTISINE_ALPHAS]
+    items += [
+        _stabilator_sweep(35.0, 15_000.0, 196.0, 12.0),
+        _stabilator_sweep(45.0, 15_000.0, 205.0, 12.0),
+        _stabilator_sweep(55.0, 20_000.0, 240.0, 12.0),
+    ]
+    items += [
+        _sideslip_rolls(10.0, 20_000.0, 350.0, 6.0, 35.0),
+        _sideslip_rolls(30.0, 15_000.0, 211.5, 5.0, 25.0),
+        _sideslip_rolls(50.0, 20_000.0, 240.0, -5.0, 25.0),
+    ]
+    items += [
+        _multisine(alpha, "-lef-up", {LEF_LOCKED: 0.0}, title=", leading-edge flap locked up")
+        for alpha in (25.0, 35.0, 45.0, 55.0)
+    ]
+    items += [
+        _multisine(alpha, "-speed-brake", speed_brake_deg=60.0, title=", speed brake open 60 deg")
+        for alpha in MULTISINE_ALPHAS
+    ]
+    return items
