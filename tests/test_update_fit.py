@@ -100,3 +100,56 @@ def test_fit_errors(f16_model, campaign) -> None:
         fit_corrections(f16_model, chunks, ["CQ"])
     with pytest.raises(FitError, match="no valid slices"):
         fit_corrections(f16_model, [c[c["alpha"] > 200] for c in chunks], ["CZ_basic"])
+
+
+def test_records_from_ideal_sensors_fit(f16_model) -> None:
+    # stated sigma 0 (ideal sensors): the slices weigh alike and the residuals set the scale
+    truth = AeroModel(apply_edits(f16_model.database, [TRUTH_EDIT], "truth"))
+    records = []
+    for k in range(2):
+        extraction = truth_extraction(truth, manoeuvre_states(n=4000, seed=k), noise=False)
+        extraction.uncertainty = {c: np.zeros_like(v) for c, v in extraction.uncertainty.items()}
+        records.append((f"TP{k}", extraction))
+    result = overdrive(records, f16_model)
+    fit = fit_corrections(f16_model, [r.slices for r in result.records], ["CZ_basic"])["CZ_basic"]
+    difference = (
+        truth.database.tables["CZ_basic"].values - f16_model.database.tables["CZ_basic"].values
+    )
+    assert fit.changed.sum() >= 10
+    # noise-free: the correction is the truth difference, but for what the pull towards zero
+    # of the cells the slices barely touch leaves to their neighbours (within 2 %)
+    np.testing.assert_allclose(fit.delta[fit.changed], difference[fit.changed], atol=0.02 * 0.25)
+
+
+def test_flights_without_model_error_change_no_cell(f16_model) -> None:
+    records = [
+        (f"TP{k}", truth_extraction(f16_model, manoeuvre_states(n=6000, seed=k), seed=40 + k))
+        for k in range(3)
+    ]
+    result = overdrive(records, f16_model)
+    chunks = [r.slices for r in result.records]
+    fits = fit_corrections(f16_model, chunks, ["CZ_basic", "Cl_basic", "dCl_da", "Cn_basic"])
+    assert sum(int(fit.determined.sum()) for fit in fits.values()) > 100
+    for name, fit in fits.items():
+        assert not fit.changed.any(), (name, fit.largest())
+
+
+def test_intervals_cover_the_truth_with_white_noise(f16_model) -> None:
+    # white noise of the stated sigma: the 95 % intervals hold the truth in 95 % of the
+    # determined cells (25 realisations of about 40 cells: +-2.5 % at 2 sigma of a binomial)
+    edit = Edit("add", "CZ_basic", region={"alpha": (20.0, 40.0)}, value=0.1, blend={"alpha": 5.0})
+    truth = AeroModel(apply_edits(f16_model.database, [edit], "truth"))
+    difference = (
+        truth.database.tables["CZ_basic"].values - f16_model.database.tables["CZ_basic"].values
+    )
+    states = manoeuvre_states(n=6000, seed=3)
+    inside, count = 0, 0
+    for seed in range(25):
+        result = overdrive([("TP", truth_extraction(truth, states, seed=seed))], f16_model)
+        fit = fit_corrections(f16_model, [result.records[0].slices], ["CZ_basic"])["CZ_basic"]
+        low, high = fit.interval(0.95)
+        d = fit.determined
+        inside += int(np.sum((difference[d] >= low[d]) & (difference[d] <= high[d])))
+        count += int(d.sum())
+    assert count > 800
+    assert abs(inside / count - 0.95) < 0.025

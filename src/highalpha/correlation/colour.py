@@ -34,6 +34,7 @@ __all__ = [
     "coloured_middle",
     "lag_weights",
     "parzen",
+    "projection_lags",
     "residual_autocorrelation",
     "scalar_variance",
 ]
@@ -117,6 +118,7 @@ def residual_autocorrelation(
     residuals: Sequence[NDArray[np.float64]],
     dt: float,
     max_lag_s: float = MAX_LAG_S,
+    projection: NDArray[np.float64] | None = None,
 ) -> Autocorrelation:
     """The pooled autocovariance of whitened residual sequences (one per record).
 
@@ -129,6 +131,13 @@ def residual_autocorrelation(
         Sample interval (s).
     max_lag_s
         Longest lag estimated (s).
+    projection
+        ``P(k)``, the mean of the fit's hat matrix ``P_(i, i+k)`` over the pairs
+        (:func:`projection_lags`). A fit takes out of its residuals what its parameters can
+        explain, ``e = (I - P) n``, so that white noise of variance ``s^2`` leaves residuals
+        of autocovariance ``s^2 (delta_k - P(k))``: negative at the lags over which a cell's
+        slices follow each other. The noise's autocovariance is then estimated as
+        ``c(k) + s^2 P(k)`` with ``s^2 = c(0) / (1 - P(0))``.
     """
     max_lag = max(1, round(max_lag_s / dt))
     sums = np.zeros(max_lag + 1)
@@ -141,7 +150,68 @@ def residual_autocorrelation(
     if samples == 0:
         return Autocorrelation.white(1.0, dt)
     rho = np.where(counts > 0, sums / np.maximum(counts, 1.0), 0.0)
+    if projection is not None:
+        lags = min(rho.size, projection.size)
+        variance = rho[0] / max(1.0 - projection[0], 1e-6)
+        rho = rho.copy()
+        rho[:lags] += variance * projection[:lags]
     return Autocorrelation(rho, lag_weights(rho, samples), samples, dt)
+
+
+@numba.njit(cache=True, nogil=True)
+def _projection(index, value, inverse, max_lag, sums, counts):
+    """Add ``sum_i z_i S^-1 z_(i+k)^T`` and the pair counts for k = 0..max_lag."""
+    n, m = index.shape
+    for i in range(n):
+        empty = True
+        for a in range(m):
+            if index[i, a] >= 0 and value[i, a] != 0.0:
+                empty = False
+        if empty:
+            continue
+        for k in range(min(max_lag, n - 1 - i) + 1):
+            j = i + k
+            total = 0.0
+            used = False
+            for a in range(m):
+                ia = index[i, a]
+                if ia < 0:
+                    continue
+                va = value[i, a]
+                for b in range(m):
+                    jb = index[j, b]
+                    if jb < 0:
+                        continue
+                    used = True
+                    total += va * inverse[ia, jb] * value[j, b]
+            if used or k == 0:
+                sums[k] += total
+                counts[k] += 1.0
+
+
+def projection_lags(
+    rows: Sequence[tuple[NDArray[np.int64], NDArray[np.float64]]],
+    inverse: NDArray[np.float64],
+    dt: float,
+    max_lag_s: float = MAX_LAG_S,
+) -> NDArray[np.float64]:
+    """``P(k)``: the mean over slice pairs ``(i, i + k)`` of the hat matrix ``z_i S^-1 z_j^T``
+    of a fit (``rows`` as for :func:`coloured_middle`; pairs with a slice left out count as 0
+    unless both are in)."""
+    max_lag = max(1, round(max_lag_s / dt))
+    sums = np.zeros(max_lag + 1)
+    counts = np.zeros(max_lag + 1)
+    matrix = np.ascontiguousarray(inverse, dtype=np.float64)
+    for index, value in rows:
+        _projection(
+            np.ascontiguousarray(index, dtype=np.int64),
+            np.ascontiguousarray(value, dtype=np.float64),
+            matrix,
+            max_lag,
+            sums,
+            counts,
+        )
+    return np.where(counts > 0, sums / np.maximum(counts, 1.0), 0.0)
 
 
 def lag_weights(rho: NDArray[np.float64], samples: int) -> NDArray[np.float64]:

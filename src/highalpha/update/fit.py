@@ -10,7 +10,7 @@ and ``g = Z^T r~``, every cell the flights touch is estimated jointly,
     delta^ = S^-1 g,      S = H + lambda_0 I  (+ lambda_s D^T D)
 
 ``lambda_0`` pulls every correction towards zero with the weight of ``ridge`` slices of
-information (1e-2: it only settles directions the data do not see at all, a trend along a short
+information (1e-4: it only settles directions the data do not see at all, a trend along a short
 axis or two cells always seen in the same proportion, at zero instead of along a trend); ``D``
 (second differences between touched cells along each axis, ``smoothness``) is off by default:
 it carries corrections across cells, which biases those next to a sharp change, and the
@@ -69,6 +69,7 @@ from highalpha.correlation.attribution import ACCURACY_FLOOR
 from highalpha.correlation.colour import (
     MAX_LAG_S,
     coloured_middle,
+    projection_lags,
     residual_autocorrelation,
 )
 from highalpha.database.edits import Edit, EditError
@@ -213,7 +214,9 @@ class TableFit:
         }
 
 
-def _second_differences(shape: tuple[int, ...], solved: np.ndarray) -> sparse.csr_matrix:
+def _second_differences(
+    shape: tuple[int, ...], solved: np.ndarray, count: int
+) -> sparse.csr_matrix:
     """Second differences along every axis of a grid, for triplets of solved cells only.
 
     ``solved`` maps a flat cell to its unknown (-1 for cells that are not unknowns).
@@ -230,7 +233,6 @@ def _second_differences(shape: tuple[int, ...], solved: np.ndarray) -> sparse.cs
         keep = np.all(unknowns >= 0, axis=1)
         if keep.any():
             blocks.append(unknowns[keep])
-    count = int(solved.max()) + 1 if solved.size else 0
     if not blocks:
         return sparse.csr_matrix((0, count))
     triplets = np.concatenate(blocks)
@@ -239,7 +241,9 @@ def _second_differences(shape: tuple[int, ...], solved: np.ndarray) -> sparse.cs
     return sparse.csr_matrix((values, (rows, triplets.ravel())), shape=(triplets.shape[0], count))
 
 
-def _ties(shape: tuple[int, ...], solved: np.ndarray, supported: np.ndarray) -> sparse.csr_matrix:
+def _ties(
+    shape: tuple[int, ...], solved: np.ndarray, supported: np.ndarray, count: int
+) -> sparse.csr_matrix:
     """First differences between neighbouring unknowns of a grid where one of the two is
     outside the support (``solved``: the unknown of each flat cell, -1 for none)."""
     size = int(np.prod(shape))
@@ -251,7 +255,6 @@ def _ties(shape: tuple[int, ...], solved: np.ndarray, supported: np.ndarray) -> 
         keep = np.all(solved[pair] >= 0, axis=1) & ~np.all(supported[pair], axis=1)
         if keep.any():
             pairs.append(solved[pair[keep]])
-    count = int(solved.max()) + 1 if solved.size else 0
     if not pairs:
         return sparse.csr_matrix((0, count))
     pair = np.concatenate(pairs)
@@ -357,7 +360,7 @@ def fit_corrections(
     smoothness: float = 0.0,
     *,
     min_information: float = 5.0,
-    ridge: float = 1e-2,
+    ridge: float = 1e-4,
     min_resolution: float = 0.5,
     significance: float = 0.05,
     z_threshold: float | None = None,
@@ -502,7 +505,7 @@ def _solve(
     for offset, shape in shapes:
         size = int(np.prod(shape))
         block = unknown[offset : offset + size]
-        curvature = _second_differences(shape, block)
+        curvature = _second_differences(shape, block, p)
         if curvature.shape[0]:
             penalty = penalty + curvature.T @ curvature
     diagonal = np.diag(hessian)
@@ -519,8 +522,10 @@ def _solve(
         residuals.append(np.where(use, r - predicted, np.nan))
         chi2_before += float(np.sum(r[use] ** 2))
     dt = float(np.median([c.dt for c in chunks]))
-    autocorrelation = residual_autocorrelation(residuals, dt, max_lag_s)
-    middle = coloured_middle([(i, z) for i, z, *_ in whitened_rows], p, autocorrelation)
+    whitened = [(i, z) for i, z, *_ in whitened_rows]
+    projection = projection_lags(whitened, inverse, dt, max_lag_s)
+    autocorrelation = residual_autocorrelation(residuals, dt, max_lag_s, projection)
+    middle = coloured_middle(whitened, p, autocorrelation)
     covariance = inverse @ middle @ inverse
     white = autocorrelation.rho[0] * (inverse @ hessian @ inverse)
     sigma = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
@@ -539,7 +544,7 @@ def _solve(
     tied = smooth.copy()
     for offset, shape in shapes:
         size = int(np.prod(shape))
-        ties = _ties(shape, unknown[offset : offset + size], supported[offset : offset + size])
+        ties = _ties(shape, unknown[offset : offset + size], supported[offset : offset + size], p)
         if ties.shape[0]:
             tied += (TIE_WEIGHT / sigma_typical**2) * (ties.T @ ties).toarray()
     tied_estimate = np.linalg.solve(tied + np.diag(pull), gradient)
