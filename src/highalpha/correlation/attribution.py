@@ -58,12 +58,17 @@ BETA_EDGES = np.array(BETA_BIN_EDGES)
 MOMENT_COEFFICIENTS = ("Cl", "Cm", "Cn")
 #: Residuals smaller than these are not findings, whatever the statistics (forces, moments).
 ABSOLUTE_FLOOR = {"force": 5e-3, "moment": 5e-4}
+#: An error that follows a control or a rate (zero on average) is a finding from this share of
+#: the accuracy floor: the extraction's systematic errors are mostly offsets of the flight
+#: condition (on flights without model error, a tenth as many bins show one that follows a
+#: component as show an offset, with no floor at all).
+FOLLOWS_FLOOR = 0.5
 #: The accuracy of flight-extracted coefficients beyond their noise, per coefficient: a model
 #: error (or a correction's effect) smaller than this is not a finding, however significant.
 ACCURACY_FLOOR = {"CX": 1e-2, "CY": 1e-2, "CZ": 1e-2, "Cl": 5e-4, "Cm": 3e-3, "Cn": 2.5e-3}
 
 
-def _structural_mask(table: Table) -> np.ndarray:
+def structural_mask(table: Table) -> np.ndarray:
     """1 for cells free to change, 0 for cells zero across a whole breakpoint hyperplane."""
     mask = np.ones(table.shape)
     for axis in range(table.ndim):
@@ -85,7 +90,7 @@ def sensitivity_model(model: AeroModel) -> AeroModel:
     if cached is not None:
         return cached
     tables = {
-        name: table.replace(values=_structural_mask(table))
+        name: table.replace(values=structural_mask(table))
         for name, table in model.database.tables.items()
     }
     database = Database(
@@ -125,39 +130,6 @@ def _pooled_autocorrelation(stats: np.ndarray, lagged: np.ndarray) -> tuple[np.n
     return rho, int(pairs[0])
 
 
-def _bins(stats, lagged, weights, floor, threshold) -> list[dict[str, Any]]:
-    """Bins of at least :data:`MIN_BIN_SLICES` slices with their coloured standard errors."""
-    bins = []
-    normalised = weights / weights[0] if weights[0] > 0 else weights[:1] * 0.0 + 1.0
-    for index in np.flatnonzero(stats[0] >= MIN_BIN_SLICES):
-        n, total, squares, variance = stats[:, index]
-        mean = total / n
-        scatter = max(squares / n - mean * mean, 0.0) * n / max(n - 1, 1)
-        # per-slice variance: the scatter about the bin mean or the extraction's stated
-        # uncertainty, whichever is larger; correlated slices (the pooled autocorrelation
-        # over pairs within the bin) make the mean's variance larger or smaller than n of them
-        spread = max(scatter, variance / n)
-        pairs = lagged[2, index, 1 : normalised.size]
-        factor = max(1.0, n + 2.0 * float(normalised[1:] @ pairs))
-        # the extraction's systematic errors are no noise: a third of the accuracy floor is
-        # counted as their 1-sigma in every bin (so that a bin needs more than the floor plus
-        # its noise to be significant at 3 sigma)
-        error = float(np.hypot(np.sqrt(spread * factor) / n, floor / 3.0))
-        a, b = divmod(int(index), _N_BETA_BINS)
-        bins.append(
-            {
-                "index": (a, b),
-                "alpha": (float(ALPHA_BIN_EDGES[a]), float(ALPHA_BIN_EDGES[a + 1])),
-                "beta": (BETA_BIN_EDGES[b], BETA_BIN_EDGES[b + 1]),
-                "n": int(n),
-                "mean_residual": float(mean),
-                "standard_error": error,
-                "significant": bool(abs(mean) > max(threshold * error, floor)),
-            }
-        )
-    return bins
-
-
 def _regions(bins: list[dict[str, Any]]) -> list[list[dict[str, Any]]]:
     """Connected significant bins of one sign (neighbours in alpha or in beta)."""
     significant = {b["index"]: b for b in bins if b["significant"]}
@@ -166,18 +138,14 @@ def _regions(bins: list[dict[str, Any]]) -> list[list[dict[str, Any]]]:
     for start in significant:
         if start in seen:
             continue
-        sign = np.sign(significant[start]["mean_residual"])
+        sign = significant[start]["sign"]
         stack, members = [start], []
         seen.add(start)
         while stack:
             a, b = stack.pop()
             members.append(significant[(a, b)])
             for near in ((a - 1, b), (a + 1, b), (a, b - 1), (a, b + 1)):
-                if (
-                    near in significant
-                    and near not in seen
-                    and np.sign(significant[near]["mean_residual"]) == sign
-                ):
+                if near in significant and near not in seen and significant[near]["sign"] == sign:
                     seen.add(near)
                     stack.append(near)
         groups.append(members)
@@ -263,6 +231,7 @@ def _accumulate_chunk(
     cross,
     region_moments,
     sensitivity_lags,
+    sensitivity_sums,
 ):
     """One chunk: bin statistics and their lagged products, each component's normal equations
     (hat functions of alpha), and per bin the components' cross products and lagged products.
@@ -352,6 +321,7 @@ def _accumulate_chunk(
             gram[c1, c0] += v0 * v1
             index = where[k]
             region_moments[index, j] += g * r
+            sensitivity_sums[index, j] += g
             for lag in range(min(n_lags, n - k)):
                 if where[k + lag] != index:
                     continue
@@ -409,6 +379,7 @@ class Attribution:
         self.cross = np.zeros((n_bins, m, m))
         self.region_moments = np.zeros((n_bins, m))
         self.sensitivity_lags = np.zeros((n_bins, m, LAGS + 1))
+        self.sensitivity_sums = np.zeros((n_bins, m))
         self.n_model_components = len(model.component_keys)
 
     @property
@@ -438,6 +409,7 @@ class Attribution:
             self.cross,
             self.region_moments,
             self.sensitivity_lags,
+            self.sensitivity_sums,
         )
 
     def add(self, residual, sigma, alpha, beta, sensitivities: Mapping[str, np.ndarray]) -> None:
@@ -456,9 +428,9 @@ class Attribution:
         rho, pairs = _pooled_autocorrelation(self.stats, self.lagged)
         weights = lag_weights(rho, pairs)
         factor = float((weights[0] + 2.0 * weights[1:].sum()) / rho[0]) if rho[0] > 0 else 1.0
-        tested = int(np.count_nonzero(self.stats[0] >= MIN_BIN_SLICES))
+        tested = int(np.count_nonzero(self.stats[0] >= MIN_BIN_SLICES)) * (1 + len(self.keys))
         threshold = _bin_threshold(tested)
-        bins = _bins(self.stats, self.lagged, weights, self.floor, threshold)
+        bins = self._bins(weights, threshold)
         total = float(self.sums[2])
         ranking = []
         for j, key in enumerate(self.keys):
@@ -479,13 +451,72 @@ class Attribution:
             floor=self.floor,
             regions=regions,
             ranking=ranking,
-            bins=[{k: v for k, v in b.items() if k != "index"} for b in bins],
+            bins=[{k: v for k, v in b.items() if k not in ("index", "sign")} for b in bins],
             colour={
                 "lag_s_samples": int(weights.size - 1),
                 "variance_factor": factor,
                 "bin_threshold": threshold,
             },
         )
+
+    def _bins(self, weights: np.ndarray, threshold: float) -> list[dict[str, Any]]:
+        """Bins of at least :data:`MIN_BIN_SLICES` slices: the mean residual and each
+        component's constant correction, with coloured standard errors and their tests."""
+        bins = []
+        normalised = weights / weights[0] if weights[0] > 0 else np.ones(1)
+        floor = self.floor
+        for index in np.flatnonzero(self.stats[0] >= MIN_BIN_SLICES):
+            n, total, squares, variance = self.stats[:, index]
+            mean = total / n
+            scatter = max(squares / n - mean * mean, 0.0) * n / max(n - 1, 1)
+            # per-slice variance: the scatter about the bin mean or the extraction's stated
+            # uncertainty, whichever is larger; correlated slices (the pooled autocorrelation
+            # over pairs within the bin) make a mean's variance larger or smaller than n of them
+            spread = max(scatter, variance / n)
+            pairs = self.lagged[2, index, 1 : normalised.size]
+            factor = max(1.0, n + 2.0 * float(normalised[1:] @ pairs))
+            # the extraction's systematic errors are no noise: a third of the accuracy floor is
+            # counted as their 1-sigma (so that a bin needs more than the floor and its noise)
+            error = float(np.hypot(np.sqrt(spread * factor) / n, floor / 3.0))
+            offset = bool(abs(mean) > max(threshold * error, floor))
+            # a component's constant correction over the bin: an error that follows a control
+            # or a rate (zero on average) shows there and not in the mean
+            best, best_z, best_sign = None, 0.0, 0.0
+            for j in range(len(self.keys)):
+                q = self.cross[index, j, j]
+                if not q > 0:
+                    continue
+                lagged = self.sensitivity_lags[index, j]
+                middle = lagged[0] + 2.0 * float(normalised[1:] @ lagged[1 : normalised.size])
+                correction = self.region_moments[index, j] / q
+                rms = np.sqrt(q / n)  # the sensitivity's RMS over the bin
+                # the floor (and the systematic term) of an offset for a sensitivity that does
+                # not average out, the lower one of errors that follow a control or a rate
+                share = min(abs(self.sensitivity_sums[index, j]) / n / rms, 1.0)
+                own = floor * (FOLLOWS_FLOOR + (1.0 - FOLLOWS_FLOOR) * share)
+                effect_error = np.hypot(
+                    np.sqrt(spread * max(middle, lagged[0] / n)) / q * rms, share * floor / 3.0
+                )
+                effect = abs(correction) * rms
+                z = effect / effect_error
+                if effect > own and z > threshold and z > best_z:
+                    best, best_z, best_sign = j, float(z), float(np.sign(correction))
+            a, b = divmod(int(index), _N_BETA_BINS)
+            bins.append(
+                {
+                    "index": (a, b),
+                    "alpha": (float(ALPHA_BIN_EDGES[a]), float(ALPHA_BIN_EDGES[a + 1])),
+                    "beta": (BETA_BIN_EDGES[b], BETA_BIN_EDGES[b + 1]),
+                    "n": int(n),
+                    "mean_residual": float(mean),
+                    "standard_error": error,
+                    "offset": offset,
+                    "follows": None if best is None else self.components[self.keys[best]].name,
+                    "significant": offset or best is not None,
+                    "sign": float(np.sign(mean)) if offset else best_sign,
+                }
+            )
+        return bins
 
     def _region(self, members, rho, weights, hats) -> Region:
         """One region: statistics, each component's constant correction, ambiguous group."""
@@ -525,17 +556,19 @@ class Attribution:
         order = np.argsort([-f.explained for f in fits], kind="stable")
         fits = [fits[k] for k in order]
         used = [used[k] for k in order]
-        group, correlation = [], 1.0
+        group, correlation, members_used = [], 1.0, []
         if fits:
             top = used[0]
-            group = [fits[0].component]
+            group, members_used = [fits[0].component], [top]
             for fit, j in zip(fits[1:], used[1:], strict=True):
                 r = cross[top, j] / np.sqrt(cross[top, top] * cross[j, j])
                 if abs(r) >= AMBIGUOUS_CORRELATION and fit.explained >= (
                     fits[0].explained - AMBIGUOUS_SHARE
                 ):
                     group.append(fit.component)
+                    members_used.append(j)
                     correlation = min(correlation, float(abs(r)))
+        factor = float((weights[0] + 2.0 * weights[1:].sum()) / rho[0]) if rho[0] > 0 else 1.0
         sides: tuple[str, ...] = ()
         if beta[1] <= 0.0:
             sides = ("beta<0",)
@@ -546,6 +579,7 @@ class Attribution:
             shape = hats[fits[0].component].main_correction(alpha, sides)
         whole = (BETA_BIN_EDGES[0], BETA_BIN_EDGES[-1])
         return Region(
+            kind="offset" if any(b["offset"] for b in members) else "follows",
             alpha=alpha,
             beta=None if beta == whole else beta,
             n=int(n),
@@ -556,4 +590,6 @@ class Attribution:
             group=group,
             correlation=correlation,
             shape=shape,
+            group_gram=cross[np.ix_(members_used, members_used)].tolist(),
+            noise_variance=noise * max(factor, 1.0),
         )

@@ -151,11 +151,34 @@ def residual_autocorrelation(
         return Autocorrelation.white(1.0, dt)
     rho = np.where(counts > 0, sums / np.maximum(counts, 1.0), 0.0)
     if projection is not None:
-        lags = min(rho.size, projection.size)
-        variance = rho[0] / max(1.0 - projection[0], 1e-6)
-        rho = rho.copy()
-        rho[:lags] += variance * projection[:lags]
+        rho = _unproject(rho, projection, samples)
     return Autocorrelation(rho, lag_weights(rho, samples), samples, dt)
+
+
+def _unproject(
+    residual: NDArray[np.float64], projection: NDArray[np.float64], samples: int
+) -> NDArray[np.float64]:
+    """The noise autocovariance from a fit's residual one (see :func:`residual_autocorrelation`).
+
+    With noise of covariance ``C`` the residual's is ``(I - P) C (I - P)``; for the slowly
+    varying regressors of table cells ``P C ~ F s^2 P`` with ``F`` the noise's variance factor
+    (:attr:`Autocorrelation.variance_factor`), so the residual lacks ``F s^2 P(k)`` at lag
+    ``k``: white noise ``F = 1``, a differentiated noise (``F`` near 0) hardly any. ``F`` and
+    ``s^2`` are found together by fixed-point iteration.
+    """
+    lags = min(residual.size, projection.size)
+    rho = residual.copy()
+    factor = 1.0
+    for _ in range(20):
+        variance = residual[0] / max(1.0 - factor * projection[0], 1e-6)
+        rho = residual.copy()
+        rho[:lags] += factor * variance * projection[:lags]
+        weights = lag_weights(rho, samples)
+        updated = float(np.clip((weights[0] + 2.0 * weights[1:].sum()) / rho[0], 0.0, 1.0))
+        if abs(updated - factor) < 1e-4:
+            break
+        factor = updated
+    return rho
 
 
 @numba.njit(cache=True, nogil=True)

@@ -145,8 +145,14 @@ class RegionFit:
 
 @dataclass
 class Region:
-    """A significant region of one coefficient's residual (connected bins of one sign)."""
+    """A significant region of one coefficient's residual (connected bins of one sign).
 
+    ``kind`` is ``"offset"`` when the residual's mean is significant there, ``"follows"`` when
+    only a component's correction is (an error that follows a control or a rate, zero on
+    average).
+    """
+
+    kind: str
     alpha: tuple[float, float]
     beta: tuple[float, float] | None  # None: every sideslip bin the region spans is included
     n: int
@@ -157,7 +163,12 @@ class Region:
     group: list[str] = field(default_factory=list)  # the top one and those it cannot be told from
     correlation: float = 1.0  # smallest |correlation| of the group's sensitivities
     shape: dict[str, Any] = field(default_factory=dict)  # the top component's correction here
+    # the group's sensitivities over the region: sum of s_j s_l, and the variance of a slice's
+    # noise (coloured, for slowly varying sensitivities) they are measured against
+    group_gram: list[list[float]] = field(default_factory=list)
+    noise_variance: float = 0.0
     separating: str | None = None  # manoeuvre that would separate an ambiguous group
+    inseparable: str | None = None  # why no manoeuvre of the design set separates it
 
     @property
     def interval95(self) -> tuple[float, float]:
@@ -182,11 +193,16 @@ class Region:
         """The region as a sentence (direction, size and interval, explanation, correction)."""
         low, high = self.interval95
         beta = f", beta {self.beta[0]:g}..{self.beta[1]:g} deg" if self.beta else ""
-        text = (
-            f"between alpha {self.alpha[0]:g} and {self.alpha[1]:g} deg{beta} "
-            f"{direction_text(coefficient, -self.mean_residual)} (95 % interval of the "
-            f"residual {low:+.3g}..{high:+.3g})"
-        )
+        where = f"between alpha {self.alpha[0]:g} and {self.alpha[1]:g} deg{beta}"
+        if self.kind == "offset":
+            text = (
+                f"{where} {direction_text(coefficient, -self.mean_residual)} (95 % interval of "
+                f"the residual {low:+.3g}..{high:+.3g})"
+            )
+        else:
+            text = (
+                f"{where} the residual of {coefficient} follows a component (its mean is not off)"
+            )
         top = self.top
         if top is None:
             return text + "; no component explains it"
@@ -197,7 +213,12 @@ class Region:
                 f" their sensitivities correlate {self.correlation:.3f}: these flights cannot "
                 "tell them apart"
             )
-            text += f", {self.separating} would)" if self.separating else ")"
+            if self.separating:
+                text += f"; {self.separating} would)"
+            elif self.inseparable:
+                text += f"; {self.inseparable})"
+            else:
+                text += ")"
         else:
             text += (
                 f"; best explained by {coefficient}.{top.component} ({top.explained:.0%} of the "
@@ -223,6 +244,7 @@ class Region:
     def to_dict(self) -> dict[str, Any]:
         """JSON-friendly form."""
         return {
+            "kind": self.kind,
             "alpha": list(self.alpha),
             "beta": list(self.beta) if self.beta else None,
             "n": self.n,
@@ -243,6 +265,7 @@ class Region:
             "correlation": self.correlation,
             "table_correction": dict(self.shape),
             "separating_manoeuvre": self.separating,
+            "inseparable": self.inseparable,
         }
 
 

@@ -31,6 +31,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -81,9 +82,17 @@ class DesignError(ValueError):
     """A design cannot be made: unknown table, no design data, bad band."""
 
 
+_NUMBER = re.compile(r"-?\d+\.\d*(?:[eE][-+]?\d+)?")
+
+
 def _manoeuvre_hash(item: Manoeuvre) -> str:
-    """Digest of what defines a manoeuvre's flight (its description)."""
+    """Digest of what defines a manoeuvre's flight (its description).
+
+    Numbers count to 6 significant digits: optimised multisine phases differ in their last
+    digits between numerical libraries' versions, and such a difference changes no flight.
+    """
     text = json.dumps(item.describe(), sort_keys=True, default=str)
+    text = _NUMBER.sub(lambda m: f"{float(m.group()):.6g}", text)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -484,16 +493,23 @@ def separating_manoeuvre(
     components: Sequence[str],
     alpha: tuple[float, float],
     beta_side: str | None = None,
+    flown: np.ndarray | None = None,
 ) -> tuple[str | None, float]:
-    """The manoeuvre that best separates ``components`` of ``coefficient`` over an alpha
-    range (and side of beta): the largest sigma-count of the worst-determined combination of
-    10 % errors of their tables. Returns (manoeuvre, that z) or (None, 0)."""
+    """The manoeuvre that, added to the flights, best separates ``components`` of
+    ``coefficient`` over an alpha range (and side of beta): the largest sigma-count of the
+    worst-determined combination of 10 % errors of their tables (the smallest eigenvalue of
+    the group's Fisher matrix, the flights' ``flown`` one included, in those units). Returns
+    (manoeuvre, that z) or (None, 0)."""
     sensitivity = sensitivity_model(model)
     keys = [f"{coefficient}.{c}" for c in components]
     ranges = []
     for key in keys:
         spec = next(c for c in model.compiled.components if c.key == key)
-        ranges.append(float(np.max(np.abs(model.database.tables[spec.table].values))) or 1.0)
+        ranges.append(
+            0.1 * (float(np.max(np.abs(model.database.tables[spec.table].values))) or 1.0)
+        )
+    scale = np.diag(ranges)
+    base = np.zeros((len(keys), len(keys))) if flown is None else scale @ flown @ scale
     best, best_z = None, 0.0
     for name, record in records.items():
         s = record.slices
@@ -509,14 +525,10 @@ def separating_manoeuvre(
         result = sensitivity.evaluate(keep=keys, **inputs)
         sigma = part[f"sigma.{coefficient}"].to_numpy()
         columns = np.stack(
-            [
-                0.1 * r * result.components[coefficient][k.split(".", 1)[1]] / sigma
-                for k, r in zip(keys, ranges, strict=True)
-            ],
-            axis=1,
+            [result.components[coefficient][k.split(".", 1)[1]] / sigma for k in keys], axis=1
         )
         factor = max(record.autocorrelation(coefficient).variance_factor, 1.0)
-        fisher = columns.T @ columns / factor
+        fisher = base + scale @ (columns.T @ columns / factor) @ scale
         z = float(np.sqrt(max(np.linalg.eigvalsh(fisher).min(), 0.0)))
         if z > best_z:
             best, best_z = name, z
@@ -540,8 +552,17 @@ def annotate_findings(
             side = "beta<0"
         elif region.beta is not None and region.beta[0] >= 0:
             side = "beta>=0"
+        flown = None
+        if region.group_gram and region.noise_variance > 0:
+            flown = np.asarray(region.group_gram, float) / region.noise_variance
         name, z = separating_manoeuvre(
-            model, records, coefficient, region.group, region.alpha, side
+            model, records, coefficient, region.group, region.alpha, side, flown
         )
-        if name is not None:
+        if name is not None and z >= DETECTABLE:
             region.separating = f"{name} (10 % errors of each stand out {z:.1f} sigma)"
+        else:
+            best = f"best {name}: {z:.1f} sigma" if name else "none flies there"
+            region.inseparable = (
+                "no library manoeuvre separates them: a constant change of any of them is the "
+                f"same change of {coefficient} ({best})"
+            )

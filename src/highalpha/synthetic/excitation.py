@@ -12,6 +12,10 @@ give on a table's cells):
     pedals at once, and above 20 deg on the pilot's nozzle-pitch and nozzle-yaw commands too:
     the stabilator, ailerons, rudder and nozzle all move together, with roll and yaw rates, and
     their effects stay separable (the inputs are orthogonal over the excitation).
+``pushover-8``
+    From a 25-deg climb (15,000 ft, 450 ft/s) pushed over to -8 deg alpha for 8 s (about
+    -1 g, the flight path arcing over), with multisines on the pitch stick, roll stick and
+    pedals: the tables at negative alpha.
 ``stabilator-sweep-<alpha>`` (35, 45, 55)
     Alpha held with the alpha-command FCS while the pilot's nozzle-pitch command sweeps slowly
     to +12 deg, through zero to -12 deg and back: to hold alpha the FCS moves the stabilator
@@ -117,15 +121,15 @@ class ConfiguredManoeuvre(Manoeuvre):
 
 
 def _checks(
-    duration: float, alpha_tolerance: float, beta_tolerance: float, bank: bool = True
+    duration: float, alpha_tolerance: float, beta_tolerance: float, bank: float | None = 45.0
 ) -> tuple[Check, ...]:
     checks = [
         Check("track", "alpha", (0.0, duration), alpha_tolerance),
         Check("track", "beta", (0.0, duration), beta_tolerance),
         Check("envelope", "aero_flags", (0.0, duration), 0.0),
     ]
-    if bank:
-        checks.append(Check("track", "phi", (0.0, duration), 45.0))
+    if bank is not None:
+        checks.append(Check("track", "phi", (0.0, duration), bank))
     return tuple(checks)
 
 
@@ -167,7 +171,7 @@ def _multisine(
         open_loop=signals,
         gains=HIGH_ALPHA_PILOT if high else PilotGains(),
         fcs=options,
-        checks=_checks(duration, 6.0, 8.0, bank=False),
+        checks=_checks(duration, 6.0, 8.0, bank=None),
         analysis_window=(1.0, duration - 1.0),
     )
     if fcs or speed_brake_deg:
@@ -238,14 +242,52 @@ def _sideslip_rolls(
         gains=HIGH_ALPHA_PILOT if high else PilotGains(),
         fcs={**(HIGH_ALPHA_FCS if high else {}), "aileron_limit_deg": 20.0},
         # the rolls couple alpha and sideslip (alpha' ~ -p tan(beta)): wide tolerances
-        checks=_checks(duration, 10.0, 8.0, bank=False),
+        checks=_checks(duration, 10.0, 8.0, bank=None),
+        analysis_window=(1.0, duration - 1.0),
+    )
+
+
+def _pushover(alpha: float, altitude: float, speed: float) -> Manoeuvre:
+    """From a 25-deg climb, pushed over to a negative ``alpha`` for 8 s (the flight path
+    arcs over, about -1 g) with multisines on every control, then back to the trim alpha."""
+    hold, excitation = 5.0, 8.0
+    signals = orthogonal_multisines(
+        ["pitch_force", "roll_force", "pedal_force"], hold, excitation, (10.0, 4.0, 40.0), BAND_HZ
+    )
+    duration = hold + excitation + 6.0
+    return Manoeuvre(
+        name=f"pushover{alpha:g}",
+        title=f"pushover to {alpha:g} deg alpha from a climb, with multisines",
+        excites=(
+            f"negative alpha ({alpha:g} deg, about -1 g): CX, CZ, Cm and the lateral tables "
+            "there, every control moved at once"
+        ),
+        altitude_ft=altitude,
+        airspeed_ft_s=speed,
+        gamma_deg=25.0,
+        duration_s=duration,
+        alpha=(
+            (0.0, TRIM),
+            (1.0, TRIM),
+            (4.0, alpha),
+            (hold + excitation, alpha),
+            (duration - 2.0, TRIM),
+        ),
+        beta=0.0,
+        bank=0.0,
+        throttle=TRIM,
+        open_loop=signals,
+        fcs={"aileron_limit_deg": 20.0},
+        # the pilot's bank loop is loose at negative load factor: the bank wanders 60 deg
+        checks=_checks(duration, 5.0, 6.0, bank=70.0),
         analysis_window=(1.0, duration - 1.0),
     )
 
 
 def excitation_manoeuvres() -> list[Manoeuvre]:
     """The families of this module (see its docstring), in flying order."""
-    items = [_multisine(alpha) for alpha in MULTISINE_ALPHAS]
+    items = [_pushover(-8.0, 15_000.0, 450.0)]
+    items += [_multisine(alpha) for alpha in MULTISINE_ALPHAS]
     items += [
         _stabilator_sweep(35.0, 15_000.0, 196.0, 12.0),
         _stabilator_sweep(45.0, 15_000.0, 205.0, 12.0),

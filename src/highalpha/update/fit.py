@@ -30,16 +30,19 @@ Which cells change
     the cells outside the support are tied to their neighbours instead of left free (a cell that
     moves was held up by a see-saw with cells the flights barely see, not by its own data).
     Cells that are not determined keep their values exactly. A determined cell changes only
-    when its correction is significant, ``|delta^| >= z* sigma`` with ``sigma`` from coloured
-    residuals (below) and by default ``z*`` the Bonferroni bound for a family-wise false-change
-    probability of ``significance`` = 5 % over the determined cells
-    (``z* = Phi^-1(1 - 0.05 / (2 m))``: 3.5 for 100 cells, 4.1 for 1000), so that flights that
-    show no model error change no cell with 95 % probability; and only when its largest effect
-    on the coefficient (the correction times the largest design value of a slice at the cell)
-    reaches the accuracy of flight-extracted coefficients
-    (:data:`~highalpha.correlation.attribution.ACCURACY_FLOOR`): a difference the extraction
-    cannot vouch for is not a model error, however many slices see it. ``z_threshold`` and
-    ``min_change`` override them.
+    when its correction is significant *and* precise, ``|delta^| >= z* sigma`` with ``sigma``
+    from coloured residuals (below) and by default ``z*`` the larger of :data:`MIN_Z` = 6 (the
+    95 % interval within a third of the correction: a change to a database is a measurement,
+    not a detection) and the Bonferroni bound for a family-wise false-change probability of
+    ``significance`` = 5 % over the determined cells (``Phi^-1(1 - 0.05 / (2 m))``, 4.1 for
+    1000 cells), so that flights that show no model error change no cell with 95 % probability;
+    and only when its largest effect on the coefficient (the correction times the largest
+    design value of a slice at the cell) reaches the accuracy of flight-extracted coefficients
+    (:data:`~highalpha.correlation.attribution.ACCURACY_FLOOR`; a share of it,
+    :data:`~highalpha.correlation.attribution.FOLLOWS_FLOOR`, for a correction whose effect
+    averages out over the cell's slices, a control's or a rate's increment): a difference the
+    extraction cannot vouch for is not a model error, however many slices see it.
+    ``z_threshold`` and ``min_change`` override them.
 
 Uncertainty
     The covariance of the estimate is the sandwich ``S^-1 M S^-1`` with Morelli and Klein's
@@ -65,7 +68,11 @@ from scipy import sparse
 from scipy.stats import norm
 
 from highalpha.aero.model import AeroModel
-from highalpha.correlation.attribution import ACCURACY_FLOOR
+from highalpha.correlation.attribution import (
+    ACCURACY_FLOOR,
+    FOLLOWS_FLOOR,
+    structural_mask,
+)
 from highalpha.correlation.colour import (
     MAX_LAG_S,
     coloured_middle,
@@ -76,6 +83,9 @@ from highalpha.database.edits import Edit, EditError
 
 #: Two-sided normal quantile of a 95 % interval.
 Z95 = float(norm.isf(0.025))
+#: A cell changes only when its correction is at least this many sigma (its 95 % interval is
+#: then within a third of it): a change to a database is a measurement, not a detection.
+MIN_Z = 6.0
 #: Weight of the ties of cells outside the support to their neighbours, in slices' worth.
 TIE_WEIGHT = 10.0
 
@@ -318,13 +328,18 @@ def _chunks(
             columns, values, nearest = [], [], []
             for name in names:
                 table = model.database.tables[name]
+                # cells zero across a whole axis (a control table at zero deflection, a rotary
+                # table at zero rate) are the structure of the data: never corrected
+                free = structural_mask(table).ravel() > 0
                 for spec in specs[name]:
                     terms = model.component_terms(spec.key, variables)
                     index, weights = table.corner_weights(*terms["args"])
+                    weights = np.where(free[index], weights, 0.0)
                     factor = np.broadcast_to(terms["factor"], residual.shape)
                     columns.append(index + offsets[name])
                     values.append(weights * factor[:, None])
-                    nearest.append(weights >= weights.max(axis=1, keepdims=True))
+                    top = weights.max(axis=1, keepdims=True)
+                    nearest.append((weights >= top) & (top > 0))
             index = np.concatenate(columns, axis=1)
             value = np.concatenate(values, axis=1)
             use &= np.all(np.isfinite(value), axis=1)
@@ -467,19 +482,22 @@ def _solve(
     information = np.zeros(total)
     near = np.zeros(total)  # information of the slices nearer the cell than any other corner
     reach = np.zeros(total)  # largest |a| of a slice at the cell: its change's largest effect
+    moments = np.zeros((3, total))  # count, sum a, sum a^2 of the slices at the cell
     for chunk, sigma in zip(chunks, sigmas, strict=True):
         z = chunk.value / sigma[:, None]
         z[~np.isfinite(z)] = 0.0
-        np.add.at(information, chunk.index.ravel(), (z * z).ravel())
-        np.add.at(near, chunk.index.ravel(), np.where(chunk.nearest, z * z, 0.0).ravel())
-        np.maximum.at(reach, chunk.index.ravel(), np.abs(chunk.value).ravel())
+        flat = chunk.index.ravel()
+        np.add.at(information, flat, (z * z).ravel())
+        np.add.at(near, flat, np.where(chunk.nearest, z * z, 0.0).ravel())
+        np.maximum.at(reach, flat, np.abs(chunk.value).ravel())
+        at = chunk.value.ravel() != 0.0
+        np.add.at(moments[0], flat[at], 1.0)
+        np.add.at(moments[1], flat[at], chunk.value.ravel()[at])
+        np.add.at(moments[2], flat[at], chunk.value.ravel()[at] ** 2)
     touched = information > 1e-12 * max(float(information.max()), 1e-300)
+    if not touched.any():
+        raise FitError(f"the flights touch no free cell of the tables of {coefficient}")
     supported = near * sigma_typical**2 >= min_information
-    if not supported.any():
-        raise FitError(
-            f"no cell of the tables of {coefficient} has {min_information:g} slices' worth of "
-            "information"
-        )
     unknown = np.full(total, -1, dtype=np.int64)
     unknown[touched] = np.arange(int(touched.sum()))
     p = int(touched.sum())
@@ -557,13 +575,17 @@ def _solve(
     )
     count = int(determined.sum())
     if z_threshold is None:
-        z_threshold = float(norm.isf(significance / (2.0 * max(count, 1))))
+        z_threshold = max(MIN_Z, float(norm.isf(significance / (2.0 * max(count, 1)))))
     floor = ACCURACY_FLOOR.get(coefficient, 0.0) if min_change is None else float(min_change)
+    # a change whose effect averages out over the cell's slices (a control's or a rate's
+    # increment) is no offset of the extraction: the lower floor of errors that follow one
+    offset = np.abs(moments[1]) / np.sqrt(np.maximum(moments[0] * moments[2], 1e-300))
+    floors = floor * (FOLLOWS_FLOOR + (1.0 - FOLLOWS_FLOOR) * np.clip(offset, 0.0, 1.0))
     changed = (
         determined
         & (np.abs(estimate) >= z_threshold * sigma)
         & (sigma > 0)
-        & (np.abs(estimate) * reach[touched] >= floor)
+        & (np.abs(estimate) * reach[touched] >= floors[touched])
     )
     applied = np.where(changed, estimate, 0.0)
 
