@@ -20,15 +20,19 @@ from dataclasses import replace
 from pathlib import Path
 
 from highalpha.aero import AeroModel
+from highalpha.synthetic import (
+    MANOEUVRES,
+    SensorSuite,
+    generate,
+    vehicle_for,
+    vista_truth_database,
+)
 from highalpha.synthetic.accuracy import (
     NOISE_FREE_TOLERANCE,
     extraction_accuracy,
     pooled_accuracy,
     test_point_accuracy,
 )
-from highalpha.synthetic.campaigns import generate, vista_truth_database
-from highalpha.synthetic.manoeuvres import MANOEUVRES, vehicle_for
-from highalpha.synthetic.sensors import SensorSuite
 
 CASES = {
     "ideal": SensorSuite.ideal(),

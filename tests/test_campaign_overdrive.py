@@ -10,7 +10,7 @@ import pytest
 from highalpha.aero import AeroModel
 from highalpha.correlation.comparison import overdrive
 from highalpha.database import apply_edits
-from highalpha.synthetic.campaigns import bundled_campaign, load_campaign
+from highalpha.synthetic import bundled_campaign, load_campaign
 from highalpha.update import fit_corrections
 
 
@@ -73,7 +73,7 @@ def test_demo_runs_end_to_end(tmp_path: Path) -> None:
 
 
 def _flown(truth_db, tmp_path: Path, name: str):
-    from highalpha.synthetic.campaigns import generate
+    from highalpha.synthetic import generate
 
     point = generate(truth_db, name, tmp_path / name, seed=5)
     return point.label, point.record()
@@ -116,7 +116,7 @@ def updated(f16_model, baseline):
 
 
 def test_the_fit_recovers_both_truth_differences_in_the_excited_cells(f16_model, baseline, updated):
-    from highalpha.synthetic.campaigns import vista_truth_database
+    from highalpha.synthetic import vista_truth_database
 
     _, result = baseline
     fits, _ = updated
@@ -147,7 +147,7 @@ def test_the_update_removes_at_least_80_percent_of_the_model_error(baseline, upd
 
 @pytest.mark.slow
 def test_replays_move_inside_the_tolerances(f16_model, updated) -> None:
-    from highalpha.synthetic.campaigns import vista_truth_database
+    from highalpha.synthetic import vista_truth_database
     from highalpha.synthetic.replays import replay_source
     from highalpha.validation.replay import replay_conditioning, replay_flight
 

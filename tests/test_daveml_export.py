@@ -18,15 +18,12 @@ from highalpha.aero import COEFFICIENTS, load_model
 from highalpha.cli.db import export_command
 from highalpha.database import bundled_databases, load_database
 from highalpha.daveml import daveml_string, parse_daveml
-from highalpha.daveml.export import (
-    DaveMLExportError,
-    database_to_daveml,
-    envelope_points,
-    evaluate_exported,
-    export_record,
-    unit_to_s119,
-)
+from highalpha.daveml.errors import DaveMLExportError
+from highalpha.daveml.export import database_to_daveml
+from highalpha.daveml.export_checks import envelope_points
+from highalpha.daveml.export_record import evaluate_exported, export_record
 from highalpha.daveml.import_database import import_daveml
+from highalpha.daveml.unit_strings import unit_to_s119
 
 TOLERANCE = 1e-12
 DATE = "2024-06-01"

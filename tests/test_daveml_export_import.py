@@ -18,13 +18,10 @@ import pytest
 from highalpha.aero import COEFFICIENTS, AeroModel
 from highalpha.database import Database, load_database
 from highalpha.daveml import DaveMLError, daveml_string, parse_daveml, read_daveml
-from highalpha.daveml.export import (
-    DaveMLExportError,
-    database_to_daveml,
-    envelope_points,
-    evaluate_exported,
-    export_database,
-)
+from highalpha.daveml.errors import DaveMLExportError
+from highalpha.daveml.export import database_to_daveml, export_database
+from highalpha.daveml.export_checks import envelope_points
+from highalpha.daveml.export_record import evaluate_exported
 from highalpha.daveml.import_database import (
     DaveMLImportError,
     database_from_daveml,

@@ -4,20 +4,21 @@ from __future__ import annotations
 
 import pytest
 
+from highalpha.synthetic import (
+    MANOEUVRES,
+    SensorSuite,
+    bundled_campaign,
+    generate,
+    load_campaign,
+    vehicle_for,
+    vista_truth_database,
+)
 from highalpha.synthetic.accuracy import (
     NOISE_FREE_TOLERANCE,
     extraction_accuracy,
     pooled_accuracy,
     test_point_accuracy,
 )
-from highalpha.synthetic.campaigns import (
-    bundled_campaign,
-    generate,
-    load_campaign,
-    vista_truth_database,
-)
-from highalpha.synthetic.manoeuvres import MANOEUVRES, vehicle_for
-from highalpha.synthetic.sensors import SensorSuite
 
 # the departure at 45 deg has the largest noise-free errors of the library (0.7 of the limits)
 FAST = ("alpha-sweep-tv", "sideslip-sweep-35-neg", "doublets-10", "departure-50", "departure-45")

@@ -13,19 +13,19 @@ from highalpha.aero import AeroModel
 from highalpha.cli.flighttest import campaign_command, generate_command
 from highalpha.database import Database, load_database
 from highalpha.sim import InitialCondition, simulate
-from highalpha.synthetic.campaigns import (
+from highalpha.synthetic import (
     VISTA_DEMO_PLAN,
     CampaignPlan,
     GenerationError,
     PlannedPoint,
+    SensorSuite,
     bundled_campaign,
     generate,
     generate_campaign,
     load_campaign,
+    vehicle_for,
     vista_truth_database,
 )
-from highalpha.synthetic.manoeuvres import vehicle_for
-from highalpha.synthetic.sensors import SensorSuite
 
 
 @pytest.fixture(scope="module")
@@ -171,9 +171,10 @@ def test_the_stored_files_hold_the_flight_exactly(doublets, truth) -> None:
     recorded, to the last bit (the truth as float32)."""
     import pyarrow.parquet as pq
 
-    from highalpha.synthetic.campaigns import TRUTH_FROM_INPUTS, truth_frame
     from highalpha.synthetic.manoeuvres import fly_manoeuvre
     from highalpha.synthetic.sensors import record_flight
+    from highalpha.synthetic.storage import TRUTH_FROM_INPUTS
+    from highalpha.synthetic.truth import truth_frame
 
     item = doublets.manoeuvre()
     vehicle = vehicle_for(item, AeroModel(truth))

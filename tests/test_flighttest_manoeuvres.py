@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 
 from highalpha.aero import AeroModel
-from highalpha.synthetic.campaigns import vista_truth_database
-from highalpha.synthetic.manoeuvres import (
+from highalpha.synthetic import (
     MANOEUVRES,
     ManoeuvreError,
     check_flight,
     fly_manoeuvre,
     manoeuvre,
     vehicle_for,
+    vista_truth_database,
 )
 
 

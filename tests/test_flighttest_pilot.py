@@ -18,7 +18,7 @@ from highalpha.sim import f16, trim_level
 from highalpha.sim import layout as sim_layout
 from highalpha.sim.inputs import Doublet, InputTable, Pulse
 from highalpha.sim.runner import run_kernel
-from highalpha.synthetic.pilot import (
+from highalpha.synthetic import (
     PILOT_CHANNELS,
     PilotError,
     PilotGains,

@@ -7,7 +7,7 @@ import pytest
 
 from highalpha.aero import AeroModel
 from highalpha.database import Edit, apply_edits
-from highalpha.synthetic.campaigns import bundled_campaign, load_campaign, vista_truth_database
+from highalpha.synthetic import bundled_campaign, load_campaign, vista_truth_database
 from highalpha.synthetic.replays import flight_history, replay_source
 from highalpha.validation.replay import replay_conditioning, replay_flight
 

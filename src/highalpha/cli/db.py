@@ -13,7 +13,8 @@ from highalpha.builders.f100_engine import build_f100_engine_database
 from highalpha.cli.common import fail, guarded
 from highalpha.database import diff_databases, load_database
 from highalpha.daveml import read_daveml
-from highalpha.daveml.export import DaveMLExportError, export_database
+from highalpha.daveml.errors import DaveMLExportError
+from highalpha.daveml.export import export_database
 from highalpha.daveml.import_database import import_daveml
 
 app = typer.Typer(help="Databases: build, inspect, version history.", no_args_is_help=True)

@@ -33,7 +33,7 @@ from highalpha.cli.common import guarded
 from highalpha.correlation.comparison import overdrive
 from highalpha.correlation.reports import write_report
 from highalpha.database import apply_edits
-from highalpha.synthetic.campaigns import bundled_campaign, load_campaign, vista_truth_database
+from highalpha.synthetic import bundled_campaign, load_campaign, vista_truth_database
 from highalpha.synthetic.replays import replay_source
 from highalpha.update import fit_corrections
 from highalpha.update.plots import plot_before_after

@@ -10,16 +10,16 @@ from typing import Annotated, Any
 import typer
 
 from highalpha.cli.common import guarded
-from highalpha.synthetic.campaigns import (
+from highalpha.synthetic import (
+    MANOEUVRES,
     VISTA_DEMO_PLAN,
     CampaignPlan,
+    SensorSuite,
     TestPoint,
     generate,
     generate_campaign,
     truth_database,
 )
-from highalpha.synthetic.manoeuvres import MANOEUVRES
-from highalpha.synthetic.sensors import SensorSuite
 
 __all__ = ["app", "campaign_command", "generate_command"]
 

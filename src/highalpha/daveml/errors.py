@@ -1,8 +1,8 @@
-"""The one exception type of the DAVE-ML reader, and how its messages name where the problem is."""
+"""Exceptions of the DAVE-ML reader and exporter, and how the reader's messages name where."""
 
 from __future__ import annotations
 
-__all__ = ["DaveMLError", "where"]
+__all__ = ["DaveMLError", "DaveMLExportError", "where"]
 
 
 class DaveMLError(ValueError):
@@ -36,6 +36,10 @@ class DaveMLError(ValueError):
         # One line, always: embedded newlines (e.g. from an XML parser) are folded.
         text = ": ".join([*parts, message])
         super().__init__(" ".join(text.split()))
+
+
+class DaveMLExportError(ValueError):
+    """The database cannot be exported (or the target exists); one line naming the problem."""
 
 
 #: The attribute that identifies each kind of element in messages.

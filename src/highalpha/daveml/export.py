@@ -50,609 +50,31 @@ Mapping choices (they decide results, so they are stated here):
 
 from __future__ import annotations
 
-import ast
 import datetime
 import json
-import math
 import os
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from highalpha import __version__
-from highalpha.aero.buildup import COEFFICIENTS, CompiledBuildUp
+from highalpha.aero.buildup import COEFFICIENTS
 from highalpha.aero.model import AeroModel
-from highalpha.aero.rates import RATE_VARIABLES, kalviste
 from highalpha.database import Database, load_database
-from highalpha.daveml.checkdata import Signal, StaticShot
-from highalpha.daveml.functions import (
-    BreakpointDef,
-    DependentVar,
-    Function,
-    GriddedTableDef,
-    IndependentVar,
-)
-from highalpha.daveml.mathml import Apply, Constant, Identifier, Node, Number, Piecewise
+from highalpha.daveml.errors import DaveMLExportError
+from highalpha.daveml.export_checks import check_cases as envelope_check_cases
+from highalpha.daveml.export_graph import GraphBuilder, Identifiers
+from highalpha.daveml.export_record import EXPORT_FORMAT, EXPORT_PROVENANCE_ID
+from highalpha.daveml.functions import BreakpointDef, GriddedTableDef
 from highalpha.daveml.metadata import Author, FileHeader, Provenance, Reference
-from highalpha.daveml.model import DaveMLModel, VariableDef
+from highalpha.daveml.model import DaveMLModel
+from highalpha.daveml.unit_strings import unit_to_s119
 from highalpha.daveml.write import daveml_string
-from highalpha.tables import OutOfRange
 
-__all__ = [
-    "EXPORT_FORMAT",
-    "EXPORT_PROVENANCE_ID",
-    "DaveMLExportError",
-    "database_to_daveml",
-    "envelope_points",
-    "evaluate_exported",
-    "export_database",
-    "export_record",
-    "unit_to_s119",
-]
-
-#: Format label of the machine-readable export record in the file header.
-EXPORT_FORMAT = "highalpha-daveml-export/1"
-#: provID of the file-level provenance that carries the export record.
-EXPORT_PROVENANCE_ID = "highalpha_export"
-
-#: DAVE-ML ``extrapolate`` for each out-of-range policy (``error`` holds in the kernel as well).
-EXTRAPOLATE_OF_POLICY = {
-    OutOfRange.CLAMP: "neither",
-    OutOfRange.EXTRAPOLATE: "both",
-    OutOfRange.ERROR: "neither",
-}
-
-#: Unit strings with no S-119 symbol of their own.
-_SPECIAL_UNITS = {"": "nd", "1": "nd", "-": "nd", "nd": "nd", "cbar": "frac"}
-_UNIT_FACTOR = re.compile(r"^([A-Za-z]+)(?:(?:\^|\*\*)(\d+))?$")
-
-
-class DaveMLExportError(ValueError):
-    """The database cannot be exported (or the target exists); one line naming the problem."""
-
-
-def unit_to_s119(unit: str) -> str:
-    """The S-119 units string of a project unit string (``"rad/s"`` -> ``"rad_s"``).
-
-    Products are concatenated, powers are suffixed and the denominator follows the first ``_``
-    (``"lbf/ft^2"`` -> ``"lbf_ft2"``, ``"1/rad"`` -> ``"_rad"``). Strings this cannot read are
-    returned with spaces replaced, so the unit is at least recorded.
-    """
-    text = unit.strip()
-    if text in _SPECIAL_UNITS:
-        return _SPECIAL_UNITS[text]
-    numerator, slash, denominator = text.partition("/")
-    if "/" in denominator:
-        return text.replace(" ", "")
-
-    def side(part: str) -> str | None:
-        factors = [f for f in re.split(r"[*\s]+", part.strip()) if f]
-        if factors == ["1"]:
-            return ""
-        encoded = []
-        for factor in factors:
-            match = _UNIT_FACTOR.match(factor)
-            if match is None:
-                return None
-            encoded.append(match.group(1) + (match.group(2) or ""))
-        return "".join(encoded)
-
-    top = side(numerator)
-    bottom = side(denominator) if slash else ""
-    if top is None or bottom is None or (slash and not bottom):
-        return text.replace(" ", "")
-    return f"{top}_{bottom}" if bottom else top
-
-
-# ---------------------------------------------------------------------------------------------
-# Identifiers
-# ---------------------------------------------------------------------------------------------
-
-_NCNAME_BAD = re.compile(r"[^A-Za-z0-9_.\-]")
-
-
-class _Identifiers:
-    """XML IDs of the file (varID, bpID, gtID, provID, refID share one namespace)."""
-
-    def __init__(self) -> None:
-        self.used: set[str] = set()
-
-    def claim(self, wanted: str) -> str:
-        """A unique, valid XML ID as close to ``wanted`` as possible."""
-        base = _NCNAME_BAD.sub("_", wanted) or "id"
-        if not (base[0].isalpha() or base[0] == "_"):
-            base = "_" + base
-        candidate, k = base, 2
-        while candidate in self.used:
-            candidate = f"{base}_{k}"
-            k += 1
-        self.used.add(candidate)
-        return candidate
-
-
-_OPERATOR_WORDS = {ast.Add: "plus", ast.Sub: "minus", ast.Mult: "times", ast.Div: "over"}
-_OPERATOR_WORDS[ast.Pow] = "pow"
-
-
-def _readable_name(node: ast.AST) -> str:
-    """A variable name that reads like the expression (``beta*sgn(da)`` -> beta_times_sgn_da)."""
-    if isinstance(node, ast.Name):
-        return node.id
-    if isinstance(node, ast.Constant):
-        return repr(node.value).replace(".", "p").replace("-", "m").replace("+", "")
-    if isinstance(node, ast.UnaryOp):
-        inner = _readable_name(node.operand)
-        return f"neg_{inner}" if isinstance(node.op, ast.USub) else inner
-    if isinstance(node, ast.BinOp):
-        word = _OPERATOR_WORDS.get(type(node.op), "op")
-        return f"{_readable_name(node.left)}_{word}_{_readable_name(node.right)}"
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-        return "_".join([node.func.id, *(_readable_name(a) for a in node.args)])
-    return "expr"
-
-
-# ---------------------------------------------------------------------------------------------
-# MathML helpers
-# ---------------------------------------------------------------------------------------------
-
-
-def _ci(var_id: str) -> Identifier:
-    return Identifier(var_id)
-
-
-def _cn(value: float) -> Number:
-    return Number(float(value))
-
-
-def _apply(operator: str, *arguments: Node) -> Apply:
-    return Apply(operator, tuple(arguments))
-
-
-def _sgn(x: Node) -> Piecewise:
-    # +1 at zero as the kernel (Fortran SIGN); a NaN argument falls through to itself.
-    return Piecewise(
-        ((_cn(1.0), _apply("geq", x, _cn(0.0))), (_cn(-1.0), _apply("lt", x, _cn(0.0)))), x
-    )
-
-
-_BINARY_OPERATORS = {
-    ast.Add: "plus",
-    ast.Sub: "minus",
-    ast.Mult: "times",
-    ast.Div: "divide",
-    ast.Pow: "power",
-}
-_UNARY_FUNCTIONS = {"abs": "abs", "sqrt": "root", "sin": "sin", "cos": "cos", "tan": "tan"}
-
-
-# ---------------------------------------------------------------------------------------------
-# The model graph
-# ---------------------------------------------------------------------------------------------
-
-
-@dataclass
-class _Graph:
-    """Variables and functions of the exported model, in dependency order."""
-
-    variables: list[VariableDef]
-    functions: list[Function]
-
-
-class _GraphBuilder:
-    """Turns a compiled build-up into DAVE-ML variables and functions."""
-
-    def __init__(
-        self,
-        model: AeroModel,
-        ids: _Identifiers,
-        tables: Mapping[str, GriddedTableDef],
-        limit_inputs: bool,
-    ) -> None:
-        self.model = model
-        self.compiled: CompiledBuildUp = model.compiled
-        self.definition = model.database.buildup or {}
-        self.ids = ids
-        self.tables = tables
-        self.limit_inputs = limit_inputs
-        self.variables: list[VariableDef] = []
-        self.functions: list[Function] = []
-        self.names: dict[str, str] = {}  # build-up name -> varID
-        self.shared: dict[str, str] = {}  # expression key -> varID of the variable holding it
-        self.record: dict[str, dict[str, str]] = {
-            "inputs": {},
-            "reference": {},
-            "rates": {},
-            "derived": {},
-            "components": {},
-            "totals": {},
-        }
-
-    # -- plumbing ----------------------------------------------------------------------------
-    def add(self, wanted: str, units: str = "nd", **fields: Any) -> str:
-        var_id = self.ids.claim(wanted)
-        self.variables.append(VariableDef(var_id=var_id, name=var_id, units=units, **fields))
-        return var_id
-
-    def translate(self, node: ast.AST, where: str) -> Node:
-        """MathML of one expression of the build-up (mirrors the kernel's stack program)."""
-        if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
-            return _cn(node.value)
-        if isinstance(node, ast.Name):
-            return _ci(self.names[node.id])
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-            return _apply("minus", self.translate(node.operand, where))
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.UAdd):
-            return self.translate(node.operand, where)
-        if isinstance(node, ast.BinOp) and type(node.op) in _BINARY_OPERATORS:
-            return _apply(
-                _BINARY_OPERATORS[type(node.op)],
-                self.translate(node.left, where),
-                self.translate(node.right, where),
-            )
-        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-            name = node.func.id
-            args = node.args
-            if name == "sgn":
-                text = ast.unparse(args[0])
-                return _ci(
-                    self.hoist(
-                        node,
-                        f"sgn({text}): +1 where {text} >= 0, -1 where below, NaN stays NaN",
-                        lambda: _sgn(self.translate(args[0], where)),
-                    )
-                )
-            if name in _UNARY_FUNCTIONS:
-                return _apply(_UNARY_FUNCTIONS[name], self.translate(args[0], where))
-            if name in ("sind", "cosd"):
-                radians = _apply("times", self.translate(args[0], where), _ci(self.deg_to_rad))
-                return _apply(name[:3], radians)
-            if name in ("min", "max"):
-                return _apply(name, *(self.translate(a, where) for a in args))
-            if name == "clip":
-                x, low, high = (self.translate(a, where) for a in args)
-                return _apply("min", _apply("max", x, low), high)
-            if name in self.tables:
-                return _ci(self.table_call(node, where))
-        # compile_buildup accepted the expression, so this is a construct added to the language
-        # without an export rule: say so rather than write something wrong.
-        raise DaveMLExportError(f"{where}: cannot export {ast.unparse(node)!r} to MathML")
-
-    def hoist(self, node: ast.AST, description: str, calculation, units: str = "nd") -> str:
-        """The shared variable holding an expression (created on first use)."""
-        key = ast.dump(node)
-        if key not in self.shared:
-            name = _readable_name(node)
-            if len(name) > 48:
-                name = f"expr_{len(self.shared) + 1}"
-            self.shared[key] = self.add(
-                name, units=units, description=description, calculation=calculation()
-            )
-        return self.shared[key]
-
-    def argument(self, text: str, units: str, where: str) -> str:
-        """varID of a table argument: the variable itself, or a variable computing it."""
-        node = ast.parse(str(text).strip(), mode="eval").body
-        if isinstance(node, ast.Name):
-            return self.names[node.id]
-        key = ast.dump(node)
-        if key in self.shared:
-            return self.shared[key]
-        calculation = self.translate(node, where)
-        if isinstance(calculation, Identifier):  # sgn(...) or a table call: already a variable
-            return calculation.name
-        return self.hoist(node, f"table argument {ast.unparse(node)}", lambda: calculation, units)
-
-    def arguments(self, table_name: str, texts, where: str) -> list[str]:
-        """varIDs of the arguments of a table lookup (units from the table's breakpoints)."""
-        axes = self.model.database.tables[table_name].axes
-        return [
-            self.argument(str(t), unit_to_s119(axis.unit), where)
-            for t, axis in zip(texts, axes, strict=True)
-        ]
-
-    def lookup(self, table_name: str, arguments: list[str], output: str, where: str) -> None:
-        """A function evaluating ``table_name`` at ``arguments`` into variable ``output``."""
-        table = self.model.database.tables[table_name]
-        independents = tuple(
-            IndependentVar(var_id=arg, extrapolate=EXTRAPOLATE_OF_POLICY[policy])
-            for arg, policy in zip(arguments, table.out_of_range, strict=True)
-        )
-        self.functions.append(
-            Function(
-                name=where,
-                independents=independents,
-                dependent=DependentVar(output),
-                table=self.tables[table_name],
-                description=f"{table_name}({', '.join(arguments)})",
-            )
-        )
-
-    def table_call(self, node: ast.Call, where: str) -> str:
-        key = ast.dump(node)
-        if key not in self.shared:
-            table_name = node.func.id  # type: ignore[attr-defined]
-            arguments = self.arguments(table_name, [ast.unparse(a) for a in node.args], where)
-            name = f"{table_name}_of_{'_'.join(_readable_name(a) for a in node.args)}"
-            if len(name) > 48:
-                name = f"{table_name}_lookup"
-            output = self.add(
-                name,
-                units=unit_to_s119(self.model.database.tables[table_name].unit),
-                description=f"{ast.unparse(node)} ({where})",
-            )
-            self.lookup(table_name, arguments, output, f"{ast.unparse(node)}")
-            self.shared[key] = output
-        return self.shared[key]
-
-    # -- the model ---------------------------------------------------------------------------
-    def build(self) -> _Graph:
-        self.add_inputs()
-        self.add_reference()
-        self.add_rates()
-        self.add_derived()
-        self.add_coefficients()
-        return _Graph(self.variables, self.functions)
-
-    def add_inputs(self) -> None:
-        for item in self.compiled.inputs:
-            finite = math.isfinite(item.low) or math.isfinite(item.high)
-            described = [item.description] if item.description else []
-            if finite:
-                described.append(
-                    f"declared range {item.low:g} to {item.high:g} {item.unit}"
-                    + (
-                        " (limited to it)"
-                        if self.limit_inputs
-                        else " (highalpha flags a point outside it but does not limit the value)"
-                    )
-                )
-            limits = {}
-            if self.limit_inputs:
-                limits = {
-                    "min_value": item.low if math.isfinite(item.low) else None,
-                    "max_value": item.high if math.isfinite(item.high) else None,
-                }
-            var_id = self.add(
-                item.name,
-                units=unit_to_s119(item.unit),
-                initial_value=item.default,
-                is_input=True,
-                description="; ".join(described) or None,
-                **limits,
-            )
-            self.names[item.name] = var_id
-            self.record["inputs"][item.name] = var_id
-
-    def add_reference(self) -> None:
-        entries = self.definition.get("reference", {}) or {}
-        for name, value in self.compiled.reference.items():
-            entry = entries.get(name)
-            unit = str(entry.get("unit", "")) if isinstance(entry, Mapping) else ""
-            var_id = self.add(
-                name,
-                units=unit_to_s119(unit),
-                initial_value=value,
-                description=f"reference constant {name} = {value!r} {unit}".rstrip(),
-            )
-            self.names[name] = var_id
-            self.record["reference"][name] = var_id
-        self.deg_to_rad = self.add(
-            "deg_to_rad",
-            units="rad_deg",
-            calculation=_apply("divide", Constant("pi"), _cn(180.0)),
-            description="pi/180: degrees to radians, as numpy.deg2rad",
-        )
-
-    def add_rates(self) -> None:
-        """The Kalviste decomposition as :func:`highalpha.aero.rates.split_rates` computes it."""
-        method = self.compiled.rate_method
-        rates = self.definition.get("rates", {}) or {}
-        minimum = float(rates.get("minimum_airspeed", 1.0))
-        n = self.names
-        alpha, beta, p, q, r, airspeed = (n[k] for k in ("alpha", "beta", "p", "q", "r", "V"))
-        speed_units = next(unit_to_s119(i.unit) for i in self.compiled.inputs if i.name == "V")
-        a = self.add(
-            "alpha_rad",
-            units="rad",
-            calculation=_apply("times", _ci(alpha), _ci(self.deg_to_rad)),
-            description="angle of attack in radians (rate decomposition)",
-        )
-        b = self.add(
-            "beta_rad",
-            units="rad",
-            calculation=_apply("times", _ci(beta), _ci(self.deg_to_rad)),
-            description="sideslip in radians (rate decomposition)",
-        )
-        cos_b = _apply("cos", _ci(b))
-        vx = self.add(
-            "vx",
-            calculation=_apply("times", _apply("cos", _ci(a)), cos_b),
-            description="unit velocity vector, body x: cos(alpha) cos(beta)",
-        )
-        vy = self.add(
-            "vy", calculation=_apply("sin", _ci(b)), description="unit velocity vector, body y"
-        )
-        vz = self.add(
-            "vz",
-            calculation=_apply("times", _apply("sin", _ci(a)), _apply("cos", _ci(b))),
-            description="unit velocity vector, body z: sin(alpha) cos(beta)",
-        )
-        if method == "projection":
-            omega_calc: Node = _apply(
-                "plus",
-                _apply("times", _ci(p), _ci(vx)),
-                _apply("times", _ci(q), _ci(vy)),
-                _apply("times", _ci(r), _ci(vz)),
-            )
-            omega_text = "projection of the body rates on the velocity: p vx + q vy + r vz"
-        elif method == "case_logic":
-            omega_calc = self.case_logic(p, r, vx, vz)
-            omega_text = (
-                "case logic (Murch): Omega = r/vz if that leaves p_osc no larger than p and of "
-                "the same sign, else p/vx if that leaves r_osc so, else 0"
-            )
-        else:
-            omega_calc = _cn(0.0)
-            omega_text = "body method: no decomposition, Omega = 0"
-        omega = self.add(
-            "Omega",
-            units="rad_s",
-            calculation=omega_calc,
-            description=f"wind-axis rotation rate, Kalviste decomposition ({omega_text})",
-        )
-        oscillatory = {}
-        for rate, axis, name in ((p, vx, "p_osc"), (q, vy, "q_osc"), (r, vz, "r_osc")):
-            oscillatory[name] = self.add(
-                name,
-                units="rad_s",
-                calculation=_apply("minus", _ci(rate), _apply("times", _ci(omega), _ci(axis))),
-                description=f"oscillatory body rate: {rate} - Omega {axis}",
-            )
-        v_rates = self.add(
-            "V_rates",
-            units=speed_units,
-            calculation=_apply("max", _ci(airspeed), _cn(minimum)),
-            description=f"airspeed for the rate non-dimensionalisation, at least {minimum:g}",
-        )
-        span, chord = n["b"], n["cbar"]
-        lateral = self.add(
-            "lateral_rate_scale",
-            units="s",
-            calculation=_apply("divide", _ci(span), _apply("times", _cn(2.0), _ci(v_rates))),
-            description="b / (2 V)",
-        )
-        longitudinal = self.add(
-            "longitudinal_rate_scale",
-            units="s",
-            calculation=_apply("divide", _ci(chord), _apply("times", _cn(2.0), _ci(v_rates))),
-            description="cbar / (2 V)",
-        )
-        sources = {
-            "p_hat": (p, lateral),
-            "q_hat": (q, longitudinal),
-            "r_hat": (r, lateral),
-            "Omega_hat": (omega, lateral),
-            "p_osc_hat": (oscillatory["p_osc"], lateral),
-            "q_osc_hat": (oscillatory["q_osc"], longitudinal),
-            "r_osc_hat": (oscillatory["r_osc"], lateral),
-        }
-        self.record["rates"]["Omega"] = omega
-        for name in RATE_VARIABLES:
-            if name == "Omega":
-                self.names[name] = omega
-                continue
-            rate, scale = sources[name]
-            var_id = self.add(
-                name,
-                calculation=_apply("times", _ci(rate), _ci(scale)),
-                description=f"non-dimensional rate {rate} * {scale}",
-            )
-            self.names[name] = var_id
-            self.record["rates"][name] = var_id
-        for name in ("p_osc", "q_osc", "r_osc"):
-            self.record["rates"][name] = oscillatory[name]
-
-    @staticmethod
-    def case_logic(p: str, r: str, vx: str, vz: str) -> Node:
-        def admissible(divisor: str, rate: str, other: str, other_axis: str) -> tuple[Node, Node]:
-            # candidate = rate/divisor; it is valid if the remaining oscillatory part of the
-            # other rate does not grow or reverse (split_rates, case_logic).
-            candidate = _apply("divide", _ci(rate), _ci(divisor))
-            remaining = _apply("minus", _ci(other), _apply("times", candidate, _ci(other_axis)))
-            condition = _apply(
-                "and",
-                _apply("neq", _ci(divisor), _cn(0.0)),
-                _apply("neq", _ci(rate), _cn(0.0)),
-                _apply("leq", _apply("abs", remaining), _apply("abs", _ci(other))),
-                _apply("geq", _apply("times", remaining, _ci(other)), _cn(0.0)),
-            )
-            return candidate, condition
-
-        # The r/vz case wins when both are admissible, as in the kernel: it is the first piece.
-        yaw_case = admissible(vz, r, p, vx)
-        roll_case = admissible(vx, p, r, vz)
-        return Piecewise((yaw_case, roll_case), _cn(0.0))
-
-    def add_derived(self) -> None:
-        for entry in self.definition.get("variables", []) or []:
-            name = str(entry["name"])
-            text = str(entry["expression"]).strip()
-            where = f"build-up variable {name}"
-            calculation = self.translate(ast.parse(text, mode="eval").body, where)
-            var_id = self.add(
-                name,
-                units="nd",
-                calculation=calculation,
-                description=f"derived variable {name} = {text}",
-            )
-            self.names[name] = var_id
-            self.record["derived"][name] = var_id
-
-    def add_coefficients(self) -> None:
-        late_flags = self.compiled.build.component_factor_late
-        components = list(zip(self.compiled.components, late_flags, strict=True))
-        # Totals are known by their coefficient names before they are defined: a factor may read
-        # another coefficient's total (the build-up orders coefficients so that it exists).
-        totals = {c: self.ids.claim(c) for c in COEFFICIENTS}
-        self.names.update(totals)
-        for coefficient in self.compiled.coefficient_order:
-            own = [(c, late) for c, late in components if c.coefficient == coefficient]
-            early_ids, late_ids = [], []
-            for component, late in own:
-                var_id = self.add_component(component)
-                (late_ids if late else early_ids).append(var_id)
-            terms = [_ci(v) for v in (*early_ids, *late_ids)]
-            self.variables.append(
-                VariableDef(
-                    var_id=totals[coefficient],
-                    name=totals[coefficient],
-                    units="nd",
-                    calculation=_apply("plus", *terms) if terms else _cn(0.0),
-                    description=f"{coefficient} total (body axes): sum of its components",
-                    is_output=True,
-                )
-            )
-            self.record["totals"][coefficient] = totals[coefficient]
-
-    def add_component(self, component) -> str:
-        where = component.key
-        text = []
-        if component.table is not None:
-            text.append(f"{component.table}({', '.join(component.args)})")
-        if component.factor is not None:
-            text.append(str(component.factor))
-        description = f"{component.coefficient} component {component.name!r}: " + " * ".join(text)
-        if component.description:
-            description += f" ({component.description})"
-        wanted = f"{component.coefficient}_{component.name}"
-        if component.table is not None:
-            arguments = self.arguments(component.table, component.args, where)
-            if component.factor is None:
-                var_id = self.add(wanted, description=description, is_output=True)
-                self.lookup(component.table, arguments, var_id, where)
-            else:
-                lookup = self.add(
-                    f"{wanted}_lookup",
-                    units=unit_to_s119(self.model.database.tables[component.table].unit),
-                    description=f"{component.table}({', '.join(component.args)})",
-                )
-                self.lookup(component.table, arguments, lookup, where)
-                factor = self.translate(ast.parse(str(component.factor), mode="eval").body, where)
-                var_id = self.add(
-                    wanted,
-                    description=description,
-                    calculation=_apply("times", _ci(lookup), factor),
-                    is_output=True,
-                )
-        else:
-            factor = self.translate(ast.parse(str(component.factor), mode="eval").body, where)
-            var_id = self.add(wanted, description=description, calculation=factor, is_output=True)
-        self.record["components"][component.key] = var_id
-        return var_id
+__all__ = ["database_to_daveml", "export_database"]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -664,7 +86,7 @@ _CITATION = re.compile(
 )
 
 
-def _references(database: Database, ids: _Identifiers) -> dict[str, Reference]:
+def _references(database: Database, ids: Identifiers) -> dict[str, Reference]:
     """A reference for every cited report among the tables' ``source`` (by source text)."""
     found: dict[str, Reference] = {}
     for name in sorted(database.tables):
@@ -684,7 +106,9 @@ def _references(database: Database, ids: _Identifiers) -> dict[str, Reference]:
     return found
 
 
-def _table_provenance(provenance: Mapping[str, Any], references: Mapping[str, Reference]):
+def _table_provenance(
+    provenance: Mapping[str, Any], references: Mapping[str, Reference]
+) -> Provenance:
     source = provenance.get("source")
     refs = (references[source].ref_id,) if isinstance(source, str) and source in references else ()
     try:
@@ -694,103 +118,6 @@ def _table_provenance(provenance: Mapping[str, Any], references: Mapping[str, Re
     return Provenance(document_refs=refs, description=text)
 
 
-# ---------------------------------------------------------------------------------------------
-# Check data
-# ---------------------------------------------------------------------------------------------
-
-
-def envelope_points(
-    model: AeroModel,
-    count: int,
-    *,
-    seed: int = 0,
-    rate_limit: float = 2.0,
-    zero_fraction: float = 0.05,
-) -> dict[str, np.ndarray]:
-    """Random points across the model's declared envelope, by input name.
-
-    Each input is uniform over its declared range; an unbounded side (the body rates) is taken
-    as ``rate_limit`` from zero. A fraction ``zero_fraction`` of the values of each input whose
-    range contains zero are exactly zero, so the sgn(0) = +1 branches are met.
-    """
-    rng = np.random.default_rng(seed)
-    points = {}
-    for name, item in model.inputs.items():
-        low = item.low if math.isfinite(item.low) else -rate_limit
-        high = item.high if math.isfinite(item.high) else rate_limit
-        values = rng.uniform(low, high, count)
-        if low <= 0.0 <= high and zero_fraction > 0:
-            values[rng.random(count) < zero_fraction] = 0.0
-        points[name] = values
-    return points
-
-
-def _check_cases(
-    model: AeroModel,
-    record: Mapping[str, Mapping[str, str]],
-    variables: Mapping[str, VariableDef],
-    count: int,
-    seed: int,
-    tolerance: float,
-    rate_limit: float,
-) -> list[StaticShot]:
-    if count <= 0:
-        return []
-    points = envelope_points(model, count, seed=seed, rate_limit=rate_limit)
-    # The first case has every input that has a default at it (for the F-16: controls and rates
-    # zero), which meets the sgn(0) and Omega = 0 branches.
-    for name, item in model.inputs.items():
-        if item.default is not None:
-            points[name][0] = item.default
-    result = model.evaluate(**points)
-    rates = kalviste(
-        points["alpha"], points["beta"], points["p"], points["q"], points["r"], model.rate_method
-    )
-    shots = []
-    for k in range(count):
-        inputs = tuple(
-            Signal(
-                float(points[name][k]),
-                name=var_id,
-                units=variables[var_id].units,
-            )
-            for name, var_id in record["inputs"].items()
-        )
-        outputs = []
-        for coefficient in COEFFICIENTS:
-            value = float(np.ravel(result.total[coefficient])[k])
-            var_id = record["totals"][coefficient]
-            outputs.append(_output(var_id, value, tolerance))
-        for key, var_id in record["components"].items():
-            coefficient, name = key.split(".", 1)
-            value = float(np.ravel(result.components[coefficient][name])[k])
-            outputs.append(_output(var_id, value, tolerance))
-        internals = tuple(
-            Signal(float(np.ravel(rates[name])[k]), var_id=record["rates"][name])
-            for name in ("Omega", "p_osc", "q_osc", "r_osc")
-        )
-        shots.append(
-            StaticShot(
-                name=f"envelope_{k + 1:02d}",
-                inputs=inputs,
-                outputs=tuple(outputs),
-                internals=internals,
-                description=(
-                    "highalpha model evaluation at a random point of the declared envelope "
-                    f"(seed {seed}); tolerance {tolerance:g} x max(1, |value|)"
-                    + ("; inputs with a default at it" if k == 0 else "")
-                ),
-            )
-        )
-    return shots
-
-
-def _output(var_id: str, value: float, tolerance: float) -> Signal:
-    return Signal(value, name=var_id, units="nd", tol=tolerance * max(1.0, abs(value)))
-
-
-# ---------------------------------------------------------------------------------------------
-# Export
 # ---------------------------------------------------------------------------------------------
 
 
@@ -842,7 +169,7 @@ def database_to_daveml(
     date = creation_date or datetime.date.today().isoformat()
     manifest = database.manifest()  # hashes every file: compute once
     digest = manifest["digest"]
-    ids = _Identifiers()
+    ids = Identifiers()
     ids.claim(EXPORT_PROVENANCE_ID)
     references = _references(database, ids)
     database_ref = Reference(
@@ -891,7 +218,7 @@ def database_to_daveml(
             "out_of_range": [p.value for p in table.out_of_range],
         }
 
-    builder = _GraphBuilder(model, ids, tables, limit_inputs)
+    builder = GraphBuilder(model, ids, tables, limit_inputs)
     graph = builder.build()
     record = {
         "format": EXPORT_FORMAT,
@@ -959,7 +286,7 @@ def database_to_daveml(
         source=f"export of {database.name}",
     )
     ordered = [draft.variables[v] for v in draft.evaluation_order]
-    shots = _check_cases(
+    shots = envelope_check_cases(
         model, builder.record, draft.variables, check_cases, seed, tolerance, rate_limit
     )
     return DaveMLModel(
@@ -983,7 +310,7 @@ def export_database(
     path: str | os.PathLike[str],
     *,
     overwrite: bool = False,
-    **options: Any,
+    **options: float | bool | str | None,
 ) -> Path:
     """Write an aerodynamic database as one DAVE-ML file; returns the path.
 
@@ -1008,64 +335,3 @@ def export_database(
         staging.unlink(missing_ok=True)
         raise
     return target
-
-
-# ---------------------------------------------------------------------------------------------
-# Reading an export back
-# ---------------------------------------------------------------------------------------------
-
-
-def export_record(model: DaveMLModel) -> dict[str, Any] | None:
-    """The export record of a file written by :func:`export_database`, or None for others.
-
-    Raises
-    ------
-    DaveMLExportError
-        If the file carries the highalpha export provenance but its record is unreadable.
-    """
-    for provenance in model.header.provenances:
-        if provenance.prov_id != EXPORT_PROVENANCE_ID:
-            continue
-        text = provenance.description or ""
-        marker = text.find(EXPORT_FORMAT)
-        start = text.find("{", marker) if marker >= 0 else -1
-        if start < 0:
-            raise DaveMLExportError(
-                f"{model.source}: provenance {EXPORT_PROVENANCE_ID!r} has no {EXPORT_FORMAT} record"
-            )
-        try:
-            record = json.loads(text[start:])
-        except json.JSONDecodeError as error:
-            raise DaveMLExportError(
-                f"{model.source}: the {EXPORT_FORMAT} record is not valid JSON ({error.msg} at "
-                f"character {error.pos})"
-            ) from None
-        if not isinstance(record, dict) or record.get("format") != EXPORT_FORMAT:
-            raise DaveMLExportError(f"{model.source}: the export record is not {EXPORT_FORMAT}")
-        return record
-    return None
-
-
-def evaluate_exported(model: DaveMLModel, **inputs: Any) -> dict[str, dict[str, Any]]:
-    """Evaluate an exported file like :meth:`AeroModel.evaluate`: totals and components.
-
-    Inputs are given by build-up name; returns ``{"total": {CX: ...}, "components": {CX: {name:
-    ...}}, "rates": {Omega: ...}}``.
-    """
-    record = export_record(model)
-    if record is None:
-        raise DaveMLExportError(f"{model.source}: not a highalpha export (no export record)")
-    names = record["variables"]
-    unknown = sorted(set(inputs) - set(names["inputs"]))
-    if unknown:
-        raise DaveMLExportError(f"{model.source}: unknown inputs {unknown}")
-    values = model.evaluate({names["inputs"][k]: v for k, v in inputs.items()})
-    components: dict[str, dict[str, Any]] = {c: {} for c in COEFFICIENTS}
-    for key, var_id in names["components"].items():
-        coefficient, name = key.split(".", 1)
-        components[coefficient][name] = values[var_id]
-    return {
-        "total": {c: values[v] for c, v in names["totals"].items()},
-        "components": components,
-        "rates": {k: values[v] for k, v in names["rates"].items()},
-    }

@@ -42,12 +42,9 @@ from highalpha.aero.buildup import COEFFICIENTS
 from highalpha.aero.model import AeroModel
 from highalpha.database import Database
 from highalpha.daveml.errors import DaveMLError
-from highalpha.daveml.export import (
-    EXTRAPOLATE_OF_POLICY,
-    envelope_points,
-    evaluate_exported,
-    export_record,
-)
+from highalpha.daveml.export_checks import envelope_points
+from highalpha.daveml.export_graph import EXTRAPOLATE_OF_POLICY
+from highalpha.daveml.export_record import evaluate_exported, export_record
 from highalpha.daveml.functions import Function, GriddedTableDef, UngriddedTableDef
 from highalpha.daveml.metadata import Provenance
 from highalpha.daveml.model import DaveMLModel

@@ -23,10 +23,6 @@ Leniency (each case is recorded in ``model.notes``):
 
 from __future__ import annotations
 
-import ast
-import math
-import operator
-import re
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from os import PathLike
@@ -37,6 +33,8 @@ from defusedxml import DefusedXmlException
 from defusedxml import ElementTree as SafeET
 
 from highalpha.daveml.checkdata import Signal, StaticShot
+from highalpha.daveml.constant_arithmetic import constant_expression
+from highalpha.daveml.elements import ElementReader, element_children, local_name
 from highalpha.daveml.errors import DaveMLError
 from highalpha.daveml.functions import (
     BreakpointDef,
@@ -63,138 +61,6 @@ __all__ = ["DAVEML_NS", "parse_daveml", "read_daveml"]
 
 DAVEML_NS = "http://daveml.org/2010/DAVEML"
 XLINK_HREF = "{http://www.w3.org/1999/xlink}href"
-
-#: Elements each DAVE-ML element may contain (DAVEfunc.dtd 2.0, plus deprecated 1.x names).
-CHILDREN: dict[str, frozenset[str]] = {
-    "DAVEfunc": frozenset(
-        (
-            "fileHeader",
-            "variableDef",
-            "breakpointDef",
-            "griddedTableDef",
-            "ungriddedTableDef",
-            "function",
-            "checkData",
-        )
-    ),
-    "fileHeader": frozenset(
-        (
-            "author",
-            "creationDate",
-            "fileCreationDate",
-            "fileVersion",
-            "description",
-            "reference",
-            "modificationRecord",
-            "provenance",
-        )
-    ),
-    "author": frozenset(("address", "contactInfo")),
-    "reference": frozenset(("description",)),
-    "modificationRecord": frozenset(("author", "description", "extraDocRef")),
-    "provenance": frozenset(
-        (
-            "author",
-            "creationDate",
-            "functionCreationDate",
-            "documentRef",
-            "modificationRef",
-            "description",
-        )
-    ),
-    "variableDef": frozenset(
-        (
-            "description",
-            "provenance",
-            "provenanceRef",
-            "calculation",
-            "isInput",
-            "isControl",
-            "isDisturbance",
-            "isState",
-            "isStateDeriv",
-            "isOutput",
-            "isStdAIAA",
-            "uncertainty",
-        )
-    ),
-    "breakpointDef": frozenset(("description", "bpVals")),
-    "griddedTableDef": frozenset(
-        (
-            "description",
-            "provenance",
-            "provenanceRef",
-            "breakpointRefs",
-            "uncertainty",
-            "dataTable",
-            "confidenceBound",
-        )
-    ),
-    "ungriddedTableDef": frozenset(
-        (
-            "description",
-            "provenance",
-            "provenanceRef",
-            "uncertainty",
-            "dataPoint",
-            "confidenceBound",
-        )
-    ),
-    "breakpointRefs": frozenset(("bpRef",)),
-    "function": frozenset(
-        (
-            "description",
-            "provenance",
-            "provenanceRef",
-            "independentVarPts",
-            "dependentVarPts",
-            "independentVarRef",
-            "dependentVarRef",
-            "functionDefn",
-        )
-    ),
-    "functionDefn": frozenset(
-        (
-            "griddedTableRef",
-            "griddedTableDef",
-            "griddedTable",
-            "ungriddedTableRef",
-            "ungriddedTableDef",
-            "ungriddedTable",
-        )
-    ),
-    "checkData": frozenset(("provenance", "provenanceRef", "staticShot")),
-    "staticShot": frozenset(
-        (
-            "description",
-            "provenance",
-            "provenanceRef",
-            "checkInputs",
-            "internalValues",
-            "checkOutputs",
-        )
-    ),
-    "checkInputs": frozenset(("signal",)),
-    "internalValues": frozenset(("signal",)),
-    "checkOutputs": frozenset(("signal",)),
-    "signal": frozenset(("signalName", "signalUnits", "varID", "signalID", "signalValue", "tol")),
-    "uncertainty": frozenset(("normalPDF", "uniformPDF")),
-    "normalPDF": frozenset(("bounds", "correlatesWith", "correlation")),
-    "uniformPDF": frozenset(("bounds",)),
-    "bounds": frozenset(("dataTable", "variableRef")),
-}
-CHILDREN["griddedTable"] = CHILDREN["griddedTableDef"]
-CHILDREN["ungriddedTable"] = CHILDREN["ungriddedTableDef"]
-
-_NUMBER_SEPARATORS = re.compile(r"[\s,]+")
-
-
-def _local(tag: object) -> str:
-    return tag.rsplit("}", 1)[-1] if isinstance(tag, str) else ""
-
-
-def _children(element: ET.Element) -> list[ET.Element]:
-    return [child for child in element if isinstance(child.tag, str)]
 
 
 def read_daveml(path: str | PathLike[str]) -> DaveMLModel:
@@ -250,112 +116,18 @@ def _refusal(error: DefusedXmlException, source: str) -> DaveMLError:
     return DaveMLError(f"refused by the safe XML parser ({kind}: {error})", source, "!DOCTYPE")
 
 
-class _Reader:
+class _Reader(ElementReader):
     """One file's worth of parsing state (provenance ids, notes) and error context."""
 
     def __init__(self, source: str) -> None:
-        self.source = source
-        self.notes: list[str] = []
+        super().__init__(source)
         self.provenances: dict[str, Provenance] = {}
-
-    # -- helpers -----------------------------------------------------------------------------
-    def fail(
-        self, message: str, element: str, ident: str | None = None, attribute: str | None = None
-    ) -> DaveMLError:
-        return DaveMLError(message, self.source, element, ident, attribute)
-
-    def identifier(self, element: ET.Element, attribute: str, fallback: str | None = None) -> str:
-        """The element's required ID attribute; a message naming it by name if it is missing."""
-        value = element.get(attribute)
-        if value is None or not value.strip():
-            owner = _local(element.tag)
-            name = element.get("name") or None
-            if name is None and fallback:
-                message = f"<{owner}> is missing required attribute {attribute!r}"
-                raise self.fail(message, "function", fallback)
-            message = f"missing required attribute {attribute!r}"
-            raise self.fail(message, owner, name, "name" if name else None)
-        return value.strip()
-
-    def check_children(
-        self, element: ET.Element, owner: str, ident: str | None
-    ) -> list[ET.Element]:
-        tag = _local(element.tag)
-        allowed = CHILDREN.get(tag, frozenset())
-        children = _children(element)
-        for child in children:
-            name = _local(child.tag)
-            if name not in allowed:
-                expected = ", ".join(sorted(allowed)) or "nothing"
-                raise self.fail(
-                    f"unexpected <{name}> in <{tag}> (allowed: {expected})", owner, ident
-                )
-        return children
-
-    def require(self, element: ET.Element, attribute: str, owner: str, ident: str | None) -> str:
-        value = element.get(attribute)
-        if value is None or not value.strip():
-            raise self.fail(
-                f"<{_local(element.tag)}> is missing required attribute {attribute!r}", owner, ident
-            )
-        return value.strip()
-
-    def single(
-        self, children: list[ET.Element], name: str, owner: str, ident: str | None, required: bool
-    ) -> ET.Element | None:
-        found = [c for c in children if _local(c.tag) == name]
-        if len(found) > 1:
-            raise self.fail(f"more than one <{name}>", owner, ident)
-        if required and not found:
-            raise self.fail(f"missing required <{name}>", owner, ident)
-        return found[0] if found else None
-
-    def number(self, text: str | None, what: str, owner: str, ident: str | None) -> float:
-        try:
-            return float((text or "").strip())
-        except ValueError:
-            raise self.fail(f"{what} {text!r} is not a number", owner, ident) from None
-
-    def optional_number(
-        self, text: str | None, what: str, owner: str, ident: str | None
-    ) -> float | None:
-        if text is None or not text.strip():
-            return None
-        return self.number(text, what, owner, ident)
-
-    def numbers(self, element: ET.Element, owner: str, ident: str | None) -> np.ndarray:
-        """Comma- or whitespace-separated numbers; comments inside are skipped by the parser."""
-        if _children(element):
-            name = _local(_children(element)[0].tag)
-            raise self.fail(f"unexpected <{name}> in <{_local(element.tag)}>", owner, ident)
-        tokens = [t for t in _NUMBER_SEPARATORS.split("".join(element.itertext())) if t]
-        values = np.empty(len(tokens))
-        for i, token in enumerate(tokens):
-            try:
-                values[i] = float(token)
-            except ValueError:
-                raise self.fail(
-                    f"<{_local(element.tag)}> value {i + 1} ({token!r}) is not a number",
-                    owner,
-                    ident,
-                ) from None
-        return values
-
-    @staticmethod
-    def text(element: ET.Element | None) -> str | None:
-        if element is None:
-            return None
-        return "".join(element.itertext()).strip()
-
-    def note(self, text: str) -> None:
-        if text not in self.notes:
-            self.notes.append(text)
 
     # -- document ----------------------------------------------------------------------------
     def model(self, root: ET.Element) -> DaveMLModel:
-        if _local(root.tag) != "DAVEfunc":
+        if local_name(root.tag) != "DAVEfunc":
             raise self.fail(
-                f"root element is <{_local(root.tag)}>, expected <DAVEfunc>", "DAVEfunc"
+                f"root element is <{local_name(root.tag)}>, expected <DAVEfunc>", "DAVEfunc"
             )
         namespace = root.tag[1:].split("}")[0] if root.tag.startswith("{") else ""
         if namespace not in ("", DAVEML_NS):
@@ -367,7 +139,7 @@ class _Reader:
         shots: list[StaticShot] = []
         check_provenance = None
         for child in children:
-            tag = _local(child.tag)
+            tag = local_name(child.tag)
             if tag == "variableDef":
                 variables.append(self.variable(child))
             elif tag == "breakpointDef":
@@ -414,23 +186,29 @@ class _Reader:
     def file_header(self, element: ET.Element) -> FileHeader:
         owner = "fileHeader"
         children = self.check_children(element, owner, None)
-        creation = [c for c in children if _local(c.tag) in ("creationDate", "fileCreationDate")]
+        creation = [
+            c for c in children if local_name(c.tag) in ("creationDate", "fileCreationDate")
+        ]
         if len(creation) > 1:
             raise self.fail("more than one creationDate", owner, None)
         return FileHeader(
             name=element.get("name"),
             authors=tuple(
-                self.author(c, owner, None) for c in children if _local(c.tag) == "author"
+                self.author(c, owner, None) for c in children if local_name(c.tag) == "author"
             ),
             creation_date=self.require(creation[0], "date", owner, None) if creation else None,
             version=self.text(self.single(children, "fileVersion", owner, None, False)),
             description=self.text(self.single(children, "description", owner, None, False)),
-            references=tuple(self.reference(c) for c in children if _local(c.tag) == "reference"),
+            references=tuple(
+                self.reference(c) for c in children if local_name(c.tag) == "reference"
+            ),
             modifications=tuple(
-                self.modification(c) for c in children if _local(c.tag) == "modificationRecord"
+                self.modification(c) for c in children if local_name(c.tag) == "modificationRecord"
             ),
             provenances=tuple(
-                self.provenance(c, owner, None) for c in children if _local(c.tag) == "provenance"
+                self.provenance(c, owner, None)
+                for c in children
+                if local_name(c.tag) == "provenance"
             ),
         )
 
@@ -441,11 +219,11 @@ class _Reader:
             org=element.get("org", ""),
             email=element.get("email"),
             xns=element.get("xns"),
-            addresses=tuple(self.text(c) or "" for c in children if _local(c.tag) == "address"),
+            addresses=tuple(self.text(c) or "" for c in children if local_name(c.tag) == "address"),
             contacts=tuple(
                 ContactInfo(self.text(c) or "", c.get("contactInfoType"), c.get("contactLocation"))
                 for c in children
-                if _local(c.tag) == "contactInfo"
+                if local_name(c.tag) == "contactInfo"
             ),
         )
 
@@ -471,36 +249,36 @@ class _Reader:
             mod_id=mod_id,
             date=element.get("date", ""),
             authors=tuple(
-                self.author(c, owner, mod_id) for c in children if _local(c.tag) == "author"
+                self.author(c, owner, mod_id) for c in children if local_name(c.tag) == "author"
             ),
             description=self.text(self.single(children, "description", owner, mod_id, False)),
             ref_id=element.get("refID"),
             extra_ref_ids=tuple(
                 self.require(c, "refID", owner, mod_id)
                 for c in children
-                if _local(c.tag) == "extraDocRef"
+                if local_name(c.tag) == "extraDocRef"
             ),
         )
 
     def provenance(self, element: ET.Element, owner: str, ident: str | None) -> Provenance:
         children = self.check_children(element, owner, ident)
         creation = [
-            c for c in children if _local(c.tag) in ("creationDate", "functionCreationDate")
+            c for c in children if local_name(c.tag) in ("creationDate", "functionCreationDate")
         ]
         provenance = Provenance(
             authors=tuple(
-                self.author(c, owner, ident) for c in children if _local(c.tag) == "author"
+                self.author(c, owner, ident) for c in children if local_name(c.tag) == "author"
             ),
             creation_date=self.require(creation[0], "date", owner, ident) if creation else None,
             document_refs=tuple(
                 self.require(c, "refID", owner, ident)
                 for c in children
-                if _local(c.tag) == "documentRef"
+                if local_name(c.tag) == "documentRef"
             ),
             modification_refs=tuple(
                 self.require(c, "modID", owner, ident)
                 for c in children
-                if _local(c.tag) == "modificationRef"
+                if local_name(c.tag) == "modificationRef"
             ),
             description=self.text(self.single(children, "description", owner, ident, False)),
             prov_id=element.get("provID"),
@@ -545,8 +323,8 @@ class _Reader:
             )
         pdf = pdfs[0]
         parts = self.check_children(pdf, owner, ident)
-        bounds = tuple(self.bounds(c, owner, ident) for c in parts if _local(c.tag) == "bounds")
-        if _local(pdf.tag) == "normalPDF":
+        bounds = tuple(self.bounds(c, owner, ident) for c in parts if local_name(c.tag) == "bounds")
+        if local_name(pdf.tag) == "normalPDF":
             if len(bounds) != 1:
                 raise self.fail("<normalPDF> needs exactly one <bounds>", owner, ident)
             return Uncertainty(
@@ -557,7 +335,7 @@ class _Reader:
                 correlates_with=tuple(
                     self.require(c, "varID", owner, ident)
                     for c in parts
-                    if _local(c.tag) == "correlatesWith"
+                    if local_name(c.tag) == "correlatesWith"
                 ),
                 correlations=tuple(
                     (
@@ -565,7 +343,7 @@ class _Reader:
                         self.number(c.get("corrCoef"), "corrCoef", owner, ident),
                     )
                     for c in parts
-                    if _local(c.tag) == "correlation"
+                    if local_name(c.tag) == "correlation"
                 ),
             )
         if not 1 <= len(bounds) <= 2:
@@ -579,7 +357,7 @@ class _Reader:
         if len(children) != 1:
             raise self.fail("<bounds> must hold one number, dataTable or variableRef", owner, ident)
         child = children[0]
-        if _local(child.tag) == "dataTable":
+        if local_name(child.tag) == "dataTable":
             return Bounds(table=self.numbers(child, owner, ident))
         return Bounds(variable=self.require(child, "varID", owner, ident))
 
@@ -588,7 +366,7 @@ class _Reader:
         owner = "variableDef"
         var_id = self.identifier(element, "varID")
         children = self.check_children(element, owner, var_id)
-        flags = {_local(c.tag) for c in children}
+        flags = {local_name(c.tag) for c in children}
         for flag in (
             "isInput",
             "isControl",
@@ -599,13 +377,13 @@ class _Reader:
             "isStdAIAA",
         ):
             found = self.single(children, flag, owner, var_id, False)
-            if found is not None and (_children(found) or (found.text or "").strip()):
+            if found is not None and (element_children(found) or (found.text or "").strip()):
                 raise self.fail(f"<{flag}/> must be empty", owner, var_id)
         calculation = None
         calc_element = self.single(children, "calculation", owner, var_id, False)
         if calc_element is not None:
-            inner = _children(calc_element)
-            if len(inner) != 1 or _local(inner[0].tag) != "math":
+            inner = element_children(calc_element)
+            if len(inner) != 1 or local_name(inner[0].tag) != "math":
                 raise self.fail("<calculation> must hold exactly one <math> element", owner, var_id)
             calculation = parse_math(inner[0], lambda message: self.fail(message, owner, var_id))
         units = element.get("units")
@@ -690,7 +468,7 @@ class _Reader:
     ) -> GriddedTableDef:
         owner = "griddedTableDef"
         gt_id = element.get("gtID")
-        if top_level or _local(element.tag) == "griddedTableDef":
+        if top_level or local_name(element.tag) == "griddedTableDef":
             gt_id = self.identifier(element, "gtID", function or None)
         ident = gt_id or function
         children = self.check_children(element, owner, ident)
@@ -717,11 +495,11 @@ class _Reader:
     ) -> UngriddedTableDef:
         owner = "ungriddedTableDef"
         ut_id = element.get("utID")
-        if top_level or _local(element.tag) == "ungriddedTableDef":
+        if top_level or local_name(element.tag) == "ungriddedTableDef":
             ut_id = self.identifier(element, "utID", function or None)
         ident = ut_id or function
         children = self.check_children(element, owner, ident)
-        rows = [c for c in children if _local(c.tag) == "dataPoint"]
+        rows = [c for c in children if local_name(c.tag) == "dataPoint"]
         if not rows:
             raise self.fail("no <dataPoint>", owner, ident)
         values = [self.numbers(row, owner, ident) for row in rows]
@@ -754,7 +532,7 @@ class _Reader:
         owner = "function"
         name = self.require(element, "name", owner, None)
         children = self.check_children(element, owner, name)
-        tags = [_local(c.tag) for c in children]
+        tags = [local_name(c.tag) for c in children]
         description = self.text(self.single(children, "description", owner, name, False))
         provenance = self.provenance_of(children, owner, name)
         simple = "independentVarPts" in tags or "dependentVarPts" in tags
@@ -769,7 +547,7 @@ class _Reader:
             independents = tuple(
                 self.independent(c, name, points=True)
                 for c in children
-                if _local(c.tag) == "independentVarPts"
+                if local_name(c.tag) == "independentVarPts"
             )
             dep = self.single(children, "dependentVarPts", owner, name, required=True)
             dependent = DependentVar(
@@ -788,7 +566,7 @@ class _Reader:
         independents = tuple(
             self.independent(c, name, points=False)
             for c in children
-            if _local(c.tag) == "independentVarRef"
+            if local_name(c.tag) == "independentVarRef"
         )
         if not independents:
             raise self.fail("missing required <independentVarRef>", owner, name)
@@ -803,7 +581,7 @@ class _Reader:
                 name,
             )
         table_element = inner[0]
-        kind = _local(table_element.tag)
+        kind = local_name(table_element.tag)
         defn_name = defn.get("name")  # type: ignore[union-attr]
         if kind in ("griddedTableRef", "ungriddedTableRef"):
             attribute = "gtID" if kind == "griddedTableRef" else "utID"
@@ -856,7 +634,7 @@ class _Reader:
     def check_data(self, element: ET.Element) -> tuple[Provenance | None, list[StaticShot]]:
         children = self.check_children(element, "checkData", None)
         provenance = self.provenance_of(children, "checkData", None)
-        shots = [self.static_shot(c) for c in children if _local(c.tag) == "staticShot"]
+        shots = [self.static_shot(c) for c in children if local_name(c.tag) == "staticShot"]
         if not shots:
             raise self.fail("no <staticShot>", "checkData")
         return provenance, shots
@@ -912,59 +690,3 @@ class _Reader:
 def table_kind_of(table: GriddedTableDef | UngriddedTableDef) -> str:
     """The DAVE-ML element name of a table definition."""
     return "griddedTableDef" if isinstance(table, GriddedTableDef) else "ungriddedTableDef"
-
-
-# ---------------------------------------------------------------------------------------------
-# Constant arithmetic in attribute values
-# ---------------------------------------------------------------------------------------------
-
-_BINARY: dict[type, Callable[[float, float], float]] = {
-    ast.Add: operator.add,
-    ast.Sub: operator.sub,
-    ast.Mult: operator.mul,
-    ast.Div: operator.truediv,
-    ast.Pow: operator.pow,
-}
-_NAMES = {"pi": math.pi, "e": math.e}
-
-
-def constant_expression(text: str) -> float | None:
-    """Value of a short constant arithmetic expression, or None if it is not one.
-
-    Accepts numbers, ``+ - * / ^`` (and ``**``), parentheses, ``pi`` or ``π`` and ``e``, with
-    implicit multiplication (``(2/5)π``, ``2pi``). Parsed with :mod:`ast` and evaluated by walking
-    the tree, never with ``eval``; at most 100 characters and exponents of at most 100.
-    """
-    if len(text) > 100:
-        return None
-    expression = text.replace("π", " pi ").replace("^", "**")
-    # Implicit multiplication: "2 pi", ")(" , ") pi", "2(".
-    expression = re.sub(r"(?<=[\d.)])\s*(?=(pi\b|e\b|\())", "*", expression)
-    expression = re.sub(r"(?<=\bpi)\s*(?=[\d(])", "*", expression)
-    try:
-        tree = ast.parse(expression.strip(), mode="eval")
-    except SyntaxError:
-        return None
-
-    def walk(node: ast.AST) -> float:
-        if isinstance(node, ast.Expression):
-            return walk(node.body)
-        if isinstance(node, ast.Constant) and type(node.value) in (int, float):
-            return float(node.value)
-        if isinstance(node, ast.Name) and node.id in _NAMES:
-            return _NAMES[node.id]
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
-            value = walk(node.operand)
-            return -value if isinstance(node.op, ast.USub) else value
-        if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-            left, right = walk(node.left), walk(node.right)
-            if isinstance(node.op, ast.Pow) and abs(right) > 100:
-                raise ValueError("exponent too large")
-            return _BINARY[type(node.op)](left, right)
-        raise ValueError("not constant arithmetic")
-
-    try:
-        value = walk(tree)
-    except (ValueError, ZeroDivisionError, OverflowError):
-        return None
-    return value if math.isfinite(value) else None

@@ -1,14 +1,25 @@
 """Synthetic flight tests: a scripted test pilot flies a truth aircraft through a manoeuvre library.
 
-- :mod:`~highalpha.synthetic.pilot`: :class:`TestPilot` and :func:`fly` (closed-loop stick,
-  pedals, throttle and nozzle through the FCS, exact segmented runs), :class:`Schedule`,
-  :class:`PilotTargets`, :class:`PilotGains`, :func:`matv_fcs` (MATV-like opened limits).
+- :mod:`~highalpha.synthetic.targets`: what the pilot flies (:class:`Schedule`,
+  :class:`PilotTargets`); :mod:`~highalpha.synthetic.pilot`: the :class:`TestPilot` and his
+  :class:`PilotGains` (closed-loop stick, pedals, throttle and nozzle through the FCS);
+  :mod:`~highalpha.synthetic.segments`: :class:`SegmentRunner` (exact segmented runs);
+  :mod:`~highalpha.synthetic.flying`: :func:`fly` (a piloted flight, :class:`FlownManoeuvre`);
+  :mod:`~highalpha.synthetic.matv`: :func:`matv_fcs` (MATV-like opened limits).
 - :mod:`~highalpha.synthetic.manoeuvres`: the high-alpha test points of the 1997 F-16/VISTA
-  method (:data:`MANOEUVRES`), :func:`fly_manoeuvre`, :func:`check_flight`.
-- :mod:`~highalpha.synthetic.campaigns`: :func:`generate` (one test point: flight record, truth,
-  pilot inputs and surfaces, description), :func:`generate_campaign`, the VISTA truth database
-  and the bundled example campaign, the command functions.
-- :mod:`~highalpha.synthetic.accuracy`: how well the extraction recovers the truth.
+  method (:data:`MANOEUVRES`), :func:`fly_manoeuvre`, :func:`check_flight`; the type of an entry
+  is :class:`Manoeuvre` (:mod:`~highalpha.synthetic.manoeuvre_definition`), its pass/fail
+  criteria :class:`Check` (:mod:`~highalpha.synthetic.checks`).
+- :mod:`~highalpha.synthetic.sensors`: the instrumentation that records a flight.
+- :mod:`~highalpha.synthetic.truth`: the VISTA truth database and the truth of a flight;
+  :mod:`~highalpha.synthetic.generation`: :func:`generate` (one test point: flight record, truth,
+  pilot inputs and surfaces, description), stored as :mod:`~highalpha.synthetic.storage` says and
+  read back as a :class:`TestPoint` (:mod:`~highalpha.synthetic.test_point`).
+- :mod:`~highalpha.synthetic.plans` and :mod:`~highalpha.synthetic.campaigns`: campaign plans
+  (the bundled example's :data:`VISTA_DEMO_PLAN`), :func:`generate_campaign`, the bundled
+  example campaign.
+- :mod:`~highalpha.synthetic.accuracy`: how well the extraction recovers the truth;
+  :mod:`~highalpha.synthetic.replays`: replays of a test point against its truth.
 
 ::
 
@@ -26,44 +37,35 @@ from highalpha.synthetic.accuracy import (
     test_point_accuracy,
 )
 from highalpha.synthetic.campaigns import (
-    VISTA_DEMO_PLAN,
-    CampaignPlan,
-    GenerationError,
-    PlannedPoint,
-    TestPoint,
     bundled_campaign,
-    generate,
     generate_campaign,
     load_campaign,
-    load_test_point,
-    vista_truth_database,
-    vista_truth_edits,
 )
+from highalpha.synthetic.checks import Check, CheckResult
+from highalpha.synthetic.errors import GenerationError, ManoeuvreError, PilotError
+from highalpha.synthetic.flying import FlownManoeuvre, fly
+from highalpha.synthetic.generation import generate
+from highalpha.synthetic.manoeuvre_definition import Manoeuvre
 from highalpha.synthetic.manoeuvres import (
     MANOEUVRES,
-    Check,
-    CheckResult,
-    Manoeuvre,
-    ManoeuvreError,
     check_flight,
     fly_manoeuvre,
     manoeuvre,
     manoeuvre_names,
+    vehicle_for,
 )
-from highalpha.synthetic.pilot import (
-    FlownManoeuvre,
-    PilotError,
-    PilotGains,
-    PilotTargets,
-    Schedule,
-    SegmentRunner,
-    TestPilot,
-    fly,
-    matv_fcs,
-)
+from highalpha.synthetic.matv import matv_fcs
+from highalpha.synthetic.pilot import PilotGains, TestPilot
+from highalpha.synthetic.plans import VISTA_DEMO_PLAN, CampaignPlan, PlannedPoint
+from highalpha.synthetic.segments import SegmentRunner
+from highalpha.synthetic.sensors import SensorSuite
+from highalpha.synthetic.targets import PILOT_CHANNELS, PilotTargets, Schedule
+from highalpha.synthetic.test_point import TestPoint, load_test_point
+from highalpha.synthetic.truth import truth_database, vista_truth_database, vista_truth_edits
 
 __all__ = [
     "MANOEUVRES",
+    "PILOT_CHANNELS",
     "VISTA_DEMO_PLAN",
     "AccuracyReport",
     "CampaignPlan",
@@ -80,6 +82,7 @@ __all__ = [
     "PlannedPoint",
     "Schedule",
     "SegmentRunner",
+    "SensorSuite",
     "TestPilot",
     "TestPoint",
     "bundled_campaign",
@@ -96,6 +99,8 @@ __all__ = [
     "matv_fcs",
     "pooled_accuracy",
     "test_point_accuracy",
+    "truth_database",
+    "vehicle_for",
     "vista_truth_database",
     "vista_truth_edits",
 ]

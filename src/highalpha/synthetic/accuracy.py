@@ -11,7 +11,7 @@ interpolation), to be compared with absolute tolerances instead.
 
 The truth is the simulation's: coefficients about the flight c.g. (the model's moment components
 include the c.g. transfer along x; a lateral or vertical c.g. offset is in the truth file's
-``<coefficient>.cg_offset_yz`` component, :func:`~highalpha.synthetic.campaigns.truth_frame`),
+``<coefficient>.cg_offset_yz`` component, :func:`~highalpha.synthetic.truth.truth_frame`),
 body axes, at the record's sample times.
 """
 

@@ -8,7 +8,7 @@ seconds from the start of the test point; ``"trim"`` in a schedule means the tri
 
 The library comes in families, each a factory with the test condition as parameters (the
 figures are those flown with the examples' truth,
-:func:`~highalpha.synthetic.campaigns.vista_truth_database`).
+:func:`~highalpha.synthetic.truth.vista_truth_database`).
 
 ``doublets-5``, ``doublets-10``, ``doublets-15``, ``doublets-20``, ``doublets-25``
     Wings level at about 5, 11, 15, 20 and 25 deg alpha (trims at 20,000 ft, 510, 350 and 310
@@ -86,7 +86,7 @@ data (the model extrapolates beyond it, and the envelope check would flag it). W
 model (static Cl +0.036 at 34 deg, 105 % of the roll control) -20 deg cannot be held: this point
 needs the truth's smaller rolling moment.
 
-All high-alpha points use :func:`~highalpha.synthetic.pilot.matv_fcs` (alpha command above
+All high-alpha points use :func:`~highalpha.synthetic.matv.matv_fcs` (alpha command above
 20 deg, nozzle slaved to the stabilator); the lateral high-alpha technique (sideslip held with the
 pilot's own nozzle-yaw loop, rudder used for roll, ARI off) is :data:`HIGH_ALPHA_PILOT`.
 """
@@ -94,26 +94,21 @@ pilot's own nozzle-yaw loop, rudder used for roll, ARI off) is :data:`HIGH_ALPHA
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from highalpha.aero import AeroModel
 from highalpha.database import Database
-from highalpha.sim.inputs import Doublet, Pulse, Ramp, Signal
-from highalpha.sim.trim import TrimResult, trim
+from highalpha.sim.inputs import Doublet, Pulse, Ramp
 from highalpha.sim.vehicle import Vehicle, f16
-from highalpha.synthetic.pilot import (
-    FlownManoeuvre,
-    PilotError,
-    PilotGains,
-    PilotTargets,
-    Schedule,
-    fly,
-    matv_fcs,
-)
+from highalpha.synthetic.checks import Check, CheckResult, evaluate_checks
+from highalpha.synthetic.errors import ManoeuvreError
+from highalpha.synthetic.flying import FlownManoeuvre, fly
+from highalpha.synthetic.manoeuvre_definition import TRIM, Manoeuvre, Point
+from highalpha.synthetic.matv import matv_fcs
+from highalpha.synthetic.pilot import PilotGains
 
 __all__ = [
     "HIGH_ALPHA_FCS",
@@ -132,9 +127,11 @@ __all__ = [
     "vehicle_for",
 ]
 
-TRIM = "trim"
 #: FCS options (:func:`matv_fcs` keywords) of the high-alpha lateral technique.
-HIGH_ALPHA_FCS: dict[str, Any] = {"nozzle_per_rudder": 0.0, "aileron_rudder_interconnect": False}
+HIGH_ALPHA_FCS: dict[str, float | bool] = {
+    "nozzle_per_rudder": 0.0,
+    "aileron_rudder_interconnect": False,
+}
 #: Pilot gains of the high-alpha lateral technique (sideslip on the nozzle, rudder for roll).
 HIGH_ALPHA_PILOT = PilotGains(
     beta_with_nozzle=True, rudder_roll_deg_per_deg_s=0.2, k_bank_per_s=0.7, ki_bank_per_s2=0.1
@@ -150,189 +147,6 @@ SIDESLIP_PILOT = replace(
 #: Alpha (deg) held in the negative sideslip sweep: 1 deg under 35, where the truth's static
 #: rolling moment at -20 deg sideslip still leaves a roll-control margin (see the module notes).
 SIDESLIP_SWEEP_ALPHA = 34.0
-#: Aerodynamic-flag bits that mean the model's envelope was left (inputs outside their declared
-#: ranges or table arguments clamped); bit 60 (airspeed too low for the rate terms) and 62 (NaN)
-#: are reported apart.
-_ENVELOPE_FLAGS = (1 << 61) | ((1 << 32) - 1)
-
-
-class ManoeuvreError(PilotError):
-    """A manoeuvre is unknown or defined wrongly."""
-
-
-Point = tuple[float, float | str]
-TargetPoints = Sequence[Point] | float | str | None
-
-
-def _schedule(points: TargetPoints, trimmed: float) -> Schedule | None:
-    if points is None:
-        return None
-    if points == TRIM:
-        return Schedule.constant(trimmed)
-    if isinstance(points, int | float):
-        return Schedule.constant(float(points))
-    return Schedule(
-        tuple(float(t) for t, _ in points),
-        tuple(trimmed if v == TRIM else float(v) for _, v in points),
-    )
-
-
-@dataclass(frozen=True)
-class Check:
-    """One pass/fail criterion of a flight.
-
-    Attributes
-    ----------
-    kind
-        ``"track"``: ``|channel - target| <= tolerance`` over ``window``; ``"reach"``: the channel's
-        maximum (``tolerance > 0``: at least ``tolerance``) or minimum (``tolerance < 0``: at most
-        ``tolerance``) within ``window``; ``"envelope"``: no aerodynamic envelope flag in
-        ``window``.
-    channel
-        ``alpha``, ``beta``, ``phi`` (deg) or ``nz`` (g).
-    window
-        ``(start, end)`` seconds.
-    tolerance
-        deg (or g).
-    """
-
-    kind: str
-    channel: str = "alpha"
-    window: tuple[float, float] = (0.0, math.inf)
-    tolerance: float = 0.0
-
-    def describe(self) -> str:
-        """One line."""
-        a, b = self.window
-        span = f"{a:g}..{b:g} s"
-        if self.kind == "track":
-            return f"{self.channel} within {self.tolerance:g} of its target over {span}"
-        if self.kind == "reach":
-            word = "reaches at least" if self.tolerance > 0 else "goes down to at most"
-            return f"{self.channel} {word} {self.tolerance:g} within {span}"
-        return f"stays inside the aerodynamic model's envelope over {span}"
-
-
-@dataclass(frozen=True)
-class CheckResult:
-    """Outcome of a :class:`Check` on a flight: the measured value and whether it passed."""
-
-    check: Check
-    value: float
-    passed: bool
-
-    def describe(self) -> str:
-        """One line."""
-        verdict = "pass" if self.passed else "FAIL"
-        return f"{verdict}: {self.check.describe()} (measured {self.value:.3g})"
-
-
-@dataclass(frozen=True)
-class Manoeuvre:
-    """A flight-test point (see the module docstring for the library).
-
-    Attributes
-    ----------
-    name, title, excites
-        Identifier, one-line title, and what the point excites (for the description file).
-    altitude_ft, airspeed_ft_s, gamma_deg
-        Start: wings-level trim there (ft, ft/s true airspeed, deg).
-    duration_s
-        Length of the test point.
-    alpha, beta, bank, throttle
-        Target points ``(time, value or "trim")`` (deg; throttle 0..1), or a constant, or None
-        (that loop off).
-    open_loop
-        Open-loop test inputs on the pilot channels.
-    hands_off
-        Axis -> windows in which the pilot holds that control still.
-    gains
-        :class:`PilotGains` of the point.
-    fcs
-        Keywords of :func:`matv_fcs`.
-    checks
-        What a flight of the point must achieve.
-    analysis_window
-        ``(start, end)`` s of the data worth analysing (after the entry, before the exit).
-    """
-
-    name: str
-    title: str
-    excites: str
-    altitude_ft: float
-    airspeed_ft_s: float
-    duration_s: float
-    alpha: TargetPoints = None
-    beta: TargetPoints = 0.0
-    bank: TargetPoints = 0.0
-    throttle: TargetPoints = None
-    gamma_deg: float = 0.0
-    open_loop: tuple[Signal, ...] = ()
-    hands_off: Mapping[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
-    gains: PilotGains = field(default_factory=PilotGains)
-    fcs: Mapping[str, Any] = field(default_factory=dict)
-    checks: tuple[Check, ...] = ()
-    analysis_window: tuple[float, float] = (0.0, math.inf)
-
-    def start(self, vehicle: Vehicle) -> TrimResult:
-        """The trimmed start of this point for ``vehicle``."""
-        return trim(vehicle, self.altitude_ft, self.airspeed_ft_s, gamma_deg=self.gamma_deg)
-
-    def targets(self, start: TrimResult) -> PilotTargets:
-        """Target schedules with ``"trim"`` replaced by the start's values."""
-        return PilotTargets(
-            alpha=_schedule(self.alpha, start.alpha_deg),
-            beta=_schedule(self.beta, start.beta_deg),
-            bank=_schedule(self.bank, start.phi_deg),
-            throttle=_schedule(self.throttle, start.throttle),
-            open_loop=self.open_loop,
-            hands_off=self.hands_off,
-        )
-
-    def describe(self) -> dict[str, Any]:
-        """Plain-JSON description (for a test point's description file)."""
-
-        def points(value: Any) -> Any:
-            if value is None or isinstance(value, int | float | str):
-                return value
-            return [[t, v] for t, v in value]
-
-        return {
-            "name": self.name,
-            "title": self.title,
-            "excites": self.excites,
-            "start": {
-                "altitude_ft": self.altitude_ft,
-                "airspeed_ft_s": self.airspeed_ft_s,
-                "gamma_deg": self.gamma_deg,
-                "trim": "wings level",
-            },
-            "duration_s": self.duration_s,
-            "targets": {
-                "alpha_deg": points(self.alpha),
-                "beta_deg": points(self.beta),
-                "bank_deg": points(self.bank),
-                "throttle": points(self.throttle),
-            },
-            "open_loop": [repr(s) for s in self.open_loop],
-            "hands_off": {k: [list(w) for w in v] for k, v in self.hands_off.items()},
-            "pilot_gains": self.gains.to_dict(),
-            "fcs": {"kind": "matv_fcs", **dict(self.fcs)},
-            "checks": [c.describe() for c in self.checks],
-            "analysis_window_s": list(self.analysis_window),
-        }
-
-
-def _track(channel: str, start: float, end: float, tolerance: float) -> Check:
-    return Check("track", channel, (start, end), tolerance)
-
-
-def _reach(channel: str, start: float, end: float, value: float) -> Check:
-    return Check("reach", channel, (start, end), value)
-
-
-def _envelope(end: float) -> Check:
-    return Check("envelope", "aero_flags", (0.0, end), 0.0)
 
 
 def _doublets(
@@ -371,12 +185,12 @@ def _doublets(
         # the doublets move alpha and beta away from the held values on purpose: the tracking
         # tolerances bound the response, the reach checks that each axis was excited
         checks=(
-            _track("alpha", 0.0, 30.0, 5.0),
-            _track("beta", 0.0, 30.0, 7.0),
-            _track("phi", 0.0, 30.0, 30.0),
-            _track("alpha", 25.0, 30.0, 2.0),
-            _reach("beta", 18.0, 25.0, 2.5),
-            _envelope(30.0),
+            Check.track("alpha", 0.0, 30.0, 5.0),
+            Check.track("beta", 0.0, 30.0, 7.0),
+            Check.track("phi", 0.0, 30.0, 30.0),
+            Check.track("alpha", 25.0, 30.0, 2.0),
+            Check.reach("beta", 18.0, 25.0, 2.5),
+            Check.envelope(30.0),
         ),
         analysis_window=(1.0, 29.0),
     )
@@ -432,12 +246,12 @@ def _high_alpha_doublets(
         gains=HIGH_ALPHA_PILOT,
         fcs=HIGH_ALPHA_FCS,
         checks=(
-            _track("alpha", 0.0, duration, 3.0),
-            _track("beta", 0.0, duration, 7.0),
-            _track("phi", 0.0, duration, 35.0),
-            _track("alpha", duration - 4.0, duration, 1.5),
-            _reach("beta", starts[2], starts[2] + 6.0, 1.0),
-            _envelope(duration),
+            Check.track("alpha", 0.0, duration, 3.0),
+            Check.track("beta", 0.0, duration, 7.0),
+            Check.track("phi", 0.0, duration, 35.0),
+            Check.track("alpha", duration - 4.0, duration, 1.5),
+            Check.reach("beta", starts[2], starts[2] + 6.0, 1.0),
+            Check.envelope(duration),
         ),
         analysis_window=(1.0, duration - 1.0),
     )
@@ -465,12 +279,12 @@ def _wind_up_turn(
         bank=((0.0, 0.0), (1.0, 0.0), (4.0, 60.0), (14.0, 75.0)),
         throttle=((0.0, TRIM), (2.0, 1.0)),
         checks=(
-            _track("alpha", 0.0, duration, 2.0),
-            _track("beta", 0.0, 34.0, 1.5),
-            _track("phi", 6.0, 34.0, 8.0),
-            _reach("alpha", 30.0, duration, top_alpha - 1.0),
-            _reach("nz", 0.0, duration, min_nz),
-            _envelope(duration),
+            Check.track("alpha", 0.0, duration, 2.0),
+            Check.track("beta", 0.0, 34.0, 1.5),
+            Check.track("phi", 6.0, 34.0, 8.0),
+            Check.reach("alpha", 30.0, duration, top_alpha - 1.0),
+            Check.reach("nz", 0.0, duration, min_nz),
+            Check.envelope(duration),
         ),
         analysis_window=(1.0, duration - 1.0),
     )
@@ -505,11 +319,11 @@ def _alpha_sweep(
         gains=HIGH_ALPHA_PILOT,
         fcs=HIGH_ALPHA_FCS,
         checks=(
-            _track("alpha", 0.0, duration, 4.0),
-            _track("beta", 0.0, duration, 2.0),
-            _track("phi", 0.0, duration, 15.0),
-            _reach("alpha", *reach_window, reach),
-            _envelope(duration),
+            Check.track("alpha", 0.0, duration, 4.0),
+            Check.track("beta", 0.0, duration, 2.0),
+            Check.track("phi", 0.0, duration, 15.0),
+            Check.reach("alpha", *reach_window, reach),
+            Check.envelope(duration),
         ),
         analysis_window=(1.0, duration - 1.0),
     )
@@ -554,12 +368,12 @@ def _sideslip_sweep(
         gains=SIDESLIP_PILOT,
         fcs={**HIGH_ALPHA_FCS, "aileron_limit_deg": 20.0},
         checks=(
-            _track("alpha", 6.0, duration, 2.0),
-            _track("beta", 0.0, duration, 2.5),
-            _track("phi", 0.0, duration, 30.0),
-            _reach("beta", 0.0, duration, 0.95 * amplitude),
-            _reach("beta", 0.0, duration, -0.95 * amplitude),
-            _envelope(duration),
+            Check.track("alpha", 6.0, duration, 2.0),
+            Check.track("beta", 0.0, duration, 2.5),
+            Check.track("phi", 0.0, duration, 30.0),
+            Check.reach("beta", 0.0, duration, 0.95 * amplitude),
+            Check.reach("beta", 0.0, duration, -0.95 * amplitude),
+            Check.envelope(duration),
         ),
         analysis_window=(1.0, duration - 1.0),
     )
@@ -601,9 +415,9 @@ def _rolls(
         gains=HIGH_ALPHA_PILOT,
         fcs=HIGH_ALPHA_FCS,
         checks=(
-            _track("alpha", 9.0, 32.0, 5.0),
-            _track("beta", 0.0, 32.0, beta_tolerance),
-            _envelope(32.0),
+            Check.track("alpha", 9.0, 32.0, 5.0),
+            Check.track("beta", 0.0, 32.0, beta_tolerance),
+            Check.envelope(32.0),
         ),
         analysis_window=(1.0, 31.0),
     )
@@ -644,11 +458,11 @@ def _departure(
         gains=HIGH_ALPHA_PILOT,
         fcs=HIGH_ALPHA_FCS,
         checks=(
-            _track("alpha", 0.0, 10.0, 5.0),
-            _track("alpha", 30.0, 36.0, 4.0),
-            _track("beta", 28.0, 36.0, 2.0),
-            _reach("beta", 10.0, 22.0, reach_beta),
-            _envelope(36.0),
+            Check.track("alpha", 0.0, 10.0, 5.0),
+            Check.track("alpha", 30.0, 36.0, 4.0),
+            Check.track("beta", 28.0, 36.0, 2.0),
+            Check.reach("beta", 10.0, 22.0, reach_beta),
+            Check.envelope(36.0),
         ),
         analysis_window=(1.0, 35.0),
     )
@@ -777,14 +591,14 @@ def _library() -> dict[str, Manoeuvre]:
             # full aileron is flown: kept within the 20 deg of the aileron data
             fcs={**HIGH_ALPHA_FCS, "aileron_limit_deg": 20.0},
             checks=(
-                _track("alpha", 10.0, 46.0, 2.5),
-                _track("beta", 0.0, 46.0, 3.5),
-                _track("phi", 0.0, 46.0, 45.0),
-                _reach("beta", 26.0, 33.0, -19.5),
+                Check.track("alpha", 10.0, 46.0, 2.5),
+                Check.track("beta", 0.0, 46.0, 3.5),
+                Check.track("phi", 0.0, 46.0, 45.0),
+                Check.reach("beta", 26.0, 33.0, -19.5),
                 # stabilised at -20 deg: sideslip within 0.6 deg of it, alpha within 1 deg
-                _track("beta", 28.0, 32.0, 0.6),
-                _track("alpha", 28.0, 32.0, 1.0),
-                _envelope(46.0),
+                Check.track("beta", 28.0, 32.0, 0.6),
+                Check.track("alpha", 28.0, 32.0, 1.0),
+                Check.envelope(46.0),
             ),
             analysis_window=(1.0, 45.0),
         ),
@@ -805,11 +619,11 @@ def _library() -> dict[str, Manoeuvre]:
             gains=HIGH_ALPHA_PILOT,
             fcs=HIGH_ALPHA_FCS,
             checks=(
-                _track("alpha", 10.0, 34.0, 2.5),
-                _track("beta", 0.0, 34.0, 2.5),
-                _track("phi", 0.0, 34.0, 30.0),
-                _reach("beta", 16.0, 26.0, 4.5),
-                _envelope(34.0),
+                Check.track("alpha", 10.0, 34.0, 2.5),
+                Check.track("beta", 0.0, 34.0, 2.5),
+                Check.track("phi", 0.0, 34.0, 30.0),
+                Check.reach("beta", 16.0, 26.0, 4.5),
+                Check.envelope(34.0),
             ),
             analysis_window=(1.0, 33.0),
         ),
@@ -868,9 +682,8 @@ def manoeuvre(name: str | Manoeuvre) -> Manoeuvre:
     return MANOEUVRES[name]
 
 
-def vehicle_for(item: Manoeuvre, aero: Any = "f16") -> Vehicle:
+def vehicle_for(item: Manoeuvre, aero: AeroModel | Database | str = "f16") -> Vehicle:
     """The F-16 with the manoeuvre's FCS and the given aerodynamic model or database."""
-
     if isinstance(aero, Database):
         aero = AeroModel(aero)
     return f16(fcs=matv_fcs(**dict(item.fcs)), aero=aero)
@@ -878,7 +691,7 @@ def vehicle_for(item: Manoeuvre, aero: Any = "f16") -> Vehicle:
 
 def fly_manoeuvre(
     item: Manoeuvre | str,
-    aero: Any = "f16",
+    aero: AeroModel | Database | str = "f16",
     *,
     dt: float = 0.01,
     vehicle: Vehicle | None = None,
@@ -905,37 +718,4 @@ def fly_manoeuvre(
 
 def check_flight(item: Manoeuvre | str, flown: FlownManoeuvre) -> list[CheckResult]:
     """Evaluate every :class:`Check` of the manoeuvre on a flight of it."""
-    item = manoeuvre(item)
-    frame = flown.frame
-    time = frame["time"].to_numpy()
-    targets = flown.targets
-    results = []
-    for check in item.checks:
-        inside = (time >= check.window[0] - 1e-9) & (time <= check.window[1] + 1e-9)
-        if check.kind == "envelope":
-            flags = frame["aero_flags"].to_numpy()[inside].astype(np.int64)
-            bad = int(np.count_nonzero(flags & _ENVELOPE_FLAGS))
-            results.append(CheckResult(check, float(bad), bad == 0 and flown.completed))
-            continue
-        values = frame[check.channel].to_numpy()[inside]
-        if check.kind == "track":
-            schedule = {"alpha": targets.alpha, "beta": targets.beta, "phi": targets.bank}.get(
-                check.channel
-            )
-            if schedule is None:
-                raise ManoeuvreError(f"check on {check.channel}: the manoeuvre has no such target")
-            error = values - schedule(time[inside])
-            if check.channel == "phi":
-                error = (error + 180.0) % 360.0 - 180.0
-            worst = float(np.max(np.abs(error))) if error.size else math.inf
-            results.append(CheckResult(check, worst, worst <= check.tolerance))
-        elif check.kind == "reach":
-            if check.tolerance > 0:
-                value = float(np.max(values))
-                results.append(CheckResult(check, value, value >= check.tolerance))
-            else:
-                value = float(np.min(values))
-                results.append(CheckResult(check, value, value <= check.tolerance))
-        else:
-            raise ManoeuvreError(f"unknown check kind {check.kind!r}")
-    return results
+    return evaluate_checks(manoeuvre(item).checks, flown)
