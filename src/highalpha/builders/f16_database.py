@@ -230,7 +230,7 @@ class _Builder:
             ),
         )
 
-    def lef_increment(self, coefficient: str, basic_at_dh0: np.ndarray | None = None) -> None:
+    def lef_increment(self, coefficient: str) -> None:
         lef = self.voted[f"{coefficient}_lef"]
         basic = self.voted[f"{coefficient}_basic"]
         base = basic.values if basic.values.ndim == 2 else basic.values[..., _dh_zero(basic)]

@@ -8,14 +8,12 @@ the component that causes it.
 
 from __future__ import annotations
 
-import json
 import os
 import threading
 import traceback
 from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -219,13 +217,3 @@ def overdrive(
         with ThreadPoolExecutor(workers) as pool:
             results = list(pool.map(one, items))
     return OverdriveResult(model, results, {c: a.finding() for c, a in campaign.items()})
-
-
-def write_summary(result: OverdriveResult, path: str | Path) -> Path:
-    """Write the JSON summary (never over an existing file)."""
-
-    target = Path(path)
-    if target.exists():
-        raise FileExistsError(f"{target}: already exists")
-    target.write_text(json.dumps(result.summary(), indent=2, default=float) + "\n")
-    return target

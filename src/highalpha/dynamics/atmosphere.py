@@ -71,9 +71,6 @@ ALTITUDE_MAX_M = 86_000.0  # geometric; above it the composition is no longer we
 # Layer bases in geopotential metres and gradients in K per geopotential metre (Table 4).
 LAYER_BASE_H_M = np.array([0.0, 11_000.0, 20_000.0, 32_000.0, 47_000.0, 51_000.0, 71_000.0])
 LAYER_GRADIENT_K_M = np.array([-6.5e-3, 0.0, 1.0e-3, 2.8e-3, 0.0, -2.8e-3, -2.0e-3])
-# Top of the lower atmosphere: Z = 86 km geometric is H = 84,852.0 m' (the standard prints 84.8520).
-GEOPOTENTIAL_TOP_M = EARTH_RADIUS_R0_M * ALTITUDE_MAX_M / (EARTH_RADIUS_R0_M + ALTITUDE_MAX_M)
-GEOPOTENTIAL_BOTTOM_M = EARTH_RADIUS_R0_M * ALTITUDE_MIN_M / (EARTH_RADIUS_R0_M + ALTITUDE_MIN_M)
 
 # Hydrostatic constant g0' M0 / R*, in K per geopotential metre.
 _GMR_K_M = G0_M_S2 * M0_KG_KMOL / R_STAR_J_KMOL_K

@@ -253,16 +253,6 @@ O_LEF_SCHEDULE_DEG = O_RUDDER_FADE + 1  # unrestricted schedule value before the
 N_OUTPUTS = O_LEF_SCHEDULE_DEG + 1
 
 
-def filter_parameter_index(filter_index: int, field: int) -> int:
-    """Index into the parameter vector of one field (``FP_*``) of one filter (``F_*``)."""
-    return P_FILTER_BASE + filter_index * FILTER_PARAMETER_STRIDE + field
-
-
-def actuator_parameter_index(actuator_index: int, field: int) -> int:
-    """Index into the parameter vector of one field (``AP_*``) of one actuator (``A_*``)."""
-    return P_ACTUATOR_BASE + actuator_index * ACTUATOR_PARAMETER_STRIDE + field
-
-
 def _indices(prefix: str) -> dict[str, int]:
     module = sys.modules[__name__]
     return {

@@ -18,7 +18,7 @@ body axes, at the record's sample times.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -235,8 +235,3 @@ def pooled_accuracy(reports: Iterable[AccuracyReport], label: str = "pooled") ->
         )
     pooled.errors = errors
     return pooled
-
-
-def within_tolerance(report: AccuracyReport, tolerance: Mapping[str, float]) -> dict[str, bool]:
-    """Per coefficient: the maximum error is within ``tolerance``."""
-    return {name: report.coefficients[name].max_error <= limit for name, limit in tolerance.items()}

@@ -343,14 +343,6 @@ def _dropouts(
     return events
 
 
-def truth_coefficients(truth: Any) -> Any:
-    """The truth aerodynamic coefficients and every component, from the simulation history."""
-    frame = getattr(truth, "frame", truth)
-    columns = ["time", "CX", "CY", "CZ", "Cl", "Cm", "Cn"]
-    columns += [c for c in frame.columns if "." in c and c.split(".", 1)[0] in columns]
-    return frame[[c for c in columns if c in frame]].copy()
-
-
 def describe(sensors: SensorSuite) -> dict[str, Any]:
     """The sensor suite as plain data (for a record's description and provenance)."""
     return {

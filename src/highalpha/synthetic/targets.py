@@ -87,10 +87,6 @@ class Schedule:
         """Smallest and largest value."""
         return min(self.values), max(self.values)
 
-    def shifted(self, offset: float) -> Schedule:
-        """The schedule with ``offset`` added to every value."""
-        return Schedule(self.times, tuple(v + offset for v in self.values))
-
     def to_dict(self) -> dict[str, list[float]]:
         """Plain-JSON form."""
         return {"times": list(self.times), "values": list(self.values)}
