@@ -20,11 +20,13 @@ from highalpha.builders.f100_engine import (
 )
 from highalpha.database import load_database
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-needs_shared = pytest.mark.skipif(
-    not (SHARED / builders.TABLE_VI_CSV).is_file() or not (SHARED / builders.PROP_DML).is_file(),
-    reason=f"shared source data not present under {SHARED}",
-)
+
+@pytest.fixture
+def shared(shared_path) -> Path:
+    """../shared with the builder's two source files (skips without them)."""
+    shared_path(builders.TABLE_VI_CSV)
+    shared_path(builders.PROP_DML)
+    return shared_path("")
 
 
 def _files(folder: Path) -> dict[str, bytes]:
@@ -33,9 +35,10 @@ def _files(folder: Path) -> dict[str, bytes]:
     }
 
 
-@needs_shared
-def test_rebuilt_database_is_byte_identical_to_the_committed_one(tmp_path: Path) -> None:
-    rebuilt = write_f100_engine_database(tmp_path / "f100_engine", SHARED)
+def test_rebuilt_database_is_byte_identical_to_the_committed_one(
+    tmp_path: Path, shared: Path
+) -> None:
+    rebuilt = write_f100_engine_database(tmp_path / "f100_engine", shared)
     committed = _files(committed_database_path())
     fresh = _files(rebuilt)
     assert sorted(fresh) == sorted(committed)
@@ -59,10 +62,11 @@ def test_committed_database_loads_without_shared_data() -> None:
     assert mach0.provenance["estimated"]["values_lbf"] == [20000, 15000, 10800, 7000, 4000, 2500]
 
 
-@needs_shared
-def test_tp1538_tables_are_table_vi_and_stevens_lewis_differs_where_documented() -> None:
+def test_tp1538_tables_are_table_vi_and_stevens_lewis_differs_where_documented(
+    shared: Path,
+) -> None:
     database = load_database("f100_engine")
-    with open(SHARED / builders.TABLE_VI_CSV, newline="", encoding="utf-8") as handle:
+    with open(shared / builders.TABLE_VI_CSV, newline="", encoding="utf-8") as handle:
         rows = [r for r in csv.DictReader(handle) if r["sourceSection"] == "US_CUSTOMARY"]
     columns = {
         "thrust_idle": "idleThrustSource",
@@ -98,12 +102,11 @@ def test_tp1538_tables_are_table_vi_and_stevens_lewis_differs_where_documented()
     }
 
 
-@needs_shared
-def test_builder_refuses_changed_or_inconsistent_sources(tmp_path: Path) -> None:
+def test_builder_refuses_changed_or_inconsistent_sources(tmp_path: Path, shared: Path) -> None:
     copy = tmp_path / "shared"
     for relative in (builders.TABLE_VI_CSV, builders.PROP_DML):
         (copy / relative).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(SHARED / relative, copy / relative)
+        shutil.copy(shared / relative, copy / relative)
     csv_path = copy / builders.TABLE_VI_CSV
     # One US cell changed (military thrust, Mach 0.4, 10,000 ft: 9312 -> 9321).
     text = csv_path.read_text(encoding="utf-8").replace(
@@ -121,11 +124,10 @@ def test_builder_refuses_changed_or_inconsistent_sources(tmp_path: Path) -> None
         build_f100_engine_database(tmp_path / "nowhere")
 
 
-@needs_shared
-def test_writer_refuses_to_overwrite_unless_asked(tmp_path: Path) -> None:
-    target = write_f100_engine_database(tmp_path / "db", SHARED)
+def test_writer_refuses_to_overwrite_unless_asked(tmp_path: Path, shared: Path) -> None:
+    target = write_f100_engine_database(tmp_path / "db", shared)
     with pytest.raises(BuildError, match="already exists"):
-        write_f100_engine_database(target, SHARED)
+        write_f100_engine_database(target, shared)
     (target / "tables" / "tp1538.thrust_idle.json").write_text("spoiled", encoding="utf-8")
-    write_f100_engine_database(target, SHARED, replace=True)
+    write_f100_engine_database(target, shared, replace=True)
     assert _files(target) == _files(committed_database_path())

@@ -23,20 +23,17 @@ from highalpha.aircraft import (
     thrust_lbf,
 )
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-TABLE_VI = SHARED / "data/tp1538/table_vi_thrust/table_vi_raw_source.csv"
-PROP_DML = SHARED / "data/nesc/models/F16_package/F16_S119_source/F16_prop.dml"
-needs_table_vi = pytest.mark.skipif(not TABLE_VI.is_file(), reason=f"{TABLE_VI} not present")
-needs_prop_dml = pytest.mark.skipif(not PROP_DML.is_file(), reason=f"{PROP_DML} not present")
-
 
 @pytest.fixture(scope="module")
 def engine() -> F16Engine:
     return F16Engine()
 
 
-def _table_vi_rows() -> list[dict[str, str]]:
-    with open(TABLE_VI, newline="", encoding="utf-8") as handle:
+@pytest.fixture(scope="module")
+def table_vi_rows(shared_path) -> list[dict[str, str]]:
+    """The US-customary rows of TP-1538 Table VI (thrust), as transcribed."""
+    path = shared_path("data/tp1538/table_vi_thrust/table_vi_raw_source.csv")
+    with open(path, newline="", encoding="utf-8") as handle:
         return [r for r in csv.DictReader(handle) if r["sourceSection"] == "US_CUSTOMARY"]
 
 
@@ -48,9 +45,8 @@ def _table_vi_value(rows, column: str, mach: float, altitude: float) -> float:
 
 
 # -- thrust tables -------------------------------------------------------------------------------
-@needs_table_vi
-def test_thrust_at_every_grid_point_equals_table_vi(engine: F16Engine) -> None:
-    rows = _table_vi_rows()
+def test_thrust_at_every_grid_point_equals_table_vi(engine: F16Engine, table_vi_rows) -> None:
+    rows = table_vi_rows
     assert len(rows) == 30
     for row in rows:
         mach, altitude = float(row["mach"]), float(row["sourceAltitude"])
@@ -59,11 +55,11 @@ def test_thrust_at_every_grid_point_equals_table_vi(engine: F16Engine) -> None:
         assert engine.thrust(100.0, altitude, mach) == float(row["maximumThrustSource"])
 
 
-@needs_table_vi
 def test_bilinear_interpolation_between_grid_points_matches_hand_calculation(
     engine: F16Engine,
+    table_vi_rows,
 ) -> None:
-    rows = _table_vi_rows()
+    rows = table_vi_rows
     # Military thrust at Mach 0.5, 15,000 ft: the centre of the cell, mean of the four corners.
     corners = [
         _table_vi_value(rows, "militaryThrustSource", m, h)
@@ -89,9 +85,10 @@ def test_bilinear_interpolation_between_grid_points_matches_hand_calculation(
     assert engine.thrust(0.0, 0.0, 0.3) == pytest.approx((635.0 + 60.0) / 2, rel=1e-12)
 
 
-@needs_table_vi
-def test_power_interpolates_linearly_between_idle_military_and_maximum(engine: F16Engine) -> None:
-    rows = _table_vi_rows()
+def test_power_interpolates_linearly_between_idle_military_and_maximum(
+    engine: F16Engine, table_vi_rows
+) -> None:
+    rows = table_vi_rows
     idle = _table_vi_value(rows, "idleThrustSource", 0.4, 20000.0)
     mil = _table_vi_value(rows, "militaryThrustSource", 0.4, 20000.0)
     maximum = _table_vi_value(rows, "maximumThrustSource", 0.4, 20000.0)
@@ -103,9 +100,8 @@ def test_power_interpolates_linearly_between_idle_military_and_maximum(engine: F
     assert engine.thrust(90.0, 20000.0, 0.4) == pytest.approx(mil + 0.8 * (maximum - mil))
 
 
-@needs_table_vi
-def test_mach_below_table_vi_is_clamped_and_flagged(engine: F16Engine) -> None:
-    rows = _table_vi_rows()
+def test_mach_below_table_vi_is_clamped_and_flagged(engine: F16Engine, table_vi_rows) -> None:
+    rows = table_vi_rows
     at_02 = _table_vi_value(rows, "maximumThrustSource", 0.2, 10000.0)
     for mach in (0.0, 0.05, 0.19999):
         assert engine.thrust(100.0, 10000.0, mach) == at_02
@@ -155,10 +151,9 @@ def _static_shots(path: Path) -> list[tuple[str, dict[str, float], float]]:
     return shots
 
 
-@needs_prop_dml
-def test_stevens_lewis_variant_reproduces_the_daveml_check_data() -> None:
+def test_stevens_lewis_variant_reproduces_the_daveml_check_data(shared_path) -> None:
     engine = F16Engine(variant="stevens_lewis")
-    shots = _static_shots(PROP_DML)
+    shots = _static_shots(shared_path("data/nesc/models/F16_package/F16_S119_source/F16_prop.dml"))
     assert len(shots) == 9
     for name, inputs, expected in shots:
         value = engine.thrust(inputs["powerLeverAngle"], inputs["altitudeMSL"], inputs["mach"])

@@ -20,10 +20,6 @@ from highalpha.aircraft import (
     load_aircraft,
 )
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-NOTES = SHARED / "data/tp1538/notes/MANIFEST.md"
-needs_notes = pytest.mark.skipif(not NOTES.is_file(), reason=f"{NOTES} not present")
-
 LB_PER_N = 1.0 / 4.4482216152605
 SLUGFT2_PER_KGM2 = 1.0 / 1.3558179483314
 FT_PER_M = 1.0 / 0.3048
@@ -34,9 +30,9 @@ def _number(text: str) -> float:
 
 
 @pytest.fixture(scope="module")
-def notes_table_i() -> dict[str, tuple[float, float]]:
+def notes_table_i(shared_path) -> dict[str, tuple[float, float]]:
     """(SI, US) pairs read from the Table I and Appendix B lines of the shared notes."""
-    text = NOTES.read_text(encoding="utf-8")
+    text = shared_path("data/tp1538/notes/MANIFEST.md").read_text(encoding="utf-8")
     n = r"([\d,]+(?:\.\d+)?)"
     patterns = {
         "weight": rf"Weight {n} N \({n} lb\)",
@@ -60,7 +56,6 @@ def notes_table_i() -> dict[str, tuple[float, float]]:
     return found
 
 
-@needs_notes
 def test_data_file_matches_tp1538_table_i_from_the_notes(notes_table_i) -> None:
     aircraft = load_aircraft("f16")
     values = {

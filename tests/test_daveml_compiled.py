@@ -3,8 +3,6 @@ DAVE-ML semantics the numpy evaluator implements (operators, tables, limits, ove
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numba
 import numpy as np
 import pytest
@@ -28,11 +26,6 @@ from highalpha.daveml.compiled import (
     make_workspace,
 )
 from highalpha.daveml.mathml import OPERATORS, Apply, Constant, Identifier, Number, Piecewise
-
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-MODELS = SHARED / "data" / "nesc" / "models"
-NESC_FILES = sorted(MODELS.rglob("*.dml")) if MODELS.is_dir() else []
-needs_models = pytest.mark.skipif(not NESC_FILES, reason=f"NESC models not found at {MODELS}")
 
 
 def assert_same(numpy_out: dict, compiled_out: dict, rtol: float = 1e-12) -> None:
@@ -63,8 +56,7 @@ def random_inputs(model: DaveMLModel, n: int, rng: np.random.Generator) -> dict[
     return inputs
 
 
-@needs_models
-@pytest.mark.parametrize("path", NESC_FILES, ids=lambda p: p.name)
+@pytest.mark.shared_files("path", "data/nesc/models", "*.dml")
 def test_nesc_model_equals_numpy_evaluator(path):
     model = read_daveml(path)
     compiled = compile_model(model)
@@ -73,8 +65,7 @@ def test_nesc_model_equals_numpy_evaluator(path):
     assert_same(model.evaluate(inputs), compiled.evaluate(inputs))
 
 
-@needs_models
-@pytest.mark.parametrize("path", NESC_FILES, ids=lambda p: p.name)
+@pytest.mark.shared_files("path", "data/nesc/models", "*.dml")
 def test_nesc_model_passes_its_check_cases(path):
     model = read_daveml(path)
     expected = model.run_check_cases()
@@ -89,11 +80,10 @@ def test_nesc_model_passes_its_check_cases(path):
             assert a.computed == pytest.approx(b.computed, rel=1e-12, abs=1e-12)
 
 
-@needs_models
-def test_f16_check_data_are_actually_exercised():
+def test_f16_check_data_are_actually_exercised(nesc_models_dir):
     # The F-16 aero and prop files are the ones with check data (16 and 9 cases).
-    aero = compile_model(read_daveml(MODELS / "F16_package/F16_S119_source/F16_aero.dml"))
-    prop = compile_model(read_daveml(MODELS / "F16_package/F16_S119_source/F16_prop.dml"))
+    aero = compile_model(read_daveml(nesc_models_dir / "F16_package/F16_S119_source/F16_aero.dml"))
+    prop = compile_model(read_daveml(nesc_models_dir / "F16_package/F16_S119_source/F16_prop.dml"))
     results = aero.run_check_cases() + prop.run_check_cases()
     assert len(results) == 25
     assert all(r.passed for r in results)
@@ -102,10 +92,9 @@ def test_f16_check_data_are_actually_exercised():
     assert max(r.worst_ratio for r in results[:16]) < 1e-5
 
 
-@needs_models
-def test_kernel_runs_inside_other_compiled_code():
+def test_kernel_runs_inside_other_compiled_code(nesc_models_dir):
     """evaluate_code from an njit loop (how a simulation step uses it) gives the same values."""
-    model = read_daveml(MODELS / "F16_package/F16_S119_source/F16_aero.dml")
+    model = read_daveml(nesc_models_dir / "F16_package/F16_S119_source/F16_aero.dml")
     compiled = compile_model(model)
     rng = np.random.default_rng(7)
     inputs = random_inputs(model, 200, rng)

@@ -29,8 +29,13 @@ from highalpha.daveml.import_database import (
 )
 from highalpha.tables import Breakpoints, Table
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-NESC_AERO = SHARED / "data" / "nesc" / "models" / "F16_package" / "F16_S119_source" / "F16_aero.dml"
+
+@pytest.fixture
+def nesc_aero(nesc_models_dir: Path) -> Path:
+    """The NESC F-16 aerodynamic model (DAVE-ML)."""
+    return nesc_models_dir / "F16_package" / "F16_S119_source" / "F16_aero.dml"
+
+
 BAD = Path(__file__).resolve().parent / "data" / "daveml" / "bad"
 TOLERANCE = 1e-12
 
@@ -253,13 +258,12 @@ def test_edited_calculation_is_refused(tmp_path) -> None:
         database_from_daveml(flagged)
 
 
-@pytest.mark.skipif(not NESC_AERO.is_file(), reason=f"NESC F-16 model not found at {NESC_AERO}")
-def test_nesc_f16_tables_equal_the_daveml_functions_at_grid_points(tmp_path) -> None:
-    report = import_daveml(NESC_AERO, tmp_path / "nesc")
+def test_nesc_f16_tables_equal_the_daveml_functions_at_grid_points(tmp_path, nesc_aero) -> None:
+    report = import_daveml(nesc_aero, tmp_path / "nesc")
     assert report.kind == "tables" and not report.skipped
     database = load_database(tmp_path / "nesc")
     assert database.buildup is None and len(database.tables) == 18
-    daveml = read_daveml(NESC_AERO)
+    daveml = read_daveml(nesc_aero)
     for name, table in database.tables.items():
         record = table.provenance["daveml"]
         function = next(f for f in daveml.functions if f.name == record["functions"][0])
@@ -281,7 +285,7 @@ def test_nesc_f16_tables_equal_the_daveml_functions_at_grid_points(tmp_path) -> 
     assert cx.provenance["creation_date"] == "2002-03-28"
     assert (
         cx.provenance["daveml"]["sha256"]
-        == __import__("hashlib").sha256(NESC_AERO.read_bytes()).hexdigest()
+        == __import__("hashlib").sha256(nesc_aero.read_bytes()).hexdigest()
     )
     summary = report.summary()
     assert "the computational graph stays in the DAVE-ML file F16_aero.dml" in summary

@@ -1,6 +1,6 @@
 """The NESC DAVE-ML models: embedded check data, and independent references where there is none.
 
-Every model under /work/shared/data/nesc/models is read and its embedded check data run at the
+Every model under ../shared/data/nesc/models is read and its embedded check data run at the
 file's own tolerances (one test per model). Only F16_aero (16 cases) and F16_prop (9 cases) carry
 check data; the other models are checked against references that do not come from the model's
 own numbers: body geometry (brick, cannonball), the F-16 reference data of the project notes,
@@ -11,21 +11,15 @@ the NESC case descriptions (navigator start states), a peer simulation's aerodyn
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from highalpha.daveml import read_daveml
+from highalpha.daveml import DaveMLModel, read_daveml
 
-SHARED = Path(__file__).resolve().parents[2] / "shared"
-NESC = SHARED / "data" / "nesc"
-MODELS = NESC / "models"
 F16 = "F16_package/F16_S119_source"
-
-pytestmark = pytest.mark.skipif(
-    not MODELS.is_dir(), reason=f"NESC models not found at {MODELS} (shared data absent)"
-)
 
 #: Every model file, with the number of embedded static check cases it carries.
 MODEL_CHECK_CASES = {
@@ -50,17 +44,19 @@ FT_PER_NMI = 6076.12  # the value the F-16 GNC file uses
 G0_FT_S2 = 32.174
 
 
-def model(relative: str):
-    return read_daveml(MODELS / relative)
+@pytest.fixture(scope="module")
+def model(nesc_models_dir: Path) -> Callable[[str], DaveMLModel]:
+    """Read a NESC model by its path under the models folder."""
+    return lambda relative: read_daveml(nesc_models_dir / relative)
 
 
-def test_every_model_file_is_listed():
-    found = {p.relative_to(MODELS).as_posix() for p in MODELS.rglob("*.dml")}
+def test_every_model_file_is_listed(nesc_models_dir):
+    found = {p.relative_to(nesc_models_dir).as_posix() for p in nesc_models_dir.rglob("*.dml")}
     assert found == set(MODEL_CHECK_CASES)
 
 
 @pytest.mark.parametrize("relative", sorted(MODEL_CHECK_CASES))
-def test_embedded_check_data_pass(relative):
+def test_embedded_check_data_pass(relative, model):
     results = model(relative).run_check_cases()
     assert len(results) == MODEL_CHECK_CASES[relative]
     for result in results:
@@ -74,14 +70,14 @@ def test_embedded_check_data_pass(relative):
             )
 
 
-def test_f16_aero_check_margins():
+def test_f16_aero_check_margins(model):
     """Worst case of the 16 aero shots is far inside the 1e-6 tolerance (values to 1e-11)."""
     results = model(f"{F16}/F16_aero.dml").run_check_cases()
     assert max(r.max_error for r in results) < 1e-10
     assert {r.tolerance for r in results} == {1e-6}
 
 
-def test_f16_prop_check_outputs_are_rounded_elsewhere():
+def test_f16_prop_check_outputs_are_rounded_elsewhere(model):
     """Quirk: two prop check outputs differ from the file's own internal value by up to 95 % of
     the tolerance (9298.8926 vs 9298.892031035, tol 6e-4); the internal values match us to 1e-12."""
     results = {r.name: r for r in model(f"{F16}/F16_prop.dml").run_check_cases()}
@@ -93,7 +89,7 @@ def test_f16_prop_check_outputs_are_rounded_elsewhere():
     assert 0.9 < above.worst_ratio <= 1.0
 
 
-def test_f16_aero_vectorised_equals_pointwise():
+def test_f16_aero_vectorised_equals_pointwise(model):
     aero = model(f"{F16}/F16_aero.dml")
     rng = np.random.default_rng(7)
     n = 64
@@ -116,7 +112,7 @@ def test_f16_aero_vectorised_equals_pointwise():
             assert value == vectorised[var_id][k], (var_id, k)
 
 
-def test_f16_aero_against_morelli_build_up():
+def test_f16_aero_against_morelli_build_up(model):
     """cz = czt (1 - (beta/rtd)^2) - 0.19 el/25 + cq2v czq, from the f16_aero.m script in the file,
     with czt and czq read off the Stevens & Lewis tables at alpha = 10 deg (-0.731, -31.2)."""
     out = model(f"{F16}/F16_aero.dml").evaluate(
@@ -138,7 +134,7 @@ def test_f16_aero_against_morelli_build_up():
     assert float(out["rtd"]) == pytest.approx(57.29577957855229, abs=1e-12)
 
 
-def test_f16_aero_holds_end_values_outside_tables():
+def test_f16_aero_holds_end_values_outside_tables(model):
     """extrapolate="neither": alpha 60 gives the alpha 45 value (CZq table ends at -35.3)."""
     out = model(f"{F16}/F16_aero.dml").evaluate(
         {
@@ -156,7 +152,7 @@ def test_f16_aero_holds_end_values_outside_tables():
     assert out["czq"].tolist() == [-35.3, -35.3]
 
 
-def test_f16_aero_airspeed_floor():
+def test_f16_aero_airspeed_floor(model):
     """vt has minValue 0.1 ft/s (modification L: "to avoid divide-by-zero"): a zero airspeed is
     limited, so the rate terms stay finite: b2v = 30 / (2 * 0.1)."""
     out = model(f"{F16}/F16_aero.dml").evaluate(
@@ -167,7 +163,7 @@ def test_f16_aero_airspeed_floor():
     assert np.isfinite(float(out["cl"]))
 
 
-def test_f16_inertia_against_reference_data():
+def test_f16_inertia_against_reference_data(model):
     """TP-1538 / Stevens & Lewis F-16: Ixx 9496, Iyy 55814, Izz 63100, Ixz 982 slug ft^2,
     W = 20,500 lb; the NESC cases put the c.g. at 25 % MAC, the moment reference at 35 %."""
     out = model(f"{F16}/F16_inertia.dml").evaluate({"CG_PCT_MAC": 25.0})
@@ -179,7 +175,7 @@ def test_f16_inertia_against_reference_data():
     assert float(out["DXCG"]) == pytest.approx(0.10 * 11.32, abs=1e-12)  # c.g. 0.1 cbar forward
 
 
-def test_f16_inertia_default_cg_is_the_reference():
+def test_f16_inertia_default_cg_is_the_reference(model):
     """CG_PCT_MAC is an input with initialValue 35: not giving it puts the c.g. on the MRC."""
     assert float(model(f"{F16}/F16_inertia.dml").evaluate()["DXCG"]) == 0.0
 
@@ -250,7 +246,7 @@ def _control_inputs(rng: np.random.Generator, n: int) -> dict[str, np.ndarray]:
     }
 
 
-def test_f16_control_against_described_law():
+def test_f16_control_against_described_law(model):
     control = model(f"{F16}/F16_control.dml")
     inputs = _control_inputs(np.random.default_rng(3), 400)
     out = control.evaluate(inputs)
@@ -273,7 +269,7 @@ def test_f16_control_against_described_law():
         ("16", 0.0, -179.95, 0.0, 0.0),
     ],
 )
-def test_f16_gnc_navigator_on_course_at_case_start(case, latitude, longitude, pole, course):
+def test_f16_gnc_navigator_on_course_at_case_start(case, latitude, longitude, pole, course, model):
     gnc = model(f"{F16}/F16_gnc.dml")
     inputs = {
         k: v for k, v in _control_inputs(np.random.default_rng(5), 1).items() if k in gnc.inputs
@@ -286,7 +282,7 @@ def test_f16_gnc_navigator_on_course_at_case_start(case, latitude, longitude, po
     assert out["circleRadius_ft"].item() == pytest.approx(3 * FT_PER_NMI)
 
 
-def test_f16_gnc_equator_course_is_counter_clockwise():
+def test_f16_gnc_equator_course_is_counter_clockwise(model):
     """atan2 takes (y, x) = (north, east): quirk, the file's comment says atan2(E, N). East of the
     target on the circle the counter-clockwise course is north (0), north of it west (-90)."""
     gnc = model(f"{F16}/F16_gnc.dml")
@@ -298,7 +294,7 @@ def test_f16_gnc_equator_course_is_counter_clockwise():
     assert north_of_target["baseChiCmd"].item() == pytest.approx(-90.0, abs=1e-3)
 
 
-def test_gnc_and_control_share_the_mixer():
+def test_gnc_and_control_share_the_mixer(model):
     """With the autopilot off the two F-16 control files give the same surface commands."""
     control, gnc = model(f"{F16}/F16_control.dml"), model(f"{F16}/F16_gnc.dml")
     inputs = _control_inputs(np.random.default_rng(11), 200)
@@ -310,7 +306,7 @@ def test_gnc_and_control_share_the_mixer():
         np.testing.assert_array_equal(a[var_id], b[var_id])
 
 
-def test_brick_inertia_is_a_uniform_box():
+def test_brick_inertia_is_a_uniform_box(model):
     """8 x 4 x 2.25 in brick (file description): I = m (a^2 + b^2) / 12 about each axis."""
     out = model("brick_inertia.dml").evaluate()
     m = float(out["XMASS"])
@@ -321,13 +317,13 @@ def test_brick_inertia_is_a_uniform_box():
     assert float(out["XIZZ"]) == pytest.approx(m * (x**2 + y**2) / 12, rel=1e-5)
 
 
-def test_brick_aero_against_nesc_case_3_peer_moments():
+def test_brick_aero_against_nesc_case_3_peer_moments(model, nesc_dir):
     """Rate damping L = qbar S b Clp p b/(2V) etc. against a peer tool's moments in NESC case 3
     (tumbling brick with damping, sim_05). The peer's rates are inertial; the model's are relative
     to the air, which differ by the Earth's rate, so agreement is to a fraction of a percent."""
     import pandas as pd
 
-    csv = NESC / "checkcases/Atmos_03_TumblingBrickDamping/Atmos_03_sim_05.csv"
+    csv = nesc_dir / "checkcases/Atmos_03_TumblingBrickDamping/Atmos_03_sim_05.csv"
     data = pd.read_csv(csv).iloc[1:301]  # first 30 s, skipping the t = 0 row
     aero = model("brick_aero.dml")
     out = aero.evaluate(
@@ -349,13 +345,13 @@ def test_brick_aero_against_nesc_case_3_peer_moments():
         assert np.max(np.abs(ours - peer)) <= 5e-3 * np.max(np.abs(peer)), axis
 
 
-def test_cannonball_is_a_six_inch_sphere():
+def test_cannonball_is_a_six_inch_sphere(model):
     out = model("cannonball_aero.dml").evaluate()
     assert float(out["SWING"]) == pytest.approx(math.pi * 0.25**2, rel=1e-6)
     assert float(out["CD"]) == 0.1
 
 
-def test_cannonball_inertia_units_quirk():
+def test_cannonball_inertia_units_quirk(model):
     """Quirk: the 1 slug, 6 in diameter solid sphere has I = 2/5 m r^2 = 0.025 slug ft^2; the file's
     3.6 labelled slugft2 is that value in slug in^2 (r = 3 in), 144 times too large in ft^2."""
     inertia = model("cannonball_inertia.dml")
@@ -367,7 +363,7 @@ def test_cannonball_inertia_units_quirk():
         assert float(out[axis]) / 144 == pytest.approx(0.4 * 1.0 * 0.25**2)  # slug ft^2
 
 
-def test_orbital_cylinder_is_a_solid_cylinder():
+def test_orbital_cylinder_is_a_solid_cylinder(model):
     """1000 kg, radius 1 m, length 12 m: Ixx = m r^2/2, Iyy = Izz = m (3 r^2 + h^2)/12."""
     out = model("orbital_cylinder_inertia.dml").evaluate()
     m, r, h = 1000.0, 1.0, 12.0
@@ -377,7 +373,7 @@ def test_orbital_cylinder_is_a_solid_cylinder():
     assert float(out["DXCG"]) == h / 2
 
 
-def test_orbital_station_inertia_is_physical():
+def test_orbital_station_inertia_is_physical(model):
     """Inertia tensor (with products of inertia) positive definite and obeying the triangle rule."""
     out = model("orbital_station_inertia.dml").evaluate()
     ixx, iyy, izz = (float(out[k]) for k in ("XIXX", "XIYY", "XIZZ"))
@@ -388,7 +384,7 @@ def test_orbital_station_inertia_is_physical():
     assert 2 * principal.max() <= principal.sum()
 
 
-def test_orbital_sphere_initial_value_quirk():
+def test_orbital_sphere_initial_value_quirk(model):
     """Quirk: initialValue="(2/5)&#960;" is not a number; it is read as the arithmetic it spells,
     0.4 pi = 1.2566 (and recorded in notes). For the described 1 kg sphere of 1/pi m diameter
     2/5 m r^2 would be 0.0101, so the intended value is unclear."""
@@ -400,7 +396,7 @@ def test_orbital_sphere_initial_value_quirk():
     assert 0.4 * 1.0 * (1 / (2 * math.pi)) ** 2 == pytest.approx(0.0101, abs=1e-4)
 
 
-def test_twostage_aero_tables():
+def test_twostage_aero_tables(model):
     """Values read off the tables in twostage_aero.dml by hand; drag uses total alpha."""
     out = model("two-stage_package/twostage_aero.dml").evaluate(
         {"alpha": np.array([3.0, 12.0, 3.0]), "beta": np.array([4.0, 0.0, -30.0])}
@@ -413,7 +409,7 @@ def test_twostage_aero_tables():
     np.testing.assert_allclose(out["aeroBodyMomentCoefficient_Yaw"], [0.12, 0.0, -0.6])
 
 
-def test_twostage_inertia_interpolates_between_fuel_states():
+def test_twostage_inertia_interpolates_between_fuel_states(model):
     """Mass properties interpolate linearly in fuel used between the described end states."""
     inertia = model("two-stage_package/twostage_inertia.dml")
     assert set(inertia.inputs) == {
@@ -437,7 +433,7 @@ def test_twostage_inertia_interpolates_between_fuel_states():
     )
 
 
-def test_twostage_prop_thrust_and_flow():
+def test_twostage_prop_thrust_and_flow(model):
     out = model("two-stage_package/twostage_prop.dml").evaluate(
         {"stg1firing": np.array([1.0, 0.0, 0.0]), "stg2firing": np.array([0.0, 1.0, 0.0])}
     )

@@ -29,12 +29,6 @@ from highalpha.daveml.mathml import Apply, Identifier, Number
 
 HERE = Path(__file__).resolve().parent
 GOOD = HERE / "data" / "daveml" / "good_all_features.dml"
-MODELS = HERE.parents[1] / "shared" / "data" / "nesc" / "models"
-NESC_FILES = (
-    sorted(p.relative_to(MODELS).as_posix() for p in MODELS.rglob("*.dml"))
-    if MODELS.is_dir()
-    else []
-)
 
 
 def same(a: object, b: object) -> bool:
@@ -95,10 +89,9 @@ def test_feature_file_round_trip(tmp_path):
     assert_round_trip(read_daveml(GOOD), tmp_path)
 
 
-@pytest.mark.skipif(not MODELS.is_dir(), reason=f"NESC models not found at {MODELS}")
-@pytest.mark.parametrize("relative", NESC_FILES)
-def test_nesc_model_round_trip(relative, tmp_path):
-    assert_round_trip(read_daveml(MODELS / relative), tmp_path)
+@pytest.mark.shared_files("path", "data/nesc/models", "*.dml")
+def test_nesc_model_round_trip(path, tmp_path):
+    assert_round_trip(read_daveml(path), tmp_path)
 
 
 def test_in_memory_model_writes_and_reads_back(tmp_path):

@@ -19,9 +19,6 @@ from highalpha.dynamics.atmosphere import (
     us1976_us_kernel,
 )
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-NESC_CHECKCASES = SHARED / "data" / "nesc" / "checkcases"
-
 
 def _half_unit_of_last_digit(printed: str) -> float:
     """Rounding tolerance of a printed number such as '2.2700E+4' or '216.774'."""
@@ -185,20 +182,17 @@ NESC_COLUMNS = {
 }
 
 
-def _nesc_files() -> list[Path]:
-    if not NESC_CHECKCASES.is_dir():
-        return []
+def _nesc_files(checkcases: Path) -> list[Path]:
     return sorted(
         path
-        for path in NESC_CHECKCASES.glob("Atmos_*/Atmos_*_sim_*.csv")
+        for path in checkcases.glob("Atmos_*/Atmos_*_sim_*.csv")
         if path.stem.rsplit("_", 1)[-1] in NESC_REFERENCE_SIMS
     )
 
 
-@pytest.mark.skipif(not NESC_CHECKCASES.is_dir(), reason="NESC check-case data not found")
-def test_against_nesc_check_case_atmospheres() -> None:
+def test_against_nesc_check_case_atmospheres(nesc_dir: Path) -> None:
     pd = pytest.importorskip("pandas")
-    files = _nesc_files()
+    files = _nesc_files(nesc_dir / "checkcases")
     assert len(files) >= 30
     altitude_span = [np.inf, -np.inf]
     worst: dict[str, float] = dict.fromkeys(NESC_COLUMNS, 0.0)

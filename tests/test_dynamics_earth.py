@@ -25,8 +25,6 @@ from highalpha.dynamics.earth import (
 )
 from highalpha.dynamics.integrators import rk4_step, rk4_workspace
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-NESC_CHECKCASES = SHARED / "data" / "nesc" / "checkcases"
 FT = 0.3048
 PARAMS = wgs84_parameters()
 A_FT = 6_378_137.0 / FT
@@ -247,7 +245,7 @@ def _angle_aware_difference(column: str, a: np.ndarray, b: np.ndarray) -> np.nda
     return difference
 
 
-def _run_nesc_case(case: str, inertia, rates_deg):
+def _run_nesc_case(checkcases: Path, case: str, inertia, rates_deg):
     pd = pytest.importorskip("pandas")
     state0 = wgs84_initial_state(
         height_ft=30_000.0, body_rates_inertial_rad_s=tuple(np.radians(rates_deg))
@@ -256,7 +254,7 @@ def _run_nesc_case(case: str, inertia, rates_deg):
     times = 0.1 * np.arange(records.shape[0])
     ours = wgs84_outputs(times, records, PARAMS)
     references = {}
-    for path in sorted(NESC_CHECKCASES.glob(f"Atmos_{case}_*/Atmos_{case}_sim_*.csv")):
+    for path in sorted(checkcases.glob(f"Atmos_{case}_*/Atmos_{case}_sim_*.csv")):
         frame = pd.read_csv(path)
         # sim_05 records every 0.01 s: keep the 0.1 s rows.
         frame = frame[
@@ -285,7 +283,7 @@ def _floor(column: str) -> float:
 
 
 def _check_inside_tool_spread(ours, references, exclude=()):
-    """DESIGN.md's passing rule: no farther from the tools' median than the farthest tool."""
+    """The passing rule: no farther from the tools' median than the farthest tool."""
     for column in NESC_COLUMNS:
         tools = {k: f[column].to_numpy() for k, f in references.items() if column in f}
         tools = {k: v for k, v in tools.items() if k not in exclude}
@@ -300,9 +298,10 @@ def _check_inside_tool_spread(ours, references, exclude=()):
         assert ours_off <= max(spread, _floor(column)), (column, ours_off, spread)
 
 
-@pytest.mark.skipif(not NESC_CHECKCASES.is_dir(), reason="NESC check-case data not found")
-def test_nesc_case_01_dropped_sphere_without_drag() -> None:
-    ours, references = _run_nesc_case("01", (1.0, 1.0, 1.0, 0.0), (0.0, 0.0, 0.0))
+def test_nesc_case_01_dropped_sphere_without_drag(nesc_dir: Path) -> None:
+    ours, references = _run_nesc_case(
+        nesc_dir / "checkcases", "01", (1.0, 1.0, 1.0, 0.0), (0.0, 0.0, 0.0)
+    )
     _check_inside_tool_spread(ours, references)
     # Closest agreement with the two tools that agree best with each other (sim_04, sim_05).
     for sim in ("04", "05"):
@@ -319,10 +318,9 @@ def test_nesc_case_01_dropped_sphere_without_drag() -> None:
     assert ours["altitudeMsl_ft"][-1] == pytest.approx(15_598.9, abs=0.1)
 
 
-@pytest.mark.skipif(not NESC_CHECKCASES.is_dir(), reason="NESC check-case data not found")
-def test_nesc_case_02_tumbling_brick_without_damping() -> None:
+def test_nesc_case_02_tumbling_brick_without_damping(nesc_dir: Path) -> None:
     inertia = (0.00189422, 0.006211019, 0.007194665, 0.0)  # brick_inertia.dml, slug ft^2
-    ours, references = _run_nesc_case("02", inertia, (10.0, 20.0, 30.0))
+    ours, references = _run_nesc_case(nesc_dir / "checkcases", "02", inertia, (10.0, 20.0, 30.0))
     # sim_02 drifts by degrees in attitude (a coarse integrator); it is left out of the spread.
     _check_inside_tool_spread(ours, references, exclude=("02",))
     for sim in ("01", "04"):

@@ -340,7 +340,7 @@ def test_specific_force_at_cg_and_sensor() -> None:
     np.testing.assert_allclose(
         acceleration, force / F16_MASS + dcm_body_from_ned(state[6:10]) @ gravity, rtol=1e-12
     )
-    # The flight-test correction of DESIGN.md section 2 (Morelli and Klein), term by term.
+    # The flight-test correction of Morelli and Klein, term by term.
     p, q, r = state[10:13]
     p_dot, q_dot, r_dot = derivative[10:13]
     x, y, z = sensor

@@ -34,9 +34,6 @@ from highalpha.validation.nesc.compare import (
 from highalpha.validation.nesc.emulation import sim05_emulation
 from highalpha.validation.nesc.references import derive_columns
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-NESC = SHARED / "data" / "nesc"
-needs_data = pytest.mark.skipif(not NESC.is_dir(), reason=f"NESC data not found at {NESC}")
 EARTH_RATE = 7.292115e-5
 
 BALLISTIC = [name for name, case in CASES.items() if not case.is_f16]
@@ -69,14 +66,16 @@ def test_case_names_and_aliases():
     ]
 
 
-def test_missing_data_and_bad_options_are_one_line_errors(tmp_path):
+def test_missing_data_is_a_one_line_error(tmp_path):
     with pytest.raises(NescDataNotFound, match="not found at"):
         locate_data_dir(tmp_path)
-    if NESC.is_dir():
-        with pytest.raises(ValueError, match=r"dt must divide 0\.1 s"):
-            Simulation(case_definition("1"), NESC, dt=0.03)
-        with pytest.raises(ValueError, match="aero_rates must be one of"):
-            Simulation(case_definition("1"), NESC, aero_rates="body")
+
+
+def test_bad_options_are_one_line_errors(nesc_dir):
+    with pytest.raises(ValueError, match=r"dt must divide 0\.1 s"):
+        Simulation(case_definition("1"), nesc_dir, dt=0.03)
+    with pytest.raises(ValueError, match="aero_rates must be one of"):
+        Simulation(case_definition("1"), nesc_dir, aero_rates="body")
 
 
 def test_units_and_floors():
@@ -222,14 +221,13 @@ def test_allowance_widens_sim_05_and_takes_our_range_over_the_frame():
     assert compare(result, runs, rows_only).variables["altitudeMsl_ft"].max_error == 0.5
 
 
-@needs_data
-def test_sim_05_integrates_the_body_rates_with_adams_bashforth():
+def test_sim_05_integrates_the_body_rates_with_adams_bashforth(nesc_dir):
     # Case 2 (torque-free tumble, identical models): sim_05's body rates are AB2's, started with
     # one Euler step, at 500 Hz, to the last digit; RK4 (converged) is up to 5e-5 deg/s away.
     case = case_definition("02")
-    runs = load_references(case, NESC)
+    runs = load_references(case, nesc_dir)
     for integrator, dt, low, high in (("ab2", 0.002, 0.0, 1e-12), ("rk4", 0.01, 3e-5, 6e-5)):
-        result = Simulation(case, NESC, dt=dt, integrator=integrator).run()
+        result = Simulation(case, nesc_dir, dt=dt, integrator=integrator).run()
         rows = np.rint(result.times / 0.1).astype(np.int64)
         worst = max(
             np.nanmax(np.abs(result.columns[c] - _on_rows(runs["05"], c, rows)))
@@ -237,17 +235,16 @@ def test_sim_05_integrates_the_body_rates_with_adams_bashforth():
         )
         assert low <= worst <= high, (integrator, worst)
     with pytest.raises(ValueError, match="integrator must be"):
-        Simulation(case, NESC, integrator="euler")
+        Simulation(case, nesc_dir, integrator="euler")
 
 
-@needs_data
-def test_sim_05_propagates_eci_velocity_and_a_buss_quaternion():
+def test_sim_05_propagates_eci_velocity_and_a_buss_quaternion(nesc_dir):
     # Case 2 at sim_05's 500 Hz: AB2 of our own state (ECEF, body-axis velocity, body-from-ECEF
     # quaternion) has sim_05's body rates but not its attitude, velocity or altitude; AB2 of
     # ECI velocity, the trapezoid of old and new ECI velocity for position and Buss' second-order
     # quaternion step (highalpha.validation.nesc.emulation) have all of them.
     case = case_definition("02")
-    runs = load_references(case, NESC, EARTH_RATE)
+    runs = load_references(case, nesc_dir, EARTH_RATE)
     columns = {
         "eulerAngle_deg_Roll": (1e-8, 1e-4),
         "eulerAngle_deg_Yaw": (1e-8, 2e-4),
@@ -255,8 +252,8 @@ def test_sim_05_propagates_eci_velocity_and_a_buss_quaternion():
         "eiVelocity_ft_s_Z": (1e-10, 1e-3),
         "bodyAngularRateWrtEi_deg_s_Yaw": (1e-12, 0.0),
     }
-    emulation = sim05_emulation(Simulation(case, NESC), frame_s=0.002)
-    own_ab2 = Simulation(case, NESC, dt=0.002, integrator="ab2").run()
+    emulation = sim05_emulation(Simulation(case, nesc_dir), frame_s=0.002)
+    own_ab2 = Simulation(case, nesc_dir, dt=0.002, integrator="ab2").run()
     rows = np.rint(emulation.times / 0.1).astype(np.int64)
     for column, (emulated_within, own_ab2_beyond) in columns.items():
         sim05 = _on_rows(runs["05"], column, rows)
@@ -265,13 +262,12 @@ def test_sim_05_propagates_eci_velocity_and_a_buss_quaternion():
         own = np.nanmax(np.abs(_difference(column, own_ab2.columns[column], sim05)))
         assert own >= own_ab2_beyond, (column, own)
     with pytest.raises(ValueError, match="whole number"):
-        sim05_emulation(Simulation(case, NESC), duration_s=1.05)
+        sim05_emulation(Simulation(case, nesc_dir), duration_s=1.05)
 
 
-@needs_data
-def test_floors_for_rates_and_moments_are_sim_05s_jitter_in_the_circles():
+def test_floors_for_rates_and_moments_are_sim_05s_jitter_in_the_circles(nesc_dir):
     def jitter(name: str, column: str) -> np.ndarray:
-        run = load_references(case_definition(name), NESC)["05"]
+        run = load_references(case_definition(name), nesc_dir)["05"]
         keep = (run.columns["time"] > 60.0) & (run.columns["time"] < 179.95)
         x = run.columns[column][keep]
         return np.abs(x[1:-1] - 0.5 * (x[:-2] + x[2:]))
@@ -287,10 +283,9 @@ def test_floors_for_rates_and_moments_are_sim_05s_jitter_in_the_circles():
     assert jitter("16", "aero_bodyMoment_ftlbf_M").max() < 0.01
 
 
-@needs_data
-def test_reference_quirks_and_derived_columns():
+def test_reference_quirks_and_derived_columns(nesc_dir):
     case = case_definition("11")
-    runs = load_references(case, NESC)
+    runs = load_references(case, nesc_dir)
     assert set(runs) == {"02", "04", "05"}
     # sim_05 repeats feVelocity_ft_s_Z; the first copy is kept and rows are the 0.1 s ones.
     assert runs["05"].rows[:3].tolist() == [0, 1, 2]
@@ -320,18 +315,17 @@ def test_reference_quirks_and_derived_columns():
         np.testing.assert_allclose(
             rebuilt.columns[f"gePosition_ft_{axis}"], sim05[f"gePosition_ft_{axis}"], atol=0.01
         )
-    with_derived = load_references(case, NESC, EARTH_RATE)
+    with_derived = load_references(case, nesc_dir, EARTH_RATE)
     assert "trueAirspeed_nmi_h" in with_derived["04"].derived
 
 
-@needs_data
 @pytest.mark.parametrize("name", BALLISTIC)
-def test_ballistic_case_passes(name):
+def test_ballistic_case_passes(name, nesc_dir):
     case = case_definition(name)
-    simulation = Simulation(case, NESC)
+    simulation = Simulation(case, nesc_dir)
     result = simulation.run()
     assert result.times[-1] == pytest.approx(case.duration_s)
-    comparison = compare(result, load_references(case, NESC, float(simulation.params[2])))
+    comparison = compare(result, load_references(case, nesc_dir, float(simulation.params[2])))
     assert len(comparison.variables) == 36
     failures = {n: comparison.variables[n].max_error for n in comparison.failures}
     assert comparison.passed, failures
@@ -339,11 +333,10 @@ def test_ballistic_case_passes(name):
     assert {v.tools for v in comparison.variables.values()} == {("04", "05")}
 
 
-@needs_data
-def test_dropped_sphere_matches_sim_04_and_sim_05_to_their_digits():
+def test_dropped_sphere_matches_sim_04_and_sim_05_to_their_digits(nesc_dir):
     case = case_definition("01")
-    result = Simulation(case, NESC).run()
-    runs = load_references(case, NESC)
+    result = Simulation(case, nesc_dir).run()
+    runs = load_references(case, nesc_dir)
     for tool in ("04", "05"):
         run = runs[tool]
         rows = run.rows[run.rows <= 300]
@@ -354,12 +347,11 @@ def test_dropped_sphere_matches_sim_04_and_sim_05_to_their_digits():
     np.testing.assert_array_equal(result.columns["bodyAngularRateWrtEi_deg_s_Roll"], 0.0)
 
 
-@needs_data
-def test_cannonball_drag_against_closed_form_at_launch():
+def test_cannonball_drag_against_closed_form_at_launch(nesc_dir):
     # Case 9 at t = 0: drag = qbar S CD along -V, qbar = rho V^2 / 2 with the US 1976 sea level.
     from highalpha.dynamics.atmosphere import us1976
 
-    result = Simulation(case_definition("09"), NESC).run(0.1)
+    result = Simulation(case_definition("09"), nesc_dir).run(0.1)
     speed = np.hypot(1000.0, 1000.0)
     density = float(us1976(0.0, "US").density)
     assert density == pytest.approx(0.0023769, rel=1e-5)  # the standard's 1.225 kg/m^3
@@ -373,33 +365,31 @@ def test_cannonball_drag_against_closed_form_at_launch():
     assert force == pytest.approx(drag, rel=1e-9)
 
 
-@needs_data
-def test_case_3_damping_sees_the_unlimited_airspeed():
+def test_case_3_damping_sees_the_unlimited_airspeed(nesc_dir):
     # At 0.01 s (V = 0.32 ft/s) sim_05's roll damping moment is -3.0521e-7 ft lbf, what
     # brick_aero.dml's damping gives without its 0.5 ft/s airspeed floor (with it: -1.95e-7).
     from highalpha.validation.nesc import kernel
 
-    simulation = Simulation(case_definition("03"), NESC)
+    simulation = Simulation(case_definition("03"), nesc_dir)
     state0, args = simulation.prepared()
     _, aux = kernel.simulate(state0, 0.01, 1, 1, 0, args)
     assert aux[1, kernel.AX_L] == pytest.approx(-3.052134e-7, rel=1e-5)
 
 
-@needs_data
-def test_command_json_plot_and_exit_codes(capsys, tmp_path):
-    assert nesc_command("1", as_json=True, data_dir=NESC) == 0
+def test_command_json_plot_and_exit_codes(capsys, tmp_path, nesc_dir):
+    assert nesc_command("1", as_json=True, data_dir=nesc_dir) == 0
     payload = json.loads(capsys.readouterr().out)
     assert payload["case"] == "01" and payload["passed"] is True
     assert payload["variables"]["altitudeMsl_ft"]["allowed"] == 0.01
     assert payload["variables"]["altitudeMsl_ft"]["max_error"] <= 1e-5
     assert payload["real_time_factor"] > 50
-    assert nesc_command("7", plot=True, data_dir=NESC, output_dir=tmp_path) == 0
+    assert nesc_command("7", plot=True, data_dir=nesc_dir, output_dir=tmp_path) == 0
     out = capsys.readouterr().out
     assert "NESC case 07" in out and "PASS" in out
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
     assert "nesc_07_position.png" in pngs and len(pngs) == 7
     assert all((tmp_path / p).stat().st_size > 10_000 for p in pngs)
-    assert nesc_command("14", data_dir=NESC) == 2
+    assert nesc_command("14", data_dir=nesc_dir) == 2
     assert "unknown NESC case" in capsys.readouterr().err
     assert nesc_command("1", data_dir=tmp_path) == 2
     assert "not found" in capsys.readouterr().err

@@ -26,12 +26,7 @@ from highalpha.validation.nesc import kernel as nesc_kernel
 from highalpha.validation.nesc.compare import _difference, _on_rows
 from highalpha.validation.nesc.emulation import sim05_emulation
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-NESC = SHARED / "data" / "nesc"
-pytestmark = [
-    pytest.mark.slow,
-    pytest.mark.skipif(not NESC.is_dir(), reason=f"NESC data not found at {NESC}"),
-]
+pytestmark = pytest.mark.slow
 
 STATES = (
     "altitudeMsl_ft",
@@ -47,9 +42,9 @@ STATES = (
 )
 
 
-def _distances(name: str, start_s: float = 0.0) -> dict[str, tuple[float, float]]:
+def _distances(nesc_dir: Path, name: str, start_s: float = 0.0) -> dict[str, tuple[float, float]]:
     """Per state column: (max |ours - sim_05|, max |sim_04 - sim_05|) from ``start_s`` on."""
-    result, _, runs = run_case(name, NESC)
+    result, _, runs = run_case(name, nesc_dir)
     rows = np.rint(result.times / 0.1).astype(np.int64)
     keep = result.times >= start_s - 1e-9
     out = {}
@@ -69,8 +64,8 @@ def _row(result, runs, tool: str, column: str, time_s: float) -> tuple[float, fl
     return float(result.columns[column][i]), float(_on_rows(runs[tool], column, rows)[i])
 
 
-def test_trim_at_the_case_11_condition():
-    simulation = Simulation(case_definition("11"), NESC)
+def test_trim_at_the_case_11_condition(nesc_dir):
+    simulation = Simulation(case_definition("11"), nesc_dir)
     trim = simulation.trim()
     assert max(abs(r) for r in trim.residual) < 1e-10
     # sim_05 and sim_04 start case 11 at 2.638926 and 2.638726 deg of pitch.
@@ -84,8 +79,8 @@ def test_trim_at_the_case_11_condition():
 
 
 @pytest.mark.parametrize("name", ["11", "12", "13p1", "13p2", "13p3", "13p4", "15", "16"])
-def test_case_passes_the_band_rule(name):
-    result, comparison, _ = run_case(name, NESC)
+def test_case_passes_the_band_rule(name, nesc_dir):
+    result, comparison, _ = run_case(name, nesc_dir)
     assert comparison.passed, {n: comparison.variables[n].max_error for n in comparison.failures}
     assert result.case.duration_s / result.wall_time_s > 50  # x real time
     if name in ("11", "12"):
@@ -95,7 +90,7 @@ def test_case_passes_the_band_rule(name):
 
 
 @pytest.mark.parametrize("name", ["13p1", "13p2", "13p3", "13p4"])
-def test_before_the_steps_the_autopilot_holds_the_plain_band(name):
+def test_before_the_steps_the_autopilot_holds_the_plain_band(name, nesc_dir):
     # The airspeed command of 287.98 KEAS is sim_05's: with our trimmed 287.9816 the speed
     # holds 0.0017 kt above both tools (5.7x the floor) for the whole run-up.
     case = case_definition(name)
@@ -105,16 +100,16 @@ def test_before_the_steps_the_autopilot_holds_the_plain_band(name):
         case.commands.course_step_time_s,
         case.commands.offset_step_time_s,
     )
-    simulation = Simulation(case, NESC)
+    simulation = Simulation(case, nesc_dir)
     result = simulation.run(step - 0.1)
-    comparison = compare(result, load_references(case, NESC, float(simulation.params[2])))
+    comparison = compare(result, load_references(case, nesc_dir, float(simulation.params[2])))
     assert comparison.passed, {n: comparison.variables[n].max_error for n in comparison.failures}
 
 
-def test_13p4_flies_13p3_until_its_offset_and_logs_20_s_before_it():
+def test_13p4_flies_13p3_until_its_offset_and_logs_20_s_before_it(nesc_dir):
     # Both tools fly 13.4 bit for bit as 13.3 until the offset: the lateral deviation is zero
     # until then (integrated from the start it would bank us 0.006 deg by 20 s).
-    side_step, heading = run_case("13p4", NESC), run_case("13p3", NESC)
+    side_step, heading = run_case("13p4", nesc_dir), run_case("13p3", nesc_dir)
     before = heading[0].times < 15.0 - 1e-9
     for column in STATES:
         ours = side_step[0].columns[column][: before.sum()]
@@ -128,12 +123,12 @@ def test_13p4_flies_13p3_until_its_offset_and_logs_20_s_before_it():
     assert _row(result, runs, "05", "bodyAngularRateWrtEi_deg_s_Roll", 20.1)[0] > 80.0
 
 
-def test_sim_05_integrates_the_13p1_step_at_100_hz():
+def test_sim_05_integrates_the_13p1_step_at_100_hz(nesc_dir):
     case = case_definition("13p1")
-    simulation = Simulation(case, NESC)
+    simulation = Simulation(case, nesc_dir)
     result = simulation.run(6.0)
     emulation = sim05_emulation(simulation, 6.0)
-    runs = load_references(case, NESC, float(simulation.params[2]))
+    runs = load_references(case, nesc_dir, float(simulation.params[2]))
     column = "bodyAngularRateWrtEi_deg_s_Pitch"
     ours, sim05 = _row(result, runs, "05", column, 5.1)
     as_sim05, _ = _row(emulation, runs, "05", column, 5.1)
@@ -149,16 +144,16 @@ def test_sim_05_integrates_the_13p1_step_at_100_hz():
     assert gap.max() < 1e-3
 
 
-def test_sim_05_scheme_follows_sim_05_through_the_13p3_roll_in():
+def test_sim_05_scheme_follows_sim_05_through_the_13p3_roll_in(nesc_dir):
     # The bang-bang roll-in (150 deg/s, aileron and rudder at their stops, then reversed): our
     # models propagated as sim_05 propagates them (ECI velocity, Buss quaternion) follow it to
     # 6e-4 deg/s and 0.18 lbf, where AB2 of our own state at the same 100 Hz is 0.54 deg/s and
     # 231 lbf off and our RK4 (the continuous-time solution) 15 deg/s and 523 lbf.
     case = case_definition("13p3")
-    simulation = Simulation(case, NESC)
-    runs = load_references(case, NESC, float(simulation.params[2]))
+    simulation = Simulation(case, nesc_dir)
+    runs = load_references(case, nesc_dir, float(simulation.params[2]))
     emulation = sim05_emulation(simulation, 17.0)
-    own_ab2 = Simulation(case, NESC, dt=0.01, integrator="ab2").run(17.0)
+    own_ab2 = Simulation(case, nesc_dir, dt=0.01, integrator="ab2").run(17.0)
     ours = simulation.run(17.0)
     rows = np.rint(emulation.times / 0.1).astype(np.int64)
     window = (emulation.times > 14.95) & (emulation.times < 17.05)
@@ -178,16 +173,16 @@ def test_sim_05_scheme_follows_sim_05_through_the_13p3_roll_in():
         assert gap(ours) > ours_beyond, (column, gap(ours))
 
 
-def test_sim_05_steps_the_13p4_offset_one_frame_after_20_s():
+def test_sim_05_steps_the_13p4_offset_one_frame_after_20_s(nesc_dir):
     # sim_05's lateral deviation: -2000 ft from the first frame after 20 s (20.01 s), then a
     # running sum of the cross-track rate. Stepped at 20.00 s the emulated roll rate is 7.5 deg/s
     # off sim_05 at 20.1 s; stepped at 20.01 s, 3e-4. The roll-out 6.7 s later starts when
     # sim_05's does (bank angle within 1e-4 deg at 26.7 s).
     case = case_definition("13p4")
-    simulation = Simulation(case, NESC)
-    runs = load_references(case, NESC, float(simulation.params[2]))
+    simulation = Simulation(case, nesc_dir)
+    runs = load_references(case, nesc_dir, float(simulation.params[2]))
     emulation = sim05_emulation(simulation, 27.0)
-    on_time = Simulation(case, NESC)
+    on_time = Simulation(case, nesc_dir)
     on_time.vp[nesc_kernel.VP_OFFSET_STEP_T] -= (
         0.01  # the emulation steps at the first frame after this
     )
@@ -201,12 +196,12 @@ def test_sim_05_steps_the_13p4_offset_one_frame_after_20_s():
         assert abs(mine - sim05) < 2e-4, (time_s, mine, sim05)
 
 
-def test_sim_04_flies_the_13p3_roll_in_with_the_product_of_inertia_reversed():
+def test_sim_04_flies_the_13p3_roll_in_with_the_product_of_inertia_reversed(nesc_dir):
     case = case_definition("13p3")
-    nominal = Simulation(case, NESC)
-    reversed_ixz = Simulation(case, NESC)
+    nominal = Simulation(case, nesc_dir)
+    reversed_ixz = Simulation(case, nesc_dir)
     reversed_ixz.vp[nesc_kernel.VP_IXZ] *= -1.0
-    runs = load_references(case, NESC, float(nominal.params[2]))
+    runs = load_references(case, nesc_dir, float(nominal.params[2]))
     ours, flipped = nominal.run(15.3), reversed_ixz.run(15.3)
     column = "bodyAngularRateWrtEi_deg_s_Yaw"
     for time_s in (15.1, 15.2):
@@ -218,24 +213,26 @@ def test_sim_04_flies_the_13p3_roll_in_with_the_product_of_inertia_reversed():
 
 
 @pytest.mark.parametrize("name", ["11", "12", "15", "16"])
-def test_we_track_sim_05_ten_times_closer_than_sim_04_does(name):
+def test_we_track_sim_05_ten_times_closer_than_sim_04_does(name, nesc_dir):
     # 15 and 16 from 1 s on: the first second is the autopilot's engagement, where sim_04 starts
     # from rest relative to the Earth and sim_05 (and we) from rest relative to the local axes.
-    for column, (ours, sim04) in _distances(name, 1.0 if name in ("15", "16") else 0.0).items():
+    for column, (ours, sim04) in _distances(
+        nesc_dir, name, 1.0 if name in ("15", "16") else 0.0
+    ).items():
         assert ours <= 0.1 * sim04, (column, ours, sim04)
 
 
 @pytest.mark.parametrize("name", ["13p1", "13p2", "13p3", "13p4"])
-def test_autopilot_steps_stay_as_close_to_sim_05_as_sim_04_does(name):
-    for column, (ours, sim04) in _distances(name).items():
+def test_autopilot_steps_stay_as_close_to_sim_05_as_sim_04_does(name, nesc_dir):
+    for column, (ours, sim04) in _distances(nesc_dir, name).items():
         # Within 1.2x the tools' own disagreement (the closest calls: 13.1's pitch attitude at
         # 1.01x during the saturated pull-up, 13.4's roll at 1.17x in the bang-bang roll-in,
         # where sim_05 leads us by its half frame).
         assert ours <= 1.2 * sim04, (column, ours, sim04)
 
 
-def test_north_pole_circle_holds_altitude_and_airspeed_like_sim_05():
-    result, comparison, runs = run_case("15", NESC)
+def test_north_pole_circle_holds_altitude_and_airspeed_like_sim_05(nesc_dir):
+    result, comparison, runs = run_case("15", nesc_dir)
     verdicts = comparison.variables
     for column in ("altitudeMsl_ft", "latitude_deg", "airDensity_slug_ft3", "mach"):
         assert verdicts[column].passed, (column, verdicts[column].max_error)

@@ -1,6 +1,6 @@
 """Tests of the TP-1538 transcription readers and the 2-of-3 vote.
 
-References are independent of the readers: the cross-source notes CSVs in /work/shared, and
+References are independent of the readers: the cross-source notes CSVs in ../shared, and
 values parsed here straight from the raw files with their own small parsers.
 """
 
@@ -18,7 +18,6 @@ from highalpha.builders.tp1538 import (
     SourceFormatError,
     SourceTable,
     VoteError,
-    build_voted_tables,
     read_mscsim,
     read_umn,
     read_usu,
@@ -26,16 +25,11 @@ from highalpha.builders.tp1538 import (
     vote,
 )
 
-SHARED = Path(__file__).resolve().parents[2] / "shared"
-TP1538 = SHARED / "data" / "tp1538"
-UMN_DIR = TP1538 / "umn_dat"
-USU_DIR = TP1538 / "usu_csv"
-MSCSIM_XML = TP1538 / "mscsim_xml" / "f16_fdm.xml"
-NOTES = TP1538 / "notes"
-
-needs_data = pytest.mark.skipif(
-    not TP1538.is_dir(), reason=f"shared TP-1538 data not found at {TP1538}"
-)
+# Folders and files of the TP-1538 transcriptions (under the tp1538_dir fixture's folder).
+UMN = "umn_dat"
+USU = "usu_csv"
+MSCSIM = "mscsim_xml/f16_fdm.xml"
+NOTES = "notes"
 
 # Breakpoints written out from the report (deg)
 ALPHA1 = [-20, -15, -10, -5, 0, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 70, 80, 90]
@@ -108,21 +102,23 @@ UMN_FILE_TO_TABLE = {
 
 
 @pytest.fixture(scope="module")
-def voted():
-    return build_voted_tables(TP1538)
+def voted(voted_tables):
+    return voted_tables
 
 
 @pytest.fixture(scope="module")
-def raw_tables():
-    return read_umn(UMN_DIR), read_usu(USU_DIR), read_mscsim(MSCSIM_XML)
+def raw_tables(tp1538_dir):
+    return read_umn(tp1538_dir / UMN), read_usu(tp1538_dir / USU), read_mscsim(tp1538_dir / MSCSIM)
 
 
 # ---- independent raw-file parsers (deliberately not the module's code) ----------------------
 
 
-def raw_umn_cell(stem: str, alpha: float, beta: float | None = None, dh_index: int = 0) -> float:
+def raw_umn_cell(
+    tp1538: Path, stem: str, alpha: float, beta: float | None = None, dh_index: int = 0
+) -> float:
     """Value of a UMN file at a cell: alpha fastest, then beta, then dh."""
-    tokens = (UMN_DIR / f"{stem}.dat").read_text().split()
+    tokens = (tp1538 / UMN / f"{stem}.dat").read_text().split()
     alphas = ALPHA2 if "ALPHA2" in stem else ALPHA1
     flat_index = alphas.index(alpha)
     if beta is not None:
@@ -130,8 +126,8 @@ def raw_umn_cell(stem: str, alpha: float, beta: float | None = None, dh_index: i
     return float(tokens[flat_index])
 
 
-def raw_usu_cell(file: str, alpha: float, column: float | None = None) -> float:
-    with (USU_DIR / file).open(newline="") as handle:
+def raw_usu_cell(tp1538: Path, file: str, alpha: float, column: float | None = None) -> float:
+    with (tp1538 / USU / file).open(newline="") as handle:
         rows = list(csv.reader(handle))
     header = [float(c) for c in rows[0][1:]] if column is not None else None
     for row in rows[1:]:
@@ -140,8 +136,8 @@ def raw_usu_cell(file: str, alpha: float, column: float | None = None) -> float:
     raise AssertionError(f"alpha {alpha} not in {file}")
 
 
-def raw_mscsim_cell(tag: str, alpha: float, column: float | None = None) -> float:
-    text = MSCSIM_XML.read_text(encoding="utf-8")
+def raw_mscsim_cell(tp1538: Path, tag: str, alpha: float, column: float | None = None) -> float:
+    text = (tp1538 / MSCSIM).read_text(encoding="utf-8")
     body = re.search(rf"<{tag}>(.*?)</{tag}>", text, re.DOTALL).group(1)
     lines = [line.split() for line in body.strip().splitlines()]
     if column is None:
@@ -157,7 +153,6 @@ def raw_mscsim_cell(tag: str, alpha: float, column: float | None = None) -> floa
 # ---- tests -------------------------------------------------------------------------------
 
 
-@needs_data
 def test_every_table_has_report_grid(voted):
     assert set(voted) == set(EXPECTED_GRIDS)
     for name, grid in EXPECTED_GRIDS.items():
@@ -169,7 +164,6 @@ def test_every_table_has_report_grid(voted):
         assert np.all(np.isfinite(table.values)), name
 
 
-@needs_data
 def test_sources_per_table(voted):
     single_usu = {"dCX_sb", "dCZ_sb", "dCm_sb", "dCn_da"}
     for name, table in voted.items():
@@ -186,9 +180,8 @@ def test_sources_per_table(voted):
     assert any("CM1020" in note for note in voted["dCm"].notes)
 
 
-@needs_data
-def test_vote_reproduces_discrepancy_list(voted):
-    with (NOTES / "cross_source_cell_discrepancies.csv").open(newline="") as handle:
+def test_vote_reproduces_discrepancy_list(voted, tp1538_dir):
+    with (tp1538_dir / NOTES / "cross_source_cell_discrepancies.csv").open(newline="") as handle:
         rows = list(csv.DictReader(handle))
     assert len(rows) == 67
     expected = {}
@@ -229,7 +222,6 @@ def test_vote_reproduces_discrepancy_list(voted):
         assert table.values[index] == resolution.chosen
 
 
-@needs_data
 @pytest.mark.parametrize(
     ("name", "point", "expected", "raw"),
     [
@@ -253,7 +245,7 @@ def test_vote_reproduces_discrepancy_list(voted):
         ("dCn_beta", (25,), -0.0008, ("umn", "CN9999_ALPHA1_brett")),
     ],
 )
-def test_spot_cells_against_raw_files(voted, name, point, expected, raw):
+def test_spot_cells_against_raw_files(voted, name, point, expected, raw, tp1538_dir):
     table = voted[name]
     index = tuple(
         int(np.flatnonzero(points == value)[0])
@@ -263,48 +255,48 @@ def test_spot_cells_against_raw_files(voted, name, point, expected, raw):
     source, locator, *extra = raw
     if source == "umn":
         beta = point[1] if len(point) > 1 else None
-        raw_value = raw_umn_cell(locator, point[0], beta, *extra)
+        raw_value = raw_umn_cell(tp1538_dir, locator, point[0], beta, *extra)
     elif source == "usu":
-        raw_value = raw_usu_cell(locator, point[0], point[1] if len(point) > 1 else None)
+        raw_value = raw_usu_cell(
+            tp1538_dir, locator, point[0], point[1] if len(point) > 1 else None
+        )
     else:
-        raw_value = raw_mscsim_cell(locator, point[0], point[1] if len(point) > 1 else None)
+        raw_value = raw_mscsim_cell(
+            tp1538_dir, locator, point[0], point[1] if len(point) > 1 else None
+        )
     assert raw_value == pytest.approx(expected, abs=1e-12)
 
 
-@needs_data
-def test_known_slips_seen_in_raw_files():
-    assert raw_usu_cell("09_C_Z(a,b,d_h=-10).csv", 50, 10) == -2.192
-    assert raw_usu_cell("16_C_m(a,b,d_h=-10).csv", 10, 4) == 0.051
-    assert raw_usu_cell("39_C_l(a,b,d_h=-25).csv", 30, 30) == -0.0843
-    assert raw_mscsim_cell("cy_da_20", -15, 0) == 0.157
-    assert raw_umn_cell("CM1120_ALPHA1_104", 70) == 6.82
+def test_known_slips_seen_in_raw_files(tp1538_dir):
+    assert raw_usu_cell(tp1538_dir, "09_C_Z(a,b,d_h=-10).csv", 50, 10) == -2.192
+    assert raw_usu_cell(tp1538_dir, "16_C_m(a,b,d_h=-10).csv", 10, 4) == 0.051
+    assert raw_usu_cell(tp1538_dir, "39_C_l(a,b,d_h=-25).csv", 30, 30) == -0.0843
+    assert raw_mscsim_cell(tp1538_dir, "cy_da_20", -15, 0) == 0.157
+    assert raw_umn_cell(tp1538_dir, "CM1120_ALPHA1_104", 70) == 6.82
 
 
-@needs_data
 def test_eta_dh(voted):
     np.testing.assert_array_equal(voted["eta_dh"].values, [1.0, 1.0, 1.0, 1.0, 0.95])
 
 
-@needs_data
-def test_umn_reader_order_matches_flat_file(raw_tables):
+def test_umn_reader_order_matches_flat_file(raw_tables, tp1538_dir):
     umn, _, _ = raw_tables
     for name, stem in (
         ("CX_basic", "CX0120_ALPHA1_BETA1_DH1_201"),
         ("Cn_basic", "CN0120_ALPHA1_BETA1_DH2_501"),
         ("CZ_lef", "CZ0820_ALPHA2_BETA1_302"),
     ):
-        flat = np.array((UMN_DIR / f"{stem}.dat").read_text().split(), dtype=float)
+        flat = np.array((tp1538_dir / UMN / f"{stem}.dat").read_text().split(), dtype=float)
         shape = umn[name].values.shape
         ia, ib, *idh = np.indices(shape)
         flat_index = ia + shape[0] * ib + shape[0] * shape[1] * (idh[0] if idh else 0)
         np.testing.assert_array_equal(umn[name].values, flat[flat_index])
 
 
-@needs_data
-def test_umn_offsets_match_notes(raw_tables):
+def test_umn_offsets_match_notes(raw_tables, tp1538_dir):
     umn, usu, _ = raw_tables
     debiased, offsets = remove_umn_beta0_offsets(umn)
-    with (NOTES / "umn_lateral_beta0_offsets.csv").open(newline="") as handle:
+    with (tp1538_dir / NOTES / "umn_lateral_beta0_offsets.csv").open(newline="") as handle:
         reader = csv.reader(handle)
         next(reader)
         rows = list(reader)
@@ -325,7 +317,6 @@ def test_umn_offsets_match_notes(raw_tables):
     assert len(seen) == sum(o.size for o in offsets.values())
 
 
-@needs_data
 def test_lateral_tables_zero_at_beta0(voted):
     beta0 = BETA1.index(0)
     for name in ("CY_basic", "Cn_basic", "Cl_basic", "CY_lef", "Cn_lef", "Cl_lef"):
@@ -333,7 +324,6 @@ def test_lateral_tables_zero_at_beta0(voted):
         assert any("beta=0 offset removed" in note for note in voted[name].notes), name
 
 
-@needs_data
 def test_damping_outliers_lose_to_usu_mscsim(voted):
     for name, count in (("Cmq", 9), ("Cnr", 9), ("Cnp", 13), ("Clp", 10)):
         resolutions = voted[name].resolutions
@@ -342,27 +332,24 @@ def test_damping_outliers_lose_to_usu_mscsim(voted):
     assert all(r.point["alpha"] >= 25 for r in voted["Cmq"].resolutions)
 
 
-@needs_data
-def test_mscsim_speed_brake_kept_apart(raw_tables):
+def test_mscsim_speed_brake_kept_apart(raw_tables, tp1538_dir):
     _, usu, mscsim = raw_tables
     assert "dCX_sb" not in mscsim
     tn = mscsim["dCX_sb_tnd8176"]
     np.testing.assert_array_equal(tn.breakpoints[0], np.array(ALPHA1[2:], dtype=float))
-    assert tn.values[0] == raw_mscsim_cell("delta_cx_sb", -10)
+    assert tn.values[0] == raw_mscsim_cell(tp1538_dir, "delta_cx_sb", -10)
     with pytest.raises(VoteError, match="grid"):
         vote({"usu": usu["dCX_sb"], "mscsim": tn})
 
 
-@needs_data
 def test_umn_unmapped_file_not_read(raw_tables):
     umn, _, _ = raw_tables
     assert all("CM1020" not in table.locator for table in umn.values())
 
 
-@needs_data
-def test_malformed_umn_file_names_file(tmp_path):
+def test_malformed_umn_file_names_file(tmp_path, tp1538_dir):
     copy = tmp_path / "umn_dat"
-    shutil.copytree(UMN_DIR, copy)
+    shutil.copytree(tp1538_dir / UMN, copy)
     target = copy / "CZ0120_ALPHA1_BETA1_DH1_301.dat"
     target.write_text(" ".join(target.read_text().split()[:-1]))  # one value short
     with pytest.raises(ValueError, match=r"CZ0120_ALPHA1_BETA1_DH1_301\.dat"):
@@ -375,10 +362,9 @@ def test_malformed_umn_file_names_file(tmp_path):
         read_umn(copy)
 
 
-@needs_data
-def test_malformed_usu_file_names_file(tmp_path):
+def test_malformed_usu_file_names_file(tmp_path, tp1538_dir):
     copy = tmp_path / "usu_csv"
-    shutil.copytree(USU_DIR, copy)
+    shutil.copytree(tp1538_dir / USU, copy)
     target = copy / "22_C_m_q(a).csv"
     target.write_text(target.read_text().replace("-6.84", "-6,84", 1))  # extra column
     with pytest.raises(ValueError, match=re.escape("22_C_m_q(a).csv")):
@@ -390,9 +376,8 @@ def test_malformed_usu_file_names_file(tmp_path):
         read_usu(copy)
 
 
-@needs_data
-def test_malformed_mscsim_file_names_file(tmp_path):
-    text = MSCSIM_XML.read_text(encoding="utf-8")
+def test_malformed_mscsim_file_names_file(tmp_path, tp1538_dir):
+    text = (tp1538_dir / MSCSIM).read_text(encoding="utf-8")
     broken = tmp_path / "f16_fdm.xml"
     broken.write_text(text.replace("-0.1714  -0.1765", "-0.1714", 1), encoding="utf-8")
     with pytest.raises(ValueError, match=r"f16_fdm\.xml <cx_dh_n25>"):

@@ -14,7 +14,7 @@ What it does, table by table (the provenance of each table records the same):
    - leading-edge-flap increments ``dC_lef = C_lef(alpha, beta) - C(alpha, beta, dh=0)`` applied
      with ``1 - dlef/25``: TP-1538 defines the increment as the retraction of the flaps from 25 to
      0 deg, so the **basic tables are at LEF 25 deg** and the ``_lef`` tables at LEF 0 deg
-     (docs/research/tp1538_text_findings.md);
+     (docs/provenance/tp1538.md);
    - control increments become sign-mirrored tables ``dC_da(alpha, beta*sgn(da), |da|)*sgn(da)``
      with ``|da|`` breakpoints 0 and 20 deg (the one tested deflection) extended linearly to the
      21.5 deg limit, and likewise the rudder with 0 and 30 deg. For positive deflections this is

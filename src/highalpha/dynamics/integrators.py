@@ -25,24 +25,20 @@ arrays and floats: vehicle data, inputs, scratch buffers).  Two ways to use it:
 
 2. **Factories** :func:`make_integrator` and :func:`make_batch_integrator` build a complete
    compiled time loop (single vehicle, or many vehicles over ``numba.prange``) around a given
-   derivative.  They are closures, so numba compiles them once per process (no disk cache;
-   about 3 s for the 13-state rigid body on this machine).
+   derivative.  They are closures, so numba compiles them once per process (no disk cache).
 
-What the measurements (13-state flat-Earth rigid body, one core) taught, and why the kernels are
-written as they are:
+Why the kernels are written as they are (the figures: ``docs/validation/dynamics.md``):
 
 - The step kernels are ``inline="always"`` and so should the derivative be: numba then splices
-  them into the caller at the IR level.  A derivative that stays a real call costs about 70 ns
-  more per RK4 step (reference counting of its array arguments); and a dispatcher passed to a
-  *non-inlined* function defeats ``cache=True`` (its type is unique to the process), while the
-  inlined form caches normally.
+  them into the caller at the IR level.  A derivative that stays a real call pays the reference
+  counting of its array arguments on every RK4 step; and a dispatcher passed to a *non-inlined*
+  function defeats ``cache=True`` (its type is unique to the process), while the inlined form
+  caches normally.
 - ``error_model="numpy"`` (division by zero gives inf/NaN instead of raising) removes a branch per
-  division: a quarter of the RK4 step of the rigid body.  It is also what a ``prange`` batch
-  needs: one vehicle's NaN must not abort the others.
+  division.  It is also what a ``prange`` batch needs: one vehicle's NaN must not abort the
+  others.
 - Workspaces are tuples of 1-D arrays, not one 2-D array: row views created inside the step cost
-  about 100 ns per step.
-- Net result: 117 ns per RK4 step through :func:`rk4_step` against 91 ns for the same equations
-  hand-unrolled with a compile-time state size (the derivative alone: 17 ns).
+  more than the step's arithmetic.
 """
 
 from __future__ import annotations

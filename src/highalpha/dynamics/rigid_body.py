@@ -38,8 +38,8 @@ state names assume feet.
 
 Every kernel is ``@njit(cache=True)``.  Kernels that take arrays and sit on the hot path of a
 simulation step are also ``inline="always"``: numba then inlines them at the IR level into the
-caller, which avoids the reference counting of array arguments on every call (measured: about
-70 ns per call for a seven-array signature, more than the equations themselves).
+caller, which avoids the reference counting of array arguments on every call (for a
+seven-array signature it costs more than the equations themselves; ``docs/validation/dynamics.md``).
 """
 
 from __future__ import annotations

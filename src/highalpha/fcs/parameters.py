@@ -11,7 +11,7 @@ Sources
 [DEMO]
     The open "F-16 Demo" external flight model for DCS World (CptSmiley, 2012; public repository
     ``RagnarDa/F-16Demo``, ``FlightModel/F_16Demo/FlightControls/F16FlightControls.h``), which cites
-    TP-1538 and is the transcription summarised in DESIGN.md section 3: stick-force gradients,
+    TP-1538 and is the transcription used here for the stick-force gradients,
     prefilters, feedback filters, forward-path gains, gain schedules, pedal gradient.
 [ADA055]
     The F-16 production control-law description AD-A055-417 as transcribed in mscsim

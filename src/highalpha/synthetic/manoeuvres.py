@@ -68,23 +68,8 @@ figures are those flown with the examples' truth,
     inverted at up to 0.8 rad/s. (Harder kicks at 45 deg make breakpoint crossings at 1 rad/s
     that a 50 Hz record cannot differentiate to the noise-free tolerance.)
 
-How -20 deg of sideslip is reached at high alpha. With the TP-1538 rolling moment (and the
-mirrored truth of the examples) the static Cl at -20 deg sideslip and 35 deg alpha is +0.033
-(truth), while full aileron (the data's 20 deg) and full rudder give -0.032: it cannot be held
-at all, and the truth's Cl rises with alpha above 35 deg (about +0.0027 per deg at -16 deg
-sideslip), so that the alpha a roll-off raises (the kinematic coupling ``alpha' ~ -p_w
-tan(beta)``) takes any margin away: flights at 35 deg roll off near -16 deg. At 34 deg the static
-Cl is +0.031 against -0.034 of full roll control (90 %), and it falls as alpha rises towards 35
-(at -16 deg: the rolling-moment minimum of the truth's blend). So the point is flown at 34 deg
-("about 35"), and the pilot uses the technique of :data:`SIDESLIP_PILOT`: his own roll-rate loop
-around the roll CAS (the integral holds the large lateral stick the rolling moment needs, the
-proportional part damps a roll-off at once) and the rudder following the stick's roll trim.
-Flown with the truth it holds -20.1..-20.5 deg sideslip and 33.8..34.4 deg alpha for 4 s with
-about 20 deg of aileron and -28 deg of rudder, from starts at 190..210 ft/s and 15,000..17,000 ft
-alike (a test holds the nominal one). The aileron command is limited to the 20 deg of the aileron
-data (the model extrapolates beyond it, and the envelope check would flag it). With the ``f16``
-model (static Cl +0.036 at 34 deg, 105 % of the roll control) -20 deg cannot be held: this point
-needs the truth's smaller rolling moment.
+How -20 deg of sideslip is reached at 34 deg alpha (the static rolling moment there nearly
+uses up the roll control), and what the flights achieve: ``docs/validation/synthetic.md``.
 
 All high-alpha points use :func:`~highalpha.synthetic.matv.matv_fcs` (alpha command above
 20 deg, nozzle slaved to the stabilator); the lateral high-alpha technique (sideslip held with the
