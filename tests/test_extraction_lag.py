@@ -11,7 +11,7 @@ from highalpha.dynamics.atmosphere import us1976
 from highalpha.flight.channels import SENSORS
 from highalpha.flight.record import FlightRecord
 from highalpha.identification.extraction import FLAG_DROPOUT, extract_coefficients
-from highalpha.synthetic.sensors import _lag
+from highalpha.synthetic.sensors import first_order_lag
 
 DT = 0.02
 TAU = 0.05
@@ -104,7 +104,7 @@ def test_the_synthetic_lag_is_the_continuous_first_order_lag() -> None:
     reads: the steady-state response to a sine, after the start transient."""
     t = np.arange(0.0, 10.0, DT)
     true, read = airspeed(t)
-    lagged = _lag(true, TAU, DT)
+    lagged = first_order_lag(true, TAU, DT)
     settled = t > 10 * TAU
     # the model treats the signal as linear between samples: error of order w^2 dt^2 A / 8
     np.testing.assert_allclose(lagged[settled], read[settled], rtol=0, atol=2e-3)

@@ -25,11 +25,11 @@ from highalpha.validation.nesc import (
 )
 from highalpha.validation.nesc.compare import (
     ReferenceAllowance,
-    _difference,
-    _on_rows,
     band_on_rows,
     floor_for,
     unit_of,
+    values_on_rows,
+    wrapped_difference,
 )
 from highalpha.validation.nesc.emulation import sim05_emulation
 from highalpha.validation.nesc.references import derive_columns
@@ -230,7 +230,7 @@ def test_sim_05_integrates_the_body_rates_with_adams_bashforth(nesc_dir):
         result = Simulation(case, nesc_dir, dt=dt, integrator=integrator).run()
         rows = np.rint(result.times / 0.1).astype(np.int64)
         worst = max(
-            np.nanmax(np.abs(result.columns[c] - _on_rows(runs["05"], c, rows)))
+            np.nanmax(np.abs(result.columns[c] - values_on_rows(runs["05"], c, rows)))
             for c in (f"bodyAngularRateWrtEi_deg_s_{axis}" for axis in ("Roll", "Pitch", "Yaw"))
         )
         assert low <= worst <= high, (integrator, worst)
@@ -256,10 +256,10 @@ def test_sim_05_propagates_eci_velocity_and_a_buss_quaternion(nesc_dir):
     own_ab2 = Simulation(case, nesc_dir, dt=0.002, integrator="ab2").run()
     rows = np.rint(emulation.times / 0.1).astype(np.int64)
     for column, (emulated_within, own_ab2_beyond) in columns.items():
-        sim05 = _on_rows(runs["05"], column, rows)
-        gap = np.nanmax(np.abs(_difference(column, emulation.columns[column], sim05)))
+        sim05 = values_on_rows(runs["05"], column, rows)
+        gap = np.nanmax(np.abs(wrapped_difference(column, emulation.columns[column], sim05)))
         assert gap < emulated_within, (column, gap)
-        own = np.nanmax(np.abs(_difference(column, own_ab2.columns[column], sim05)))
+        own = np.nanmax(np.abs(wrapped_difference(column, own_ab2.columns[column], sim05)))
         assert own >= own_ab2_beyond, (column, own)
     with pytest.raises(ValueError, match="whole number"):
         sim05_emulation(Simulation(case, nesc_dir), duration_s=1.05)

@@ -23,7 +23,7 @@ from highalpha.validation.nesc import (
     run_case,
 )
 from highalpha.validation.nesc import kernel as nesc_kernel
-from highalpha.validation.nesc.compare import _difference, _on_rows
+from highalpha.validation.nesc.compare import values_on_rows, wrapped_difference
 from highalpha.validation.nesc.emulation import sim05_emulation
 
 pytestmark = pytest.mark.slow
@@ -49,10 +49,10 @@ def _distances(nesc_dir: Path, name: str, start_s: float = 0.0) -> dict[str, tup
     keep = result.times >= start_s - 1e-9
     out = {}
     for column in STATES:
-        sim05 = _on_rows(runs["05"], column, rows)
-        sim04 = _on_rows(runs["04"], column, rows)
-        ours = np.abs(_difference(column, result.columns[column], sim05))[keep]
-        theirs = np.abs(_difference(column, sim04, sim05))[keep]
+        sim05 = values_on_rows(runs["05"], column, rows)
+        sim04 = values_on_rows(runs["04"], column, rows)
+        ours = np.abs(wrapped_difference(column, result.columns[column], sim05))[keep]
+        theirs = np.abs(wrapped_difference(column, sim04, sim05))[keep]
         out[column] = (float(np.nanmax(ours)), float(np.nanmax(theirs)))
     return out
 
@@ -61,7 +61,7 @@ def _row(result, runs, tool: str, column: str, time_s: float) -> tuple[float, fl
     """(ours, the tool's) at one row."""
     i = int(np.argmin(np.abs(result.times - time_s)))
     rows = np.rint(result.times / 0.1).astype(np.int64)
-    return float(result.columns[column][i]), float(_on_rows(runs[tool], column, rows)[i])
+    return float(result.columns[column][i]), float(values_on_rows(runs[tool], column, rows)[i])
 
 
 def test_trim_at_the_case_11_condition(nesc_dir):
@@ -140,7 +140,7 @@ def test_sim_05_integrates_the_13p1_step_at_100_hz(nesc_dir):
     # And after the transient (5.6-6.0 s) the emulation stays within 1e-3 deg/s of sim_05.
     late = (result.times > 5.55) & (result.times < 6.05)
     rows = np.rint(result.times / 0.1).astype(np.int64)
-    gap = np.abs(emulation.columns[column] - _on_rows(runs["05"], column, rows))[late]
+    gap = np.abs(emulation.columns[column] - values_on_rows(runs["05"], column, rows))[late]
     assert gap.max() < 1e-3
 
 
@@ -163,7 +163,7 @@ def test_sim_05_scheme_follows_sim_05_through_the_13p3_roll_in(nesc_dir):
         ("aero_bodyForce_lbf_Y", 0.2, 230.0, 500.0),
         ("eulerAngle_deg_Roll", 1e-4, 0.04, 0.5),
     ):
-        sim05 = _on_rows(runs["05"], column, rows)[window]
+        sim05 = values_on_rows(runs["05"], column, rows)[window]
 
         def gap(result, column=column, sim05=sim05):
             return float(np.max(np.abs(result.columns[column][window] - sim05)))

@@ -124,7 +124,7 @@ class SensorSuite:
         return cls(rate_hz=rate_hz, noise={}, bias={}, lag={}, quantisation={}, dropout_rate=0.0)
 
 
-def _lag(values: np.ndarray, tau: float, dt: float) -> np.ndarray:
+def first_order_lag(values: np.ndarray, tau: float, dt: float) -> np.ndarray:
     """First-order lag ``tau y' = x - y`` of a signal linear between its samples, started steady.
 
     The exact solution over one interval with ``x`` going linearly from ``x[k-1]`` to ``x[k]``
@@ -285,7 +285,7 @@ def record_flight(
     for name, values in list(channels.items()):
         if name == "time":
             continue
-        values = _lag(values, float(sensors.lag.get(name, 0.0)), dt)
+        values = first_order_lag(values, float(sensors.lag.get(name, 0.0)), dt)
         values = values + float(sensors.bias.get(name, 0.0))
         sigma = float(sensors.noise.get(name, 0.0))
         if sigma > 0:

@@ -42,7 +42,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from highalpha.validation.nesc.compare import REFERENCE_FRAME_S, ReferenceAllowance, _difference
+from highalpha.validation.nesc.compare import (
+    REFERENCE_FRAME_S,
+    ReferenceAllowance,
+    wrapped_difference,
+)
 from highalpha.validation.nesc.emulation import sim05_emulation
 from highalpha.validation.nesc.simulation import Simulation, SimulationResult
 
@@ -73,7 +77,7 @@ def reference_allowance(
     ):
         raise ValueError("the sim_05 emulation and the run do not share their rows")
     widening = {
-        name: np.abs(_difference(name, emulation.columns[name], values))
+        name: np.abs(wrapped_difference(name, emulation.columns[name], values))
         for name, values in result.columns.items()
         if name != "time"
     }

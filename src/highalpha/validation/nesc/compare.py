@@ -47,6 +47,8 @@ __all__ = [
     "compare",
     "floor_for",
     "unit_of",
+    "values_on_rows",
+    "wrapped_difference",
 ]
 
 PREFERRED_PAIR = ("04", "05")
@@ -154,7 +156,8 @@ def floor_for(column: str) -> float:
     return FLOORS.get(unit_of(column), 0.0)
 
 
-def _difference(column: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def wrapped_difference(column: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a - b`` of a column; angles that wrap (heading, roll...) taken into -180..180 deg."""
     difference = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
     if column in _WRAPPED:
         difference = (difference + 180.0) % 360.0 - 180.0
@@ -224,7 +227,7 @@ class CaseComparison:
         }
 
 
-def _on_rows(run: ReferenceRun, column: str, rows: np.ndarray) -> np.ndarray:
+def values_on_rows(run: ReferenceRun, column: str, rows: np.ndarray) -> np.ndarray:
     """The tool's values at ``rows`` (NaN where it has no such row)."""
     out = np.full(rows.size, np.nan)
     position = {int(r): i for i, r in enumerate(run.rows)}
@@ -244,10 +247,10 @@ def _pair(column: str, runs: dict[str, ReferenceRun], rows: np.ndarray) -> tuple
         return tuple(having)
     best: tuple[float, tuple[str, ...]] = (np.inf, tuple(having[:2]))
     for i, first in enumerate(having):
-        a = _on_rows(runs[first], column, rows)
+        a = values_on_rows(runs[first], column, rows)
         for second in having[i + 1 :]:
-            b = _on_rows(runs[second], column, rows)
-            difference = np.abs(_difference(column, a, b))
+            b = values_on_rows(runs[second], column, rows)
+            difference = np.abs(wrapped_difference(column, a, b))
             if np.any(np.isfinite(difference)):
                 worst = float(np.nanmax(difference))
                 if worst < best[0]:
@@ -334,13 +337,13 @@ def band_on_rows(
     tools = _pair(column, runs, rows) if tools is None else tools
     if not tools:
         return None
-    a = _on_rows(runs[tools[0]], column, rows)
-    b = _on_rows(runs[tools[1]], column, rows) if len(tools) > 1 else a
+    a = values_on_rows(runs[tools[0]], column, rows)
+    b = values_on_rows(runs[tools[1]], column, rows) if len(tools) > 1 else a
     usable = np.isfinite(a) & np.isfinite(b) & np.isfinite(ours_values)
     # NaN in ours where the tools have values is a failure, not a skipped row.
     broken = np.isfinite(a) & np.isfinite(b) & ~np.isfinite(ours_values)
-    d_b = _difference(column, b, a)
-    d_ours = _difference(column, ours_values, a)
+    d_b = wrapped_difference(column, b, a)
+    d_ours = wrapped_difference(column, ours_values, a)
     plain_low = np.minimum(0.0, d_b)
     plain_high = np.maximum(0.0, d_b)
     low, high = plain_low, plain_high
@@ -354,7 +357,7 @@ def band_on_rows(
         high = np.maximum(widen_a, d_b + widen_b)
         near = result.neighbourhood.get(column) if allowance.use_neighbourhood else None
         if near is not None:
-            offsets = _difference(column, near, ours_values[:, None])
+            offsets = wrapped_difference(column, near, ours_values[:, None])
             below = np.maximum(0.0, -np.nanmin(offsets, axis=1))
             above = np.maximum(0.0, np.nanmax(offsets, axis=1))
         widest = float(np.nanmax(np.where(usable, np.maximum(widen_a, widen_b), 0.0)))

@@ -20,10 +20,10 @@ from matplotlib.figure import Figure
 from highalpha.validation.nesc.compare import (
     CaseComparison,
     ReferenceAllowance,
-    _difference,
-    _on_rows,
     band_on_rows,
     floor_for,
+    values_on_rows,
+    wrapped_difference,
 )
 from highalpha.validation.nesc.references import ReferenceRun
 from highalpha.validation.nesc.simulation import SimulationResult
@@ -101,13 +101,13 @@ def plot_case(
             for tool, run in runs.items():
                 if not run.has(column):
                     continue
-                values = _on_rows(run, column, rows)
+                values = values_on_rows(run, column, rows)
                 colour = _TOOL_COLOURS.get(tool, "grey")
                 width = 1.4 if tool in pair else 0.8
                 top.plot(result.times, values, color=colour, lw=width, alpha=0.7, label=tool)
                 bottom.plot(
                     result.times,
-                    _difference(column, values, centre),
+                    wrapped_difference(column, values, centre),
                     color=colour,
                     lw=width,
                     alpha=0.7,
@@ -131,7 +131,7 @@ def plot_case(
                 )
                 bottom.plot(result.times, plain_low, color="0.35", lw=0.5)
                 bottom.plot(result.times, plain_high, color="0.35", lw=0.5)
-            ours_off = _difference(column, ours, centre)
+            ours_off = wrapped_difference(column, ours, centre)
             if np.any(band.ours_below > 0) or np.any(band.ours_above > 0):
                 bottom.fill_between(
                     result.times,
