@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from highalpha.aero.axes import body_to_stability, body_to_wind
 from highalpha.aero.buildup import COEFFICIENTS, CompiledBuildUp, compile_buildup
@@ -49,7 +49,7 @@ class AeroResult:
 
     total: dict[str, Any]
     components: dict[str, dict[str, Any]]
-    flags: Any
+    flags: NDArray[np.int64] | int
     inputs: dict[str, Any]
     model: AeroModel
 
@@ -84,15 +84,15 @@ class AeroResult:
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python form: ``{"total": {...}, "components": {...}, "flags": ...}``."""
 
-        def plain(x: Any) -> Any:
+        def listed(x: object) -> object:
             return x.tolist() if isinstance(x, np.ndarray) else x
 
         return {
-            "total": {k: plain(v) for k, v in self.total.items()},
+            "total": {k: listed(v) for k, v in self.total.items()},
             "components": {
-                c: {n: plain(v) for n, v in parts.items()} for c, parts in self.components.items()
+                c: {n: listed(v) for n, v in parts.items()} for c, parts in self.components.items()
             },
-            "flags": plain(self.flags),
+            "flags": listed(self.flags),
             "flag_descriptions": self.model.describe_flags(
                 int(np.bitwise_or.reduce(np.ravel(self.flags)))
             )

@@ -101,7 +101,12 @@ LEF_LOW_TAPER = (-20.0, -30.0)
 
 
 # -- provenance --------------------------------------------------------------------------------
-def _provenance(voted: list[VotedTable], method: str, description: str, **extra: Any) -> dict:
+def _provenance(
+    voted: list[VotedTable],
+    method: str,
+    description: str,
+    estimated: list[dict] | None = None,
+) -> dict:
     resolutions = [
         {
             "table": v.name,
@@ -125,7 +130,8 @@ def _provenance(voted: list[VotedTable], method: str, description: str, **extra:
         "resolutions": resolutions,
         "source_notes": {v.name: list(v.notes) for v in voted if v.notes},
     }
-    provenance.update(extra)
+    if estimated is not None:
+        provenance["estimated"] = estimated
     return provenance
 
 

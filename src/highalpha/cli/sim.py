@@ -20,7 +20,7 @@ import typer
 
 from highalpha.cli.common import fail, guarded
 from highalpha.sim.history import read_history
-from highalpha.sim.inputs import InputError, RecordedInput
+from highalpha.sim.inputs import InputError, RecordedInput, ScriptedInput
 from highalpha.sim.manoeuvres import MANOEUVRES, default_duration, manoeuvre
 from highalpha.sim.plots import strip_chart
 from highalpha.sim.simulation import simulate
@@ -108,7 +108,7 @@ def sim_command(
     vehicle = _vehicle(fcs, xcg, weight)
     source_name = str(manoeuvre_or_input_file)
     if source_name in MANOEUVRES:
-        inputs: Any = manoeuvre(source_name, scale)
+        inputs: ScriptedInput | RecordedInput = manoeuvre(source_name, scale)
         length = default_duration(source_name) if duration is None else float(duration)
     elif Path(source_name).suffix.lower() in (".csv", ".parquet", ".pq", ".txt"):
         inputs = RecordedInput.from_file(source_name, kind=input_kind)

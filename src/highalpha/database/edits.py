@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from highalpha.database.database import Database, next_version
 from highalpha.database.files import DatabaseError
@@ -73,7 +74,7 @@ class Edit:
     kind: str
     table: str
     region: dict[str, tuple[float, float]] = field(default_factory=dict)
-    value: Any = None
+    value: ArrayLike | None = None
     blend: dict[str, float] = field(default_factory=dict)
     parity: str = "odd"
     reason: str = ""

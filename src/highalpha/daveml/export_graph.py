@@ -9,7 +9,6 @@ import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 from highalpha.aero.buildup import COEFFICIENTS, CompiledBuildUp
 from highalpha.aero.model import AeroModel
@@ -82,11 +81,11 @@ def _readable_name(node: ast.AST) -> str:
 # ---------------------------------------------------------------------------------------------
 
 
-def _ci(var_id: str) -> Identifier:
+def _variable(var_id: str) -> Identifier:
     return Identifier(var_id)
 
 
-def _cn(value: float) -> Number:
+def _number(value: float) -> Number:
     return Number(float(value))
 
 
@@ -94,10 +93,14 @@ def _apply(operator: str, *arguments: Node) -> Apply:
     return Apply(operator, tuple(arguments))
 
 
-def _sgn(x: Node) -> Piecewise:
+def _sign_of(x: Node) -> Piecewise:
     # +1 at zero as the kernel (Fortran SIGN); a NaN argument falls through to itself.
     return Piecewise(
-        ((_cn(1.0), _apply("geq", x, _cn(0.0))), (_cn(-1.0), _apply("lt", x, _cn(0.0)))), x
+        (
+            (_number(1.0), _apply("geq", x, _number(0.0))),
+            (_number(-1.0), _apply("lt", x, _number(0.0))),
+        ),
+        x,
     )
 
 
@@ -154,7 +157,9 @@ class GraphBuilder:
         }
 
     # -- plumbing ----------------------------------------------------------------------------
-    def add(self, wanted: str, units: str = "nd", **fields: Any) -> str:
+    def add(
+        self, wanted: str, units: str = "nd", **fields: Node | float | str | bool | None
+    ) -> str:
         var_id = self.ids.claim(wanted)
         self.variables.append(VariableDef(var_id=var_id, name=var_id, units=units, **fields))
         return var_id
@@ -162,9 +167,9 @@ class GraphBuilder:
     def translate(self, node: ast.AST, where: str) -> Node:
         """MathML of one expression of the build-up (mirrors the kernel's stack program)."""
         if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
-            return _cn(node.value)
+            return _number(node.value)
         if isinstance(node, ast.Name):
-            return _ci(self.names[node.id])
+            return _variable(self.names[node.id])
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
             return _apply("minus", self.translate(node.operand, where))
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.UAdd):
@@ -180,17 +185,19 @@ class GraphBuilder:
             args = node.args
             if name == "sgn":
                 text = ast.unparse(args[0])
-                return _ci(
+                return _variable(
                     self.hoist(
                         node,
                         f"sgn({text}): +1 where {text} >= 0, -1 where below, NaN stays NaN",
-                        lambda: _sgn(self.translate(args[0], where)),
+                        lambda: _sign_of(self.translate(args[0], where)),
                     )
                 )
             if name in _UNARY_FUNCTIONS:
                 return _apply(_UNARY_FUNCTIONS[name], self.translate(args[0], where))
             if name in ("sind", "cosd"):
-                radians = _apply("times", self.translate(args[0], where), _ci(self.deg_to_rad))
+                radians = _apply(
+                    "times", self.translate(args[0], where), _variable(self.deg_to_rad)
+                )
                 return _apply(name[:3], radians)
             if name in ("min", "max"):
                 return _apply(name, *(self.translate(a, where) for a in args))
@@ -198,7 +205,7 @@ class GraphBuilder:
                 x, low, high = (self.translate(a, where) for a in args)
                 return _apply("min", _apply("max", x, low), high)
             if name in self.tables:
-                return _ci(self.table_call(node, where))
+                return _variable(self.table_call(node, where))
         # compile_buildup accepted the expression, so this is a construct added to the language
         # without an export rule: say so rather than write something wrong.
         raise DaveMLExportError(f"{where}: cannot export {ast.unparse(node)!r} to MathML")
@@ -325,7 +332,7 @@ class GraphBuilder:
         self.deg_to_rad = self.add(
             "deg_to_rad",
             units="rad_deg",
-            calculation=_apply("divide", Constant("pi"), _cn(180.0)),
+            calculation=_apply("divide", Constant("pi"), _number(180.0)),
             description="pi/180: degrees to radians, as numpy.deg2rad",
         )
 
@@ -340,35 +347,37 @@ class GraphBuilder:
         a = self.add(
             "alpha_rad",
             units="rad",
-            calculation=_apply("times", _ci(alpha), _ci(self.deg_to_rad)),
+            calculation=_apply("times", _variable(alpha), _variable(self.deg_to_rad)),
             description="angle of attack in radians (rate decomposition)",
         )
         b = self.add(
             "beta_rad",
             units="rad",
-            calculation=_apply("times", _ci(beta), _ci(self.deg_to_rad)),
+            calculation=_apply("times", _variable(beta), _variable(self.deg_to_rad)),
             description="sideslip in radians (rate decomposition)",
         )
-        cos_b = _apply("cos", _ci(b))
+        cos_b = _apply("cos", _variable(b))
         vx = self.add(
             "vx",
-            calculation=_apply("times", _apply("cos", _ci(a)), cos_b),
+            calculation=_apply("times", _apply("cos", _variable(a)), cos_b),
             description="unit velocity vector, body x: cos(alpha) cos(beta)",
         )
         vy = self.add(
-            "vy", calculation=_apply("sin", _ci(b)), description="unit velocity vector, body y"
+            "vy",
+            calculation=_apply("sin", _variable(b)),
+            description="unit velocity vector, body y",
         )
         vz = self.add(
             "vz",
-            calculation=_apply("times", _apply("sin", _ci(a)), _apply("cos", _ci(b))),
+            calculation=_apply("times", _apply("sin", _variable(a)), _apply("cos", _variable(b))),
             description="unit velocity vector, body z: sin(alpha) cos(beta)",
         )
         if method == "projection":
             omega_calc: Node = _apply(
                 "plus",
-                _apply("times", _ci(p), _ci(vx)),
-                _apply("times", _ci(q), _ci(vy)),
-                _apply("times", _ci(r), _ci(vz)),
+                _apply("times", _variable(p), _variable(vx)),
+                _apply("times", _variable(q), _variable(vy)),
+                _apply("times", _variable(r), _variable(vz)),
             )
             omega_text = "projection of the body rates on the velocity: p vx + q vy + r vz"
         elif method == "case_logic":
@@ -378,7 +387,7 @@ class GraphBuilder:
                 "the same sign, else p/vx if that leaves r_osc so, else 0"
             )
         else:
-            omega_calc = _cn(0.0)
+            omega_calc = _number(0.0)
             omega_text = "body method: no decomposition, Omega = 0"
         omega = self.add(
             "Omega",
@@ -391,26 +400,32 @@ class GraphBuilder:
             oscillatory[name] = self.add(
                 name,
                 units="rad_s",
-                calculation=_apply("minus", _ci(rate), _apply("times", _ci(omega), _ci(axis))),
+                calculation=_apply(
+                    "minus", _variable(rate), _apply("times", _variable(omega), _variable(axis))
+                ),
                 description=f"oscillatory body rate: {rate} - Omega {axis}",
             )
         v_rates = self.add(
             "V_rates",
             units=speed_units,
-            calculation=_apply("max", _ci(airspeed), _cn(minimum)),
+            calculation=_apply("max", _variable(airspeed), _number(minimum)),
             description=f"airspeed for the rate non-dimensionalisation, at least {minimum:g}",
         )
         span, chord = n["b"], n["cbar"]
         lateral = self.add(
             "lateral_rate_scale",
             units="s",
-            calculation=_apply("divide", _ci(span), _apply("times", _cn(2.0), _ci(v_rates))),
+            calculation=_apply(
+                "divide", _variable(span), _apply("times", _number(2.0), _variable(v_rates))
+            ),
             description="b / (2 V)",
         )
         longitudinal = self.add(
             "longitudinal_rate_scale",
             units="s",
-            calculation=_apply("divide", _ci(chord), _apply("times", _cn(2.0), _ci(v_rates))),
+            calculation=_apply(
+                "divide", _variable(chord), _apply("times", _number(2.0), _variable(v_rates))
+            ),
             description="cbar / (2 V)",
         )
         sources = {
@@ -430,7 +445,7 @@ class GraphBuilder:
             rate, scale = sources[name]
             var_id = self.add(
                 name,
-                calculation=_apply("times", _ci(rate), _ci(scale)),
+                calculation=_apply("times", _variable(rate), _variable(scale)),
                 description=f"non-dimensional rate {rate} * {scale}",
             )
             self.names[name] = var_id
@@ -443,21 +458,23 @@ class GraphBuilder:
         def admissible(divisor: str, rate: str, other: str, other_axis: str) -> tuple[Node, Node]:
             # candidate = rate/divisor; it is valid if the remaining oscillatory part of the
             # other rate does not grow or reverse (split_rates, case_logic).
-            candidate = _apply("divide", _ci(rate), _ci(divisor))
-            remaining = _apply("minus", _ci(other), _apply("times", candidate, _ci(other_axis)))
+            candidate = _apply("divide", _variable(rate), _variable(divisor))
+            remaining = _apply(
+                "minus", _variable(other), _apply("times", candidate, _variable(other_axis))
+            )
             condition = _apply(
                 "and",
-                _apply("neq", _ci(divisor), _cn(0.0)),
-                _apply("neq", _ci(rate), _cn(0.0)),
-                _apply("leq", _apply("abs", remaining), _apply("abs", _ci(other))),
-                _apply("geq", _apply("times", remaining, _ci(other)), _cn(0.0)),
+                _apply("neq", _variable(divisor), _number(0.0)),
+                _apply("neq", _variable(rate), _number(0.0)),
+                _apply("leq", _apply("abs", remaining), _apply("abs", _variable(other))),
+                _apply("geq", _apply("times", remaining, _variable(other)), _number(0.0)),
             )
             return candidate, condition
 
         # The r/vz case wins when both are admissible, as in the kernel: it is the first piece.
         yaw_case = admissible(vz, r, p, vx)
         roll_case = admissible(vx, p, r, vz)
-        return Piecewise((yaw_case, roll_case), _cn(0.0))
+        return Piecewise((yaw_case, roll_case), _number(0.0))
 
     def add_derived(self) -> None:
         for entry in self.definition.get("variables", []) or []:
@@ -487,13 +504,13 @@ class GraphBuilder:
             for component, late in own:
                 var_id = self.add_component(component)
                 (late_ids if late else early_ids).append(var_id)
-            terms = [_ci(v) for v in (*early_ids, *late_ids)]
+            terms = [_variable(v) for v in (*early_ids, *late_ids)]
             self.variables.append(
                 VariableDef(
                     var_id=totals[coefficient],
                     name=totals[coefficient],
                     units="nd",
-                    calculation=_apply("plus", *terms) if terms else _cn(0.0),
+                    calculation=_apply("plus", *terms) if terms else _number(0.0),
                     description=f"{coefficient} total (body axes): sum of its components",
                     is_output=True,
                 )
@@ -527,7 +544,7 @@ class GraphBuilder:
                 var_id = self.add(
                     wanted,
                     description=description,
-                    calculation=_apply("times", _ci(lookup), factor),
+                    calculation=_apply("times", _variable(lookup), factor),
                     is_output=True,
                 )
         else:

@@ -216,7 +216,7 @@ def database_from_daveml(
 def import_daveml(
     source: str | os.PathLike[str] | DaveMLModel,
     out: str | os.PathLike[str],
-    **options: Any,
+    **options: bool | str | int | None,
 ) -> ImportReport:
     """Import a DAVE-ML file into a new database folder ``out`` (refused if it exists).
 

@@ -18,15 +18,18 @@ body axes, at the record's sample times.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, TypedDict, Unpack
 
 import numpy as np
 import pandas as pd
 
+from highalpha.aircraft import AircraftData, F16Engine
 from highalpha.flight.record import FlightRecord
+from highalpha.identification.differentiation import Smoothing
 from highalpha.identification.extraction import COEFFICIENTS, Extraction, extract_coefficients
+from highalpha.synthetic.test_point import TestPoint
 
 __all__ = [
     "AccuracyError",
@@ -39,6 +42,16 @@ __all__ = [
 
 #: Noise-free acceptance (absolute coefficient error) of the project.
 NOISE_FREE_TOLERANCE = {"CX": 2e-3, "CY": 2e-3, "CZ": 2e-3, "Cl": 5e-4, "Cm": 5e-4, "Cn": 5e-4}
+
+
+class ExtractOptions(TypedDict, total=False):
+    """Options passed on to :func:`~highalpha.identification.extraction.extract_coefficients`."""
+
+    aircraft: AircraftData | str | None
+    engine: F16Engine | None
+    smoothing: Smoothing | int | Mapping[str, float] | None
+    noise: Mapping[str, float] | None
+    min_qbar: float
 
 
 class AccuracyError(ValueError):
@@ -143,7 +156,7 @@ def extraction_accuracy(
     k_sigma: float = 2.0,
     extraction: Extraction | None = None,
     label: str = "",
-    **extract_options: Any,
+    **extract_options: Unpack[ExtractOptions],
 ) -> AccuracyReport:
     """Compare an extraction of ``record`` with the truth frame (time + ``CX`` ... ``Cn``).
 
@@ -197,7 +210,7 @@ def extraction_accuracy(
 
 
 def test_point_accuracy(
-    point: Any, *, k_sigma: float = 2.0, **extract_options: Any
+    point: TestPoint, *, k_sigma: float = 2.0, **extract_options: Unpack[ExtractOptions]
 ) -> AccuracyReport:
     """Accuracy of the extraction of a generated test point over its manoeuvre's window."""
     window = tuple(point.description["manoeuvre"]["analysis_window_s"])

@@ -44,7 +44,7 @@ CAMPAIGN_FORMAT = "highalpha-synthetic-campaign/1"
 TRUTH_DATABASE_FOLDER = "truth_database"
 
 
-def _campaign_folder_ok(folder: Path, overwrite: bool) -> None:
+def _prepare_campaign_folder(folder: Path, overwrite: bool) -> None:
     if folder.exists() and any(folder.iterdir()):
         if not overwrite:
             raise GenerationError(f"{folder}: exists and is not empty (pass overwrite)")
@@ -75,7 +75,7 @@ def generate_campaign(
     elif not isinstance(plan, CampaignPlan):
         plan = CampaignPlan.load(plan)
     folder = Path(out_dir)
-    _campaign_folder_ok(folder, overwrite)
+    _prepare_campaign_folder(folder, overwrite)
     model, identity = truth_model(truth)
     if sensors is None:
         sensors = SensorSuite() if plan.noise else SensorSuite.ideal()

@@ -22,7 +22,7 @@ from highalpha.synthetic.targets import PILOT_CHANNELS, PilotTargets, Schedule
 
 __all__ = ["FlownManoeuvre", "fly"]
 
-_CH = sim_layout.CHANNEL_INDEX
+_COLUMN = sim_layout.CHANNEL_INDEX
 
 
 @dataclass
@@ -146,13 +146,13 @@ def _fly(
     row = runner.current
     # The pilot calibrates his mental normal-force curve on the trim (where it is off by the
     # stabilator, flap and thrust effects it leaves out, and by whatever the truth differs by).
-    cn_trim = row[_CH["nz"]] * pilot.weight / (row[_CH["qbar"]] * pilot.area)
+    cn_trim = row[_COLUMN["nz"]] * pilot.weight / (row[_COLUMN["qbar"]] * pilot.area)
     trim = {
         "g": float(fcs_state[fcs_layout.S_TRIM_PITCH_G]),
         "roll_rate": float(fcs_state[fcs_layout.S_TRIM_ROLL_RATE]),
         "throttle": float(start.throttle),
         "cn_offset": float(
-            cn_trim - np.interp(row[_CH["alpha"]], pilot.curve_alpha, pilot.curve_cn)
+            cn_trim - np.interp(row[_COLUMN["alpha"]], pilot.curve_alpha, pilot.curve_cn)
         ),
     }
     n_total = round(duration / dt)

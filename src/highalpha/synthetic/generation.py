@@ -40,7 +40,7 @@ __all__ = ["DEFAULT_DT", "generate", "json_fallback"]
 DEFAULT_DT = 0.01
 
 
-def _ranges(frame: pd.DataFrame) -> dict[str, list[float]]:
+def _achieved_ranges(frame: pd.DataFrame) -> dict[str, list[float]]:
     out = {}
     for name in ("alpha", "beta", "phi", "V", "qbar", "mach", "altitude", "nz", "p", "q", "r"):
         values = frame[name].to_numpy()
@@ -157,7 +157,7 @@ def generate(
             "reference_model_of_the_pilot": flown.history.metadata["pilot"]["reference_model"],
         },
         "start": {**start, "state": [float(v) for v in flown.history.states()[0]]},
-        "achieved": _ranges(flown.frame),
+        "achieved": _achieved_ranges(flown.frame),
         "checks": [
             {"check": r.check.describe(), "value": r.value, "passed": bool(r.passed)}
             for r in checks

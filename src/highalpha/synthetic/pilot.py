@@ -100,7 +100,7 @@ from highalpha.synthetic.targets import PILOT_AXES, PilotTargets
 
 __all__ = ["PilotGains", "TestPilot"]
 
-_CH = sim_layout.CHANNEL_INDEX
+_COLUMN = sim_layout.CHANNEL_INDEX
 
 
 @dataclass(frozen=True)
@@ -271,8 +271,8 @@ class TestPilot:
 
         ``N = -T sin(dy) l / (qbar S b)`` with ``l`` the nozzle's distance aft of the c.g.
         """
-        thrust = max(row[_CH["thrust"]], 1.0)
-        qbar = row[_CH["qbar"]]
+        thrust = max(row[_COLUMN["thrust"]], 1.0)
+        qbar = row[_COLUMN["qbar"]]
         ratio = moment * qbar * self.area * self.span / (thrust * self.nozzle_arm)
         return math.degrees(math.asin(min(max(ratio, -1.0), 1.0)))
 
@@ -300,8 +300,8 @@ class TestPilot:
         g = self.gains
         period = 1.0 / g.rate_hz
         out = dict(previous)
-        alpha = row[_CH["alpha"]]
-        qbar = row[_CH["qbar"]]
+        alpha = row[_COLUMN["alpha"]]
+        qbar = row[_COLUMN["qbar"]]
         # ---- pitch
         if targets.alpha is not None:
             loop = self.loops["pitch"]
@@ -319,7 +319,7 @@ class TestPilot:
                 if alpha > self.limiter_alpha:
                     sensitivity += self.limiter_slope
                 sensitivity = max(sensitivity, g.min_g_per_deg)
-                rate_error = targets.alpha.slope(time) - row[_CH["alpha_dot"]]
+                rate_error = targets.alpha.slope(time) - row[_COLUMN["alpha_dot"]]
                 correction = (
                     g.kp_alpha * error + g.ki_alpha_per_s * loop.integral
                     + g.kd_alpha_s * rate_error
@@ -342,7 +342,7 @@ class TestPilot:
                 out["roll_force"] = loop.frozen
             else:
                 loop.frozen = None
-                error = float(targets.bank(time)) - row[_CH["phi"]]
+                error = float(targets.bank(time)) - row[_COLUMN["phi"]]
                 error = (error + 180.0) % 360.0 - 180.0
                 bank_rate = g.k_bank_per_s * error + targets.bank.slope(time)
                 if g.ki_bank_per_s2 > 0:
@@ -351,14 +351,14 @@ class TestPilot:
                     loop.integral = min(max(loop.integral, -limit), limit)
                     bank_rate += g.ki_bank_per_s2 * loop.integral
                 # body roll rate for that bank rate: phi' = p + tan(theta) (q sin phi + r cos phi)
-                phi = math.radians(row[_CH["phi"]])
-                theta = math.radians(min(max(row[_CH["theta"]], -70.0), 70.0))
+                phi = math.radians(row[_COLUMN["phi"]])
+                theta = math.radians(min(max(row[_COLUMN["theta"]], -70.0), 70.0))
                 coupling = math.tan(theta) * (
-                    row[_CH["q"]] * math.sin(phi) + row[_CH["r"]] * math.cos(phi)
+                    row[_COLUMN["q"]] * math.sin(phi) + row[_COLUMN["r"]] * math.cos(phi)
                 )
                 rate = bank_rate - math.degrees(coupling)
                 rate = min(max(rate, -g.max_roll_rate_deg_s), g.max_roll_rate_deg_s)
-                rate_error = rate - math.degrees(row[_CH["p"]])
+                rate_error = rate - math.degrees(row[_COLUMN["p"]])
                 # roll trim: the integral of the rate error (the stick held against a steady
                 # rolling moment), then the pilot's own roll damping on top
                 trim_demand = rate
@@ -368,7 +368,7 @@ class TestPilot:
                 force = self.roll_stick(demand - trim["roll_rate"])
                 # the aileron the roll CAS makes of that demand (deg, + left roll)
                 aileron = -float(roll_gain(self.params, qbar)) * (
-                    demand - math.degrees(row[_CH["p"]])
+                    demand - math.degrees(row[_COLUMN["p"]])
                 )
                 saturated = (
                     abs(force) >= g.max_roll_force_lb
@@ -386,7 +386,7 @@ class TestPilot:
                     # the feet follow the hand's roll trim (not its quick damping inputs, which
                     # through the rudder's yaw would excite the Dutch roll)
                     roll_rudder += g.rudder_roll_deg_per_deg_s * (
-                        trim_demand - math.degrees(row[_CH["p"]])
+                        trim_demand - math.degrees(row[_COLUMN["p"]])
                     )
         # ---- yaw
         rudder = roll_rudder
@@ -404,8 +404,8 @@ class TestPilot:
                     out[channel] = loop.frozen
             else:
                 loop.frozen = None
-                error = float(targets.beta(time)) - row[_CH["beta"]]
-                beta_rate = row[_CH["beta_dot"]]
+                error = float(targets.beta(time)) - row[_COLUMN["beta"]]
+                beta_rate = row[_COLUMN["beta_dot"]]
                 # positive rudder and positive nozzle yaw both yaw the nose left (beta up)
                 if g.beta_with_nozzle:
                     moment = (

@@ -33,10 +33,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
-from highalpha.aircraft import load_aircraft
+from highalpha.aircraft import AircraftData, load_aircraft
 from highalpha.flight.airdata import flow_at_sensors
 from highalpha.flight.record import FlightRecord
+from highalpha.sim.history import History
 
 G0 = 32.174049
 
@@ -151,10 +153,10 @@ def first_order_lag(values: np.ndarray, tau: float, dt: float) -> np.ndarray:
 
 
 def record_flight(
-    truth: Any,
+    truth: History | pd.DataFrame,
     sensors: SensorSuite | None = None,
     *,
-    aircraft: Any = None,
+    aircraft: AircraftData | None = None,
     flight: str = "",
     test_point: str = "",
     description: str = "",
