@@ -14,7 +14,7 @@
 - :mod:`~highalpha.synthetic.truth`: the VISTA truth database and the truth of a flight;
   :mod:`~highalpha.synthetic.generation`: :func:`generate` (one test point: flight record, truth,
   pilot inputs and surfaces, description), stored as :mod:`~highalpha.synthetic.storage` says and
-  read back as a :class:`TestPoint` (:mod:`~highalpha.synthetic.test_point`).
+  read back as a :class:`TestPoint` (:mod:`~highalpha.synthetic.flight_test_point`).
 - :mod:`~highalpha.synthetic.plans` and :mod:`~highalpha.synthetic.campaigns`: campaign plans
   (the bundled example's :data:`VISTA_DEMO_PLAN`), :func:`generate_campaign`, the bundled
   example campaign.
@@ -43,6 +43,7 @@ from highalpha.synthetic.campaigns import (
 )
 from highalpha.synthetic.checks import Check, CheckResult
 from highalpha.synthetic.errors import GenerationError, ManoeuvreError, PilotError
+from highalpha.synthetic.flight_test_point import TestPoint, load_test_point
 from highalpha.synthetic.flying import FlownManoeuvre, fly
 from highalpha.synthetic.generation import generate
 from highalpha.synthetic.manoeuvre_definition import Manoeuvre
@@ -60,7 +61,6 @@ from highalpha.synthetic.plans import VISTA_DEMO_PLAN, CampaignPlan, PlannedPoin
 from highalpha.synthetic.segments import SegmentRunner
 from highalpha.synthetic.sensors import SensorSuite
 from highalpha.synthetic.targets import PILOT_CHANNELS, PilotTargets, Schedule
-from highalpha.synthetic.test_point import TestPoint, load_test_point
 from highalpha.synthetic.truth import truth_database, vista_truth_database, vista_truth_edits
 
 __all__ = [

@@ -29,7 +29,7 @@ from highalpha.aircraft import AircraftData, F16Engine
 from highalpha.flight.record import FlightRecord
 from highalpha.identification.differentiation import Smoothing
 from highalpha.identification.extraction import COEFFICIENTS, Extraction, extract_coefficients
-from highalpha.synthetic.test_point import TestPoint
+from highalpha.synthetic.flight_test_point import TestPoint
 
 __all__ = [
     "AccuracyError",

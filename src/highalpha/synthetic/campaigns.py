@@ -1,10 +1,11 @@
 """Synthetic flight-test campaigns: several test points flown with one truth, indexed.
 
-A *campaign* is several flights of several test points (:class:`~highalpha.synthetic.plans.\
-CampaignPlan`), written as ``<campaign>/<flight>/<test point>/`` folders (each a
-:class:`~highalpha.synthetic.test_point.TestPoint`) with a ``campaign.json`` index and the truth
-database itself (``<campaign>/truth_database/``, a :class:`~highalpha.database.Database`
-folder), so a demonstration can show the truth the update should find.
+A *campaign* is several flights of several test points (a
+:class:`~highalpha.synthetic.plans.CampaignPlan`), written as ``<campaign>/<flight>/<test
+point>/`` folders (each a :class:`~highalpha.synthetic.flight_test_point.TestPoint`) with a
+``campaign.json`` index and the truth database itself (``<campaign>/truth_database/``, a
+:class:`~highalpha.database.Database` folder), so a demonstration can show the truth the update
+should find.
 
 The bundled example, :data:`~highalpha.synthetic.plans.VISTA_DEMO_PLAN` (24 test points in six
 flights, built up from the linear range to the departures) generated into
@@ -24,11 +25,11 @@ from typing import Any
 
 from highalpha.sim.vehicle import Vehicle
 from highalpha.synthetic.errors import GenerationError
+from highalpha.synthetic.flight_test_point import TestPoint, load_test_point
 from highalpha.synthetic.generation import DEFAULT_DT, generate, json_fallback
 from highalpha.synthetic.manoeuvres import manoeuvre, vehicle_for
 from highalpha.synthetic.plans import VISTA_DEMO_PLAN, CampaignPlan
 from highalpha.synthetic.sensors import SensorSuite, describe
-from highalpha.synthetic.test_point import TestPoint, load_test_point
 from highalpha.synthetic.truth import Truth, truth_model, vista_truth_database
 
 __all__ = [

@@ -21,11 +21,7 @@ import pandas as pd
 from highalpha.sim.vehicle import Vehicle
 from highalpha.synthetic.checks import evaluate_checks
 from highalpha.synthetic.errors import GenerationError
-from highalpha.synthetic.manoeuvre_definition import Manoeuvre
-from highalpha.synthetic.manoeuvres import fly_manoeuvre, manoeuvre, vehicle_for
-from highalpha.synthetic.sensors import SensorSuite, describe, record_flight
-from highalpha.synthetic.storage import compact_truth, recompress_record, write_float32_parquet
-from highalpha.synthetic.test_point import (
+from highalpha.synthetic.flight_test_point import (
     DESCRIPTION_FILE,
     INPUTS_FILE,
     RECORD_FILE,
@@ -33,6 +29,10 @@ from highalpha.synthetic.test_point import (
     TRUTH_FILE,
     TestPoint,
 )
+from highalpha.synthetic.manoeuvre_definition import Manoeuvre
+from highalpha.synthetic.manoeuvres import fly_manoeuvre, manoeuvre, vehicle_for
+from highalpha.synthetic.sensors import SensorSuite, describe, record_flight
+from highalpha.synthetic.storage import compact_truth, recompress_record, write_float32_parquet
 from highalpha.synthetic.truth import Truth, truth_frame, truth_model
 
 __all__ = ["DEFAULT_DT", "generate", "json_fallback"]

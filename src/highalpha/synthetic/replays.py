@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from highalpha.aero import AeroModel
 from highalpha.sim import History, simulate
+from highalpha.synthetic.flight_test_point import TestPoint
 from highalpha.synthetic.manoeuvres import vehicle_for
-from highalpha.synthetic.test_point import TestPoint
 from highalpha.synthetic.truth import vista_truth_database
 from highalpha.validation.replay import Flight, continue_flight
 
