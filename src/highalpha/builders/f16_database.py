@@ -102,10 +102,7 @@ LEF_LOW_TAPER = (-20.0, -30.0)
 
 # -- provenance --------------------------------------------------------------------------------
 def _provenance(
-    voted: list[VotedTable],
-    method: str,
-    description: str,
-    estimated: list[dict] | None = None,
+    voted: list[VotedTable], method: str, description: str, **extra: str | list[dict]
 ) -> dict:
     resolutions = [
         {
@@ -130,8 +127,7 @@ def _provenance(
         "resolutions": resolutions,
         "source_notes": {v.name: list(v.notes) for v in voted if v.notes},
     }
-    if estimated is not None:
-        provenance["estimated"] = estimated
+    provenance.update(extra)
     return provenance
 
 
