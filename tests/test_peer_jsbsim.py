@@ -15,6 +15,8 @@ pytest.importorskip("jsbsim", reason="jsbsim is not installed (bench extra)")
 from peers import jsbsim_f16 as peer
 
 from highalpha.identification.extraction import COEFFICIENTS
+from highalpha.jsbsim.flight import FlightError, JSBSimFlight
+from highalpha.jsbsim.manoeuvres import ManoeuvreError
 
 
 @pytest.fixture(scope="module")
@@ -24,11 +26,11 @@ def results() -> dict[str, peer.CaseResult]:
 
 
 @pytest.fixture(scope="module")
-def flight(results) -> peer.PeerFlight:
+def flight(results) -> JSBSimFlight:
     return results["h10k_v300"].flight
 
 
-def _vectors(flight: peer.PeerFlight, pattern: str, axes: str) -> np.ndarray:
+def _vectors(flight: JSBSimFlight, pattern: str, axes: str) -> np.ndarray:
     return np.stack([flight.data[pattern.format(a)] for a in axes], axis=1)
 
 
@@ -217,9 +219,9 @@ def test_residual_error_sits_at_actuator_corners(results):
 def test_bad_requests_are_one_line_errors():
     with pytest.raises(peer.PeerError, match="unknown case"):
         peer.run_case("h99k")
-    with pytest.raises(peer.PeerError, match="accelerometer"):
+    with pytest.raises(FlightError, match="accelerometer"):
         peer.RecordOptions(accelerometer="wing tip")
-    with pytest.raises(peer.PeerError, match="rotational_integrator"):
+    with pytest.raises(FlightError, match="rotational_integrator"):
         peer.CASES["h10k_v300"].with_changes(rotational_integrator="rk45")
-    with pytest.raises(peer.PeerError, match="ramp_s"):
+    with pytest.raises(ManoeuvreError, match="ramp_s"):
         peer.Doublet("fcs/aileron-cmd-norm", 1.0, 0.5, 0.1, ramp_s=0.6)
