@@ -123,6 +123,7 @@ from typing import Any
 
 import numpy as np
 
+from highalpha.aero.axes import transfer_moments
 from highalpha.aircraft import (
     AircraftData,
     EngineInstallation,
@@ -144,7 +145,6 @@ from highalpha.jsbsim.record import (
     eyepoint_specific_force,
     flight_record,
     reference_coefficients,
-    transfer_moments,
 )
 from highalpha.jsbsim.record import mass_properties_at as jsbsim_mass_properties
 

@@ -8,7 +8,19 @@ from __future__ import annotations
 
 import typer
 
-from highalpha.cli import correlation, db, demo, flighttest, model, nesc, sim, update
+from highalpha.cli import (
+    aircraft,
+    correlation,
+    db,
+    demo,
+    flighttest,
+    jsbsim,
+    model,
+    nesc,
+    sim,
+    sources,
+    update,
+)
 
 __all__ = ["app", "main"]
 
@@ -22,6 +34,9 @@ app.add_typer(model.app, name="model")
 app.add_typer(db.app, name="db")
 app.add_typer(update.app, name="update")
 app.add_typer(flighttest.app, name="flighttest")
+app.add_typer(aircraft.app, name="aircraft")
+app.add_typer(jsbsim.app, name="jsbsim")
+sources.register(db.app)
 app.command("extract")(correlation.extract)
 app.command("overdrive")(correlation.overdrive_command)
 app.command("sim")(sim.sim)

@@ -65,8 +65,12 @@ _MOMENT_WIND = (
     ((_SA, _CB), (_MINUS, _SA, _SB), (_CA,)),
 )
 _MOMENT_STABILITY = (((_CA,), None, (_MINUS, _SA)), (None, (), None), ((_SA,), None, (_CA,)))
-FORCE_SYSTEMS = {"wind": _WIND, "stability": _STABILITY, "axial_normal": _AXIAL_NORMAL,
-                 "body": _BODY}  # fmt: skip
+FORCE_SYSTEMS = {
+    "wind": _WIND,
+    "stability": _STABILITY,
+    "axial_normal": _AXIAL_NORMAL,
+    "body": _BODY,
+}
 MOMENT_SYSTEMS = {"body": _BODY, "stability": _MOMENT_STABILITY, "wind": _MOMENT_WIND}
 
 
@@ -253,8 +257,12 @@ def convert_aerodynamics(aero: XmlNode, context: Context, title: str) -> AeroImp
                 if ratio is not None and "qbar" in ratio.names():
                     context.term("aero/qbar-psf", function, label)  # divides by qbar
                 parts = [*entry, *factors] + ([ratio] if ratio is not None else [])
-                components.add(coefficient, _unique_component(components, coefficient, label),
-                               parts, description)  # fmt: skip
+                components.add(
+                    coefficient,
+                    _unique_component(components, coefficient, label),
+                    parts,
+                    description,
+                )
     shift = aero.find("aero_ref_pt_shift_x")
     if shift is not None:
         _shift_components(shift, context, components)

@@ -40,6 +40,7 @@ __all__ = [
     "JSBSimFlight",
     "JSBSimLayout",
     "fly",
+    "read_aero_functions",
     "read_layout",
 ]
 
@@ -51,32 +52,69 @@ MOMENT_AXES = {"ROLL": "Cl", "PITCH": "Cm", "YAW": "Cn"}
 #: JSBSim properties recorded at every step (JSBSim units: ft, lbf, slug, rad, in for c.g.).
 RECORDED_PROPERTIES = (
     "simulation/sim-time-sec",
-    "velocities/pi-rad_sec", "velocities/qi-rad_sec", "velocities/ri-rad_sec",
-    "velocities/p-aero-rad_sec", "velocities/q-aero-rad_sec", "velocities/r-aero-rad_sec",
-    "accelerations/pidot-rad_sec2", "accelerations/qidot-rad_sec2",
+    "velocities/pi-rad_sec",
+    "velocities/qi-rad_sec",
+    "velocities/ri-rad_sec",
+    "velocities/p-aero-rad_sec",
+    "velocities/q-aero-rad_sec",
+    "velocities/r-aero-rad_sec",
+    "accelerations/pidot-rad_sec2",
+    "accelerations/qidot-rad_sec2",
     "accelerations/ridot-rad_sec2",
-    "velocities/u-aero-fps", "velocities/v-aero-fps", "velocities/w-aero-fps",
-    "velocities/vt-fps", "velocities/mach", "velocities/vc-kts",
-    "aero/alpha-rad", "aero/beta-rad", "aero/qbar-psf",
-    "position/h-sl-ft", "attitude/phi-rad", "attitude/theta-rad", "attitude/psi-rad",
-    "accelerations/a-pilot-x-ft_sec2", "accelerations/a-pilot-y-ft_sec2",
+    "velocities/u-aero-fps",
+    "velocities/v-aero-fps",
+    "velocities/w-aero-fps",
+    "velocities/vt-fps",
+    "velocities/mach",
+    "velocities/vc-kts",
+    "aero/alpha-rad",
+    "aero/beta-rad",
+    "aero/qbar-psf",
+    "position/h-sl-ft",
+    "attitude/phi-rad",
+    "attitude/theta-rad",
+    "attitude/psi-rad",
+    "accelerations/a-pilot-x-ft_sec2",
+    "accelerations/a-pilot-y-ft_sec2",
     "accelerations/a-pilot-z-ft_sec2",
-    "forces/fbx-aero-lbs", "forces/fby-aero-lbs", "forces/fbz-aero-lbs",
-    "forces/fbx-prop-lbs", "forces/fby-prop-lbs", "forces/fbz-prop-lbs",
-    "forces/fbx-total-lbs", "forces/fby-total-lbs", "forces/fbz-total-lbs",
-    "moments/l-aero-lbsft", "moments/m-aero-lbsft", "moments/n-aero-lbsft",
-    "moments/l-prop-lbsft", "moments/m-prop-lbsft", "moments/n-prop-lbsft",
-    "moments/l-total-lbsft", "moments/m-total-lbsft", "moments/n-total-lbsft",
+    "forces/fbx-aero-lbs",
+    "forces/fby-aero-lbs",
+    "forces/fbz-aero-lbs",
+    "forces/fbx-prop-lbs",
+    "forces/fby-prop-lbs",
+    "forces/fbz-prop-lbs",
+    "forces/fbx-total-lbs",
+    "forces/fby-total-lbs",
+    "forces/fbz-total-lbs",
+    "moments/l-aero-lbsft",
+    "moments/m-aero-lbsft",
+    "moments/n-aero-lbsft",
+    "moments/l-prop-lbsft",
+    "moments/m-prop-lbsft",
+    "moments/n-prop-lbsft",
+    "moments/l-total-lbsft",
+    "moments/m-total-lbsft",
+    "moments/n-total-lbsft",
     "propulsion/total-fuel-lbs",
-    "inertia/mass-slugs", "inertia/weight-lbs",
-    "inertia/cg-x-in", "inertia/cg-y-in", "inertia/cg-z-in",
-    "inertia/ixx-slugs_ft2", "inertia/iyy-slugs_ft2", "inertia/izz-slugs_ft2",
+    "inertia/mass-slugs",
+    "inertia/weight-lbs",
+    "inertia/cg-x-in",
+    "inertia/cg-y-in",
+    "inertia/cg-z-in",
+    "inertia/ixx-slugs_ft2",
+    "inertia/iyy-slugs_ft2",
+    "inertia/izz-slugs_ft2",
     "inertia/ixz-slugs_ft2",
-    "fcs/elevator-cmd-norm", "fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
-    "fcs/throttle-cmd-norm", "fcs/throttle-pos-norm",
-    "fcs/elevator-pos-rad", "fcs/left-aileron-pos-rad", "fcs/rudder-pos-rad",
+    "fcs/elevator-cmd-norm",
+    "fcs/aileron-cmd-norm",
+    "fcs/rudder-cmd-norm",
+    "fcs/throttle-cmd-norm",
+    "fcs/throttle-pos-norm",
+    "fcs/elevator-pos-rad",
+    "fcs/left-aileron-pos-rad",
+    "fcs/rudder-pos-rad",
     "gear/gear-pos-norm",
-)  # fmt: skip
+)
 
 
 class FlightError(ValueError):
@@ -214,13 +252,23 @@ def _thrusters(root: XmlNode, folder: Path) -> tuple:
     return tuple(out)
 
 
-def read_layout(fdm: Any, source: AircraftSource) -> JSBSimLayout:
-    """The layout of a loaded aircraft: JSBSim's metrics, its file's thrusters and moment axes."""
+def _aerodynamics(source: AircraftSource) -> tuple[XmlNode, XmlNode]:
     root = read_xml(source.file, source.label)
     element = root.find("aerodynamics")
     if element is None:
         raise FlightError(f"{root.where}: the aircraft has no <aerodynamics>")
-    aero = resolve_include(element, source.folder)
+    return root, resolve_include(element, source.folder)
+
+
+def read_aero_functions(aircraft: str) -> list[str]:
+    """The property names of every named function of an aircraft's ``<aerodynamics>``."""
+    _, aero = _aerodynamics(locate_aircraft(aircraft))
+    return [n.get("name") for n in aero.iter() if n.tag == "function" and n.get("name")]
+
+
+def read_layout(fdm: Any, source: AircraftSource) -> JSBSimLayout:
+    """The layout of a loaded aircraft: JSBSim's metrics, its file's thrusters and moment axes."""
+    root, aero = _aerodynamics(source)
     functions: dict[str, tuple[str, ...]] = {}
     frame = ""
     for axis in aero.findall("axis"):

@@ -229,8 +229,15 @@ class Context:
                 spec.nominal,
                 path,
             )
-            term = Term(term.value, term.argument, term.scale, term.variable, term.unit,
-                        ((spec, alias),), term.variables)  # fmt: skip
+            term = Term(
+                term.value,
+                term.argument,
+                term.scale,
+                term.variable,
+                term.unit,
+                ((spec, alias),),
+                term.variables,
+            )
         return term
 
     def _register(self, spec: InputSpec, alias: Alias | None, node: XmlNode) -> None:

@@ -423,8 +423,9 @@ def resolve_property(path: str) -> Term:
     if path in _KNOWN:
         return _KNOWN[path]
     if path == "gear/gear-pos-norm":
-        spec = InputSpec("gear", "1", "landing gear position (0 up, 1 down)", 0.0, "set",
-                         (0.0, 1.0), path)  # fmt: skip
+        spec = InputSpec(
+            "gear", "1", "landing gear position (0 up, 1 down)", 0.0, "set", (0.0, 1.0), path
+        )
         return _plain(spec, path)
     match = _SURFACE.match(path)
     if match:

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from highalpha.aero.axes import transfer_moments
 from highalpha.aircraft import STANDARD_GRAVITY_FT_S2, MassProperties
 from highalpha.flight import FlightRecord, sidecar_path
 from highalpha.jsbsim.flight import FlightError, JSBSimFlight
@@ -52,7 +53,6 @@ __all__ = [
     "local_flow",
     "mass_properties_at",
     "reference_coefficients",
-    "transfer_moments",
     "truth_frame",
     "write_flight",
 ]
@@ -228,9 +228,13 @@ def flight_record(
 ) -> FlightRecord:
     """The JSBSim flight as a :class:`~highalpha.flight.FlightRecord` (module docstring)."""
     options = options or RecordOptions()
-    surfaces = surfaces or SurfaceMap({"dh": ("fcs/elevator-pos-rad", 1.0),
-                                       "da": ("fcs/left-aileron-pos-rad", -1.0),
-                                       "dr": ("fcs/rudder-pos-rad", 1.0)})  # fmt: skip
+    surfaces = surfaces or SurfaceMap(
+        {
+            "dh": ("fcs/elevator-pos-rad", 1.0),
+            "da": ("fcs/left-aileron-pos-rad", -1.0),
+            "dr": ("fcs/rudder-pos-rad", 1.0),
+        }
+    )
     d = flight.data
     layout = flight.layout
     n = len(flight)
@@ -318,29 +322,6 @@ def flight_record(
     )
 
 
-def transfer_moments(
-    coefficients: Mapping[str, np.ndarray],
-    offset_ft: np.ndarray,
-    span: float,
-    chord: float,
-) -> dict[str, np.ndarray]:
-    """Moment coefficients moved from point A to point B: ``M_B = M_A + (r_A - r_B) x F``.
-
-    ``offset_ft`` is ``r_A - r_B`` in body axes (ft), (3,) or (n, 3); forces are unchanged.
-    """
-    d = np.asarray(offset_ft, dtype=float)
-    dx, dy, dz = d[..., 0], d[..., 1], d[..., 2]
-    cx, cy, cz = (np.asarray(coefficients[c]) for c in ("CX", "CY", "CZ"))
-    return {
-        "CX": cx,
-        "CY": cy,
-        "CZ": cz,
-        "Cl": coefficients["Cl"] + (dy * cz - dz * cy) / span,
-        "Cm": coefficients["Cm"] + (dz * cx - dx * cz) / chord,
-        "Cn": coefficients["Cn"] + (dx * cy - dy * cx) / span,
-    }
-
-
 def reference_coefficients(flight: JSBSimFlight, about: str = "cg") -> dict[str, np.ndarray]:
     """JSBSim's aerodynamic coefficients in body axes (``qbar = aero/qbar-psf``, JSBSim's S, b,
     cbar).
@@ -419,8 +400,9 @@ def write_flight(
     record = flight_record(flight, options, surfaces)
     truth = truth_frame(flight, inputs)
     commands = sorted({s.command for s in flight.case.signals})
-    pilot = pd.DataFrame({"time": flight.data["time"]} | {
-        c: flight.data[c] for c in commands if c in flight.data})  # fmt: skip
+    pilot = pd.DataFrame(
+        {"time": flight.data["time"]} | {c: flight.data[c] for c in commands if c in flight.data}
+    )
     target.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
     try:
