@@ -575,5 +575,6 @@ def _conversion_text(runs: RunsMap, spec: TableSpec) -> str:
     if runs.tunnel_reference != runs.database_reference:
         parts.append(f"reference {runs.tunnel_reference} to {runs.database_reference}")
     if any(runs.moment_offset_ft):
-        parts.append(f"moments moved by r_tunnel - r_database = {list(runs.moment_offset_ft)} ft")
+        offset = ", ".join(f"{v:.6g}" for v in runs.moment_offset_ft)
+        parts.append(f"moments moved by r_tunnel - r_database = [{offset}] ft (body axes)")
     return "; ".join(parts)

@@ -13,7 +13,7 @@ from highalpha.cli.common import fail, guarded
 from highalpha.jsbsim import JSBSimImportError, JSBSimUnavailableError, convert_aircraft
 from highalpha.jsbsim.flight import FlightCase, fly, read_aero_functions
 from highalpha.jsbsim.manoeuvres import MANOEUVRES, manoeuvre
-from highalpha.jsbsim.record import RecordOptions, SurfaceMap, write_flight
+from highalpha.jsbsim.record import RecordOptions, SurfaceMap, output_paths, write_flight
 
 app = typer.Typer(help="Fly JSBSim and record it.", no_args_is_help=True)
 
@@ -40,6 +40,7 @@ def fly_command(
     as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
 ) -> None:
     """Trim, fly a manoeuvre through JSBSim's FCS, write record, truth and pilot inputs."""
+    output_paths(out)  # refuse an existing output before flying
     signals = manoeuvre(manoeuvre_name, scale)
     length = duration if duration is not None else max(s.end_s for s in signals) + 3.0
     case = FlightCase(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import sys
 from collections.abc import Iterator
@@ -50,13 +51,18 @@ def quiet_output() -> Iterator[None]:
     its banner and warnings) to /dev/null."""
     sys.stdout.flush()
     sys.stderr.flush()
+    # JSBSim's Python module may also pass its log through sys.stdout.
+    python_level = contextlib.ExitStack()
+    python_level.enter_context(contextlib.redirect_stdout(io.StringIO()))
+    python_level.enter_context(contextlib.redirect_stderr(io.StringIO()))
     try:
         saved = [os.dup(1), os.dup(2)]
-    except OSError:  # no real stdout (embedded interpreter): nothing to silence
-        yield
+    except OSError:  # no real stdout (embedded interpreter): nothing more to silence
+        with python_level:
+            yield
         return
     try:
-        with open(os.devnull, "w") as null:
+        with python_level, open(os.devnull, "w") as null:
             os.dup2(null.fileno(), 1)
             os.dup2(null.fileno(), 2)
             yield

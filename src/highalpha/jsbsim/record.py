@@ -52,6 +52,7 @@ __all__ = [
     "flight_record",
     "local_flow",
     "mass_properties_at",
+    "output_paths",
     "reference_coefficients",
     "truth_frame",
     "write_flight",
@@ -375,17 +376,8 @@ def truth_frame(flight: JSBSimFlight, inputs: Mapping[str, InputUse] | None = No
     return pd.DataFrame(columns)
 
 
-def write_flight(
-    flight: JSBSimFlight,
-    out: str | os.PathLike[str],
-    options: RecordOptions | None = None,
-    surfaces: SurfaceMap | None = None,
-    inputs: Mapping[str, InputUse] | None = None,
-) -> dict[str, Path]:
-    """Write ``out`` (record + channel map), ``<stem>.truth.parquet``, ``<stem>.inputs.parquet``.
-
-    Nothing is written if any of them exists; the files are written to a temporary folder first.
-    """
+def output_paths(out: str | os.PathLike[str]) -> dict[str, Path]:
+    """The files :func:`write_flight` writes for ``out``; an error if any of them exists."""
     target = Path(out)
     stem = target.name.rsplit(".", 1)[0]
     paths = {
@@ -397,6 +389,22 @@ def write_flight(
     for path in paths.values():
         if path.exists():
             raise FileExistsError(f"{path}: exists; not overwriting")
+    return paths
+
+
+def write_flight(
+    flight: JSBSimFlight,
+    out: str | os.PathLike[str],
+    options: RecordOptions | None = None,
+    surfaces: SurfaceMap | None = None,
+    inputs: Mapping[str, InputUse] | None = None,
+) -> dict[str, Path]:
+    """Write ``out`` (record + channel map), ``<stem>.truth.parquet``, ``<stem>.inputs.parquet``.
+
+    Nothing is written if any of them exists; the files are written to a temporary folder first.
+    """
+    paths = output_paths(out)
+    target = paths["record"]
     record = flight_record(flight, options, surfaces)
     truth = truth_frame(flight, inputs)
     commands = sorted({s.command for s in flight.case.signals})
