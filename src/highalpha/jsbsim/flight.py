@@ -9,7 +9,9 @@ after ``run()`` the recorded properties describe one instant, but for two lagged
   step late; :func:`eyepoint_specific_force` forms the same quantity at the sample instant from
   ``forces/fb*-total-lbs`` and ``accelerations/*idot-rad_sec2``;
 - ``inertia/*`` (MassBalance runs before Propulsion) trails the tank contents by one step; it is
-  the mass JSBSim's equations of motion use, so it is recorded as it is.
+  the mass JSBSim's equations of motion use, so it is recorded as it is;
+- ``aero/cl-squared`` (FGAerodynamics) is the square of the previous step's lift coefficient,
+  which the aerodynamics of many aircraft read for their induced drag.
 
 JSBSim's default body-rate integrator is rectangular Euler, under which the sampled rates are
 piecewise linear with the previous step's slope; cases fly Adams-Bashforth 2 (JSBSim's default
@@ -114,6 +116,7 @@ RECORDED_PROPERTIES = (
     "fcs/left-aileron-pos-rad",
     "fcs/rudder-pos-rad",
     "gear/gear-pos-norm",
+    "aero/cl-squared",
 )
 
 

@@ -134,7 +134,8 @@ def convert_aircraft(name_or_path: str | os.PathLike[str]) -> ConvertedAircraft:
     source = locate_aircraft(name_or_path)
     root = read_xml(source.file, source.label)
     if root.tag != "fdm_config":
-        raise JSBSimImportError(f"{root.where}: <{root.tag}> is not a JSBSim <fdm_config>")
+        old = " (JSBSim's old text format)" if root.tag == "FDM_CONFIG" else ""
+        raise JSBSimImportError(f"{root.where}: <{root.tag}> is not a JSBSim <fdm_config>{old}")
     aero_node = root.find("aerodynamics")
     if aero_node is None:
         raise JSBSimImportError(f"{root.where}: the aircraft has no <aerodynamics>")

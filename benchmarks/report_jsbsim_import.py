@@ -1,0 +1,107 @@
+"""Every aircraft of the jsbsim package imported and checked against JSBSim itself.
+
+For each aircraft folder of ``jsbsim.get_default_root_dir()/aircraft``: convert its aerodynamics
+(highalpha.jsbsim.convert_aircraft; a refusal names the element, file and line), then let
+JSBSim evaluate its own aerodynamics at random states inside the aircraft's table ranges
+(highalpha.jsbsim.check) and evaluate the imported database at the same inputs. The error of a
+coefficient is the largest |highalpha - JSBSim| over the states divided by the largest
+|JSBSim|; the table gives the worst of the six.
+
+Usage: ``python benchmarks/report_jsbsim_import.py [--states N] [--seed S]``. Prints a markdown
+table (the one in docs/validation/jsbsim_import.md); the last line is JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from highalpha.jsbsim import (
+    JSBSimImportError,
+    aircraft_root,
+    compare_with_jsbsim,
+    convert_aircraft,
+    import_jsbsim,
+    jsbsim_check_data,
+)
+from highalpha.jsbsim.package import jsbsim_version
+
+
+def _row(name: str, states: int, seed: int) -> dict:
+    started = time.perf_counter()
+    try:
+        converted = convert_aircraft(name)
+    except (JSBSimImportError, ValueError) as error:
+        return {"aircraft": name, "imports": False, "refused": str(error)}
+    check = jsbsim_check_data(converted.source.file, name, converted.inputs, states, seed)
+    result = compare_with_jsbsim(converted.database, check)
+    buildup = converted.database.buildup or {}
+    scale = max(result.scale.values())
+    return {
+        "aircraft": name,
+        "imports": True,
+        "tables": len(converted.database.tables),
+        "components": sum(len(c) for c in buildup["coefficients"].values()),
+        "inputs": len(converted.inputs),
+        "states": result.states,
+        "worst_error": result.worst,
+        "worst_coefficient": max(result.errors, key=result.errors.get),
+        "all_zero": scale == 0.0,
+        "seconds": time.perf_counter() - started,
+    }
+
+
+def _refusal(message: str) -> str:
+    """``file:line: reason (function ...)`` as ``reason (file:line)``, shortened."""
+    where, _, rest = message.partition(": ")
+    reason = rest.split(" (function")[0]
+    reason = reason.replace(" is not supported: the build-up expression language has", ":")
+    return f"{reason} ({where})"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--states", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=0)
+    arguments = parser.parse_args()
+    import_jsbsim()
+    folder = aircraft_root() / "aircraft"
+    names = sorted(p.name for p in folder.iterdir() if p.is_dir())
+    templates = sorted(p.name for p in folder.iterdir() if p.is_file() and p.suffix == ".xml")
+    rows = [_row(name, arguments.states, arguments.seed) for name in names]
+    version = jsbsim_version()
+    print(f"JSBSim {version}: {len(names)} aircraft folders, {arguments.states} states each")
+    print()
+    print("| aircraft | imports | coefficients match (worst relative error) | flies |")
+    print("|---|---|---|---|")
+    for row in rows:
+        if not row["imports"]:
+            print(f"| {row['aircraft']} | refused: {_refusal(row['refused'])} | - | |")
+            continue
+        note = " (all six are zero in JSBSim too)" if row["all_zero"] else ""
+        print(
+            f"| {row['aircraft']} | yes ({row['tables']} tables, {row['components']} "
+            f"components, {row['inputs']} inputs) | {row['worst_error']:.1e} "
+            f"({row['worst_coefficient']}){note} | |"
+        )
+    for template in templates:
+        print(f"| {template} | not an aircraft (a template with no aerodynamics) | - | |")
+    imported = [r for r in rows if r["imports"]]
+    summary = {
+        "jsbsim": version,
+        "aircraft": len(names),
+        "imported": len(imported),
+        "refused": {r["aircraft"]: r["refused"] for r in rows if not r["imports"]},
+        "states": arguments.states,
+        "worst_error": max(r["worst_error"] for r in imported),
+        "below_1e-9": sum(r["worst_error"] < 1e-9 for r in imported),
+        "seconds": sum(r["seconds"] for r in imported),
+    }
+    print(json.dumps(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
