@@ -36,10 +36,10 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import yaml
 
 from highalpha.aero.axes import stability_to_body, transfer_moments, wind_to_body
 from highalpha.database import Database
+from highalpha.database.files import read_spec
 from highalpha.tables import Breakpoints, Table, TableError
 
 __all__ = [
@@ -68,27 +68,12 @@ class RunsError(ValueError):
     """A runs file, runs map or breakpoints file is malformed, or the runs leave gaps."""
 
 
-def _read_yaml(path: str | os.PathLike[str], what: str) -> dict[str, Any]:
-    try:
-        document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except OSError as error:
-        raise RunsError(f"{path}: cannot read the {what} ({error.strerror or error})") from None
-    except yaml.YAMLError as error:
-        first = str(error).splitlines()[0]
-        raise RunsError(f"{path}: the {what} is not valid YAML ({first})") from None
-    if not isinstance(document, dict):
-        raise RunsError(f"{path}: the {what} must be a mapping")
-    return document
-
-
 def load_breakpoints_file(path: str | os.PathLike[str]) -> dict[str, Breakpoints]:
     """Breakpoint sets from a YAML (or JSON) file: ``sets: {name: {variable, unit, values}}``.
 
     A database's ``breakpoints.json`` is such a file too.
     """
-    document = _read_yaml(path, "breakpoints file")
-    if document.get("format") != BREAKPOINTS_FILE_FORMAT:
-        raise RunsError(f"{path}: 'format' must be {BREAKPOINTS_FILE_FORMAT!r}")
+    document = read_spec(path, BREAKPOINTS_FILE_FORMAT, ("sets",), RunsError)
     sets = document.get("sets")
     if not isinstance(sets, dict) or not sets:
         raise RunsError(f"{path}: 'sets' must map set names to breakpoints")
@@ -174,12 +159,7 @@ def _offset(document: dict[str, Any], reference: dict[str, float], where: str) -
 def load_runs_map(path: str | os.PathLike[str], sets: Mapping[str, Breakpoints]) -> RunsMap:
     """Read and check a runs map against the breakpoint sets."""
     where = str(path)
-    document = _read_yaml(path, "runs map")
-    if document.get("format") != RUNS_MAP_FORMAT:
-        raise RunsError(f"{where}: 'format' must be {RUNS_MAP_FORMAT!r}")
-    for key in ("name", "columns", "tables"):
-        if key not in document:
-            raise RunsError(f"{where}: missing {key!r}")
+    document = read_spec(path, RUNS_MAP_FORMAT, ("name", "columns", "tables"), RunsError)
     columns = document["columns"]
     axes = str(document.get("axes", "body"))
     if axes not in _AXES_COLUMNS:

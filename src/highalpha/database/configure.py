@@ -24,11 +24,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from highalpha.database.database import Database, load_database
 from highalpha.database.edits import EditError, region_weights
-from highalpha.database.files import DatabaseError
+from highalpha.database.files import DatabaseError, read_spec
 
 __all__ = [
     "CONFIGURATION_FORMAT",
@@ -74,18 +73,9 @@ class ConfigurationSpec:
 def load_configuration(path: str | os.PathLike[str]) -> ConfigurationSpec:
     """Read a configuration spec (paths relative to its folder)."""
     where = str(path)
-    try:
-        document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except OSError as error:
-        raise ConfigurationError(f"{where}: cannot read ({error.strerror or error})") from None
-    except yaml.YAMLError as error:
-        first = str(error).splitlines()[0]
-        raise ConfigurationError(f"{where}: not valid YAML ({first})") from None
-    if not isinstance(document, dict) or document.get("format") != CONFIGURATION_FORMAT:
-        raise ConfigurationError(f"{where}: 'format' must be {CONFIGURATION_FORMAT!r}")
-    for key in ("name", "base", "increments"):
-        if key not in document:
-            raise ConfigurationError(f"{where}: missing {key!r}")
+    document = read_spec(
+        path, CONFIGURATION_FORMAT, ("name", "base", "increments"), ConfigurationError
+    )
     folder = Path(path).parent
     base = str(document["base"])
     if (folder / base).exists():

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -164,3 +166,30 @@ def load_yaml(text: str, where: str) -> Any:
     except yaml.YAMLError as error:
         first = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise DatabaseError(f"{where}: not valid YAML ({first})") from None
+
+
+def read_spec(
+    path: str | os.PathLike[str],
+    form: str,
+    required: tuple[str, ...] = (),
+    error: type[ValueError] = DatabaseError,
+) -> dict[str, Any]:
+    """A hand-written YAML document of format ``form``, with its ``required`` keys.
+
+    Every problem (unreadable file, bad YAML, wrong format, missing key) is one ``error`` line
+    naming the file.
+    """
+    where = str(path)
+    try:
+        document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except OSError as failure:
+        raise error(f"{where}: cannot read ({failure.strerror or failure})") from None
+    except yaml.YAMLError as failure:
+        first = str(failure).splitlines()[0] if str(failure) else type(failure).__name__
+        raise error(f"{where}: not valid YAML ({first})") from None
+    if not isinstance(document, dict) or document.get("format") != form:
+        raise error(f"{where}: 'format' must be {form!r}")
+    for key in required:
+        if key not in document:
+            raise error(f"{where}: missing {key!r}")
+    return document

@@ -32,11 +32,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from highalpha.database.database import Database, load_database, next_version
 from highalpha.database.edits import region_weights
-from highalpha.database.files import DatabaseError
+from highalpha.database.files import DatabaseError, read_spec
 from highalpha.tables import Table
 
 __all__ = [
@@ -134,17 +133,7 @@ def _pair(value: Any, where: str) -> tuple[float, float]:
 def load_merge_spec(path: str | os.PathLike[str]) -> MergeSpec:
     """Read a merge spec; database paths are taken relative to the spec's folder."""
     where = str(path)
-    try:
-        document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except OSError as error:
-        raise MergeError(f"{where}: cannot read ({error.strerror or error})") from None
-    except yaml.YAMLError as error:
-        raise MergeError(f"{where}: not valid YAML ({str(error).splitlines()[0]})") from None
-    if not isinstance(document, dict) or document.get("format") != MERGE_FORMAT:
-        raise MergeError(f"{where}: 'format' must be {MERGE_FORMAT!r}")
-    for key in ("name", "base", "sources", "regions"):
-        if key not in document:
-            raise MergeError(f"{where}: missing {key!r}")
+    document = read_spec(path, MERGE_FORMAT, ("name", "base", "sources", "regions"), MergeError)
     folder = Path(path).parent
     sources = {}
     for name, entry in (document["sources"] or {}).items():
