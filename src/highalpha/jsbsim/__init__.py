@@ -6,6 +6,9 @@
   :mod:`~highalpha.jsbsim.properties`, :mod:`~highalpha.jsbsim.aerodynamics`: FGFunctions,
   tables, properties and axes converted to the build-up.
 - :mod:`~highalpha.jsbsim.check`: JSBSim evaluating its own aerodynamics at chosen states.
+- :mod:`~highalpha.jsbsim.flight`, :mod:`~highalpha.jsbsim.record`,
+  :mod:`~highalpha.jsbsim.manoeuvres`: JSBSim flown (trimmed, its FCS on) through pilot inputs
+  into a flight record, with JSBSim's own aerodynamics as the truth.
 
 The ``jsbsim`` package (the ``bench`` extra) is imported only where JSBSim runs.
 """
