@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow.parquet as pq
 import pytest
-import yaml
 
 from highalpha.cli.correlation import extract_command
 from highalpha.flight import OutputExistsError
-from highalpha.identification import COEFFICIENTS, ExtractionError
+from highalpha.identification import COEFFICIENTS, Extraction, ExtractionError
 
 DATA = Path(__file__).parent / "data" / "flight"
 
@@ -47,16 +48,21 @@ def test_writes_coefficients_states_and_units(tmp_path, suffix):
     assert frame["CZ"].iloc[2:-2].to_numpy() == pytest.approx(-1.23, abs=1e-9)
     assert frame["valid"].sum() == 37
     if suffix == ".csv":
-        description = yaml.safe_load((tmp_path / "coefficients.csv.yaml").read_text())
+        description = json.loads((tmp_path / "coefficients.units.json").read_text())
     else:
-        import pyarrow.parquet as pq
-
-        text = pq.read_schema(out).metadata[b"highalpha_extraction"].decode()
-        description = yaml.safe_load(text)
+        description = json.loads(pq.read_schema(out).metadata[b"highalpha"])
     assert description["units"]["alpha"] == "deg" and description["units"]["q"] == "rad/s"
-    assert description["settings"]["smoothing"]["window"] == 5
-    assert description["settings"]["thrust"] == "recorded"
-    assert description["settings"]["derived"]["qbar"].startswith("qbar = rho(altitude)")
+    settings = description["metadata"]
+    assert settings["smoothing"]["window"] == 5
+    assert settings["thrust"] == "recorded"
+    assert settings["derived"]["qbar"].startswith("qbar = rho(altitude)")
+    # read back: the same extraction, valid and flags with their types
+    back = Extraction.read(out)
+    assert back.settings["thrust"] == "recorded" and back.unit("qdot") == "rad/s^2"
+    np.testing.assert_array_equal(back.valid, extraction.valid)
+    np.testing.assert_array_equal(back.flags, extraction.flags)
+    for name in extraction.names:
+        np.testing.assert_array_equal(back[name], extraction[name], err_msg=name)
 
 
 def test_never_overwrites_unless_told(tmp_path):

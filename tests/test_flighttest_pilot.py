@@ -52,9 +52,12 @@ def test_segments_continue_exactly_like_one_run(vehicle, cruise) -> None:
     values[:, 0] = 15.0 * np.sin(2.0 * t) + np.where(t > 1.0, 20.0, 0.0)  # pitch force
     values[:, 1] = 8.0 * np.sin(3.0 * t)  # roll force
     values[:, 3] = cruise.throttle + 0.1 * (t > 2.0)  # throttle
-    codes = np.array([sim_layout.INPUT_CHANNELS[c][0] for c in PILOT_CHANNELS])
-    modes = np.full(len(PILOT_CHANNELS), sim_layout.INPUT_MODE_SET)
-    table = InputTable(PILOT_CHANNELS, codes, modes, np.vstack([values, values[-1:]]), "pilot")
+    rows = np.vstack([values, values[-1:]])
+    table = InputTable.of(
+        np.arange(n + 1) * DT,
+        dict(zip(PILOT_CHANNELS, rows.T, strict=True)),
+        sim_layout.INPUT_MODE_SET,
+    )
     whole = run_kernel([vehicle], [start], [table], dt=DT, n_steps=n)
     runner = SegmentRunner(vehicle, start, DT)
     for first in range(0, n, 7):  # uneven segments, the last one shorter

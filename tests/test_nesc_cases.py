@@ -108,7 +108,7 @@ def _result(columns: dict[str, np.ndarray], name: str = "01") -> SimulationResul
 
 def _run(tool: str, columns: dict[str, np.ndarray]) -> ReferenceRun:
     rows = np.arange(next(iter(columns.values())).size)
-    return ReferenceRun(tool, rows, columns, Path(f"sim_{tool}.csv"))
+    return ReferenceRun.of(tool, rows, {"time": 0.1 * rows} | columns, Path(f"sim_{tool}.csv"))
 
 
 def test_band_rule_on_synthetic_tools():
@@ -305,7 +305,9 @@ def test_reference_quirks_and_derived_columns():
         if k not in ("altitudeRateWrtMsl_ft_min", "trueAirspeed_nmi_h", "dynamicPressure_lbf_ft2")
         and not k.startswith("gePosition")
     }
-    rebuilt = derive_columns(ReferenceRun("05", runs["05"].rows, stripped, Path("x")), EARTH_RATE)
+    rebuilt = derive_columns(
+        ReferenceRun.of("05", runs["05"].rows, stripped, Path("x")), EARTH_RATE
+    )
     assert set(rebuilt.derived) == {
         "altitudeRateWrtMsl_ft_min",
         "trueAirspeed_nmi_h",

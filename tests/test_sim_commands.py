@@ -46,7 +46,7 @@ def test_sim_command_with_an_input_file_and_compare(tmp_path) -> None:
     )
     assert first["duration_s"] == pytest.approx(3.0) and first["rate_hz"] == 100.0
     history = read_history(tmp_path / "a.parquet")
-    assert history["phi"].abs().max() > 5.0
+    assert np.abs(history["phi"]).max() > 5.0
     second = sim_command(
         str(inputs), tmp_path / "b.parquet", airspeed=350.0, rate=100.0, components=False
     )

@@ -105,7 +105,7 @@ def test_batch_runs_equal_single_runs(vehicle, start, method) -> None:
         for v, history in zip(vehicles, batch, strict=True):
             np.testing.assert_array_equal(history.frame.to_numpy(), singles[id(v)])
     # the heavier aircraft started from the light one's trim: it sinks
-    assert batch[1]["altitude"].iloc[-1] < batch[0]["altitude"].iloc[-1] - 1.0
+    assert batch[1]["altitude"][-1] < batch[0]["altitude"][-1] - 1.0
     with pytest.raises(SimulationError, match="share one aerodynamic model"):
         simulate_batch([vehicle, f16()], start, inputs, duration=1.0)
 
@@ -150,7 +150,7 @@ def test_batch_with_different_inputs_per_vehicle(vehicle, start) -> None:
         alone = simulate(vehicle, start, inputs[k], duration=2.0, components=False)
         np.testing.assert_array_equal(batch[k].frame.to_numpy(), alone.frame.to_numpy())
         np.testing.assert_array_equal(batch[k + 4].frame.to_numpy(), alone.frame.to_numpy())
-    assert batch[2]["throttle"].iloc[-1] == 0.9 and batch[3]["throttle"].iloc[-1] == start.throttle
+    assert batch[2]["throttle"][-1] == 0.9 and batch[3]["throttle"][-1] == start.throttle
 
 
 def test_components_and_totals_match_the_model(vehicle, flight) -> None:
@@ -243,10 +243,10 @@ def test_integrator_options_agree(vehicle, start) -> None:
     )
     # (the 480 Hz run also samples the FCS at 480 Hz: a slightly different discrete controller)
     for other, tolerance in ((exact_stages, 2e-3), (multistep, 0.05), (fine, 0.01)):
-        assert np.abs(other["alpha"].to_numpy() - reference["alpha"].to_numpy()).max() < tolerance
+        assert np.abs(other["alpha"] - reference["alpha"]).max() < tolerance
     # RK4 at 120 Hz is closer to the 480 Hz run than AB2 is
-    rk4_error = np.abs(fine["q"].to_numpy() - reference["q"].to_numpy()).max()
-    ab2_error = np.abs(fine["q"].to_numpy() - multistep["q"].to_numpy()).max()
+    rk4_error = np.abs(fine["q"] - reference["q"]).max()
+    ab2_error = np.abs(fine["q"] - multistep["q"]).max()
     assert rk4_error < ab2_error
 
 

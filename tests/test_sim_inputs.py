@@ -73,8 +73,9 @@ def test_scripted_inputs_on_one_channel_add() -> None:
         Doublet("pitch_force", 1.0, width=1.0, amplitude=10.0),
     )
     table = scripted.table(TIME)
-    assert table.channels == ("pitch_force",)
-    assert table.values[150, 0] == 15.0 and table.values[250, 0] == -5.0
+    assert table.inputs == ("pitch_force",) and table.unit("pitch_force") == "lbf"
+    np.testing.assert_array_equal(table.time, TIME)
+    assert table["pitch_force"][150] == 15.0 and table["pitch_force"][250] == -5.0
 
 
 @pytest.mark.parametrize(
@@ -156,7 +157,7 @@ def test_bad_surface_files_and_file_types(tmp_path) -> None:
         )
     # a pilot replay of a table that also has surfaces (a history) uses the pilot columns only
     pilot = RecordedInput.from_frame(frame.assign(pitch_force=0.0), kind="pilot")
-    assert list(pilot.channels) == ["pitch_force"]
+    assert pilot.inputs == ("pitch_force",)
     full = frame.assign(dlef=0.0, throttle=0.2, pitch_force=1.0)
     with pytest.raises(InputError, match="pilot channel 'pitch_force' in a surface replay"):
         RecordedInput.from_frame(full, kind="surfaces", channels=["dh", "pitch_force"])

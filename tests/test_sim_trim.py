@@ -74,7 +74,7 @@ def test_coordinated_turn(vehicle) -> None:
     assert math.hypot(p, q, r) == pytest.approx(psi_dot, rel=1e-12)
     # flown for 10 s the heading turns at the trimmed rate with the FCS holding everything
     history = simulate(vehicle, turn, duration=10.0, record_every=12, components=False)
-    heading = np.unwrap(np.radians(history["psi"].to_numpy()))
+    heading = np.unwrap(np.radians(history["psi"]))
     assert math.degrees(heading[-1] - heading[0]) == pytest.approx(50.0, abs=0.05)
     assert np.ptp(history["alpha"]) < 1e-6 and np.ptp(history["nz"]) < 1e-6
 

@@ -2,39 +2,32 @@
 
 Both a :class:`~highalpha.flight.FlightRecord` (after its corrections) and a simulation history
 produce an :class:`AeroState`, so the aerodynamic model never knows where its inputs came from.
-Units are fixed here and converted at the edges: angles and surfaces in deg, rates in rad/s,
-airspeed in ft/s, dynamic pressure in lbf/ft^2, thrust in lbf, c.g. in fractions of cbar.
+Units are those of :data:`highalpha.units.UNITS`, converted at the edges: angles and surfaces in
+deg, rates in rad/s, airspeed in ft/s, dynamic pressure in lbf/ft^2, thrust in lbf, c.g. in
+fractions of cbar.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
+from highalpha import units
+
+#: A channel of a state: an array (one value per slice) or one value for every slice.
+Channel = float | NDArray[np.float64]
+
+#: Channels of an aerodynamic state (in this order), each in its unit of
+#: :data:`highalpha.units.UNITS`.
+CHANNELS = (
+    "time", "alpha", "beta", "V", "qbar", "mach", "p", "q", "r", "dh", "da", "dr", "dlef", "dsb",
+    "nozzle_pitch", "nozzle_yaw", "thrust", "xcg",
+)  # fmt: skip
 #: Field name -> unit of every channel of an aerodynamic state.
-UNITS: dict[str, str] = {
-    "time": "s",
-    "alpha": "deg",
-    "beta": "deg",
-    "V": "ft/s",
-    "qbar": "lbf/ft^2",
-    "mach": "1",
-    "p": "rad/s",
-    "q": "rad/s",
-    "r": "rad/s",
-    "dh": "deg",
-    "da": "deg",
-    "dr": "deg",
-    "dlef": "deg",
-    "dsb": "deg",
-    "nozzle_pitch": "deg",
-    "nozzle_yaw": "deg",
-    "thrust": "lbf",
-    "xcg": "cbar",
-}
+UNITS: dict[str, str] = {name: units.UNITS[name] for name in CHANNELS}
 
 
 class StateError(ValueError):
@@ -49,26 +42,26 @@ class AeroState:
     optional for states that are not time histories.
     """
 
-    alpha: Any
-    beta: Any
-    V: Any
-    p: Any = 0.0
-    q: Any = 0.0
-    r: Any = 0.0
-    dh: Any = 0.0
-    da: Any = 0.0
-    dr: Any = 0.0
-    dlef: Any = 0.0
-    dsb: Any = 0.0
-    nozzle_pitch: Any = 0.0
-    nozzle_yaw: Any = 0.0
-    thrust: Any = 0.0
-    xcg: Any = 0.35
-    qbar: Any = np.nan
-    mach: Any = np.nan
-    time: Any = None
-    valid: Any = True
-    extra: dict[str, Any] = field(default_factory=dict)
+    alpha: Channel
+    beta: Channel
+    V: Channel
+    p: Channel = 0.0
+    q: Channel = 0.0
+    r: Channel = 0.0
+    dh: Channel = 0.0
+    da: Channel = 0.0
+    dr: Channel = 0.0
+    dlef: Channel = 0.0
+    dsb: Channel = 0.0
+    nozzle_pitch: Channel = 0.0
+    nozzle_yaw: Channel = 0.0
+    thrust: Channel = 0.0
+    xcg: Channel = 0.35
+    qbar: Channel = np.nan
+    mach: Channel = np.nan
+    time: NDArray[np.float64] | None = None
+    valid: bool | NDArray[np.bool_] = True
+    extra: dict[str, NDArray[np.float64]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         lengths = {
@@ -83,11 +76,11 @@ class AeroState:
         sizes = [np.size(getattr(self, f.name)) for f in fields(self) if f.name != "extra"]
         return max(sizes)
 
-    def model_inputs(self, model_inputs: Mapping[str, Any]) -> dict[str, Any]:
+    def model_inputs(self, model_inputs: Mapping[str, object]) -> dict[str, Channel]:
         """The subset of channels a model takes (by the model's input names)."""
         return {name: getattr(self, name) for name in model_inputs if hasattr(self, name)}
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Channel | NDArray[np.bool_] | bool | None]:
         """Every channel by name (extra channels included)."""
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "extra"}
         out.update(self.extra)

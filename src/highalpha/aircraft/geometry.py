@@ -31,6 +31,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from highalpha.units import FT_PER_M, STANDARD_GRAVITY_FT_S2
+
 __all__ = [
     "FT_PER_M",
     "STANDARD_GRAVITY_FT_S2",
@@ -41,11 +43,6 @@ __all__ = [
     "field_units",
 ]
 
-#: Feet per metre (exact, international foot).
-FT_PER_M = 1.0 / 0.3048
-#: Standard gravity g0 = 9.80665 m/s^2 in ft/s^2 (converts a weight in lbf to a mass in slug).
-STANDARD_GRAVITY_FT_S2 = 9.80665 * FT_PER_M
-
 
 class AircraftDataError(ValueError):
     """Aircraft data (geometry, mass, engine, nozzle, data file) is missing or not physical."""
@@ -55,7 +52,7 @@ def _unit(unit: str, doc: str) -> Any:
     return field(metadata={"unit": unit, "doc": doc})
 
 
-def field_units(cls_or_instance: Any) -> dict[str, str]:
+def field_units(cls_or_instance: object) -> dict[str, str]:
     """The declared unit of every field of a dataclass of this module (``"1"`` = dimensionless)."""
     return {f.name: f.metadata["unit"] for f in dataclasses.fields(cls_or_instance)}
 

@@ -39,7 +39,7 @@ def extract_command(
     channel_map_path
         Its channel map (None: ``<record>.yaml`` next to it, or the embedded map).
     out_path
-        Output file, ``.csv`` (units and settings in ``<out>.yaml``) or ``.parquet``.
+        Output file, ``.csv`` (units and settings in ``<out stem>.units.json``) or ``.parquet``.
     overwrite
         Replace an existing output (default: refuse, before any work is done).
     aircraft, smoothing, noise

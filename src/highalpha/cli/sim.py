@@ -123,7 +123,7 @@ def sim_command(
     history = simulate(vehicle, start, inputs, duration=steps * dt, dt=dt, components=components)
     history.metadata["source"] = source_name
     history.metadata["trim"] = start.summary()
-    path = history.write(out)
+    path = history.write(out, overwrite=True)
     picture = None
     if plot:
         picture = strip_chart(

@@ -12,19 +12,46 @@ import json
 import os
 import threading
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
+from numpy.typing import NDArray
 from rich.progress import Progress
 
 from highalpha.aero import COEFFICIENTS, AeroModel
 from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
-from highalpha.identification.extraction import extract_coefficients
+from highalpha.flight import FlightRecord
+from highalpha.identification import extract_coefficients
+from highalpha.state import AeroState
+
+
+class ExtractedSlices(Protocol):
+    """What the Overdrive reads of an :class:`~highalpha.identification.Extraction` (or of a
+    stand-in holding the same)."""
+
+    @property
+    def time(self) -> NDArray[np.float64]: ...
+
+    @property
+    def coefficients(self) -> Mapping[str, NDArray[np.float64]]: ...
+
+    @property
+    def uncertainty(self) -> Mapping[str, NDArray[np.float64]]: ...
+
+    @property
+    def state(self) -> AeroState: ...
+
+    @property
+    def valid(self) -> NDArray[np.bool_]: ...
+
+
+#: What :func:`overdrive` takes per record.
+OverdriveItem = FlightRecord | ExtractedSlices | Exception
 
 
 @dataclass
@@ -98,7 +125,7 @@ class OverdriveResult:
 
 
 def compare_extraction(
-    extraction: Any,
+    extraction: ExtractedSlices,
     model: AeroModel,
     record_id: str = "record",
     campaign: dict[str, Attribution] | None = None,
@@ -106,7 +133,7 @@ def compare_extraction(
 ) -> RecordResult:
     """Evaluate the model at an extraction's states and attribute the residuals.
 
-    ``extraction`` is an :class:`~highalpha.identification.extraction.Extraction` (or anything with
+    ``extraction`` is an :class:`~highalpha.identification.Extraction` (or anything with
     ``time``, ``coefficients``, ``uncertainty``, ``state`` and ``valid``). With ``campaign``,
     the record's slices are also added to those pooled accumulators (under ``lock``).
     """
@@ -150,10 +177,10 @@ def compare_extraction(
 
 
 def overdrive(
-    records: Iterable[Any],
+    records: Iterable[OverdriveItem | tuple[str, OverdriveItem]],
     model: AeroModel,
     *,
-    extract: Callable[[Any], Any] | None = None,
+    extract: Callable[[OverdriveItem], ExtractedSlices] | None = None,
     workers: int | None = None,
     progress: bool = False,
 ) -> OverdriveResult:
@@ -185,7 +212,7 @@ def overdrive(
             items.append((str(identifier), item))
     if extract is None:
 
-        def extract(item: Any) -> Any:
+        def extract(item: OverdriveItem) -> ExtractedSlices:
             if isinstance(item, Exception):  # a record that could not be read: report it
                 raise item
             return item if hasattr(item, "coefficients") else extract_coefficients(item)
@@ -194,7 +221,7 @@ def overdrive(
     campaign = {c: Attribution(c, model) for c in COEFFICIENTS}
     lock = threading.Lock()
 
-    def one(entry: tuple[str, Any]) -> RecordResult:
+    def one(entry: tuple[str, OverdriveItem]) -> RecordResult:
         identifier, item = entry
         try:
             return compare_extraction(extract(item), model, identifier, campaign, lock)

@@ -8,42 +8,20 @@ evaluated into buffers allocated once, and the residuals feed the streaming
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from highalpha.aero import COEFFICIENTS, AeroModel
-from highalpha.aircraft import load_aircraft
 from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
-from highalpha.identification.extraction import extract_coefficients
+from highalpha.flight import FlightRecord
+from highalpha.identification import Extraction, extract_coefficients
 
 DEFAULT_CHUNK = 65_536
 MARGIN = 32  # samples each side: more than any differentiation half-window we use
-
-
-def slice_record(record: Any, start: int, stop: int) -> Any:
-    """The samples ``start:stop`` of a :class:`~highalpha.flight.FlightRecord`."""
-    n = record.channels["time"].size
-
-    def cut(value: Any) -> Any:
-        return (
-            value[start:stop]
-            if isinstance(value, np.ndarray) and value.shape[:1] == (n,)
-            else value
-        )
-
-    return dataclasses.replace(
-        record,
-        channels={k: cut(v) for k, v in record.channels.items()},
-        noise={k: cut(v) for k, v in record.noise.items()},
-        valid={k: cut(v) for k, v in record.valid.items()},
-        in_range={k: cut(v) for k, v in record.in_range.items()},
-    )
 
 
 def _accumulate(job: tuple) -> None:
@@ -62,21 +40,25 @@ class StreamedOverdrive:
 
 
 def overdrive_streaming(
-    record: Any,
+    record: FlightRecord,
     model: AeroModel,
     chunk: int = DEFAULT_CHUNK,
-    extract: Callable[[Any], Any] | None = None,
+    extract: Callable[[FlightRecord], Extraction] | None = None,
 ) -> StreamedOverdrive:
-    """Extract, evaluate, compare and attribute a record chunk by chunk."""
+    """Extract, evaluate, compare and attribute a record chunk by chunk.
+
+    Each chunk is the record's rows ``start - MARGIN .. stop + MARGIN``
+    (:meth:`~highalpha.timehistory.TimeHistory.select`).
+    """
     if extract is None:
-        aircraft = load_aircraft(record.info.aircraft or "f16")  # read once, not per chunk
+        aircraft = record.aircraft_data()  # read once, not per chunk
         engine = aircraft.make_engine()
 
-        def extract(part: Any) -> Any:
+        def extract(part: FlightRecord) -> Extraction:
             return extract_coefficients(part, aircraft=aircraft, engine=engine)
 
     sensitivity = sensitivity_model(model)
-    n = record.channels["time"].size
+    n = len(record)
     n_components = len(model.component_keys)
     # Buffers allocated once at the chunk size; a shorter last chunk uses their leading part
     # (flat storage, so the reshaped views stay C-contiguous for the compiled kernel).
@@ -91,7 +73,7 @@ def overdrive_streaming(
         stop = min(n, start + chunk)
         m = stop - start
         low, high = max(0, start - MARGIN), min(n, stop + MARGIN)
-        extraction = extract(slice_record(record, low, high))
+        extraction = extract(record.select(slice(low, high)))
         inner = slice(start - low, start - low + m)
         state = extraction.state
         components, s_components = (f[: n_components * m].reshape(n_components, m) for f in flat)

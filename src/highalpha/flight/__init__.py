@@ -1,10 +1,12 @@
 """Flight-test records: quantity vocabulary, channel maps and units, readers/writers, checks.
 
 - :mod:`~highalpha.flight.channels`: :data:`QUANTITIES` (names, project units, requirement,
-  physical ranges), unit conversion with pint, the channel-map YAML format.
+  physical ranges), unit conversion (:mod:`highalpha.units`), the channel-map YAML format.
 - :mod:`~highalpha.flight.readers`: CSV, Parquet, HDF5 and MAT columns in and out.
 - :mod:`~highalpha.flight.checks`: time axis, gaps, drop-outs, range flags.
-- :mod:`~highalpha.flight.record`: :class:`FlightRecord`, :func:`read_record`, derivations.
+- :mod:`~highalpha.flight.derivations`: air data derived from what a record holds (US 1976).
+- :mod:`~highalpha.flight.record`: :class:`FlightRecord` (a
+  :class:`~highalpha.timehistory.TimeHistory`), :func:`read_record`.
 - :mod:`~highalpha.flight.airdata`: vanes and airspeed probe to the c.g. (exact inversion).
 """
 
@@ -27,6 +29,7 @@ from highalpha.flight.channels import (
     quantity_table,
 )
 from highalpha.flight.checks import CheckReport, DropOut, Gap, RangeFlag
+from highalpha.flight.derivations import DERIVATIONS, Derivation
 from highalpha.flight.errors import (
     ChannelMapError,
     FlightRecordError,
@@ -37,8 +40,6 @@ from highalpha.flight.errors import (
     UnitError,
 )
 from highalpha.flight.record import (
-    DERIVATIONS,
-    Derivation,
     FlightRecord,
     RecordInfo,
     read_record,

@@ -3,8 +3,8 @@
 Quantities
 ----------
 :data:`QUANTITIES` is the one place where every measured or derived quantity of a flight record is
-named, with its project unit (the :data:`highalpha.state.UNITS` of the aerodynamic state for the
-channels they share; ft, ft/s^2, lbf, slug ft^2 otherwise), whether a record must have it, a
+named, with its project unit (from :data:`highalpha.units.UNITS`, the one table of project units),
+whether a record must have it, a
 physical range (values outside are flagged, never changed) and, for optional quantities, the value
 assumed when absent. Conventions: body axes x forward, y right, z down; rates are inertial body
 rates from the gyros; ``ax, ay, az`` are the specific force (what an accelerometer reads, gravity
@@ -42,12 +42,11 @@ A small YAML file says which column of a data file is which quantity and in whic
       airspeed_probe: [x, y, z]        # optional; without it V is the c.g. airspeed
       beta_vane_kind: sideslip         # sideslip: asin(v/V) (default) | flank: atan(v/u)
 
-Units are pint expressions. Two spellings are read the flight-test way rather than pint's: ``g``
-(or ``G``) for an acceleration is standard gravity (pint's ``g`` is the gram), and ``cbar`` /
-``%cbar`` / ``%MAC`` are fractions / percent of the mean aerodynamic chord; ``psf`` is lbf/ft^2
-and ``kts`` knots. A mass unit given for ``weight`` is read as a mass (W = m g0). An angle
-quantity needs an angle unit and a Mach number or throttle must not have one (pint alone treats
-the radian as dimensionless, so ``1/s`` would pass for a roll rate: it is refused).
+Units are the unit strings of :mod:`highalpha.units` (pint expressions with the flight-test
+spellings: ``g`` is standard gravity, ``cbar`` / ``%cbar`` / ``%MAC`` fractions / percent of the
+mean aerodynamic chord, ``psf`` lbf/ft^2, ``kts`` knots). A mass unit given for ``weight`` is read
+as a mass (W = m g0). An angle quantity needs an angle unit and a Mach number or throttle must not
+have one (``1/s`` does not pass for a roll rate).
 """
 
 from __future__ import annotations
@@ -61,10 +60,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pint
 import yaml
+from numpy.typing import ArrayLike
 
+from highalpha import units
 from highalpha.flight.errors import ChannelMapError, UnitError
+from highalpha.units import Conversion
 
 __all__ = [
     "CHANNEL_MAP_FORMAT",
@@ -78,7 +79,6 @@ __all__ = [
     "ChannelMap",
     "ChannelSpec",
     "ConstantSpec",
-    "Conversion",
     "Quantity",
     "SensorLayout",
     "conversion",
@@ -88,7 +88,6 @@ __all__ = [
     "parse_channel_map",
     "parse_sensors",
     "quantity_table",
-    "unit_registry",
 ]
 
 CHANNEL_MAP_FORMAT = "highalpha-channel-map/1"
@@ -133,58 +132,65 @@ class Quantity:
     default: float | None = None
 
 
-def _q(*args: Any, **kwargs: Any) -> Quantity:
-    return Quantity(*args, **kwargs)
+def _q(
+    name: str,
+    requirement: str,
+    description: str,
+    low: float = -math.inf,
+    high: float = math.inf,
+    default: float | None = None,
+) -> Quantity:
+    return Quantity(name, units.UNITS[name], requirement, description, low, high, default)
 
 
 _VOCABULARY = (
-    _q("time", "s", REQUIRED, "time of the sample (any origin), strictly increasing"),
-    _q("alpha_vane", "deg", REQUIRED,
+    _q("time", REQUIRED, "time of the sample (any origin), strictly increasing"),
+    _q("alpha_vane", REQUIRED,
        "angle of attack at the alpha vane, atan2(w, u) of the local flow (calibrated)", -90, 90),
-    _q("beta_vane", "deg", REQUIRED,
+    _q("beta_vane", REQUIRED,
        "sideslip at the beta vane: asin(v/V) of the local flow, or atan2(v, u) for a flank vane",
        -90, 90),
-    _q("V", "ft/s", DERIVABLE, "true airspeed at the airspeed probe", 0, 3000),
-    _q("mach", "1", OPTIONAL, "Mach number (derived from V and altitude when possible)", 0, 3),
-    _q("qbar", "lbf/ft^2", DERIVABLE, "dynamic pressure (compressible form not assumed)", 0, 3000),
-    _q("altitude", "ft", OPTIONAL,
+    _q("V", DERIVABLE, "true airspeed at the airspeed probe", 0, 3000),
+    _q("mach", OPTIONAL, "Mach number (derived from V and altitude when possible)", 0, 3),
+    _q("qbar", DERIVABLE, "dynamic pressure (compressible form not assumed)", 0, 3000),
+    _q("altitude", OPTIONAL,
        "geometric altitude above mean sea level (US 1976 standard day for derivations)",
        -2000, 100_000),
-    _q("p", "rad/s", REQUIRED, "body-axis roll rate (gyro), inertial", -10, 10),
-    _q("q", "rad/s", REQUIRED, "body-axis pitch rate (gyro), inertial", -10, 10),
-    _q("r", "rad/s", REQUIRED, "body-axis yaw rate (gyro), inertial", -10, 10),
-    _q("ax", "ft/s^2", REQUIRED, "specific force along body x at the accelerometer", -650, 650),
-    _q("ay", "ft/s^2", REQUIRED, "specific force along body y at the accelerometer", -650, 650),
-    _q("az", "ft/s^2", REQUIRED,
+    _q("p", REQUIRED, "body-axis roll rate (gyro), inertial", -10, 10),
+    _q("q", REQUIRED, "body-axis pitch rate (gyro), inertial", -10, 10),
+    _q("r", REQUIRED, "body-axis yaw rate (gyro), inertial", -10, 10),
+    _q("ax", REQUIRED, "specific force along body x at the accelerometer", -650, 650),
+    _q("ay", REQUIRED, "specific force along body y at the accelerometer", -650, 650),
+    _q("az", REQUIRED,
        "specific force along body z at the accelerometer (-g0 in level flight)", -650, 650),
-    _q("phi", "deg", OPTIONAL, "bank angle", -180, 180),
-    _q("theta", "deg", OPTIONAL, "pitch attitude", -90, 90),
-    _q("psi", "deg", OPTIONAL, "heading", -360, 360),
-    _q("dh", "deg", REQUIRED, "symmetric stabilator, positive trailing edge down", -30, 30),
-    _q("da", "deg", REQUIRED, "aileron (flaperon), positive for left roll", -25, 25),
-    _q("dr", "deg", REQUIRED, "rudder, positive for left yaw", -35, 35),
-    _q("dlef", "deg", OPTIONAL, "leading-edge flap, positive down", -5, 30, 0.0),
-    _q("dsb", "deg", OPTIONAL, "speed brake", -5, 65, 0.0),
-    _q("nozzle_pitch", "deg", OPTIONAL,
+    _q("phi", OPTIONAL, "bank angle", -180, 180),
+    _q("theta", OPTIONAL, "pitch attitude", -90, 90),
+    _q("psi", OPTIONAL, "heading", -360, 360),
+    _q("dh", REQUIRED, "symmetric stabilator, positive trailing edge down", -30, 30),
+    _q("da", REQUIRED, "aileron (flaperon), positive for left roll", -25, 25),
+    _q("dr", REQUIRED, "rudder, positive for left yaw", -35, 35),
+    _q("dlef", OPTIONAL, "leading-edge flap, positive down", -5, 30, 0.0),
+    _q("dsb", OPTIONAL, "speed brake", -5, 65, 0.0),
+    _q("nozzle_pitch", OPTIONAL,
        "thrust-vectoring pitch deflection dp, positive jet down (nose-down moment)", -30, 30, 0.0),
-    _q("nozzle_yaw", "deg", OPTIONAL,
+    _q("nozzle_yaw", OPTIONAL,
        "thrust-vectoring yaw deflection dy, positive jet left (nose-left moment)", -30, 30, 0.0),
-    _q("throttle", "1", OPTIONAL, "throttle position 0..1 (engine model input)", 0, 1),
-    _q("power", "percent", OPTIONAL,
+    _q("throttle", OPTIONAL, "throttle position 0..1 (engine model input)", 0, 1),
+    _q("power", OPTIONAL,
        "engine power level 0..100 % (50 military; engine model input)", 0, 100),
-    _q("thrust", "lbf", OPTIONAL, "net thrust turned by the nozzle", -5_000, 40_000),
-    _q("ram_drag", "lbf", OPTIONAL, "ram drag along -x (when thrust is gross thrust)", 0, 20_000,
+    _q("thrust", OPTIONAL, "net thrust turned by the nozzle", -5_000, 40_000),
+    _q("ram_drag", OPTIONAL, "ram drag along -x (when thrust is gross thrust)", 0, 20_000,
        0.0),
-    _q("engine_momentum", "slug*ft^2/s", OPTIONAL,
+    _q("engine_momentum", OPTIONAL,
        "engine angular momentum along +x body (default: the aircraft data)", -2_000, 2_000),
-    _q("weight", "lbf", REQUIRED, "gross weight at standard gravity", 5_000, 80_000),
-    _q("xcg", "cbar", REQUIRED, "c.g., fraction of cbar aft of the MAC leading edge", 0, 1),
-    _q("ycg", "ft", OPTIONAL, "c.g. lateral offset from the reference point, right", -5, 5, 0.0),
-    _q("zcg", "ft", OPTIONAL, "c.g. vertical offset from the reference point, down", -5, 5, 0.0),
-    _q("Ixx", "slug*ft^2", REQUIRED, "roll moment of inertia about the c.g.", 1e3, 1e6),
-    _q("Iyy", "slug*ft^2", REQUIRED, "pitch moment of inertia about the c.g.", 1e3, 1e6),
-    _q("Izz", "slug*ft^2", REQUIRED, "yaw moment of inertia about the c.g.", 1e3, 1e6),
-    _q("Ixz", "slug*ft^2", REQUIRED, "product of inertia, integral of x z dm", -1e5, 1e5),
+    _q("weight", REQUIRED, "gross weight at standard gravity", 5_000, 80_000),
+    _q("xcg", REQUIRED, "c.g., fraction of cbar aft of the MAC leading edge", 0, 1),
+    _q("ycg", OPTIONAL, "c.g. lateral offset from the reference point, right", -5, 5, 0.0),
+    _q("zcg", OPTIONAL, "c.g. vertical offset from the reference point, down", -5, 5, 0.0),
+    _q("Ixx", REQUIRED, "roll moment of inertia about the c.g.", 1e3, 1e6),
+    _q("Iyy", REQUIRED, "pitch moment of inertia about the c.g.", 1e3, 1e6),
+    _q("Izz", REQUIRED, "yaw moment of inertia about the c.g.", 1e3, 1e6),
+    _q("Ixz", REQUIRED, "product of inertia, integral of x z dm", -1e5, 1e5),
 )  # fmt: skip
 
 #: Every quantity by name, in a stable order.
@@ -210,124 +216,19 @@ def quantity_table() -> str:
 
 
 # -- units ---------------------------------------------------------------------------------------
-@functools.lru_cache(maxsize=1)
-def unit_registry() -> Any:  # -> pint.UnitRegistry
-    """The shared pint registry (created on first use: building it takes a fraction of a second)."""
-
-    registry = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
-    registry.define("psf = lbf / foot ** 2")
-    registry.define("kts = knot")
-    return registry
-
-
-_ANGLE_UNITS = {"radian"}
-_DIMENSIONLESS_ALIASES = {"cbar": "dimensionless", "1": "dimensionless", "": "dimensionless"}
-_PERCENT_ALIASES = {"%cbar", "%mac", "percent_cbar", "%"}
-_GRAVITY_ALIASES = {"g", "G", "gee", "g0", "g_0"}
-
-
-def _pint_spelling(unit: str, target: str) -> str:
-    """The pint expression for a channel-map unit, given the project unit of its quantity."""
-    text = str(unit).strip()
-    if text in _DIMENSIONLESS_ALIASES:
-        return _DIMENSIONLESS_ALIASES[text]
-    if text.lower() in _PERCENT_ALIASES:
-        return "percent"
-    if text in _GRAVITY_ALIASES and _is_acceleration(target):
-        return "standard_gravity"
-    return text
-
-
-def _is_acceleration(target: str) -> bool:
-    return target.replace(" ", "") in ("ft/s^2", "ft/s**2")
-
-
-def _signature(quantity: Any) -> tuple[Any, tuple[tuple[str, float], ...]]:
-    """Dimensionality plus the power of the radian, so angles and pure numbers are told apart."""
-    base = quantity.to_base_units()
-    radians = tuple(
-        sorted((name, float(power)) for name, power in base._units.items() if name in _ANGLE_UNITS)
-    )
-    return quantity.dimensionality, radians
-
-
-_KIND_EXAMPLES = {
-    "ft": "a length",
-    "ft/s": "a speed",
-    "ft/s^2": "an acceleration",
-    "lb": "a mass",
-    "s": "a time",
-    "lbf": "a force",
-    "lbf/ft^2": "a pressure",
-    "slug*ft^2": "an inertia",
-    "slug*ft^2/s": "an angular momentum",
-    "ft*lbf": "a moment (or energy)",
-    "1/s": "a frequency",
-    "K": "a temperature",
-    "1": "a pure number",
-}
-
-
-def _kind(signature: tuple[Any, tuple[tuple[str, float], ...]]) -> str:
-    """Readable name of a unit's kind ("a length", "an angular rate", ...)."""
-    dimensionality, radians = signature
-    registry = unit_registry()
-    plain = str(dimensionality) == "dimensionless"
-    if radians:
-        if radians[0][1] == 1 and plain:
-            return "an angle"
-        if radians[0][1] == 1 and dimensionality == registry.Quantity(1.0, "1/s").dimensionality:
-            return "an angular rate"
-        return f"radian^{radians[0][1]:g} times {dimensionality}"
-    for example, name in _KIND_EXAMPLES.items():
-        if registry.Quantity(1.0, example).dimensionality == dimensionality:
-            return name
-    return str(dimensionality)
-
-
-@dataclass(frozen=True)
-class Conversion:
-    """Linear map ``project_value = factor * value + offset`` from a declared unit."""
-
-    factor: float
-    offset: float
-
-    def __call__(self, values: Any) -> Any:
-        if self.factor == 1.0 and self.offset == 0.0:
-            return values
-        return self.factor * values + self.offset
-
-
 @functools.lru_cache(maxsize=512)
 def _conversion(unit: str, target: str, quantity_name: str) -> Conversion:
-
-    registry = unit_registry()
-    source_text = _pint_spelling(unit, target)
-    target_text = _pint_spelling(target, target)
     try:
-        source = registry.Quantity(1.0, source_text)
-    except Exception as error:  # pint raises many types (even AssertionError) for bad strings
-        raise UnitError(f"unknown unit {unit!r} ({type(error).__name__})") from None
-    if not isinstance(source, pint.Quantity):
-        raise UnitError(f"unknown unit {unit!r}")
-    target_quantity = registry.Quantity(1.0, target_text)
-    wanted = _signature(target_quantity)
-    given = _signature(source)
-    mass_for_weight = quantity_name == "weight" and str(source.dimensionality) == "[mass]"
-    if mass_for_weight:
-        # A weight recorded as a mass: W = m g0 (the project's weight is at standard gravity).
-        source_text = f"({source_text}) * standard_gravity"
-    elif given != wanted:
-        raise UnitError(
-            f"unit {unit!r} is {_kind(given)}, but {quantity_name} needs {_kind(wanted)} "
-            f"(e.g. {target})"
-        )
-    one = registry.Quantity(1.0, source_text).to(target_text).magnitude
-    zero = registry.Quantity(0.0, source_text).to(target_text).magnitude
-    return Conversion(float(one - zero), float(zero))
+        if quantity_name == "weight" and str(units.parse(unit).dimensionality) == "[mass]":
+            # A weight recorded as a mass: W = m g0 (the project's weight is at standard gravity).
+            mass = units.conversion(unit, "lb", quantity_name)
+            return Conversion(mass.factor, mass.offset)
+        return units.conversion(unit, target, quantity_name)
+    except units.UnitError as error:
+        raise UnitError(str(error)) from None
 
 
-def convert(values: Any, unit: str, quantity: str) -> Any:
+def convert(values: ArrayLike, unit: str, quantity: str) -> ArrayLike:
     """``values`` in ``unit`` converted to the project unit of ``quantity`` (numpy in, numpy out).
 
     Raises
@@ -335,9 +236,7 @@ def convert(values: Any, unit: str, quantity: str) -> Any:
     UnitError
         Unknown unit, or a unit of the wrong kind for the quantity.
     """
-    if quantity not in QUANTITIES:
-        raise ChannelMapError(f"unknown quantity {quantity!r}")
-    return _conversion(str(unit), QUANTITIES[quantity].unit, quantity)(values)
+    return conversion(unit, quantity)(values)
 
 
 def conversion(unit: str, quantity: str) -> Conversion:
@@ -426,7 +325,7 @@ class ChannelMap:
     flight: str = ""
     test_point: str = ""
     description: str = ""
-    file_options: Mapping[str, Any] = field(default_factory=dict)
+    file_options: Mapping[str, str] = field(default_factory=dict)
     sample_rate: float | None = None
     mass_properties_from: str | None = None
     source: Path | None = None
@@ -481,7 +380,7 @@ _CHANNEL_KEYS = {"column", "unit", "scale", "offset", "noise", "lag"}
 _CONSTANT_KEYS = {"value", "unit", "noise"}
 
 
-def _number(where: str, value: Any, *, positive: bool = False) -> float:
+def _number(where: str, value: object, *, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise ChannelMapError(f"{where} must be a finite number, got {value!r}")
     if positive and value < 0:
@@ -489,7 +388,7 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
     return float(value)
 
 
-def _check_unit(where: str, unit: Any, quantity: str) -> str:
+def _check_unit(where: str, unit: object, quantity: str) -> str:
     if not isinstance(unit, str | int | float):
         raise ChannelMapError(f"{where}: unit must be a string, got {unit!r}")
     try:
@@ -499,7 +398,7 @@ def _check_unit(where: str, unit: Any, quantity: str) -> str:
     return str(unit)
 
 
-def parse_channel_map(document: Any, source: str | os.PathLike[str] | None = None) -> ChannelMap:
+def parse_channel_map(document: object, source: str | os.PathLike[str] | None = None) -> ChannelMap:
     """A :class:`ChannelMap` from a loaded YAML document; ``source`` names it in errors."""
     label = str(source) if source is not None else "channel map"
     if not isinstance(document, dict):
@@ -595,9 +494,9 @@ def parse_channel_map(document: Any, source: str | os.PathLike[str] | None = Non
         sample_rate = _number(f"{label}: sample_rate.value", entry["value"], positive=True)
         unit = str(entry.get("unit", "Hz"))
         try:
-            sample_rate = float(unit_registry().Quantity(sample_rate, unit).to("Hz").magnitude)
-        except Exception as error:  # pint raises several types for bad units
-            raise UnitError(f"{label}: sample_rate unit {unit!r}: {type(error).__name__}") from None
+            sample_rate *= units.conversion(unit, "Hz", "sample_rate").factor
+        except units.UnitError as error:
+            raise UnitError(f"{label}: sample_rate: {error}") from None
         if sample_rate <= 0:
             raise ChannelMapError(f"{label}: sample_rate must be positive")
 
@@ -626,7 +525,7 @@ def parse_channel_map(document: Any, source: str | os.PathLike[str] | None = Non
     )
 
 
-def parse_sensors(raw: Any, label: str = "sensors") -> SensorLayout:
+def parse_sensors(raw: object, label: str = "sensors") -> SensorLayout:
     """A :class:`SensorLayout` from the channel-map ``sensors`` mapping."""
     if not isinstance(raw, dict):
         raise ChannelMapError(

@@ -108,6 +108,7 @@ class CheckReport:
     samples: int = 0
     nominal_interval: float = float("nan")
     declared_sample_rate: float | None = None
+    gap_tolerance: float = DEFAULT_GAP_TOLERANCE
     gaps: list[Gap] = field(default_factory=list)
     dropouts: list[DropOut] = field(default_factory=list)
     range_flags: list[RangeFlag] = field(default_factory=list)

@@ -3,6 +3,9 @@ file, the column or quantity and the problem."""
 
 from __future__ import annotations
 
+from highalpha import units
+from highalpha.timehistory import TimeHistoryError
+
 __all__ = [
     "ChannelMapError",
     "FlightRecordError",
@@ -14,7 +17,7 @@ __all__ = [
 ]
 
 
-class FlightRecordError(ValueError):
+class FlightRecordError(TimeHistoryError):
     """Base class: a flight-test record or its description cannot be used."""
 
 
@@ -22,8 +25,8 @@ class ChannelMapError(FlightRecordError):
     """The channel-map YAML file is malformed or names an unknown quantity."""
 
 
-class UnitError(ChannelMapError):
-    """A unit is unknown to pint or has the wrong kind for its quantity (a length for an angle)."""
+class UnitError(ChannelMapError, units.UnitError):
+    """A unit is unknown or has the wrong kind for its quantity (a length for an angle)."""
 
 
 class RecordFileError(FlightRecordError):

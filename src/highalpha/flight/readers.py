@@ -36,6 +36,7 @@ import pyarrow as pa
 import pyarrow.csv as pa_csv
 import pyarrow.parquet as pq
 import scipy.io
+from numpy.typing import ArrayLike
 
 from highalpha.flight.errors import OutputExistsError, RecordFileError
 
@@ -81,7 +82,7 @@ def file_format(path: str | os.PathLike[str], declared: str | None = None) -> st
 def read_columns(
     path: str | os.PathLike[str],
     columns: Iterable[str],
-    options: Mapping[str, Any] | None = None,
+    options: Mapping[str, str] | None = None,
 ) -> dict[str, np.ndarray]:
     """The named columns of a data file as float64 arrays of one length.
 
@@ -123,7 +124,7 @@ def read_columns(
     return out
 
 
-def _numeric(path: Path, name: str, values: Any) -> np.ndarray:
+def _numeric(path: Path, name: str, values: ArrayLike) -> np.ndarray:
     array = np.asarray(values)
     if array.ndim != 1:
         array = np.squeeze(array)
@@ -147,7 +148,7 @@ def _missing(path: Path, wanted: list[str], available: Iterable[str]) -> None:
         )
 
 
-def _read_csv(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dict[str, Any]:
+def _read_csv(path: Path, wanted: list[str], options: Mapping[str, str]) -> dict[str, ArrayLike]:
 
     try:
         raw = path.read_bytes()
@@ -240,7 +241,9 @@ def _check_field_counts(path: Path, lines: _Lines, expected: int) -> None:
             )
 
 
-def _read_parquet(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dict[str, Any]:
+def _read_parquet(
+    path: Path, wanted: list[str], options: Mapping[str, str]
+) -> dict[str, ArrayLike]:
 
     try:
         table = pq.read_table(path)
@@ -252,7 +255,7 @@ def _read_parquet(path: Path, wanted: list[str], options: Mapping[str, Any]) -> 
     return {name: table.column(name).to_numpy(zero_copy_only=False) for name in wanted}
 
 
-def _read_hdf5(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dict[str, Any]:
+def _read_hdf5(path: Path, wanted: list[str], options: Mapping[str, str]) -> dict[str, ArrayLike]:
 
     try:
         handle = h5py.File(path, "r")
@@ -265,8 +268,12 @@ def _read_hdf5(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dic
 
 
 def _columns_from_h5(
-    path: Path, handle: Any, wanted: list[str], group_name: str, dataset_name: str | None
-) -> dict[str, Any]:
+    path: Path,
+    handle: h5py.File | h5py.Group,
+    wanted: list[str],
+    group_name: str,
+    dataset_name: str | None,
+) -> dict[str, ArrayLike]:
 
     if group_name not in handle:
         raise RecordFileError(f"{path}: HDF5 group {group_name!r} not found")
@@ -285,7 +292,7 @@ def _columns_from_h5(
     return {name: group[name][()] for name in wanted}
 
 
-def _read_mat(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dict[str, Any]:
+def _read_mat(path: Path, wanted: list[str], options: Mapping[str, str]) -> dict[str, ArrayLike]:
 
     variable = options.get("variable")
     try:
@@ -312,7 +319,7 @@ def _read_mat(path: Path, wanted: list[str], options: Mapping[str, Any]) -> dict
 
 
 def read_embedded_metadata(
-    path: str | os.PathLike[str], options: Mapping[str, Any] | None = None
+    path: str | os.PathLike[str], options: Mapping[str, str] | None = None
 ) -> str | None:
     """The channel-map text embedded by :func:`write_columns`, or None (CSV never has one)."""
     path = Path(path)
@@ -346,7 +353,7 @@ def write_columns(
     columns: Mapping[str, np.ndarray],
     metadata: str | None = None,
     overwrite: bool = False,
-    options: Mapping[str, Any] | None = None,
+    options: Mapping[str, str] | None = None,
 ) -> Path:
     """Write float columns to ``path`` in the format of its suffix (see the module docstring).
 
@@ -380,12 +387,16 @@ def write_columns(
     return path
 
 
-def _write_csv(path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Any):
+def _write_csv(
+    path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Mapping[str, str]
+):
     # Arrow writes the shortest round-tripping form of each float, and fast; NaN as "nan".
     pa_csv.write_csv(pa.table(arrays), path)
 
 
-def _write_parquet(path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Any):
+def _write_parquet(
+    path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Mapping[str, str]
+):
 
     table = pa.table(arrays)
     if metadata is not None:
@@ -393,7 +404,9 @@ def _write_parquet(path: Path, arrays: dict[str, np.ndarray], metadata: str | No
     pq.write_table(table, path)
 
 
-def _write_hdf5(path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Any):
+def _write_hdf5(
+    path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Mapping[str, str]
+):
 
     group_name = options.get("group", "/")
     with h5py.File(path, "w") as handle:
@@ -404,7 +417,9 @@ def _write_hdf5(path: Path, arrays: dict[str, np.ndarray], metadata: str | None,
             handle.attrs[METADATA_KEY] = metadata
 
 
-def _write_mat(path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Any):
+def _write_mat(
+    path: Path, arrays: dict[str, np.ndarray], metadata: str | None, options: Mapping[str, str]
+):
 
     too_long = [n for n in arrays if len(n) > 31 or not n.isidentifier()]
     if too_long:

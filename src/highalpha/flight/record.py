@@ -1,47 +1,44 @@
 """FlightRecord: a flight-test time history in project units, with what it is and how it was made.
 
-A record holds
+A record is a :class:`~highalpha.timehistory.TimeHistory` whose
 
-- **channels**: arrays of one length in the project units of
+- **channels** are arrays of one length in the project units of
   :data:`~highalpha.flight.channels.QUANTITIES` (recorded ones, then derived ones),
+- **metadata** is its identity (aircraft, flight, test point, description, source files;
+  :attr:`FlightRecord.info`),
+
+and which adds
+
 - **constants**: quantities held constant over the record (typically the mass properties),
 - **sensors**: body-axis positions of the accelerometer, vanes and airspeed probe,
 - **noise**: 1-sigma white-noise figures per quantity (project units), for uncertainty estimates,
 - **lag**: first-order time constants (s) declared for the sensors of recorded channels (the
   extraction removes them from the air data),
 - **provenance**: for every quantity where it came from (``origin``), which ones were derived and
-  how (``derived``), which took a documented default (``defaulted``),
+  how (``derived``, :mod:`~highalpha.flight.derivations`), which took a documented default
+  (``defaulted``),
 - **checks**: a per-channel validity mask (finite samples), a per-channel in-range mask and a
   :class:`~highalpha.flight.checks.CheckReport` (gaps, drop-outs, range flags).
 
-Derivations (standard-day US 1976 atmosphere at the recorded geometric altitude), applied until
-nothing more can be derived::
-
-    V    = mach a(h)                 mach = V / a(h)
-    V    = sqrt(2 qbar / rho(h))     qbar = rho(h) V^2 / 2
-
-Noise figures propagate to derived channels to first order. Records are built by
-:func:`read_record` (a data file and its channel map) or :meth:`FlightRecord.from_arrays` (arrays
-in memory, e.g. a simulation). Loading never writes; :meth:`FlightRecord.write` writes the recorded
-channels in project units plus a channel map next to the file (``<file>.yaml``), so that reading
-it back gives the same record.
+Records are built by :func:`read_record` (a data file and its channel map) or
+:meth:`FlightRecord.from_arrays` (arrays in memory, e.g. a simulation). Loading never writes;
+:meth:`FlightRecord.write` writes the recorded channels in project units plus a channel map next to
+the file (``<file>.yaml``), so that reading it back gives the same record.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
-import pandas as pd
 import yaml
+from numpy.typing import ArrayLike, NDArray
 
-from highalpha.aircraft import load_aircraft
-from highalpha.dynamics.atmosphere import ALTITUDE_MAX_M, ALTITUDE_MIN_M, FT_TO_M, us1976
+from highalpha.aircraft import AircraftData, ReferenceGeometry, load_aircraft
 from highalpha.flight import checks
 from highalpha.flight.airdata import flow_at_cg
 from highalpha.flight.channels import (
@@ -58,6 +55,7 @@ from highalpha.flight.channels import (
     parse_channel_map,
     parse_sensors,
 )
+from highalpha.flight.derivations import DERIVATIONS, Derivation, Sigma, derivation_for
 from highalpha.flight.errors import (
     ChannelMapError,
     FlightRecordError,
@@ -71,10 +69,9 @@ from highalpha.flight.readers import (
     write_columns,
 )
 from highalpha.state import AeroState
+from highalpha.timehistory import TimeHistory
 
 __all__ = [
-    "DERIVATIONS",
-    "Derivation",
     "FlightRecord",
     "RecordInfo",
     "read_record",
@@ -94,107 +91,22 @@ class RecordInfo:
     channel_map: Path | None = None
 
 
-# -- derivations ---------------------------------------------------------------------------------
-def _atmosphere(altitude_ft: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Density (slug/ft^3) and speed of sound (ft/s); NaN where the altitude is NaN or outside."""
-
-    altitude_ft = np.asarray(altitude_ft, dtype=float)
-    density = np.full(altitude_ft.shape, np.nan)
-    sound = np.full(altitude_ft.shape, np.nan)
-    z = altitude_ft * FT_TO_M
-    inside = np.isfinite(z) & (z >= ALTITUDE_MIN_M) & (z <= ALTITUDE_MAX_M)
-    if inside.any():
-        state = us1976(altitude_ft[inside], units="US")
-        density[inside] = state.density
-        sound[inside] = state.speed_of_sound
-    return density, sound
-
-
-def _v_from_mach(mach: np.ndarray, altitude: np.ndarray) -> np.ndarray:
-    return mach * _atmosphere(altitude)[1]
-
-
-def _v_from_qbar(qbar: np.ndarray, altitude: np.ndarray) -> np.ndarray:
-    with np.errstate(invalid="ignore"):
-        return np.sqrt(2.0 * qbar / _atmosphere(altitude)[0])
-
-
-def _mach_from_v(speed: np.ndarray, altitude: np.ndarray) -> np.ndarray:
-    return speed / _atmosphere(altitude)[1]
-
-
-def _qbar_from_v(speed: np.ndarray, altitude: np.ndarray) -> np.ndarray:
-    return 0.5 * _atmosphere(altitude)[0] * speed**2
-
-
-@dataclass(frozen=True)
-class Derivation:
-    """How a missing quantity is computed from others (arrays in project units)."""
-
-    target: str
-    inputs: tuple[str, ...]
-    how: str
-    function: Callable[..., np.ndarray]
-
-
-#: Derivation rules, tried in order for each missing quantity.
-DERIVATIONS = (
-    Derivation(
-        "V", ("mach", "altitude"), "V = mach * a(altitude), US 1976 standard day", _v_from_mach
-    ),
-    Derivation(
-        "V",
-        ("qbar", "altitude"),
-        "V = sqrt(2 qbar / rho(altitude)), US 1976 standard day",
-        _v_from_qbar,
-    ),
-    Derivation(
-        "mach", ("V", "altitude"), "mach = V / a(altitude), US 1976 standard day", _mach_from_v
-    ),
-    Derivation(
-        "qbar",
-        ("V", "altitude"),
-        "qbar = rho(altitude) V^2 / 2, US 1976 standard day",
-        _qbar_from_v,
-    ),
-)
-
-
-def _propagated_noise(
-    derivation: Derivation, values: list[np.ndarray], sigmas: list[Any]
-) -> np.ndarray | None:
-    """First-order 1-sigma of a derived channel from its inputs' noise (central differences)."""
-    if all(s is None for s in sigmas):
-        return None
-    variance = np.zeros_like(values[0])
-    for k, sigma in enumerate(sigmas):
-        if sigma is None:
-            continue
-        step = 1e-6 * np.maximum(np.abs(values[k]), 1.0)
-        up = list(values)
-        down = list(values)
-        up[k] = values[k] + step
-        down[k] = values[k] - step
-        slope = (derivation.function(*up) - derivation.function(*down)) / (2.0 * step)
-        variance = variance + (slope * sigma) ** 2
-    return np.sqrt(variance)
-
-
 # -- the record ----------------------------------------------------------------------------------
-@dataclass(eq=False)
-class FlightRecord:
+@dataclass(eq=False, kw_only=True)
+class FlightRecord(TimeHistory):
     """A flight-test time history (see the module docstring).
 
     Attributes
     ----------
     channels
-        Quantity -> array (n,) in project units, recorded and derived.
+        Quantity -> array (n,) in project units, recorded and derived (``units`` says which).
+    metadata
+        ``aircraft``, ``flight``, ``test_point``, ``description``, ``source`` and ``channel_map``
+        (the files read; :attr:`info`).
     constants
         Quantity -> value held over the record (project units).
     sensors
         Sensor positions (ft) and their reference.
-    info
-        Aircraft, flight and test-point identifiers, source files.
     noise
         Quantity -> 1-sigma noise (float or array (n,)), project units.
     lag
@@ -215,30 +127,30 @@ class FlightRecord:
         Findings of the load-time checks.
     """
 
-    channels: dict[str, np.ndarray]
     constants: dict[str, float]
     sensors: SensorLayout
-    info: RecordInfo
-    noise: dict[str, Any] = field(default_factory=dict)
+    noise: dict[str, Sigma] = field(default_factory=dict)
     lag: dict[str, float] = field(default_factory=dict)
     origin: dict[str, str] = field(default_factory=dict)
     recorded: tuple[str, ...] = ()
     derived: dict[str, str] = field(default_factory=dict)
     defaulted: dict[str, float] = field(default_factory=dict)
-    valid: dict[str, np.ndarray] = field(default_factory=dict)
-    in_range: dict[str, np.ndarray] = field(default_factory=dict)
+    valid: dict[str, NDArray[np.bool_]] = field(default_factory=dict)
+    in_range: dict[str, NDArray[np.bool_]] = field(default_factory=dict)
     report: checks.CheckReport = field(default_factory=checks.CheckReport)
     mass_properties_from: str | None = None
+
+    Error = FlightRecordError
 
     # -- construction ----------------------------------------------------------------------
     @classmethod
     def from_arrays(
         cls,
-        channels: Mapping[str, Any],
-        sensors: SensorLayout | Mapping[str, Any],
+        channels: Mapping[str, ArrayLike],
+        sensors: SensorLayout | Mapping[str, object],
         constants: Mapping[str, float] | None = None,
         units: Mapping[str, str] | None = None,
-        noise: Mapping[str, Any] | None = None,
+        noise: Mapping[str, float | ArrayLike] | None = None,
         lag: Mapping[str, float] | None = None,
         aircraft: str = "f16",
         flight: str = "",
@@ -325,9 +237,6 @@ class FlightRecord:
         return _build(channel_map, columns, "arrays", gap_tolerance, array_noise)
 
     # -- access ----------------------------------------------------------------------------
-    def __len__(self) -> int:
-        return int(self.channels["time"].size)
-
     def __repr__(self) -> str:
         return (
             f"FlightRecord({self.label}, {len(self)} samples at {self.sample_rate:.6g} Hz, "
@@ -335,9 +244,18 @@ class FlightRecord:
         )
 
     @property
-    def time(self) -> np.ndarray:
-        """Sample times (s)."""
-        return self.channels["time"]
+    def info(self) -> RecordInfo:
+        """Aircraft, flight and test-point identifiers, source files (from the metadata)."""
+        m = self.metadata
+        source, channel_map = m.get("source"), m.get("channel_map")
+        return RecordInfo(
+            aircraft=str(m.get("aircraft") or "f16"),
+            flight=str(m.get("flight", "")),
+            test_point=str(m.get("test_point", "")),
+            description=str(m.get("description", "")),
+            source=None if source is None else Path(str(source)),
+            channel_map=None if channel_map is None else Path(str(channel_map)),
+        )
 
     @property
     def sample_rate(self) -> float:
@@ -348,7 +266,9 @@ class FlightRecord:
         """True if the quantity is a channel, a constant or has a default."""
         return name in self.channels or name in self.constants or name in self.defaulted
 
-    def get(self, name: str) -> np.ndarray:
+    __contains__ = has
+
+    def get(self, name: str) -> NDArray[np.float64]:
         """The quantity as an array (n,) in project units (constants and defaults broadcast)."""
         if name in self.channels:
             return self.channels[name]
@@ -365,7 +285,7 @@ class FlightRecord:
 
     __getitem__ = get
 
-    def compact(self, name: str) -> np.ndarray:
+    def compact(self, name: str) -> NDArray[np.float64]:
         """The quantity as (n,) for a channel, or (1,) for a constant or default (to broadcast)."""
         if name in self.channels:
             return self.channels[name]
@@ -375,7 +295,7 @@ class FlightRecord:
             return np.array([self.defaulted[name]])
         return self.get(name)
 
-    def sigma(self, name: str) -> Any:
+    def sigma(self, name: str) -> Sigma:
         """1-sigma noise of a quantity (project units): float, array (n,), or 0.0 if unknown."""
         return self.noise.get(name, 0.0)
 
@@ -387,7 +307,7 @@ class FlightRecord:
         parts = [p for p in (self.info.flight, self.info.test_point) if p]
         return " ".join(parts) or "(in memory)"
 
-    def channel_valid(self, *names: str) -> np.ndarray:
+    def channel_valid(self, *names: str) -> NDArray[np.bool_]:
         """True where every named quantity is finite (constants and defaults always are)."""
         mask = np.ones(len(self), bool)
         for name in names:
@@ -395,12 +315,14 @@ class FlightRecord:
                 mask &= self.valid[name]
         return mask
 
-    def cg_position(self, geometry: Any) -> np.ndarray:
+    def cg_position(self, geometry: ReferenceGeometry) -> NDArray[np.float64]:
         """C.g. position (n, 3) in the aircraft reference frame (ft), from xcg, ycg, zcg."""
         dx = (geometry.moment_reference_xcg - self.get("xcg")) * geometry.mean_aerodynamic_chord
         return np.stack([dx, self.get("ycg"), self.get("zcg")], axis=1)
 
-    def lever_arm(self, sensor: str, geometry: Any) -> np.ndarray | None:
+    def lever_arm(
+        self, sensor: str, geometry: ReferenceGeometry | None
+    ) -> NDArray[np.float64] | None:
         """Vector from the c.g. to a sensor in ft, body axes: (3,) when the c.g. is constant,
         else (n, 3); None if the sensor's position is not given."""
         position = self.sensors.position(sensor)
@@ -408,13 +330,38 @@ class FlightRecord:
             return None
         if self.sensors.reference == "cg":
             return position
+        if geometry is None:
+            raise FlightRecordError(
+                f"record {self.label}: sensor positions from the aircraft reference point need "
+                "the aircraft's reference geometry"
+            )
         if not any(name in self.channels for name in ("xcg", "ycg", "zcg")):
             xcg, ycg, zcg = (float(self.compact(name)[0]) for name in ("xcg", "ycg", "zcg"))
             dx = (geometry.moment_reference_xcg - xcg) * geometry.mean_aerodynamic_chord
             return position - np.array([dx, ycg, zcg])
         return position[None, :] - self.cg_position(geometry)
 
-    def aero_state(self, aircraft: Any = None, rates: Mapping[str, np.ndarray] | None = None):
+    def aircraft_data(
+        self, aircraft: AircraftData | str | os.PathLike[str] | None = None
+    ) -> AircraftData:
+        """The aircraft data: ``aircraft`` itself, loaded from a name or path, or when None the
+        record's own (``info.aircraft``)."""
+        if aircraft is None:
+            return load_aircraft(self.info.aircraft)
+        if isinstance(aircraft, str | os.PathLike):
+            return load_aircraft(aircraft)
+        return aircraft
+
+    def derivation(self, name: str) -> Derivation | None:
+        """The rule that derived a channel of this record (None: recorded or not derived)."""
+        how = self.derived.get(name)
+        return None if how is None else derivation_for(name, how)
+
+    def aero_state(
+        self,
+        aircraft: AircraftData | str | os.PathLike[str] | None = None,
+        rates: Mapping[str, NDArray[np.float64]] | None = None,
+    ) -> AeroState:
         """The :class:`~highalpha.state.AeroState` of the record: flow angles moved to the c.g.
 
         Parameters
@@ -427,8 +374,7 @@ class FlightRecord:
             the recorded rates when omitted.
         """
 
-        aircraft = _aircraft(aircraft, self.info.aircraft)
-        geometry = aircraft.geometry
+        geometry = self.aircraft_data(aircraft).geometry
         rates = rates or {name: self.get(name) for name in ("p", "q", "r")}
         V, alpha, beta, iterations = flow_at_cg(
             self.get("alpha_vane"),
@@ -467,12 +413,6 @@ class FlightRecord:
             valid=valid,
         )
 
-    def to_frame(self, include_derived: bool = True) -> Any:
-        """The channels as a pandas DataFrame (project units; constants are not repeated)."""
-
-        names = [n for n in self.channels if include_derived or n not in self.derived]
-        return pd.DataFrame({name: self.channels[name] for name in names})
-
     def summary(self) -> str:
         """What the record holds, where each quantity came from, and the check findings."""
         lines = [
@@ -488,7 +428,51 @@ class FlightRecord:
         lines += ["  " + line for line in self.report.lines()]
         return "\n".join(lines)
 
-    # -- writing ---------------------------------------------------------------------------
+    # -- selection -------------------------------------------------------------------------
+    def _selected(self, rows: slice | NDArray[np.generic]) -> dict[str, object]:
+        """Per-sample noise and masks of the rows; the checks found again on them (the nominal
+        interval stays the record's)."""
+        n = len(self)
+
+        def cut(value: Sigma) -> Sigma:
+            return value[rows] if isinstance(value, np.ndarray) and value.shape == (n,) else value
+
+        valid = {name: mask[rows] for name, mask in self.valid.items()}
+        in_range = {name: mask[rows] for name, mask in self.in_range.items()}
+        time = self.time[rows]
+        old = self.report
+        report = checks.CheckReport(
+            samples=int(time.size),
+            nominal_interval=old.nominal_interval,
+            declared_sample_rate=old.declared_sample_rate,
+            gap_tolerance=old.gap_tolerance,
+            gaps=checks.find_gaps(time, old.nominal_interval, old.gap_tolerance),
+            notes=list(old.notes),
+        )
+        for name, values in self.channels.items():
+            report.dropouts += checks.find_dropouts(name, values[rows])
+            q = QUANTITIES[name]
+            flag = checks.flag_range(name, values[rows], q.low, q.high, q.unit)[1]
+            if flag is not None:
+                report.range_flags.append(flag)
+        return {
+            "noise": {name: cut(sigma) for name, sigma in self.noise.items()},
+            "valid": valid,
+            "in_range": in_range,
+            "report": report,
+        }
+
+    # -- files -----------------------------------------------------------------------------
+    @classmethod
+    def read(  # type: ignore[override]  # a record is read with its channel map
+        cls,
+        path: str | os.PathLike[str],
+        channel_map: str | os.PathLike[str] | ChannelMap | None = None,
+        gap_tolerance: float = checks.DEFAULT_GAP_TOLERANCE,
+    ) -> FlightRecord:
+        """Read a record: :func:`read_record`."""
+        return read_record(path, channel_map, gap_tolerance)
+
     def channel_map(self) -> ChannelMap:
         """A channel map describing :meth:`write`'s output: recorded channels in project units."""
         channels = {
@@ -545,7 +529,7 @@ class FlightRecord:
         return path
 
 
-def _scalar_noise(sigma: Any) -> float | None:
+def _scalar_noise(sigma: Sigma | None) -> float | None:
     if sigma is None:
         return None
     return float(np.max(sigma))
@@ -555,15 +539,6 @@ def sidecar_path(path: str | os.PathLike[str]) -> Path:
     """The channel map written next to a data file: ``run.csv`` -> ``run.csv.yaml``."""
     path = Path(path)
     return path.with_name(path.name + ".yaml")
-
-
-def _aircraft(aircraft: Any, name: str) -> Any:
-
-    if aircraft is None:
-        return load_aircraft(name or "f16")
-    if isinstance(aircraft, str | os.PathLike):
-        return load_aircraft(aircraft)
-    return aircraft
 
 
 # -- reading -------------------------------------------------------------------------------------
@@ -618,10 +593,10 @@ def read_record(
 
 def _build(
     mapping: ChannelMap,
-    raw_columns: Mapping[str, np.ndarray],
+    raw_columns: Mapping[str, NDArray[np.float64]],
     label: str,
     gap_tolerance: float,
-    array_noise: Mapping[str, np.ndarray],
+    array_noise: Mapping[str, NDArray[np.float64]],
     source: Path | None = None,
 ) -> FlightRecord:
     """Convert, check and complete a record (shared by the file reader and from_arrays)."""
@@ -631,8 +606,8 @@ def _build(
     if len(set(lengths.values())) > 1:
         raise RecordFileError(f"{label}: channels differ in length: {lengths}")
 
-    channels: dict[str, np.ndarray] = {}
-    noise: dict[str, Any] = {}
+    channels: dict[str, NDArray[np.float64]] = {}
+    noise: dict[str, Sigma] = {}
     lag: dict[str, float] = {}
     origin: dict[str, str] = {}
     for name, spec in mapping.channels.items():
@@ -664,6 +639,7 @@ def _build(
         samples=int(time.size),
         nominal_interval=interval,
         declared_sample_rate=mapping.sample_rate,
+        gap_tolerance=gap_tolerance,
     )
     report.gaps = checks.find_gaps(time, interval, gap_tolerance)
     if mapping.sample_rate is not None:
@@ -684,7 +660,7 @@ def _build(
 
     derived: dict[str, str] = {}
     if mapping.mass_properties_from == "aircraft":
-        aircraft = _aircraft(None, mapping.aircraft)
+        aircraft = load_aircraft(mapping.aircraft or "f16")
         values = {
             "weight": aircraft.mass.weight,
             "xcg": aircraft.mass.xcg,
@@ -718,7 +694,7 @@ def _build(
             ]
             with np.errstate(invalid="ignore", divide="ignore"):
                 channels[rule.target] = rule.function(*inputs)
-                sigma = _propagated_noise(rule, inputs, [noise.get(n) for n in rule.inputs])
+                sigma = rule.propagate_noise(inputs, [noise.get(n) for n in rule.inputs])
             if sigma is not None:
                 noise[rule.target] = sigma
             derived[rule.target] = rule.how
@@ -753,8 +729,8 @@ def _build(
             defaulted[name] = q.default
             origin[name] = f"default {q.default:g} {q.unit} (not recorded)"
 
-    valid: dict[str, np.ndarray] = {}
-    in_range: dict[str, np.ndarray] = {}
+    valid: dict[str, NDArray[np.bool_]] = {}
+    in_range: dict[str, NDArray[np.bool_]] = {}
     for name, values in channels.items():
         valid[name] = np.isfinite(values)
         report.dropouts += checks.find_dropouts(name, values)
@@ -770,21 +746,22 @@ def _build(
                 f"{name}: constant {value:g} {q.unit} is outside {q.low:g}..{q.high:g}"
             )
 
-    info = RecordInfo(
-        aircraft=mapping.aircraft,
-        flight=mapping.flight,
-        test_point=mapping.test_point,
-        description=mapping.description,
-        source=source,
-        channel_map=mapping.source,
-    )
+    metadata: dict[str, object] = {
+        "aircraft": mapping.aircraft,
+        "flight": mapping.flight,
+        "test_point": mapping.test_point,
+        "description": mapping.description,
+        "source": None if source is None else str(source),
+        "channel_map": None if mapping.source is None else str(mapping.source),
+    }
     # Mass properties must describe a real body: check where they are constants.
     _check_inertia_constants(constants, label)
     return FlightRecord(
         channels=channels,
+        units={name: QUANTITIES[name].unit for name in channels},
+        metadata=metadata,
         constants=constants,
         sensors=mapping.sensors,
-        info=info,
         noise=noise,
         lag=lag,
         origin=origin,

@@ -3,8 +3,11 @@
 - :mod:`~highalpha.identification.differentiation`: local-polynomial (Savitzky-Golay) smoothing
   and differentiation with drop-out and gap locality, noise gains.
 - :mod:`~highalpha.identification.extraction`: :func:`extract_coefficients` ->
-  :class:`Extraction` (CX, CY, CZ, Cl, Cm, Cn per slice, the AeroState used, 1-sigma
-  uncertainties, validity).
+  :class:`Extraction` (:mod:`~highalpha.identification.result`, a time history: CX, CY, CZ, Cl,
+  Cm, Cn per slice, the AeroState used, 1-sigma uncertainties, validity), with the thrust
+  (:mod:`~highalpha.identification.thrust`), noise figures and sensor lags
+  (:mod:`~highalpha.identification.noise`) and the compiled per-slice loop
+  (:mod:`~highalpha.identification.kernel`).
 """
 
 from highalpha.identification.differentiation import (
@@ -14,7 +17,8 @@ from highalpha.identification.differentiation import (
     differentiate,
     local_polynomial_weights,
 )
-from highalpha.identification.extraction import (
+from highalpha.identification.extraction import extract_coefficients
+from highalpha.identification.result import (
     COEFFICIENTS,
     EXTRACTION_UNITS,
     FLAG_AIRDATA,
@@ -26,9 +30,9 @@ from highalpha.identification.extraction import (
     FLAG_LOW_QBAR,
     FLAG_NO_THRUST,
     FLAG_OUT_OF_RANGE,
+    TERMS,
     Extraction,
     ExtractionError,
-    extract_coefficients,
 )
 
 __all__ = [
@@ -43,6 +47,7 @@ __all__ = [
     "FLAG_LOW_QBAR",
     "FLAG_NO_THRUST",
     "FLAG_OUT_OF_RANGE",
+    "TERMS",
     "Extraction",
     "ExtractionError",
     "LocalFit",

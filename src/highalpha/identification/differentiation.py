@@ -28,9 +28,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.signal import savgol_coeffs
 
 from highalpha.flight.checks import DEFAULT_GAP_TOLERANCE, irregular_intervals
@@ -107,7 +107,9 @@ class Smoothing:
 NOISE_FREE_SMOOTHING = Smoothing(window=5, polyorder=4)
 
 
-def smoothing_for_noise(rate_noise: Sequence[Any] | None) -> tuple[Smoothing, str]:
+def smoothing_for_noise(
+    rate_noise: Sequence[float | NDArray[np.float64] | None] | None,
+) -> tuple[Smoothing, str]:
     """The differentiator for the declared 1-sigma noise of p, q, r, and why it was chosen.
 
     ``rate_noise`` holds the three figures (floats or arrays; None where a figure is not

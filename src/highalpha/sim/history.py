@@ -1,4 +1,4 @@
-"""Simulation output: a time history of named channels with units, as a pandas DataFrame.
+"""Simulation output: a time history of named channels with units (a TimeHistory).
 
 Channels (units in :attr:`History.units`; the full list is
 :meth:`highalpha.sim.vehicle.Vehicle.channel_names`):
@@ -20,80 +20,82 @@ Channels (units in :attr:`History.units`; the full list is
   states, for an exact restart.
 
 Every row is one instant: the state, the surfaces and every derived channel at that time (the
-pilot inputs and commands are the ones held over the following step).
+pilot inputs and commands are the ones held over the following step). Files are those of
+:class:`~highalpha.timehistory.TimeHistory` (the document adds ``state_names``).
 """
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
+from functools import cached_property
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from highalpha.sim import layout as sim_layout
-from highalpha.sim.inputs import InputError, read_input_file
 from highalpha.state import AeroState
+from highalpha.timehistory import JsonValue, TimeHistory, TimeHistoryError
 
-__all__ = ["History", "HistoryError", "read_history"]
+__all__ = ["History", "HistoryError", "history_from_arrays", "read_history"]
 
-_UNITS_KEY = "highalpha.units"
-_METADATA_KEY = "highalpha.metadata"
+_COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
 
 
-class HistoryError(ValueError):
+class HistoryError(TimeHistoryError):
     """A time history is missing channels or cannot be read/written."""
 
 
-@dataclass
-class History:
+@dataclass(eq=False, kw_only=True, repr=False)
+class History(TimeHistory):
     """A simulated (or read-back) time history.
 
     Attributes
     ----------
-    frame
-        One row per recorded instant, one column per channel, ``time`` first.
+    channels
+        One array per channel, ``time`` first; every sample is one recorded instant.
     units
         Channel -> unit.
     metadata
         JSON-able description of the run (vehicle, trim, options, status).
     state_names
-        Names of the 14 integrated states (``state.<name>`` columns).
+        Names of the 14 integrated states (``state.<name>`` channels).
     """
 
-    frame: pd.DataFrame
-    units: dict[str, str] = field(default_factory=dict)
-    metadata: dict[str, Any] = field(default_factory=dict)
     state_names: tuple[str, ...] = ()
 
+    Error = HistoryError
+
+    @classmethod
+    def from_frame(
+        cls,
+        frame: pd.DataFrame,
+        units: Mapping[str, str],
+        metadata: Mapping[str, object],
+        state_names: Sequence[str],
+    ) -> History:
+        """A history from a DataFrame (one column per channel, ``time`` among them)."""
+        channels = {str(name): frame[name].to_numpy(copy=True) for name in frame.columns}
+        return cls(
+            channels=channels,
+            units=dict(units),
+            metadata=dict(metadata),
+            state_names=tuple(state_names),
+        )
+
     # ------------------------------------------------------------------ access
-    def __getitem__(self, channel: str) -> pd.Series:
-        if channel not in self.frame.columns:
-            raise HistoryError(f"no channel {channel!r} in the history")
-        return self.frame[channel]
-
-    def __len__(self) -> int:
-        return len(self.frame)
-
-    @property
-    def time(self) -> NDArray[np.float64]:
-        """Times, s."""
-        return self.frame["time"].to_numpy()
-
-    @property
-    def channels(self) -> list[str]:
-        """Channel names in column order."""
-        return list(self.frame.columns)
+    @cached_property
+    def frame(self) -> pd.DataFrame:
+        """The channels as a DataFrame, built once (a copy: change the history, not the frame)."""
+        return self.to_pandas()
 
     @property
     def components(self) -> list[str]:
         """Names of the aerodynamic-component channels present."""
-        return [c for c in self.frame.columns if "." in c and c.split(".", 1)[0] in _COEFFICIENTS]
+        return [c for c in self.channels if "." in c and c.split(".", 1)[0] in _COEFFICIENTS]
 
     @property
     def completed(self) -> bool:
@@ -103,117 +105,75 @@ class History:
     def states(self) -> NDArray[np.float64]:
         """The integrated states, ``(n_rows, 14)``."""
         columns = [f"state.{n}" for n in self.state_names]
-        missing = [c for c in columns if c not in self.frame.columns]
+        missing = [c for c in columns if c not in self.channels]
         if missing or not columns:
             raise HistoryError(f"history has no state columns ({missing[:1] or 'state.*'})")
-        return self.frame[columns].to_numpy()
+        return np.column_stack([self.channels[c] for c in columns])
 
-    def to_aero_state(self, valid: Any = True) -> AeroState:
+    def with_channels(self, channels: Mapping[str, ArrayLike], units: Mapping[str, str]) -> History:
+        """The history with channels added (or replaced), each with its unit."""
+        return replace(
+            self,
+            channels={**self.channels, **{k: np.asarray(v) for k, v in channels.items()}},
+            units={**self.units, **units},
+        )
+
+    def to_aero_state(self, valid: bool | NDArray[np.bool_] = True) -> AeroState:
         """The shared per-slice aerodynamic state (deg, rad/s, ft/s, lbf/ft^2, lbf, cbar)."""
-        f = self.frame
+        f = self.channels
         needed = ("alpha", "beta", "V", "p", "q", "r", "dh", "da", "dr", "dlef", "dsb", "time")
-        missing = [c for c in needed if c not in f.columns]
+        missing = [c for c in needed if c not in f]
         if missing:
             raise HistoryError(f"history lacks {missing} for an AeroState")
 
-        def col(name: str, default: float) -> Any:
-            return f[name].to_numpy() if name in f.columns else default
+        def col(name: str, default: float) -> float | NDArray[np.float64]:
+            return f[name] if name in f else default
 
-        extra = {c: f[c].to_numpy() for c in ("altitude", "nz", "ny", "nx") if c in f.columns}
+        extra = {c: f[c] for c in ("altitude", "nz", "ny", "nx") if c in f}
         return AeroState(
-            alpha=f["alpha"].to_numpy(),
-            beta=f["beta"].to_numpy(),
-            V=f["V"].to_numpy(),
-            p=f["p"].to_numpy(),
-            q=f["q"].to_numpy(),
-            r=f["r"].to_numpy(),
-            dh=f["dh"].to_numpy(),
-            da=f["da"].to_numpy(),
-            dr=f["dr"].to_numpy(),
-            dlef=f["dlef"].to_numpy(),
-            dsb=f["dsb"].to_numpy(),
+            alpha=f["alpha"],
+            beta=f["beta"],
+            V=f["V"],
+            p=f["p"],
+            q=f["q"],
+            r=f["r"],
+            dh=f["dh"],
+            da=f["da"],
+            dr=f["dr"],
+            dlef=f["dlef"],
+            dsb=f["dsb"],
             nozzle_pitch=col("nozzle_pitch", 0.0),
             nozzle_yaw=col("nozzle_yaw", 0.0),
             thrust=col("thrust", 0.0),
             xcg=col("xcg", 0.35),
             qbar=col("qbar", np.nan),
             mach=col("mach", np.nan),
-            time=f["time"].to_numpy(),
+            time=f["time"],
             valid=valid,
             extra=extra,
         )
 
     # ------------------------------------------------------------------ files
-    def write(self, path: str | os.PathLike[str]) -> Path:
-        """Write CSV (``.csv``) or Parquet (``.parquet``); Parquet keeps units and metadata.
+    def _document(self) -> dict[str, JsonValue]:
+        return super()._document() | {"state_names": list(self.state_names)}
 
-        CSV values are written with 17 significant digits, so reading back with
-        :func:`read_history` gives the same floats (a replay of a written history is exact).
-        """
-        path = Path(path)
-        suffix = path.suffix.lower()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if suffix == ".csv":
-            self.frame.to_csv(path, index=False, float_format="%.17g")
-            sidecar = path.with_suffix(".units.json")
-            sidecar.write_text(
-                json.dumps(
-                    {
-                        "units": self.units,
-                        "metadata": self.metadata,
-                        "state_names": list(self.state_names),
-                    },
-                    indent=1,
-                    default=str,
-                ),
-                encoding="utf-8",
-            )
-        elif suffix in (".parquet", ".pq"):
-            frame = self.frame.copy()
-            frame.attrs = {
-                _UNITS_KEY: self.units,
-                _METADATA_KEY: json.loads(json.dumps(self.metadata, default=str)),
-                "highalpha.state_names": list(self.state_names),
-            }
-            frame.to_parquet(path, index=False)
-        else:
-            raise HistoryError(f"{path}: write .csv or .parquet, not {suffix!r}")
-        return path
-
-
-_COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
+    @classmethod
+    def _from_file(
+        cls, channels: dict[str, NDArray[np.generic]], document: Mapping[str, JsonValue]
+    ) -> History:
+        state_names = tuple(str(n) for n in (document.get("state_names") or ()))
+        if not state_names:
+            state_names = tuple(c[len("state.") :] for c in channels if c.startswith("state."))
+        history = super()._from_file(channels, document)
+        units = history.units or {
+            name: unit for name, unit in sim_layout.CHANNELS if name in channels
+        }
+        return replace(history, units=units, state_names=state_names)
 
 
 def read_history(path: str | os.PathLike[str]) -> History:
     """Read a history written by :meth:`History.write` (or any CSV/Parquet with a time column)."""
-
-    try:
-        frame = read_input_file(path)
-    except InputError as error:
-        raise HistoryError(str(error)) from None
-    if "time" not in frame.columns:
-        raise HistoryError(f"{path}: no 'time' column")
-    units: dict[str, str] = {}
-    metadata: dict[str, Any] = {}
-    state_names: tuple[str, ...] = ()
-    path = Path(path)
-    if path.suffix.lower() == ".csv":
-        sidecar = path.with_suffix(".units.json")
-        if sidecar.is_file():
-            info = json.loads(sidecar.read_text(encoding="utf-8"))
-            units = dict(info.get("units", {}))
-            metadata = dict(info.get("metadata", {}))
-            state_names = tuple(info.get("state_names", ()))
-    else:
-        units = dict(frame.attrs.get(_UNITS_KEY, {}))
-        metadata = dict(frame.attrs.get(_METADATA_KEY, {}))
-        state_names = tuple(frame.attrs.get("highalpha.state_names", ()))
-        frame.attrs = {}
-    if not state_names:
-        state_names = tuple(c[len("state.") :] for c in frame.columns if c.startswith("state."))
-    if not units:
-        units = {name: unit for name, unit in sim_layout.CHANNELS if name in frame.columns}
-    return History(frame, units, metadata, state_names)
+    return History.read(Path(path))
 
 
 def history_from_arrays(
@@ -223,12 +183,18 @@ def history_from_arrays(
     units: Mapping[str, str],
     component_keys: Sequence[str],
     state_names: Sequence[str],
-    metadata: Mapping[str, Any],
+    metadata: Mapping[str, object],
 ) -> History:
     """Build a :class:`History` from the compiled step's record arrays of one vehicle."""
-    fixed = list(channel_names[: records.shape[1]])
-    frame = pd.DataFrame(records, columns=fixed)
+    names = list(channel_names[: records.shape[1]])
+    # One copy, channel-major: every channel is a contiguous row of it.
+    columns = np.ascontiguousarray(records.T)
+    channels = dict(zip(names, columns, strict=True))
     if components is not None and components.shape[0] == records.shape[0] and components.size:
-        frame = pd.concat([frame, pd.DataFrame(components, columns=list(component_keys))], axis=1)
-    kept_units = {c: units.get(c, "") for c in frame.columns}
-    return History(frame, kept_units, dict(metadata), tuple(state_names))
+        channels |= dict(zip(component_keys, np.ascontiguousarray(components.T), strict=True))
+    return History(
+        channels=channels,
+        units={c: units.get(c, "") for c in channels},
+        metadata=dict(metadata),
+        state_names=tuple(state_names),
+    )

@@ -25,7 +25,9 @@ the trim values, interpolated linearly on the simulation clock; ``kind="pilot"``
 sampled at the step times ``t_k = k dt`` and held over the step (zero-order hold; surface
 positions in bypass mode are linear over the step).
 
-Bad input gives :class:`InputError` (a ``ValueError``) with a one-line message naming the problem.
+Both :class:`RecordedInput` and the sampled :class:`InputTable` are
+:class:`~highalpha.timehistory.TimeHistory` kinds (their channels carry the units above). Bad input
+gives :class:`InputError` (a ``ValueError``) with a one-line message naming the problem.
 """
 
 from __future__ import annotations
@@ -33,15 +35,14 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
 from highalpha.sim import layout as sim_layout
+from highalpha.timehistory import TIME, TimeHistory, TimeHistoryError, read_table
 
 __all__ = [
     "REQUIRED_SURFACE_CHANNELS",
@@ -56,7 +57,6 @@ __all__ = [
     "Signal",
     "Step",
     "Sweep",
-    "read_input_file",
 ]
 
 #: Channels a surface-position replay must have (the rest default to the trim values).
@@ -65,7 +65,7 @@ REQUIRED_SURFACE_CHANNELS = ("dh", "da", "dr", "dlef", "throttle")
 _TIME_SLACK = 1e-9
 
 
-class InputError(ValueError):
+class InputError(TimeHistoryError):
     """Simulation inputs are malformed; the message names the channel, row or file."""
 
 
@@ -85,32 +85,65 @@ def _check_number(owner: str, name: str, value: float, positive: bool = False) -
     return float(value)
 
 
-@dataclass(frozen=True)
-class InputTable:
+def _input_units(names: Iterable[str]) -> dict[str, str]:
+    return {TIME: "s"} | {name: sim_layout.INPUT_CHANNELS[name][1] for name in names}
+
+
+@dataclass(eq=False, kw_only=True, repr=False)
+class InputTable(TimeHistory):
     """Input columns on the simulation clock, as the compiled step reads them.
 
     Attributes
     ----------
     channels
-        Channel name of each column.
+        ``time`` (``t_k = k dt``, s) and one column per input channel (:attr:`inputs`).
     codes, modes
-        Input code (``IN_*``) and ``INPUT_MODE_*`` of each column.
-    values
-        ``(n_steps + 1, n_columns)``, row ``k`` at ``t_k = k dt``.
+        Input code (``IN_*``) and ``INPUT_MODE_*`` of each input channel.
     kind
         ``"pilot"`` (through the FCS) or ``"surfaces"`` (FCS bypassed).
     """
 
-    channels: tuple[str, ...]
     codes: NDArray[np.int64]
     modes: NDArray[np.int64]
-    values: NDArray[np.float64]
     kind: str = "pilot"
 
-    @staticmethod
-    def empty(n_rows: int) -> InputTable:
-        """No input at all (a trimmed run)."""
-        return InputTable((), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((n_rows, 0)))
+    Error = InputError
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (len(self.codes) == len(self.modes) == len(self.inputs)):
+            raise InputError(
+                f"input table: {len(self.inputs)} input channels but {len(self.codes)} codes "
+                f"and {len(self.modes)} modes"
+            )
+
+    @classmethod
+    def of(
+        cls,
+        time: NDArray[np.float64],
+        columns: Mapping[str, NDArray[np.float64]],
+        mode: int,
+        kind: str = "pilot",
+    ) -> InputTable:
+        """A table of input channels sampled at ``time``, all in one mode (``INPUT_MODE_*``)."""
+        names = [_check_channel(name) for name in columns]
+        return cls(
+            channels={TIME: np.asarray(time, dtype=float)} | dict(columns),
+            units=_input_units(names),
+            codes=np.array([sim_layout.INPUT_CHANNELS[c][0] for c in names], dtype=np.int64),
+            modes=np.full(len(names), mode, dtype=np.int64),
+            kind=kind,
+        )
+
+    @classmethod
+    def empty(cls, time: NDArray[np.float64]) -> InputTable:
+        """No input at all (a trimmed run) at the sample times ``time``."""
+        return cls.of(time, {}, sim_layout.INPUT_MODE_SET)
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """The input channels (every channel but ``time``), in the order of codes and modes."""
+        return tuple(name for name in self.channels if name != TIME)
 
 
 # --------------------------------------------------------------------------- scripted signals
@@ -307,26 +340,22 @@ class ScriptedInput:
 
     def table(self, time: NDArray[np.float64], kind: str = "pilot") -> InputTable:
         """The signals sampled at ``time`` (s), one column per channel, mode add."""
-        channels = list(dict.fromkeys(s.channel for s in self.signals))
-        values = np.zeros((time.size, len(channels)))
+        columns: dict[str, NDArray[np.float64]] = {}
         for signal in self.signals:
-            values[:, channels.index(signal.channel)] += signal.values(time)
-        codes = np.array([sim_layout.INPUT_CHANNELS[c][0] for c in channels], dtype=np.int64)
-        modes = np.full(len(channels), sim_layout.INPUT_MODE_ADD, dtype=np.int64)
-        return InputTable(tuple(channels), codes, modes, np.ascontiguousarray(values), kind)
+            columns[signal.channel] = columns.get(signal.channel, 0.0) + signal.values(time)
+        return InputTable.of(time, columns, sim_layout.INPUT_MODE_ADD, kind)
 
 
 # --------------------------------------------------------------------------- recorded inputs
-@dataclass(frozen=True)
-class RecordedInput:
+@dataclass(eq=False, kw_only=True, repr=False)
+class RecordedInput(TimeHistory):
     """A recorded time history of inputs, replayed on the simulation clock.
 
     Attributes
     ----------
-    time
-        Sample times relative to the first sample (s), strictly increasing.
     channels
-        Channel name -> values (absolute, in the units of :data:`INPUT_CHANNELS`).
+        ``time`` relative to the first sample (s, strictly increasing) and the input channels
+        (:attr:`inputs`: absolute values in the units of :data:`INPUT_CHANNELS`).
     kind
         ``"pilot"``: pilot inputs through the FCS; ``"surfaces"``: surface positions (and
         throttle), FCS and actuators bypassed.
@@ -334,10 +363,15 @@ class RecordedInput:
         Where it came from (for messages).
     """
 
-    time: NDArray[np.float64]
-    channels: Mapping[str, NDArray[np.float64]] = field(default_factory=dict)
     kind: str = "pilot"
     source: str = "recorded input"
+
+    Error = InputError
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """The input channels (every channel but ``time``)."""
+        return tuple(name for name in self.channels if name != TIME)
 
     @property
     def duration(self) -> float:
@@ -449,14 +483,26 @@ class RecordedInput:
                 raise InputError(
                     f"{source}: throttle {values['throttle'][i]:g} at row {i} is outside 0..1"
                 )
-        return cls(time - time[0], values, kind, source)
+        return cls(
+            channels={TIME: time - time[0]} | values,
+            units=_input_units(values),
+            kind=kind,
+            source=source,
+        )
 
     @classmethod
     def from_file(
-        cls, path: str | os.PathLike[str], kind: str | None = None, **options: Any
+        cls,
+        path: str | os.PathLike[str],
+        kind: str | None = None,
+        time_column: str = TIME,
+        channels: Sequence[str] | None = None,
     ) -> RecordedInput:
-        """Read a CSV or Parquet file (see :meth:`from_frame`)."""
-        return cls.from_frame(read_input_file(path), kind=kind, source=str(path), **options)
+        """Read a CSV (``#`` lines are comments) or Parquet file (see :meth:`from_frame`)."""
+        frame = read_table(path, InputError, "input file")
+        return cls.from_frame(
+            frame, kind=kind, source=str(path), time_column=time_column, channels=channels
+        )
 
     def table(self, time: NDArray[np.float64], kind: str | None = None) -> InputTable:
         """Values at ``time`` (s, from 0) by linear interpolation; mode set (absolute values)."""
@@ -465,13 +511,8 @@ class RecordedInput:
                 f"{self.source}: covers 0..{self.duration:g} s but the run needs up to "
                 f"{time[-1]:g} s (shorten the run)"
             )
-        names = tuple(self.channels)
-        values = np.empty((time.size, len(names)))
-        for j, name in enumerate(names):
-            values[:, j] = np.interp(time, self.time, self.channels[name])
-        codes = np.array([sim_layout.INPUT_CHANNELS[c][0] for c in names], dtype=np.int64)
-        modes = np.full(len(names), sim_layout.INPUT_MODE_SET, dtype=np.int64)
-        return InputTable(names, codes, modes, np.ascontiguousarray(values), self.kind)
+        columns = {name: np.interp(time, self.time, self.channels[name]) for name in self.inputs}
+        return InputTable.of(time, columns, sim_layout.INPUT_MODE_SET, self.kind)
 
 
 def _numeric_column(frame: pd.DataFrame, name: str, source: str) -> NDArray[np.float64]:
@@ -484,31 +525,12 @@ def _numeric_column(frame: pd.DataFrame, name: str, source: str) -> NDArray[np.f
         raise InputError(f"{source}: column {name!r} is not numeric") from None
 
 
-def read_input_file(path: str | os.PathLike[str]) -> pd.DataFrame:
-    """Read a CSV (``.csv``, optionally with ``#`` comment lines) or Parquet (``.parquet``) table.
-
-    CSV floats are parsed with round-trip precision so that a written history replays exactly.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such input file")
-    suffix = path.suffix.lower()
-    try:
-        if suffix in (".parquet", ".pq"):
-            return pd.read_parquet(path)
-        if suffix in (".csv", ".txt"):
-            # pandas 3 parses floats exactly by default; older versions need round_trip.
-            exact = (
-                {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
-            )
-            return pd.read_csv(path, comment="#", **exact)
-    except (ValueError, OSError, pd.errors.ParserError) as error:
-        first = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise InputError(f"{path}: cannot read ({first})") from None
-    raise InputError(f"{path}: unknown input file type {suffix!r} (use .csv or .parquet)")
+InputSource = (
+    ScriptedInput | RecordedInput | Signal | Iterable[Signal] | pd.DataFrame | str | os.PathLike
+)
 
 
-def as_input_source(inputs: Any) -> ScriptedInput | RecordedInput | None:
+def as_input_source(inputs: InputSource | None) -> ScriptedInput | RecordedInput | None:
     """Normalise what a caller passes as inputs (None, signals, a record, a DataFrame, a path)."""
     if inputs is None or isinstance(inputs, ScriptedInput | RecordedInput):
         return inputs

@@ -77,11 +77,9 @@ def _merge_tables(tables: Sequence[InputTable], n_rows: int) -> tuple[NDArray, N
     """One set of columns for every vehicle: the union, missing columns neutral."""
     columns: list[tuple[str, int, int]] = []
     for table in tables:
-        if table.values.shape[0] != n_rows:
-            raise SimulationError(
-                f"input table has {table.values.shape[0]} rows, the run needs {n_rows}"
-            )
-        for name, code, mode in zip(table.channels, table.codes, table.modes, strict=True):
+        if len(table) != n_rows:
+            raise SimulationError(f"input table has {len(table)} rows, the run needs {n_rows}")
+        for name, code, mode in zip(table.inputs, table.codes, table.modes, strict=True):
             key = (name, int(code), int(mode))
             if key not in columns:
                 columns.append(key)
@@ -90,14 +88,12 @@ def _merge_tables(tables: Sequence[InputTable], n_rows: int) -> tuple[NDArray, N
     values = np.zeros((len(tables), n_rows, len(columns)))
     for v, table in enumerate(tables):
         present = {
-            (n, int(c), int(m)): j
-            for j, (n, c, m) in enumerate(
-                zip(table.channels, table.codes, table.modes, strict=True)
-            )
+            (n, int(c), int(m))
+            for n, c, m in zip(table.inputs, table.codes, table.modes, strict=True)
         }
         for j, key in enumerate(columns):
             if key in present:
-                values[v, :, j] = table.values[:, present[key]]
+                values[v, :, j] = table[key[0]]
             elif key[2] == sim_layout.INPUT_MODE_SET:
                 values[v, :, j] = np.nan  # replaced below by the vehicle's base value
     return codes, modes, values
@@ -274,7 +270,7 @@ def evaluate_points(
         pilot = np.zeros(fcs_layout.N_PILOT_INPUTS)
         pilot[fcs_layout.I_THROTTLE] = throttle[i]
         starts.append(InitialCondition(states[i], pilot, surfaces[i]))
-    empty = InputTable.empty(1)
+    empty = InputTable.empty(np.zeros(1))
     result = run_kernel(
         [vehicle] * n,
         starts,

@@ -77,7 +77,7 @@ def _table(source: Any, n_steps: int, dt: float) -> InputTable:
     source = as_input_source(source)
     times = sample_times(n_steps, dt)
     if source is None:
-        return InputTable.empty(n_steps + 1)
+        return InputTable.empty(times)
     return source.table(times)
 
 

@@ -450,10 +450,6 @@ class SegmentRunner:
         self.vehicle = vehicle
         self.dt = float(dt)
         self.channels = tuple(channels)
-        self.codes = np.array(
-            [sim_layout.INPUT_CHANNELS[c][0] for c in self.channels], dtype=np.int64
-        )
-        self.modes = np.full(len(self.channels), sim_layout.INPUT_MODE_SET, dtype=np.int64)
         self.keep_components = keep_components
         self.base = start
         self.state = start.state.copy()
@@ -463,7 +459,7 @@ class SegmentRunner:
         self._records: list[NDArray[np.float64]] = []
         self._components: list[NDArray[np.float64]] = []
         first = run_kernel(
-            [vehicle], [self._start()], [InputTable.empty(1)], dt=self.dt, n_steps=0,
+            [vehicle], [self._start()], [InputTable.empty(np.zeros(1))], dt=self.dt, n_steps=0,
             keep_components=False,
         )  # fmt: skip
         #: The record row at the current instant (states and derived channels; the pilot inputs
@@ -492,8 +488,11 @@ class SegmentRunner:
         start = self._start()
         # Row m only feeds the FCS step at the segment's end; the next segment repeats that step
         # with its own inputs (the final FCS state is the one entering it).
-        table = InputTable(
-            self.channels, self.codes, self.modes, np.vstack([values, values[-1:]]), "pilot"
+        rows = np.vstack([values, values[-1:]])
+        table = InputTable.of(
+            (self.step + np.arange(m + 1)) * self.dt,
+            dict(zip(self.channels, rows.T, strict=True)),
+            sim_layout.INPUT_MODE_SET,
         )
         run = run_kernel(
             [self.vehicle], [start], [table], dt=self.dt, n_steps=m,
@@ -523,8 +522,8 @@ class SegmentRunner:
             components = np.vstack([*self._components, self._components[-1][-1:] * np.nan])
             # The current instant's components: evaluate them with a zero-step run.
             end = run_kernel(
-                [self.vehicle], [self._start()], [InputTable.empty(1)], dt=self.dt, n_steps=0,
-                keep_components=True,
+                [self.vehicle], [self._start()], [InputTable.empty(np.zeros(1))], dt=self.dt,
+                n_steps=0, keep_components=True,
             )  # fmt: skip
             components[-1] = end.components[0, 0]
             frame = pd.concat(
@@ -532,7 +531,7 @@ class SegmentRunner:
                 axis=1,
             )
         units = self.vehicle.channel_units()
-        return History(
+        return History.from_frame(
             frame,
             {c: units.get(c, "") for c in frame.columns},
             dict(metadata or {}),
@@ -1010,14 +1009,15 @@ def _fly(
         else f"non-finite state at t = {runner.failed_at:g} s",
     }
     history = runner.history(metadata)
+    applied_columns = {}
     for name, chunks in nozzle_applied.items():
         applied = np.concatenate(chunks) if chunks else np.zeros(0)
-        column = np.zeros(len(history.frame))
+        column = np.zeros(len(history))
         column[: applied.size] = applied
         if applied.size:
             column[applied.size :] = applied[-1]
-        history.frame[name] = column
-        history.units[name] = "deg"
+        applied_columns[name] = column
+    history = history.with_channels(applied_columns, dict.fromkeys(applied_columns, "deg"))
     return FlownManoeuvre(
         history=history,
         pilot_log=pd.DataFrame(log_rows),

@@ -15,43 +15,102 @@ sim_04/sim_05 can be used for them too: ``altitudeRateWrtMsl_ft_min = -60 feVelo
 ``trueAirspeed_nmi_h = mach speedOfSound_ft_s`` (in knots), ``dynamicPressure_lbf_ft2 =
 airDensity_slug_ft3 (mach speedOfSound_ft_s)^2 / 2``, and ``gePosition`` from ``eiPosition``
 (or back) by the Earth's rotation angle since t = 0.
+
+A reference is a :class:`~highalpha.timehistory.TimeHistory`: its channels are the NESC columns,
+each with the unit its name states (``altitudeMsl_ft`` in ft, ``trueAirspeed_nmi_h`` in nmi/h:
+the S-119 units string after the quantity's name, before an axis suffix).
 """
 
 from __future__ import annotations
 
 import csv
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
+from highalpha import units
+from highalpha.timehistory import TIME, TimeHistory
 from highalpha.validation.nesc.cases import CaseDefinition
 
-__all__ = ["ReferenceRun", "derive_columns", "load_references"]
+__all__ = ["ReferenceRun", "column_unit", "derive_columns", "load_references"]
 
 ROW_PERIOD_S = 0.1
+# Axis suffixes of NESC column names (``feVelocity_ft_s_X``, ``eulerAngle_deg_Roll``).
+_AXES = {"X", "Y", "Z", "Roll", "Pitch", "Yaw", "L", "M", "N"}
 
 
-@dataclass(frozen=True)
-class ReferenceRun:
+def column_unit(column: str) -> str:
+    """The unit of a NESC column from its name (``"1"`` when the name states none, e.g. mach)."""
+    if column == TIME:
+        return "s"
+    parts = column.split("_")
+    if len(parts) > 1 and parts[-1] in _AXES:
+        parts = parts[:-1]
+    # The longest tail of the name that reads as S-119 units (the name itself does not).
+    for start in range(1, len(parts)):
+        try:
+            return units.from_s119("_".join(parts[start:]))
+        except units.UnitError:
+            continue
+    return "1"
+
+
+def _units(columns: Iterable[str]) -> dict[str, str]:
+    return {name: column_unit(name) for name in columns}
+
+
+@dataclass(eq=False, kw_only=True, repr=False)
+class ReferenceRun(TimeHistory):
     """One tool's trajectory on the 0.1 s rows.
 
     Attributes
     ----------
-    tool : str
+    channels
+        Values by NESC column name (``time`` first), one per row.
+    tool
         ``"01"`` ... ``"06"`` (the ``sim_KK`` of the file name).
-    rows : numpy.ndarray
-        Row numbers (``time / 0.1``), int.
-    columns : dict of str to numpy.ndarray
-        Values by NESC column name (``time`` included), aligned with ``rows``.
-    path : Path
+    rows
+        Row numbers (``time / 0.1``), int, one per sample.
+    path
+        The file read.
+    derived
+        Columns computed from others (:func:`derive_columns`).
     """
 
     tool: str
-    rows: np.ndarray
-    columns: dict[str, np.ndarray]
+    rows: NDArray[np.int64]
     path: Path
     derived: tuple[str, ...] = ()
+
+    @classmethod
+    def of(
+        cls,
+        tool: str,
+        rows: NDArray[np.int64],
+        columns: dict[str, NDArray[np.float64]],
+        path: Path,
+        derived: tuple[str, ...] = (),
+    ) -> ReferenceRun:
+        """A run from its columns (NESC names), their units from the names."""
+        return cls(
+            channels=columns,
+            units=_units(columns),
+            tool=tool,
+            rows=rows,
+            path=path,
+            derived=derived,
+        )
+
+    @property
+    def columns(self) -> dict[str, NDArray[np.float64]]:
+        """The channels by NESC column name (the same mapping as :attr:`channels`)."""
+        return self.channels
+
+    def _selected(self, rows: slice | NDArray[np.generic]) -> dict[str, object]:
+        return {"rows": self.rows[rows]}
 
     def has(self, column: str) -> bool:
         """True if the tool recorded ``column`` with at least one finite value."""
@@ -76,7 +135,7 @@ def _read(path: Path) -> ReferenceRun:
     keep = np.abs(times - row_numbers * ROW_PERIOD_S) < 1e-4
     row_numbers = row_numbers[keep].astype(np.int64)
     kept = {name: values[keep] for name, values in columns.items()}
-    return ReferenceRun(path.stem.rsplit("_", 1)[-1], row_numbers, kept, path)
+    return ReferenceRun.of(path.stem.rsplit("_", 1)[-1], row_numbers, kept, path)
 
 
 def derive_columns(run: ReferenceRun, earth_rate_rad_s: float) -> ReferenceRun:
@@ -97,7 +156,7 @@ def derive_columns(run: ReferenceRun, earth_rate_rad_s: float) -> ReferenceRun:
     if present("mach", "speedOfSound_ft_s"):
         airspeed = columns["mach"] * columns["speedOfSound_ft_s"]
         if missing("trueAirspeed_nmi_h"):
-            columns["trueAirspeed_nmi_h"] = airspeed * (0.3048 * 3600.0 / 1852.0)
+            columns["trueAirspeed_nmi_h"] = airspeed * units.KT_PER_FT_S
             derived.append("trueAirspeed_nmi_h")
         if missing("dynamicPressure_lbf_ft2") and present("airDensity_slug_ft3"):
             columns["dynamicPressure_lbf_ft2"] = 0.5 * columns["airDensity_slug_ft3"] * airspeed**2
@@ -116,7 +175,7 @@ def derive_columns(run: ReferenceRun, earth_rate_rad_s: float) -> ReferenceRun:
             columns[targets[1]] = -sign * sin_a * x + cos_a * y
             columns[targets[2]] = z.copy()
             derived.extend(targets)
-    return ReferenceRun(run.tool, run.rows, columns, run.path, tuple(derived))
+    return ReferenceRun.of(run.tool, run.rows, columns, run.path, tuple(derived))
 
 
 def load_references(
