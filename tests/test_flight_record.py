@@ -24,6 +24,7 @@ from highalpha.flight import (
     read_record,
     sidecar_path,
 )
+from highalpha.identification import extract_coefficients
 
 DATA = Path(__file__).parent / "data" / "flight"
 CSV = DATA / "si_example.csv"
@@ -374,3 +375,50 @@ def test_aero_state_moves_the_vanes_to_the_cg():
     assert state.alpha[0] == pytest.approx(expected, abs=2e-3)
     assert state.beta[0] == pytest.approx(0.0, abs=1e-12)
     assert len(state) == 50 and np.all(state.valid)
+
+
+def test_selected_rows_are_the_record_of_those_rows(tmp_path):
+    # The reference: the same rows written as their own file and read again.
+    path = replace_line(tmp_path, 20, None)  # a gap after row 17
+    lines = path.read_text(encoding="utf-8").splitlines()
+    cells = lines[30 - 1].split(",")
+    cells[6] = ""  # q drop-out at row 28
+    cells[1] = "120.0"  # alpha vane out of range at row 28
+    lines[30 - 1] = ",".join(cells)
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    whole = read_record(path, MAP)
+    part = whole.select(slice(10, 35))
+    (tmp_path / "part.csv").write_text("\n".join([lines[0], *lines[11:36]]) + "\n")
+    alone = read_record(tmp_path / "part.csv", MAP)
+    assert_same_record(part, alone)
+    for name in alone.channels:
+        np.testing.assert_array_equal(part.valid[name], alone.valid[name], err_msg=name)
+        np.testing.assert_array_equal(part.in_range[name], alone.in_range[name], err_msg=name)
+    assert [(g.row, g.kind) for g in part.report.gaps] == [(7, "gap")]
+    assert [(d.quantity, d.first) for d in part.report.dropouts] == [("q", 18)]
+    assert [(f.quantity, f.first) for f in part.report.range_flags] == [("alpha_vane", 18)]
+    # the nominal interval is the recording's, not re-estimated from the rows
+    assert part.report.nominal_interval == whole.report.nominal_interval
+    assert part.report.samples == 25 and len(part) == 25 and "q" in part and "Ixx" in part
+    assert isinstance(part, FlightRecord) and part.label == whole.label
+
+
+def test_extraction_in_chunks_equals_one_pass():
+    # The streamed Overdrive extracts rows with a margin: inside it the slices are the same.
+    n = 400
+    t = 0.01 * np.arange(n)
+    channels = us_record_channels(n) | {
+        "time": t,
+        "V": 400.0 + 5.0 * np.sin(t),
+        "altitude": np.full(n, 10_000.0),
+        "q": 0.1 * np.sin(3.0 * t),
+        "p": 0.2 * np.cos(2.0 * t),
+        "alpha_vane": 5.0 + 2.0 * np.sin(3.0 * t),
+    }
+    record = FlightRecord.from_arrays(channels, SENSORS, constants=MASS, noise={"q": 0.002})
+    once = extract_coefficients(record)
+    part = extract_coefficients(record.select(slice(100 - 32, 200 + 32)))
+    inner = part.select(slice(32, 132))
+    np.testing.assert_array_equal(inner.time, once.time[100:200])
+    for name in once.names:
+        np.testing.assert_array_equal(inner[name], once[name][100:200], err_msg=name)

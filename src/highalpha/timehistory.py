@@ -193,6 +193,8 @@ class TimeHistory:
         """The samples ``rows`` (a slice, a boolean mask or row indices), as the same kind."""
         if not isinstance(rows, slice):
             rows = np.asarray(rows)
+            if rows.size == 0 and rows.dtype != bool:
+                rows = rows.astype(np.intp)
             if rows.dtype != bool and rows.dtype.kind not in "iu":
                 raise self.Error(
                     f"rows must be a slice, a boolean mask or indices, not {rows.dtype}"

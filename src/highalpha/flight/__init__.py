@@ -5,6 +5,7 @@
 - :mod:`~highalpha.flight.readers`: CSV, Parquet, HDF5 and MAT columns in and out.
 - :mod:`~highalpha.flight.checks`: time axis, gaps, drop-outs, range flags.
 - :mod:`~highalpha.flight.derivations`: air data derived from what a record holds (US 1976).
+- :mod:`~highalpha.flight.assembly`: a record's quantities converted, checked and completed.
 - :mod:`~highalpha.flight.record`: :class:`FlightRecord` (a
   :class:`~highalpha.timehistory.TimeHistory`), :func:`read_record`.
 - :mod:`~highalpha.flight.airdata`: vanes and airspeed probe to the c.g. (exact inversion).

@@ -42,7 +42,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from highalpha.sim import layout as sim_layout
-from highalpha.timehistory import TIME, TimeHistory, TimeHistoryError, read_table
+from highalpha.timehistory import TIME, JsonValue, TimeHistory, TimeHistoryError, read_table
 
 __all__ = [
     "REQUIRED_SURFACE_CHANNELS",
@@ -144,6 +144,12 @@ class InputTable(TimeHistory):
     def inputs(self) -> tuple[str, ...]:
         """The input channels (every channel but ``time``), in the order of codes and modes."""
         return tuple(name for name in self.channels if name != TIME)
+
+    @classmethod
+    def _from_file(
+        cls, channels: dict[str, NDArray[np.generic]], document: Mapping[str, JsonValue]
+    ) -> InputTable:
+        raise cls.Error("input tables are sampled from inputs (their table method), not read")
 
 
 # --------------------------------------------------------------------------- scripted signals

@@ -24,7 +24,7 @@ the S-119 units string after the quantity's name, before an axis suffix).
 from __future__ import annotations
 
 import csv
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from highalpha import units
-from highalpha.timehistory import TIME, TimeHistory
+from highalpha.timehistory import TIME, JsonValue, TimeHistory
 from highalpha.validation.nesc.cases import CaseDefinition
 
 __all__ = ["ReferenceRun", "column_unit", "derive_columns", "load_references"]
@@ -111,6 +111,12 @@ class ReferenceRun(TimeHistory):
 
     def _selected(self, rows: slice | NDArray[np.generic]) -> dict[str, object]:
         return {"rows": self.rows[rows]}
+
+    @classmethod
+    def _from_file(
+        cls, channels: dict[str, NDArray[np.generic]], document: Mapping[str, JsonValue]
+    ) -> ReferenceRun:
+        raise cls.Error("NESC reference runs are read with load_references")
 
     def has(self, column: str) -> bool:
         """True if the tool recorded ``column`` with at least one finite value."""
