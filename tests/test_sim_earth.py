@@ -53,7 +53,7 @@ def test_wgs84_response_is_close_to_the_flat_earths(round_earth, start) -> None:
     # the Eotvos and centripetal terms change the trim by a few thousandths of a g
     assert abs(start.nz_g - flat_start.nz_g) < 0.01
     for channel, tolerance in (("alpha", 0.02), ("nz", 0.01), ("q", 1e-3), ("theta", 0.03)):
-        assert np.abs(a[channel].to_numpy() - b[channel].to_numpy()).max() < tolerance, channel
+        assert np.abs(a[channel] - b[channel]).max() < tolerance, channel
     assert np.ptp(a["nz"]) > 0.2
 
 

@@ -188,7 +188,7 @@ def simulate(
     mode = table.kind
     if (
         mode == "pilot"
-        and not table.channels
+        and not table.inputs
         and isinstance(start, InitialCondition)
         and start.fcs_state is None
     ):
