@@ -77,7 +77,7 @@ def _table(source: Any, n_steps: int, dt: float) -> InputTable:
     source = as_input_source(source)
     times = sample_times(n_steps, dt)
     if source is None:
-        return InputTable.empty(n_steps + 1)
+        return InputTable.empty(times)
     return source.table(times)
 
 
@@ -188,7 +188,7 @@ def simulate(
     mode = table.kind
     if (
         mode == "pilot"
-        and not table.channels
+        and not table.inputs
         and isinstance(start, InitialCondition)
         and start.fcs_state is None
     ):

@@ -212,14 +212,15 @@ def _fly(
         else f"non-finite state at t = {runner.failed_at:g} s",
     }
     history = runner.history(metadata)
+    applied_columns = {}
     for name, chunks in nozzle_applied.items():
         applied = np.concatenate(chunks) if chunks else np.zeros(0)
-        column = np.zeros(len(history.frame))
+        column = np.zeros(len(history))
         column[: applied.size] = applied
         if applied.size:
             column[applied.size :] = applied[-1]
-        history.frame[name] = column
-        history.units[name] = "deg"
+        applied_columns[name] = column
+    history = history.with_channels(applied_columns, dict.fromkeys(applied_columns, "deg"))
     return FlownManoeuvre(
         history=history,
         pilot_log=pd.DataFrame(log_rows),
