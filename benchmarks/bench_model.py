@@ -132,7 +132,7 @@ def main() -> None:
     ours_1 = time.perf_counter() - start
     numba.set_num_threads(threads)
     # Steady state of a chunked pipeline (Overdrive): output arrays allocated once and reused.
-    # A fresh 480 MB result costs about 1 s of page faults on this machine, whatever computes it.
+    # A fresh 480 MB result costs about 1 s of page faults, whatever computes it.
     stacked = model.stack_inputs(**inputs)
     buffers = (
         np.zeros((len(model.component_keys), N_SLICES)),

@@ -17,7 +17,7 @@ Manoeuvre: the F-16 trimmed at 10,000 ft and 400 KTAS, FCS on, 60 s of pitch and
   number of evaluations per step.
 - JSBSim (``pip install jsbsim``; its ``aircraft/f16``, with its own FCS): the same length, rate
   and doublet times through ``fcs/elevator-cmd-norm`` and ``fcs/aileron-cmd-norm`` after
-  ``simulation/do_simple_trim``; the time loop only. Its aggregate throughput on this machine is
+  ``simulation/do_simple_trim``; the time loop only. Its aggregate throughput here is
   measured with one JSBSim process per core, the processes started on a barrier so that their
   time loops run at the same time: all their simulated seconds over the slowest one's loops.
 

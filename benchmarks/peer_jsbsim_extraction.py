@@ -70,7 +70,7 @@ def main() -> int:
         transfer = peer.x_only_transfer_error(result.flight)
         full = max(transfer[f"full_{c}"] for c in ("Cl", "Cm", "Cn"))
         print(
-            "  x-only c.g. transfer (design notes) on JSBSim's own moments, RMS/range: "
+            "  x-only c.g. transfer on JSBSim's own moments, RMS/range: "
             + ", ".join(f"{c} {100 * transfer[f'x_only_{c}']:.2f}%" for c in ("Cl", "Cm", "Cn"))
             + f" (full vector transfer: {full:.0e})"
         )

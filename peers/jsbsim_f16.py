@@ -76,7 +76,7 @@ Findings (each measured by a :data:`DIAGNOSTICS` entry on ``h10k_v300``; RMS/ran
    ``Ixz = -property``. With the property as is: Cn 9.5 %, Cm 0.56 %.
 4. **Reference point.** JSBSim's flying c.g. (pilot and 3000 lb fuel) is 2.39 in ahead of and
    7.47 in below the AERORP. Comparing the c.g. moments with the AERORP sums untransferred: Cm
-   8.9 %, Cn 0.82 %, Cl 0.37 %. The design notes' x-only transfer ``Cm_cg = Cm + CZ (xref -
+   8.9 %, Cn 0.82 %, Cl 0.37 %. The x-only transfer ``Cm_cg = Cm + CZ (xref -
    xcg)`` leaves 2.9-13 % of the Cm range (the ``zcg CX / cbar`` term) and 0.4-0.9 % of Cl;
    only the full vector transfer agrees. f16.xml's mass-balance ``CG`` (-193, 0, -5.1 in) is
    the empty-weight c.g.; recording it instead of ``inertia/cg-*``: CY 1.5 % (accelerometer
@@ -510,7 +510,7 @@ def corner_share(
 
 
 def x_only_transfer_error(flight: JSBSimFlight) -> dict[str, float]:
-    """RMS/range of the design notes' x-only moment transfer on JSBSim's own moments.
+    """RMS/range of the x-only moment transfer on JSBSim's own moments.
 
     JSBSim's c.g. moments moved to the AERORP with ``Cm_ref = Cm_cg - CZ (xref - xcg)``,
     ``Cn_ref = Cn_cg + CY (xref - xcg) cbar / b`` (Cl unchanged), compared with JSBSim's AERORP

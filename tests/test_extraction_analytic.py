@@ -3,7 +3,7 @@
 The reference here is independent of the implementation: rigid-body kinematics in vector form
 (``a_s = a_cg + omegadot x r + omega x (omega x r)``, ``M = J omegadot + omega x (J omega + h)``),
 the thrust direction from rotation matrices, the vane readings from the local velocity vectors.
-The extraction uses the scalar formulas of the design notes and the project's thrust function.
+The extraction uses the scalar formulas of its docstring and the project's thrust function.
 """
 
 from __future__ import annotations
@@ -308,7 +308,7 @@ def test_each_correction_matters():
 
 
 def test_exact_vane_correction_against_the_linearised_formula():
-    """At small alpha and beta the exact inversion agrees with the design notes' linear
+    """At small alpha and beta the exact inversion agrees with the usual linear
     corrections alpha = alpha_v + (x_a q - y_a p)/V, beta = beta_v - (x_b r - z_b p)/V to second
     order; at alpha = 60 deg the linear alpha correction is off by the factor 1/cos(alpha)."""
     from highalpha.flight.airdata import flow_at_cg, flow_at_sensors

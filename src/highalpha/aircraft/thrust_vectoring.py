@@ -21,8 +21,7 @@ out of that plane (``sin dy = u_y``). The total deflection ``delta`` obeys
 
 These are the senses of the TP-1538 symbol list ("horizontal stabilator deflection, positive for
 airplane nose-down control"; "rudder deflection, positive for left yaw"), so a control law can mix
-``dp`` with ``dh`` and ``dy`` with ``dr`` without sign changes. The formula for ``u`` is the one in
-the project design notes (section 2).
+``dp`` with ``dh`` and ``dy`` with ``dr`` without sign changes.
 
 Moments are about the c.g.: ``M_T = (r_nozzle - r_cg) x F_T`` with both positions in the aircraft
 reference frame of :mod:`highalpha.aircraft.geometry`. A nozzle (thrust line) below the c.g.

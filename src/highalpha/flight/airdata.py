@@ -18,7 +18,7 @@ current ``u, w``. That map of the side velocity onto itself contracts with slope
 ``-tan(beta)^2``; Steffensen's acceleration makes it converge quadratically (two or three passes to
 machine precision, also at large sideslip), with no trigonometry inside the loop.
 
-Why not the linearised corrections of the design notes (``alpha = alpha_v + (x_a q - y_a p)/V``):
+Why not the usual linearised corrections (``alpha = alpha_v + (x_a q - y_a p)/V``):
 linearising ``atan2`` exactly gives ``alpha_v - alpha = [cos(alpha) (p y_a - q x_a) - sin(alpha)
 (q z_a - r y_a)] / (V cos beta)``, so the small-alpha formula over-corrects by ``1/cos(alpha)``
 -- a factor 2 at alpha = 60 deg, about 1 deg for a 15 ft boom at q = 0.5 rad/s and 200 ft/s.

@@ -1,6 +1,6 @@
 """Aerodynamic coefficients from flight-test time histories, one per time slice.
 
-Equations (body axes x forward, y right, z down; rates in rad/s; design notes section 2; Morelli &
+Equations (body axes x forward, y right, z down; rates in rad/s; Morelli &
 Klein, "Aircraft System Identification", ch. 3; NASA SIDPAC):
 
 1. **Rates and their derivatives**: local polynomials (Savitzky-Golay) over a centred window,
