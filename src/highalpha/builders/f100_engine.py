@@ -35,6 +35,7 @@ from defusedxml import ElementTree
 from highalpha.aircraft.engine import DATABASE_NAME, THRUST_LEVELS
 from highalpha.database import Database
 from highalpha.tables import Breakpoints, Table
+from highalpha.units import M_PER_FT
 
 __all__ = [
     "ENGINE_DATABASE_VERSION",
@@ -120,7 +121,7 @@ def read_table_vi(
             raise BuildError(f"{path}: US row at Mach {row['mach']} is not in ft and lb")
         i = int(np.searchsorted(mach, float(row["mach"])))
         j = int(np.searchsorted(altitude, float(row["sourceAltitude"])))
-        metres = f"{round(float(row['sourceAltitude']) * 0.3048)}"
+        metres = f"{round(float(row['sourceAltitude']) * M_PER_FT)}"
         twin = si.get((row["mach"], metres))
         if twin is None:
             raise BuildError(

@@ -41,6 +41,7 @@ from highalpha.aero.axes import stability_to_body, transfer_moments, wind_to_bod
 from highalpha.database import Database
 from highalpha.database.files import read_spec
 from highalpha.tables import Breakpoints, Table, TableError
+from highalpha.units import DEG_PER_RAD
 
 __all__ = [
     "BREAKPOINTS_FILE_FORMAT",
@@ -60,7 +61,7 @@ _AXES_COLUMNS = {
     "stability": ("CL", "CD", "CY", "Cl", "Cm", "Cn"),
     "wind": ("CL", "CD", "CY", "Cl", "Cm", "Cn"),
 }
-_ANGLE = {"deg": 1.0, "rad": 180.0 / math.pi}
+_ANGLE = {"deg": 1.0, "rad": DEG_PER_RAD}
 _DEFAULT_TOLERANCE = 1e-6
 
 

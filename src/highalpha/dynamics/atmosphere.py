@@ -41,6 +41,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from highalpha.units import M_PER_FT, N_PER_LBF, STANDARD_GRAVITY_M_S2
+
 __all__ = [
     "ALTITUDE_MAX_M",
     "ALTITUDE_MIN_M",
@@ -55,7 +57,7 @@ __all__ = [
 ]
 
 # --- Constants of the 1976 standard (Table 2 and section 1.2) ---------------------------------
-G0_M_S2 = 9.80665  # g0, also g0' in m'/s^2 (geopotential metre convention)
+G0_M_S2 = STANDARD_GRAVITY_M_S2  # g0, also g0' in m'/s^2 (geopotential metre convention)
 R_STAR_J_KMOL_K = 8314.32  # universal gas constant R*, J/(kmol K) (1976 value)
 M0_KG_KMOL = 28.9644  # sea-level mean molecular weight
 GAMMA_AIR = 1.4  # ratio of specific heats
@@ -115,8 +117,8 @@ def _layer_base_values() -> tuple[np.ndarray, np.ndarray]:
 LAYER_BASE_TEMPERATURE_K, LAYER_BASE_PRESSURE_PA = _layer_base_values()
 
 # --- US customary conversions (exact definitions: 1 ft = 0.3048 m, 1 lbf = 4.4482216152605 N) ---
-FT_TO_M = 0.3048
-LBF_TO_N = 4.4482216152605
+FT_TO_M = M_PER_FT
+LBF_TO_N = N_PER_LBF
 SLUG_TO_KG = LBF_TO_N / FT_TO_M  # 1 slug = 1 lbf s^2 / ft
 PA_TO_LBF_FT2 = FT_TO_M**2 / LBF_TO_N
 KG_M3_TO_SLUG_FT3 = FT_TO_M**3 / SLUG_TO_KG

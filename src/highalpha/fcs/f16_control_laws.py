@@ -71,6 +71,7 @@ from highalpha.fcs.filters import (
     filter_coefficients,
     interpolate_clamped,
 )
+from highalpha.units import DEG_PER_RAD, RAD_PER_DEG
 
 __all__ = [
     "TRIM_DD_NOT_RATIO",
@@ -93,9 +94,6 @@ __all__ = [
     "rudder_fade",
     "stick_force_to_g",
 ]
-
-_DEG_PER_RAD = 180.0 / math.pi
-_RAD_PER_DEG = math.pi / 180.0
 
 # Status codes of fcs_initialise_trim (bit flags, several can be set).
 TRIM_OK = 0
@@ -329,9 +327,9 @@ def fcs_step(
     dt = params[fcs_layout.P_DT]
 
     alpha = sensors[fcs_layout.SN_ALPHA_DEG]
-    p_deg = sensors[fcs_layout.SN_P_RAD_S] * _DEG_PER_RAD
-    q_deg = sensors[fcs_layout.SN_Q_RAD_S] * _DEG_PER_RAD
-    r_deg = sensors[fcs_layout.SN_R_RAD_S] * _DEG_PER_RAD
+    p_deg = sensors[fcs_layout.SN_P_RAD_S] * DEG_PER_RAD
+    q_deg = sensors[fcs_layout.SN_Q_RAD_S] * DEG_PER_RAD
+    r_deg = sensors[fcs_layout.SN_R_RAD_S] * DEG_PER_RAD
     qbar = sensors[fcs_layout.SN_QBAR_PSF]
 
     # shared filtered alpha (pitch feedback, limiter, ARI, fade, spin-mode switch)
@@ -416,7 +414,7 @@ def fcs_step(
         pedal_force_to_rudder_deg(params, pilot[fcs_layout.I_PEDAL_FORCE_LB]),
     )
     fade = rudder_fade(params, alpha_f)
-    r_stability = r_deg - p_deg * alpha_f * _RAD_PER_DEG
+    r_stability = r_deg - p_deg * alpha_f * RAD_PER_DEG
     r_sas = biquad_step(
         params,
         state,
@@ -519,9 +517,9 @@ def fcs_initialise_trim(
     lef_active = fcs_on and _is_on(params, fcs_layout.P_LEF_ON)
 
     alpha = sensors[fcs_layout.SN_ALPHA_DEG]
-    p_deg = sensors[fcs_layout.SN_P_RAD_S] * _DEG_PER_RAD
-    q_deg = sensors[fcs_layout.SN_Q_RAD_S] * _DEG_PER_RAD
-    r_deg = sensors[fcs_layout.SN_R_RAD_S] * _DEG_PER_RAD
+    p_deg = sensors[fcs_layout.SN_P_RAD_S] * DEG_PER_RAD
+    q_deg = sensors[fcs_layout.SN_Q_RAD_S] * DEG_PER_RAD
+    r_deg = sensors[fcs_layout.SN_R_RAD_S] * DEG_PER_RAD
     qbar = sensors[fcs_layout.SN_QBAR_PSF]
 
     alpha_limited = _clip(
@@ -605,7 +603,7 @@ def fcs_initialise_trim(
         pedal_force_to_rudder_deg(params, pilot[fcs_layout.I_PEDAL_FORCE_LB]),
     )
     fade = rudder_fade(params, alpha_f)
-    r_stability = r_deg - p_deg * alpha_f * _RAD_PER_DEG
+    r_stability = r_deg - p_deg * alpha_f * RAD_PER_DEG
     r_sas = biquad_set_steady_state(
         params,
         state,

@@ -14,7 +14,6 @@ structural-to-body turn x -> -x, z -> -z changes the sign of the x-y and y-z pro
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -22,6 +21,7 @@ from typing import Any
 from highalpha.jsbsim.functions import JSBSimImportError
 from highalpha.jsbsim.tables import JSBSimTableError, read_table_data
 from highalpha.jsbsim.xmltree import JSBSimXMLError, XmlNode, read_xml, resolve_include
+from highalpha.units import DEG_PER_RAD, KG_PER_LB, RAD_PER_DEG
 
 __all__ = [
     "convert",
@@ -37,8 +37,8 @@ _FACTORS: dict[str, dict[str, float]] = {
     "FT": {"FT": 1.0, "IN": 1.0 / 12.0, "M": _M_FT, "CM": 0.032808399, "KM": 3280.8399},
     "IN": {"IN": 1.0, "FT": 12.0, "M": _M_FT * 12.0, "CM": 0.032808399 * 12.0},
     "FT2": {"FT2": 1.0, "M2": _M_FT**2, "IN2": 1.0 / 144.0, "CM2": 0.032808399**2},
-    "RAD": {"RAD": 1.0, "DEG": 1.0 / (180.0 / math.pi)},
-    "LBS": {"LBS": 1.0, "KG": 1.0 / 0.45359237, "N": 0.22482},
+    "RAD": {"RAD": 1.0, "DEG": RAD_PER_DEG},
+    "LBS": {"LBS": 1.0, "KG": 1.0 / KG_PER_LB, "N": 0.22482},
     "SLUG*FT2": {"SLUG*FT2": 1.0, "KG*M2": 1.0 / 1.35594},
 }
 
@@ -128,7 +128,7 @@ def reference_properties(doc: dict[str, Any]) -> dict[str, tuple[str, float, str
         "metrics/bw-ft": ("b", span, "ft"),
         "metrics/cbarw-ft": ("cbar", chord, "ft"),
         "metrics/iw-rad": ("iw", v["wing_incidence"], "rad"),
-        "metrics/iw-deg": ("iw_deg", v["wing_incidence"] * 180.0 / math.pi, "deg"),
+        "metrics/iw-deg": ("iw_deg", v["wing_incidence"] * DEG_PER_RAD, "deg"),
         "metrics/Sh-sqft": ("Sh", v["htail_area"], "ft^2"),
         "metrics/lh-ft": ("lh", v["htail_arm"], "ft"),
         "metrics/Sv-sqft": ("Sv", v["vtail_area"], "ft^2"),
@@ -310,7 +310,7 @@ def engines(root: XmlNode, folder: Path, jsbsim_root: Path) -> list[dict[str, An
             orient = thruster.find("orient")
             if orient is not None:
                 angles = _triplet(orient, ("roll", "pitch", "yaw"), "RAD")
-                data["orient"] = _entry([a * 180.0 / math.pi for a in angles], "deg", orient)
+                data["orient"] = _entry([a * DEG_PER_RAD for a in angles], "deg", orient)
             entry["thruster"] = data
         out.append(entry)
     return out

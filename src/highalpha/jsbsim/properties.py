@@ -20,11 +20,11 @@ from the flight state and read back (``readback``), ``set`` inputs are written i
 from __future__ import annotations
 
 import keyword
-import math
 import re
 from dataclasses import dataclass
 
 from highalpha.jsbsim.expr import Expr, call, name, number, product
+from highalpha.units import DEG_PER_RAD, RAD_PER_DEG
 
 __all__ = [
     "DEG",
@@ -37,8 +37,8 @@ __all__ = [
     "resolve_property",
 ]
 
-DEG = math.pi / 180.0
-RAD_TO_DEG = 180.0 / math.pi
+DEG = RAD_PER_DEG
+RAD_TO_DEG = DEG_PER_RAD
 
 #: Functions and words an identifier may not take (they would read as something else).
 _RESERVED = {"abs", "sgn", "min", "max", "sqrt", "sin", "cos", "tan", "sind", "cosd", "clip"}
