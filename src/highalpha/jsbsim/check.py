@@ -32,7 +32,7 @@ import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -44,6 +44,11 @@ from highalpha.dynamics.atmosphere import us1976
 from highalpha.jsbsim.functions import InputUse
 from highalpha.jsbsim.package import import_jsbsim, quiet_output
 from highalpha.jsbsim.properties import property_path
+
+if TYPE_CHECKING:
+    from xml.etree.ElementTree import Element
+
+    from jsbsim import FGFDMExec
 
 __all__ = [
     "COEFFICIENTS",
@@ -94,7 +99,7 @@ class CheckResult:
         return max(self.errors.values())
 
 
-def _element(path: Path, tag: str, root: Any, folder: Path) -> Any:
+def _element(path: Path, tag: str, root: Element, folder: Path) -> Element | None:
     element = root.find(tag)
     if element is None:
         return None
@@ -172,7 +177,7 @@ def _ranges(inputs: Mapping[str, InputUse]) -> dict[str, tuple[float, float]]:
     return out
 
 
-def _set_inputs(fdm: Any, uses: Mapping[str, InputUse], values: Mapping[str, float]) -> None:
+def _set_inputs(fdm: FGFDMExec, uses: Mapping[str, InputUse], values: Mapping[str, float]) -> None:
     for input_name, use in uses.items():
         if use.spec.kind != "set":
             continue
@@ -183,7 +188,7 @@ def _set_inputs(fdm: Any, uses: Mapping[str, InputUse], values: Mapping[str, flo
                 fdm[alias.property] = alias.factor * (abs(value) if alias.absolute else value)
 
 
-def _create_missing(fdm: Any, text: str) -> None:
+def _create_missing(fdm: FGFDMExec, text: str) -> None:
     """Create (at 0) every property the aerodynamics reads that nothing defines.
 
     JSBSim evaluates every function of ``<aerodynamics>`` each pass, also those no axis uses,
@@ -197,7 +202,7 @@ def _create_missing(fdm: Any, text: str) -> None:
                 fdm[path] = 0.0
 
 
-def _as_checked(fdm: Any, uses: Mapping[str, InputUse]) -> dict[str, InputUse]:
+def _as_checked(fdm: FGFDMExec, uses: Mapping[str, InputUse]) -> dict[str, InputUse]:
     """The inputs, those JSBSim would compute in a model it no longer has (an engine's
     moments, say) turned into inputs the check writes, so that every property exists."""
     manager = fdm.get_property_manager()
@@ -209,11 +214,11 @@ def _as_checked(fdm: Any, uses: Mapping[str, InputUse]) -> dict[str, InputUse]:
     return out
 
 
-def _read_inputs(fdm: Any, uses: Mapping[str, InputUse]) -> dict[str, float]:
+def _read_inputs(fdm: FGFDMExec, uses: Mapping[str, InputUse]) -> dict[str, float]:
     return {n: float(fdm[u.spec.readback]) * u.spec.readback_scale for n, u in uses.items()}
 
 
-def _coefficients(fdm: Any, area: float, span: float, chord: float) -> dict[str, float]:
+def _coefficients(fdm: FGFDMExec, area: float, span: float, chord: float) -> dict[str, float]:
     force = np.array([fdm[f"forces/fb{a}-aero-lbs"] for a in "xyz"])
     moment = np.array([fdm[f"moments/{a}-aero-lbsft"] for a in "lmn"])
     rp = np.array([fdm[f"metrics/aero-rp-{a}-in"] for a in "xyz"])
@@ -273,7 +278,7 @@ def _state_request(
 
 
 def _settle(
-    fdm: Any, inputs: Mapping[str, InputUse], area: float, span: float, chord: float
+    fdm: FGFDMExec, inputs: Mapping[str, InputUse], area: float, span: float, chord: float
 ) -> dict[str, float] | None:
     """Passes at the state until JSBSim's one-pass-lagged quantities settle.
 
@@ -302,7 +307,7 @@ class _Unsettled(Exception):
 
 
 def _sample(
-    fdm: Any, name: str, inputs: Mapping[str, InputUse], states: int, rng: np.random.Generator
+    fdm: FGFDMExec, name: str, inputs: Mapping[str, InputUse], states: int, rng: np.random.Generator
 ) -> list[dict[str, float]]:
     ranges = _ranges(inputs)
     area, span = float(fdm["metrics/Sw-sqft"]), float(fdm["metrics/bw-ft"])

@@ -25,14 +25,18 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from highalpha.jsbsim.importer import AircraftSource, locate_aircraft
 from highalpha.jsbsim.manoeuvres import Signal
 from highalpha.jsbsim.package import aircraft_root, import_jsbsim, quiet_output
 from highalpha.jsbsim.xmltree import XmlNode, read_xml, resolve_include
+
+if TYPE_CHECKING:
+    from jsbsim import FGFDMExec
 
 __all__ = [
     "RECORDED_PROPERTIES",
@@ -212,12 +216,12 @@ class JSBSimLayout:
     moment_frame: str = ""
     source: Path | None = None
 
-    def body_from_rp(self, structural_in: Any) -> np.ndarray:
+    def body_from_rp(self, structural_in: ArrayLike) -> np.ndarray:
         """Structural points (in; (3,) or (n, 3)) as body-axis vectors from the AERORP (ft)."""
         d = np.asarray(structural_in, dtype=float) - np.asarray(self.aero_rp_in)
         return np.stack([-d[..., 0], d[..., 1], -d[..., 2]], axis=-1) * _IN_TO_FT
 
-    def xcg_fraction(self, cg_x_in: Any, moment_reference_xcg: float) -> np.ndarray:
+    def xcg_fraction(self, cg_x_in: ArrayLike, moment_reference_xcg: float) -> np.ndarray:
         """Structural c.g. x (in) as a fraction of cbar aft of the MAC leading edge, with the
         AERORP placed at ``moment_reference_xcg`` of the chord (JSBSim does not place the MAC)."""
         aft = (np.asarray(cg_x_in, dtype=float) - self.aero_rp_in[0]) * _IN_TO_FT
@@ -269,7 +273,7 @@ def read_aero_functions(aircraft: str) -> list[str]:
     return [n.get("name") for n in aero.iter() if n.tag == "function" and n.get("name")]
 
 
-def read_layout(fdm: Any, source: AircraftSource) -> JSBSimLayout:
+def read_layout(fdm: FGFDMExec, source: AircraftSource) -> JSBSimLayout:
     """The layout of a loaded aircraft: JSBSim's metrics, its file's thrusters and moment axes."""
     root, aero = _aerodynamics(source)
     functions: dict[str, tuple[str, ...]] = {}
