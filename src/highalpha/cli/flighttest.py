@@ -12,17 +12,17 @@ import typer
 
 from highalpha.aero import load_model
 from highalpha.cli.common import DatabaseOption, guarded
-from highalpha.synthetic.campaigns import (
+from highalpha.synthetic import (
+    MANOEUVRES,
     VISTA_DEMO_PLAN,
     CampaignPlan,
+    SensorSuite,
     TestPoint,
     generate,
     generate_campaign,
     truth_database,
 )
 from highalpha.synthetic.design import design_data, design_table
-from highalpha.synthetic.manoeuvres import MANOEUVRES
-from highalpha.synthetic.sensors import SensorSuite
 
 __all__ = ["app", "campaign_command", "generate_command"]
 

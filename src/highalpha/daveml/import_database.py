@@ -42,12 +42,9 @@ from highalpha.aero.buildup import COEFFICIENTS
 from highalpha.aero.model import AeroModel
 from highalpha.database import Database
 from highalpha.daveml.errors import DaveMLError
-from highalpha.daveml.export import (
-    EXTRAPOLATE_OF_POLICY,
-    envelope_points,
-    evaluate_exported,
-    export_record,
-)
+from highalpha.daveml.export_checks import envelope_points
+from highalpha.daveml.export_graph import EXTRAPOLATE_OF_POLICY
+from highalpha.daveml.export_record import evaluate_exported, export_record
 from highalpha.daveml.functions import Function, GriddedTableDef, UngriddedTableDef
 from highalpha.daveml.metadata import Provenance
 from highalpha.daveml.model import DaveMLModel
@@ -219,7 +216,7 @@ def database_from_daveml(
 def import_daveml(
     source: str | os.PathLike[str] | DaveMLModel,
     out: str | os.PathLike[str],
-    **options: Any,
+    **options: bool | str | int | None,
 ) -> ImportReport:
     """Import a DAVE-ML file into a new database folder ``out`` (refused if it exists).
 

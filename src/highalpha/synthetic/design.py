@@ -52,9 +52,9 @@ from highalpha.correlation.colour import (
 from highalpha.correlation.findings import Finding
 from highalpha.database import Database, load_database
 from highalpha.identification import extract_coefficients
-from highalpha.synthetic.campaigns import truth_frame
 from highalpha.synthetic.manoeuvres import MANOEUVRES, Manoeuvre, fly_manoeuvre, vehicle_for
 from highalpha.synthetic.sensors import SensorSuite, record_flight
+from highalpha.synthetic.truth import truth_frame
 
 __all__ = [
     "DESIGN_FORMAT",

@@ -33,10 +33,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
-from highalpha.aircraft import load_aircraft
+from highalpha.aircraft import AircraftData, load_aircraft
 from highalpha.flight.airdata import flow_at_sensors
 from highalpha.flight.record import FlightRecord
+from highalpha.sim.history import History
 
 G0 = 32.174049
 
@@ -124,7 +126,7 @@ class SensorSuite:
         return cls(rate_hz=rate_hz, noise={}, bias={}, lag={}, quantisation={}, dropout_rate=0.0)
 
 
-def _lag(values: np.ndarray, tau: float, dt: float) -> np.ndarray:
+def first_order_lag(values: np.ndarray, tau: float, dt: float) -> np.ndarray:
     """First-order lag ``tau y' = x - y`` of a signal linear between its samples, started steady.
 
     The exact solution over one interval with ``x`` going linearly from ``x[k-1]`` to ``x[k]``
@@ -151,10 +153,10 @@ def _lag(values: np.ndarray, tau: float, dt: float) -> np.ndarray:
 
 
 def record_flight(
-    truth: Any,
+    truth: History | pd.DataFrame,
     sensors: SensorSuite | None = None,
     *,
-    aircraft: Any = None,
+    aircraft: AircraftData | None = None,
     flight: str = "",
     test_point: str = "",
     description: str = "",
@@ -285,7 +287,7 @@ def record_flight(
     for name, values in list(channels.items()):
         if name == "time":
             continue
-        values = _lag(values, float(sensors.lag.get(name, 0.0)), dt)
+        values = first_order_lag(values, float(sensors.lag.get(name, 0.0)), dt)
         values = values + float(sensors.bias.get(name, 0.0))
         sigma = float(sensors.noise.get(name, 0.0))
         if sigma > 0:
@@ -341,14 +343,6 @@ def _dropouts(
         channels[name][start : start + sensors.dropout_samples] = np.nan
         events.append((name, start))
     return events
-
-
-def truth_coefficients(truth: Any) -> Any:
-    """The truth aerodynamic coefficients and every component, from the simulation history."""
-    frame = getattr(truth, "frame", truth)
-    columns = ["time", "CX", "CY", "CZ", "Cl", "Cm", "Cn"]
-    columns += [c for c in frame.columns if "." in c and c.split(".", 1)[0] in columns]
-    return frame[[c for c in columns if c in frame]].copy()
 
 
 def describe(sensors: SensorSuite) -> dict[str, Any]:
