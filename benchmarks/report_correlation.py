@@ -34,7 +34,13 @@ from highalpha.aero import AeroModel, load_model
 from highalpha.correlation.comparison import compare_extraction, overdrive
 from highalpha.database import Edit, apply_edits
 from highalpha.identification import extract_coefficients
-from highalpha.synthetic.design import BANDS, annotate_findings, design_data, design_table
+from highalpha.synthetic.design import (
+    BANDS,
+    annotate_findings,
+    band_cells,
+    band_detectability,
+    design_data,
+)
 from highalpha.synthetic.manoeuvres import fly_manoeuvre, manoeuvre, vehicle_for
 from highalpha.synthetic.sensors import SensorSuite, record_flight
 from highalpha.update import FitError, fit_corrections
@@ -269,19 +275,19 @@ def run_null(model: AeroModel, seed: int = 2) -> dict[str, Any]:
 
 
 def detectability(model: AeroModel, records) -> dict[str, Any]:
-    """Best manoeuvre and its detectability of a 10 % error, every table and band."""
+    """Best manoeuvre and its detectability of a 10 % error, every table and band (the best
+    of ``flighttest design``'s ranking, without its per-cell bounds)."""
     rows = {}
     for table in sorted(model.database.tables):
-        result = design_table(model, records, table)
-        rows[table] = [
-            {
-                "alpha": b["alpha"],
-                "applies": b["applies"],
-                "best": b.get("best"),
-                "z": b.get("detectability", 0.0),
-            }
-            for b in result["bands"]
-        ]
+        values = model.database.tables[table].values
+        rows[table] = []
+        for band in BANDS:
+            if not np.any(values[band_cells(model, table, band)]):
+                rows[table].append({"alpha": band, "applies": False, "best": None, "z": 0.0})
+                continue
+            z = band_detectability(model, records, table, band)
+            best = max(z, key=z.__getitem__)
+            rows[table].append({"alpha": band, "applies": True, "best": best, "z": z[best]})
     applicable = [(t, b) for t, bands in rows.items() for b in bands if b["applies"]]
     missed = [(t, b["alpha"][0], round(b["z"], 1)) for t, b in applicable if b["z"] < 3.0]
     return {

@@ -61,6 +61,7 @@ __all__ = [
     "DesignError",
     "DesignRecord",
     "annotate_findings",
+    "band_cells",
     "band_detectability",
     "cell_bounds",
     "design_data",
@@ -291,7 +292,7 @@ def _users(model: AeroModel, table: str) -> str:
     raise DesignError(f"table {table!r} feeds no coefficient of {model.name}")
 
 
-def _band_cells(model: AeroModel, table: str, band: tuple[float, float] | None) -> np.ndarray:
+def band_cells(model: AeroModel, table: str, band: tuple[float, float] | None) -> np.ndarray:
     """Cells of ``table`` with alpha in ``[a0, a1)`` (every cell without an alpha axis)."""
     t = model.database.tables[table]
     mask = np.ones(t.shape, dtype=bool)
@@ -310,7 +311,7 @@ def _factor_model(
 ) -> AeroModel:
     """The model with a table used inside a factor (``eta_dh``) changed by ``error``."""
     values = model.database.tables[table].values
-    cells = _band_cells(model, table, band)
+    cells = band_cells(model, table, band)
     scaled = model.database.tables[table].replace(values=values * (1.0 + error * cells))
     return model.configure({table: scaled}, f"{table} +{error:g}")
 
@@ -331,7 +332,7 @@ def band_signal(
     if rows is not None:
         index, value, coefficient = rows
         values = model.database.tables[table].values
-        change = (error * values * _band_cells(model, table, band)).ravel()
+        change = (error * values * band_cells(model, table, band)).ravel()
         signal = (value * change[index]).sum(axis=1)
     else:
         coefficient = _users(model, table)
@@ -434,7 +435,7 @@ def design_table(
             raise DesignError(
                 f"alpha band {band[0]:g}..{band[1]:g}: the end must be above the start"
             )
-        cells = _band_cells(model, table, band)
+        cells = band_cells(model, table, band)
         values = model.database.tables[table].values
         if not np.any(values[cells]):
             out["bands"].append({"alpha": list(band), "applies": False, "ranking": []})
