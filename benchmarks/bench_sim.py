@@ -133,7 +133,7 @@ def slice_costs(model, group: int) -> dict[str, float]:
     inputs[10] = 675.0
     inputs[11] = 0.35
     out = np.zeros(1)
-    tables, build = model.compiled.tables, model.compiled.build
+    tables, build = model.compiled.program, model.compiled.build
     costs = {}
     runs = {
         "aero_slice_ns_plain_njit_loop": lambda i: _plain_loop(tables, build, i, out),

@@ -9,13 +9,13 @@ from highalpha.aero.kernel import evaluate_slice, evaluate_slices, make_scratch
 
 
 @numba.njit(cache=True)
-def _one_by_one(tables, build, inputs, components, totals, flags):
+def _one_by_one(program, build, inputs, components, totals, flags):
     scratch = make_scratch(build)
     slice_components = np.empty(components.shape[0])
     slice_totals = np.empty(6)
     for k in range(inputs.shape[1]):
         flags[k] = evaluate_slice(
-            tables,
+            program,
             build,
             np.ascontiguousarray(inputs[:, k]),
             slice_components,
@@ -46,13 +46,13 @@ def test_slice_and_block_kernels_agree(f16_model) -> None:
     values["alpha"][::97] = np.nan
     stacked, _, _ = f16_model._input_arrays(values)
     n_components = len(f16_model.component_keys)
-    tables, build = f16_model.compiled.tables, f16_model.compiled.build
+    program, build = f16_model.compiled.program, f16_model.compiled.build
     results = []
     for kernel in (evaluate_slices, _one_by_one):
         components = np.empty((n_components, n))
         totals = np.empty((6, n))
         flags = np.empty(n, np.int64)
-        kernel(tables, build, stacked, components, totals, flags)
+        kernel(program, build, stacked, components, totals, flags)
         results.append((components, totals, flags))
     np.testing.assert_array_equal(results[0][0], results[1][0])
     np.testing.assert_array_equal(results[0][1], results[1][1])

@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from highalpha.aero.expressions import Compiler, ExpressionError
-from highalpha.aero.kernel import MAX_INPUTS, PackedBuildUp, PackedTableSet
+from highalpha.aero.kernel import MAX_INPUTS, PackedBuildUp, plan_blocks
 from highalpha.aero.rates import RATE_METHODS, RATE_VARIABLES
-from highalpha.tables import OutOfRange, Table
+from highalpha.expressions import ExpressionError, Program, ProgramBuilder, TextCompiler, names_in
+from highalpha.tables import Table, TablePacker
 
 BUILDUP_FORMAT = "highalpha-buildup/1"
 COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
@@ -72,14 +72,18 @@ class Component:
 
 @dataclass(frozen=True)
 class CompiledBuildUp:
-    """A build-up checked against its tables, with the arrays for the kernel."""
+    """A build-up checked against its tables, with the arrays for the kernel.
+
+    ``program`` holds every table of the database (in ``table_names`` order) and the compiled
+    expressions; ``build`` the rest of the build-up (:class:`~highalpha.aero.kernel.PackedBuildUp`).
+    """
 
     inputs: tuple[Input, ...]
     components: tuple[Component, ...]  # in evaluation order
     coefficient_order: tuple[str, ...]
     reference: dict[str, float]
     rate_method: str
-    tables: PackedTableSet
+    program: Program
     build: PackedBuildUp
     table_names: tuple[str, ...]
     variable_names: tuple[str, ...]
@@ -164,48 +168,7 @@ def parse_components(definition: Mapping[str, Any]) -> dict[str, list[Component]
     return parsed
 
 
-def pack_tables(tables: Mapping[str, Table]) -> tuple[PackedTableSet, tuple[str, ...], dict]:
-    """All tables in flat arrays; returns the pack, table order and breakpoint-set indices."""
-    names = tuple(sorted(tables))
-    set_index: dict[str, int] = {}
-    set_arrays: list[np.ndarray] = []
-    values, value_start, ndim, axis_start = [], [], [], []
-    axis_set, axis_stride, axis_policy = [], [], []
-    offset = 0
-    for name in names:
-        table = tables[name]
-        value_start.append(offset)
-        ndim.append(table.ndim)
-        axis_start.append(len(axis_set))
-        strides = np.array(table.values.strides) // table.values.itemsize
-        for axis, stride, policy in zip(table.axes, strides, table.out_of_range, strict=True):
-            if axis.name not in set_index:
-                set_index[axis.name] = len(set_arrays)
-                set_arrays.append(axis.values)
-            axis_set.append(set_index[axis.name])
-            axis_stride.append(int(stride))
-            axis_policy.append(policy.code)
-        values.append(np.ascontiguousarray(table.values).ravel())
-        offset += table.values.size
-    lengths = np.array([a.size for a in set_arrays], dtype=np.int64)
-    pack = PackedTableSet(
-        values=np.concatenate(values) if values else np.zeros(1),
-        breakpoints=np.concatenate(set_arrays) if set_arrays else np.zeros(2),
-        set_start=np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64),
-        set_length=lengths,
-        table_value_start=np.array(value_start, dtype=np.int64),
-        table_ndim=np.array(ndim, dtype=np.int64),
-        table_axis_start=np.array(axis_start, dtype=np.int64),
-        axis_set=np.array(axis_set, dtype=np.int64),
-        axis_stride=np.array(axis_stride, dtype=np.int64),
-        axis_policy=np.array(axis_policy, dtype=np.int64),
-    )
-    return pack, names, set_index
-
-
-def _coefficient_order(
-    components: Mapping[str, list[Component]], compiler: Compiler
-) -> tuple[str, ...]:
+def _coefficient_order(components: Mapping[str, list[Component]]) -> tuple[str, ...]:
     """Coefficients ordered so that one whose factors read another's total comes after it."""
     needs = {
         c: {
@@ -213,7 +176,7 @@ def _coefficient_order(
             for comp in comps
             for text in (comp.factor, *comp.args)
             if text is not None
-            for n in compiler.names_in(text)
+            for n in names_in(text)
             if n in COEFFICIENTS
         }
         for c, comps in components.items()
@@ -275,10 +238,12 @@ def compile_buildup(definition: Mapping[str, Any], tables: Mapping[str, Table]) 
         repeated = sorted({n for n in names if names.count(n) > 1})
         raise BuildUpError(f"build-up: names used twice: {repeated}")
 
-    pack, table_names, set_index = pack_tables(tables)
-    table_lookup = {n: (k, tables[n].ndim) for k, n in enumerate(table_names)}
+    packer = TablePacker()
+    table_names = tuple(sorted(tables))
+    table_index = {name: packer.add(tables[name]) for name in table_names}
+    builder = ProgramBuilder(packer)
     # Derived variables may read only what comes before them; totals are for component factors.
-    compiler = Compiler({n: k for k, n in enumerate(names[:total_slot])}, table_lookup)
+    compiler = TextCompiler(builder, {n: k for k, n in enumerate(names[:total_slot])}, table_index)
     derived_expressions = []
     for k, entry in enumerate(derived):
         visible = {n: i for i, n in enumerate(names[: rate_slot + len(RATE_VARIABLES) + k])}
@@ -290,7 +255,7 @@ def compile_buildup(definition: Mapping[str, Any], tables: Mapping[str, Table]) 
         except KeyError:
             raise BuildUpError(f"build-up variable {derived_names[k]!r}: no expression") from None
     compiler.variables = {n: k for k, n in enumerate(names)}
-    order = _coefficient_order(components, compiler)
+    order = _coefficient_order(components)
 
     ordered: list[Component] = []
     early_expressions: list[int] = []  # evaluated once per slice, before the components
@@ -312,7 +277,7 @@ def compile_buildup(definition: Mapping[str, Any], tables: Mapping[str, Table]) 
                         f"{where}: table {component.table!r} has {table.ndim} axes "
                         f"{table.variables}, got {len(component.args)} args"
                     )
-                component_table.append(table_lookup[component.table][0])
+                component_table.append(table_index[component.table])
                 for arg, axis, policy in zip(
                     component.args, table.axes, table.out_of_range, strict=True
                 ):
@@ -320,15 +285,11 @@ def compile_buildup(definition: Mapping[str, Any], tables: Mapping[str, Table]) 
                         expression = compiler.compile(arg, where)
                     except ExpressionError as error:
                         raise BuildUpError(str(error)) from None
-                    if compiler.names_in(arg) & set(COEFFICIENTS):
+                    if names_in(arg) & set(COEFFICIENTS):
                         raise BuildUpError(f"{where}: a table argument cannot read a total")
                     if expression not in early_expressions:
                         early_expressions.append(expression)
-                    key = (
-                        expression,
-                        set_index[axis.name],
-                        OutOfRange(policy).code,
-                    )
+                    key = (expression, packer.add_breakpoints(axis.values, axis.name), policy.code)
                     slot_keys.setdefault(key, len(slot_keys))
                     component_slots.append(slot_keys[key])
             else:
@@ -341,7 +302,7 @@ def compile_buildup(definition: Mapping[str, Any], tables: Mapping[str, Table]) 
                     factor = compiler.compile(component.factor, where)
                 except ExpressionError as error:
                     raise BuildUpError(str(error)) from None
-                reads = compiler.names_in(component.factor) & set(COEFFICIENTS)
+                reads = names_in(component.factor) & set(COEFFICIENTS)
                 if coefficient in reads:
                     raise BuildUpError(f"{where}: a factor cannot read its own coefficient total")
                 factors.append(factor)
@@ -350,47 +311,44 @@ def compile_buildup(definition: Mapping[str, Any], tables: Mapping[str, Table]) 
                 if not reads and factor not in early_expressions:
                     early_expressions.append(factor)
 
-    operations, operands, constants, ranges = compiler.program.arrays()
+    program = builder.pack()
     slots = sorted(slot_keys, key=slot_keys.get)
     name_index = {n: k for k, n in enumerate(names)}
-    build = PackedBuildUp(
-        operations=operations,
-        operands=operands,
-        constants=constants,
-        ranges=ranges,
-        n_variables=len(names),
-        input_low=np.array([i.low for i in inputs]),
-        input_high=np.array([i.high for i in inputs]),
-        reference_values=np.array(list(reference.values()) or [0.0]),
-        reference_slot=reference_slot,
-        rate_method=RATE_METHODS[method],
-        rate_input_slots=np.array([name_index[n] for n in RATE_INPUTS], dtype=np.int64),
-        rate_output_slot=rate_slot,
-        span=reference["b"],
-        chord=reference["cbar"],
-        minimum_airspeed=minimum_airspeed,
-        derived_slots=np.array([name_index[n] for n in derived_names], dtype=np.int64),
-        derived_expressions=np.array(derived_expressions, dtype=np.int64),
-        n_expressions=len(compiler.program.ranges),
-        early_expressions=np.array(early_expressions, dtype=np.int64),
-        slot_argument=np.array([k[0] for k in slots], dtype=np.int64),
-        slot_set=np.array([k[1] for k in slots], dtype=np.int64),
-        slot_policy=np.array([k[2] for k in slots], dtype=np.int64),
-        component_table=np.array(component_table, dtype=np.int64),
-        component_slot_start=np.array(slot_start, dtype=np.int64),
-        component_slots=np.array(component_slots or [0], dtype=np.int64),
-        component_factor=np.array(factors, dtype=np.int64),
-        component_factor_late=np.array(late, dtype=np.int64),
-        component_coefficient=np.array(owners, dtype=np.int64),
-        total_slots=np.arange(total_slot, total_slot + 6, dtype=np.int64),
-    )
+    fields = {
+        "n_variables": len(names),
+        "n_expressions": builder.n_expressions,
+        "input_low": np.array([i.low for i in inputs]),
+        "input_high": np.array([i.high for i in inputs]),
+        "reference_values": np.array(list(reference.values()) or [0.0]),
+        "reference_slot": reference_slot,
+        "rate_method": RATE_METHODS[method],
+        "rate_input_slots": np.array([name_index[n] for n in RATE_INPUTS], dtype=np.int64),
+        "rate_output_slot": rate_slot,
+        "span": reference["b"],
+        "chord": reference["cbar"],
+        "minimum_airspeed": minimum_airspeed,
+        "derived_slots": np.array([name_index[n] for n in derived_names], dtype=np.int64),
+        "derived_expressions": np.array(derived_expressions, dtype=np.int64),
+        "early_expressions": np.array(early_expressions, dtype=np.int64),
+        "slot_argument": np.array([k[0] for k in slots], dtype=np.int64),
+        "slot_set": np.array([k[1] for k in slots], dtype=np.int64),
+        "slot_policy": np.array([k[2] for k in slots], dtype=np.int64),
+        "component_table": np.array(component_table, dtype=np.int64),
+        "component_slot_start": np.array(slot_start, dtype=np.int64),
+        "component_slots": np.array(component_slots or [0], dtype=np.int64),
+        "component_factor": np.array(factors, dtype=np.int64),
+        "component_factor_late": np.array(late, dtype=np.int64),
+        "component_coefficient": np.array(owners, dtype=np.int64),
+        "total_slots": np.arange(total_slot, total_slot + 6, dtype=np.int64),
+    }
+    build = PackedBuildUp(**fields, **plan_blocks(program, fields))
     return CompiledBuildUp(
         inputs=inputs,
         components=tuple(ordered),
         coefficient_order=order,
         reference=reference,
         rate_method=method,
-        tables=pack,
+        program=program,
         build=build,
         table_names=table_names,
         variable_names=tuple(names),

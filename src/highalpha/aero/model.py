@@ -13,7 +13,6 @@ from numpy.typing import ArrayLike
 
 from highalpha.aero.axes import body_to_stability, body_to_wind
 from highalpha.aero.buildup import COEFFICIENTS, CompiledBuildUp, compile_buildup
-from highalpha.aero.expressions import evaluate_numpy
 from highalpha.aero.kernel import (
     FLAG_LOW_AIRSPEED,
     FLAG_NAN_INPUT,
@@ -22,6 +21,7 @@ from highalpha.aero.kernel import (
 )
 from highalpha.aero.rates import kalviste
 from highalpha.database import Database, DatabaseError, load_database
+from highalpha.expressions import evaluate_numpy
 from highalpha.tables import Table
 
 CHUNK = 1 << 16
@@ -220,13 +220,13 @@ class AeroModel:
         index = [self.component_keys.index(k) for k in keys]
         n = stacked.shape[1]
         n_components = len(self.component_keys)
-        tables, build = self.compiled.tables, self.compiled.build
+        program, build = self.compiled.program, self.compiled.build
         flags = np.empty(n, np.int64)
         if len(index) == n_components:
             # Everything kept: the kernel writes straight into the result.
             kept = np.empty((n_components, n))
             totals = np.empty((6, n))
-            evaluate_slices(tables, build, stacked, kept, totals, flags)
+            evaluate_slices(program, build, stacked, kept, totals, flags)
         else:
             # Part kept: chunks through one buffer, so memory grows with what is kept only.
             totals = np.empty((6, n))
@@ -239,7 +239,7 @@ class AeroModel:
                     buffer = np.empty((n_components, stop - start))
                     buffer_totals = np.empty((6, stop - start))
                 evaluate_slices(
-                    tables,
+                    program,
                     build,
                     np.ascontiguousarray(stacked[:, start:stop]),
                     buffer,
@@ -291,7 +291,7 @@ class AeroModel:
         arrays = (stacked, components, totals, flags)
         if not all(a.flags.c_contiguous for a in arrays):
             raise ModelInputError("evaluate_into needs C-contiguous arrays")
-        evaluate_slices(self.compiled.tables, self.compiled.build, *arrays)
+        evaluate_slices(self.compiled.program, self.compiled.build, *arrays)
 
     def variables(self, **inputs: ArrayLike) -> dict[str, np.ndarray]:
         """Every named variable of the build-up at the inputs (analysis, not the hot path).

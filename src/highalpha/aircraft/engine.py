@@ -44,29 +44,32 @@ Lewis 2003, ISBN 0-471-37145-9): the F-16 model listing, subprograms TGEAR, PDOT
   ``T_mil + (T_max - T_mil) (P - 50) / 50`` above, each table interpolated bilinearly in Mach
   and altitude.
 
-The compiled functions (``@njit``) take the state and plain arrays so that a numba-compiled
-simulation step can call them; :class:`F16Engine` is the validating Python wrapper.
+The compiled functions (``@njit``) take the state and the thrust tables packed as one
+:class:`~highalpha.tables.TableSet` (tables :data:`IDLE`, :data:`MILITARY`, :data:`MAXIMUM`) so
+that a numba-compiled simulation step can call them; :class:`F16Engine` is the validating Python
+wrapper.
 """
 
 from __future__ import annotations
-
-from typing import NamedTuple
 
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from highalpha.database import Database, load_database
-from highalpha.tables import PackedTable, Table, interpolate_point
+from highalpha.tables import Table, TableSet, pack_tables
+from highalpha.tables.lookup import gather_2, locate_axis, same_cells
 
 __all__ = [
     "DATABASE_NAME",
+    "IDLE",
+    "MAXIMUM",
     "MAXIMUM_POWER",
+    "MILITARY",
     "MILITARY_POWER",
     "THRUST_LEVELS",
     "VARIANTS",
     "EngineError",
-    "EngineTables",
     "F16Engine",
     "commanded_power",
     "power_level_step",
@@ -86,6 +89,8 @@ VARIANTS = {
 }
 #: Table names within a variant, in the order idle, military, maximum.
 THRUST_LEVELS = ("thrust_idle", "thrust_military", "thrust_maximum")
+#: Indices of the three thrust tables in the packed :attr:`F16Engine.tables`.
+IDLE, MILITARY, MAXIMUM = 0, 1, 2
 #: Power level (percent) of military (maximum dry) thrust.
 MILITARY_POWER = 50.0
 #: Power level (percent) of maximum afterburner thrust.
@@ -94,14 +99,6 @@ MAXIMUM_POWER = 100.0
 
 class EngineError(ValueError):
     """Bad engine input (throttle, power level, variant) or an engine database that does not fit."""
-
-
-class EngineTables(NamedTuple):
-    """The three thrust tables of one variant, packed for compiled code (axes Mach, altitude)."""
-
-    idle: PackedTable
-    military: PackedTable
-    maximum: PackedTable
 
 
 # -- power model (compiled) ----------------------------------------------------------------------
@@ -157,47 +154,41 @@ def power_level_step(power, commanded, dt):
     return power + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
 
 
-@numba.njit(cache=True, inline="always")
-def _lookup(table, point, weights, offsets):
-    value, _ = interpolate_point(
-        table.values,
-        table.breakpoints,
-        table.starts,
-        table.lengths,
-        table.strides,
-        table.policies,
-        point,
-        weights,
-        offsets,
-    )
-    return value
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def thrust_from_tables(power, altitude_ft, mach, ints, floats):
+    """:func:`thrust_lbf` on the arrays of the packed thrust tables (allocates nothing).
+
+    The cell of the military table serves the idle or maximum one when their axes are the same
+    breakpoint sets with the same policies (the bundled database's are).
+    """
+    power = min(max(power, 0.0), MAXIMUM_POWER)
+    i0, t0, _ = locate_axis(ints, floats, MILITARY, 0, mach)
+    i1, t1, _ = locate_axis(ints, floats, MILITARY, 1, altitude_ft)
+    military = gather_2(ints, floats, MILITARY, i0, t0, i1, t1)
+    other = IDLE if power < MILITARY_POWER else MAXIMUM
+    if not same_cells(ints, MILITARY, other):
+        i0, t0, _ = locate_axis(ints, floats, other, 0, mach)
+        i1, t1, _ = locate_axis(ints, floats, other, 1, altitude_ft)
+    value = gather_2(ints, floats, other, i0, t0, i1, t1)
+    if power < MILITARY_POWER:
+        return value + (military - value) * power * 0.02
+    return military + (value - military) * (power - MILITARY_POWER) * 0.02
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def thrust_lbf(power, altitude_ft, mach, tables):
     """Net thrust (lbf) at power level ``power`` (percent, clamped to 0..100), altitude, Mach.
 
-    ``tables`` is an :class:`EngineTables`; out-of-table Mach and altitude follow the tables'
+    ``tables`` is :attr:`F16Engine.tables`; out-of-table Mach and altitude follow the tables'
     policy (clamp). A NaN input gives NaN.
     """
-    point = np.empty(2)
-    point[0] = mach
-    point[1] = altitude_ft
-    weights = np.empty(4)
-    offsets = np.empty(4, np.int64)
-    power = min(max(power, 0.0), MAXIMUM_POWER)
-    military = _lookup(tables.military, point, weights, offsets)
-    if power < MILITARY_POWER:
-        idle = _lookup(tables.idle, point, weights, offsets)
-        return idle + (military - idle) * power * 0.02
-    maximum = _lookup(tables.maximum, point, weights, offsets)
-    return military + (maximum - military) * (power - MILITARY_POWER) * 0.02
+    return thrust_from_tables(power, altitude_ft, mach, tables.ints, tables.floats)
 
 
-@numba.njit(cache=True)
-def _thrust_many(power, altitude_ft, mach, tables, out):
+@numba.njit(cache=True, error_model="numpy")
+def _thrust_many(power, altitude_ft, mach, ints, floats, out):
     for k in range(out.shape[0]):
-        out[k] = thrust_lbf(power[k], altitude_ft[k], mach[k], tables)
+        out[k] = thrust_from_tables(power[k], altitude_ft[k], mach[k], ints, floats)
 
 
 @numba.njit(cache=True)
@@ -273,7 +264,9 @@ class F16Engine:
                     f"table {table.name!r}: expected axes (mach, altitude) in lbf, got "
                     f"{table.variables} in {table.unit!r}"
                 )
-        self.tables = EngineTables(*(table.packed for table in self.thrust_tables))
+        #: The thrust tables packed for compiled code (:data:`IDLE`, :data:`MILITARY`,
+        #: :data:`MAXIMUM`).
+        self.tables: TableSet = pack_tables(self.thrust_tables)
 
     def __repr__(self) -> str:
         return f"F16Engine(variant={self.variant!r}, database={self.database.version!r})"
@@ -321,7 +314,7 @@ class F16Engine:
         shape = arrays[0].shape
         flat = [np.ascontiguousarray(a).ravel() for a in arrays]
         out = np.empty(flat[0].size)
-        _thrust_many(flat[0], flat[1], flat[2], self.tables, out)
+        _thrust_many(flat[0], flat[1], flat[2], self.tables.ints, self.tables.floats, out)
         if not shape:
             return float(out[0])
         return out.reshape(shape)

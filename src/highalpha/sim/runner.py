@@ -208,7 +208,6 @@ def run_kernel(
     final_x = np.empty((n, sim_layout.N_SIM_STATES))
     final_fcs = np.empty((n, fcs_layout.N_STATES))
     status = np.empty(n, dtype=np.int64)
-    engine = first.engine.tables
     if group_size is None:
         # One group per thread: the block kernel's cost per vehicle falls with the group size
         # (its fixed cost per call is spread wider), and numba's prange splits its iterations
@@ -217,13 +216,11 @@ def run_kernel(
     if group_size < 1:
         raise SimulationError(f"group_size must be >= 1, got {group_size}")
     simulate_kernel(
-        first.model.compiled.tables,
+        first.model.compiled.program,
         first.model.compiled.build,
         codes_aero,
         defaults,
-        engine.idle,
-        engine.military,
-        engine.maximum,
+        first.engine.tables,
         first.earth_kind,
         np.ascontiguousarray(first.earth.params, dtype=np.float64),
         vehicle_params,

@@ -71,7 +71,7 @@ import numba
 import numpy as np
 
 from highalpha.aero.kernel import evaluate_block, make_block_scratch
-from highalpha.aircraft.engine import MAXIMUM_POWER, MILITARY_POWER, commanded_power, power_rate
+from highalpha.aircraft.engine import commanded_power, power_rate, thrust_from_tables
 from highalpha.dynamics.atmosphere import us1976_us_kernel
 from highalpha.dynamics.earth import (
     flat_earth_air_relative_motion,
@@ -85,7 +85,6 @@ from highalpha.fcs import layout as fcs_layout
 from highalpha.fcs.actuators import actuator_step
 from highalpha.fcs.f16_control_laws import fcs_step
 from highalpha.sim import layout as sim_layout
-from highalpha.tables.table import _locate as _locate_cell  # the engine lookups match the tables'
 
 _DEG = 180.0 / math.pi
 _FT_S_PER_KT = 6076.115485564304 / 3600.0
@@ -101,81 +100,6 @@ __all__ = ["calibrated_airspeed_ft_s", "simulate_kernel"]
 
 
 # --------------------------------------------------------------------------- small pieces
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def _cell(table, x0, x1):
-    """Cell and fractions of a two-axis table at ``(x0, x1)``; ``ok`` False for a NaN coordinate.
-
-    The search of :func:`highalpha.tables.interpolate_point`.
-    """
-    breakpoints = table.breakpoints
-    i0, t0, s0 = _locate_cell(breakpoints, table.starts[0], table.lengths[0], table.policies[0], x0)
-    i1, t1, s1 = _locate_cell(breakpoints, table.starts[1], table.lengths[1], table.policies[1], x1)
-    return i0, t0, i1, t1, s0 != 2 and s1 != 2
-
-
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def _bilinear(table, i0, t0, i1, t1, ok):
-    """:func:`highalpha.tables.interpolate_point` of a two-axis table in cell :func:`_cell`.
-
-    The same corner weights and summation order (so the same value to the bit), without the
-    general corner loop and its scratch arrays.
-    """
-    if not ok:
-        return np.nan
-    step0 = table.strides[0]
-    step1 = table.strides[1]
-    w0 = 1.0 - t0  # the corner weights after the first axis: w - w t and w t with w = 1
-    w1 = t0
-    o = i0 * step0 + i1 * step1
-    values = table.values
-    total = 0.0
-    total += (w0 - w0 * t1) * values[o]
-    total += (w1 - w1 * t1) * values[o + step0]
-    total += (w0 * t1) * values[o + step1]
-    total += (w1 * t1) * values[o + step0 + step1]
-    return total
-
-
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def _same_axes(a, b):
-    """True when two tables have the same breakpoints, layout and policies (one search serves)."""
-    if a.breakpoints.shape[0] != b.breakpoints.shape[0] or a.starts.shape[0] != b.starts.shape[0]:
-        return False
-    for i in range(a.breakpoints.shape[0]):
-        if a.breakpoints[i] != b.breakpoints[i]:
-            return False
-    for i in range(a.starts.shape[0]):
-        if (
-            a.starts[i] != b.starts[i]
-            or a.lengths[i] != b.lengths[i]
-            or a.strides[i] != b.strides[i]
-            or a.policies[i] != b.policies[i]
-        ):
-            return False
-    return True
-
-
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def _engine_thrust(power, altitude_ft, mach, engine):
-    """Net thrust (lbf): :func:`highalpha.aircraft.engine.thrust_lbf` without its allocations.
-
-    ``engine`` is ``(idle_table, military_table, maximum_table, shared_axes)``; with
-    ``shared_axes`` the three tables have the same axes (:func:`_same_axes`), so the cell of the
-    military table serves the other two.
-    """
-    idle_table, military_table, maximum_table, shared_axes = engine
-    power = min(max(power, 0.0), MAXIMUM_POWER)
-    i0, t0, i1, t1, ok = _cell(military_table, mach, altitude_ft)
-    military = _bilinear(military_table, i0, t0, i1, t1, ok)
-    other = idle_table if power < MILITARY_POWER else maximum_table
-    if not shared_axes:
-        i0, t0, i1, t1, ok = _cell(other, mach, altitude_ft)
-    value = _bilinear(other, i0, t0, i1, t1, ok)
-    if power < MILITARY_POWER:
-        return value + (military - value) * power * 0.02
-    return military + (value - military) * (power - MILITARY_POWER) * 0.02
-
-
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _air_motion(earth_kind, x, earth_params):
     """``(altitude_ft, u, v, w, p, q, r)`` relative to the air mass (still air)."""
@@ -275,7 +199,7 @@ def _finish_derivative(
 
     ``aux`` holds the air data of :func:`_air_data` on entry and, with ``by_products``, every
     by-product on exit (the sensors and records need those of the first RK stage only).
-    ``earth`` is ``(earth_kind, earth_params)``, ``engine`` as :func:`_engine_thrust` takes it,
+    ``earth`` is ``(earth_kind, earth_params)``, ``engine`` the packed thrust tables,
     ``work`` the vehicle's work vectors (force, moment, inertia filled by the caller, ...).
     """
     earth_kind, earth_params = earth
@@ -305,7 +229,7 @@ def _finish_derivative(
     power = x[sim_layout.X_POWER]
     thrust = 0.0
     if vp[sim_layout.VP_THRUST_ON] > 0.5:
-        thrust = _engine_thrust(power, altitude, mach, engine)
+        thrust = thrust_from_tables(power, altitude, mach, engine.ints, engine.floats)
     dp = surfaces[fcs_layout.A_NOZZLE_PITCH]
     dy = surfaces[fcs_layout.A_NOZZLE_YAW]
     if dp == 0.0 and dy == 0.0:
@@ -657,13 +581,11 @@ def _advance(method, dt, x, slopes, previous, j, have_previous):
 # --------------------------------------------------------------------------- the time loop
 @numba.njit(cache=True, parallel=True, error_model="numpy")
 def simulate_kernel(
-    aero_tables,
+    aero_program,
     aero_build,
     aero_codes,
     aero_defaults,
-    engine_idle,
-    engine_military,
-    engine_maximum,
+    engine_tables,
     earth_kind,
     earth_params,
     vehicle_params,
@@ -696,15 +618,14 @@ def simulate_kernel(
 
     Parameters
     ----------
-    aero_tables, aero_build
-        ``model.compiled.tables`` and ``.build`` (shared, read-only).
+    aero_program, aero_build
+        ``model.compiled.program`` and ``.build`` (shared, read-only).
     aero_codes, aero_defaults
         Per aerodynamic-model input: the simulation variable (``SV_*``) that feeds it, or -1 for
         the constant default.
-    engine_idle, engine_military, engine_maximum
-        The three :class:`highalpha.tables.PackedTable` of
-        :class:`highalpha.aircraft.engine.EngineTables` (separately: a parallel region cannot take
-        nested named tuples).
+    engine_tables
+        :attr:`highalpha.aircraft.engine.F16Engine.tables`: the idle, military and maximum
+        thrust tables as one :class:`~highalpha.tables.TableSet`.
     earth_kind, earth_params
         ``EARTH_*`` and the Earth model's parameter vector.
     vehicle_params, fcs_params, x0, fcs_state0, base_pilot, base_surfaces
@@ -739,9 +660,6 @@ def simulate_kernel(
     n_stages = 4 if method == sim_layout.METHOD_RK4 else 1
     run_fcs = mode == sim_layout.MODE_FCS
     n_groups = (n_vehicles + group_size - 1) // group_size
-    shared_axes = _same_axes(engine_military, engine_idle) and _same_axes(
-        engine_military, engine_maximum
-    )
     has_surface_inputs = False
     for c in range(n_columns):
         if input_codes[c] >= sim_layout.IN_SURFACE_BASE:
@@ -772,7 +690,7 @@ def simulate_kernel(
         block_components = np.zeros((n_components, m))
         block_totals = np.zeros((6, m))
         block_flags = np.zeros(m, np.int64)
-        scratch = make_block_scratch(aero_tables, aero_build, m)
+        scratch = make_block_scratch(aero_program, aero_build, m)
         # One vehicle's work vectors.
         xs = np.empty(sim_layout.N_SIM_STATES)
         slope = np.empty(sim_layout.N_SIM_STATES)
@@ -787,7 +705,6 @@ def simulate_kernel(
         work = (np.empty(3), np.empty(3), inertia, sensors, pilot_next, surface_next)
         settings = (n_steps, run_fcs, stage_rule, dt, has_surface_inputs)
         # (built inside the parallel region: it cannot take tuples of arrays from outside)
-        engine = (engine_idle, engine_military, engine_maximum, shared_axes)
         earth = (earth_kind, earth_params)
         table = (inputs, input_codes, input_modes, base_pilot, base_surfaces, mode)
         record = 0
@@ -829,7 +746,7 @@ def simulate_kernel(
                         aero_in[c, j] = sim_vars[code] if code >= 0 else aero_defaults[c]
                 # the group's aerodynamics; components kept at the first stage of a record
                 evaluate_block(
-                    aero_tables,
+                    aero_program,
                     aero_build,
                     aero_in,
                     m,
@@ -870,7 +787,7 @@ def simulate_kernel(
                         earth,
                         totals,
                         flags,
-                        engine,
+                        engine_tables,
                         work,
                         slope,
                         aux,

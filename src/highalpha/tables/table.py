@@ -7,9 +7,9 @@ breakpoints is a per-axis policy (:class:`OutOfRange`): hold the end value (``cl
 as flight simulations expect), extend the end cell linearly (``extrapolate``) or refuse
 (``error``).
 
-The hot path is one numba kernel over flat arrays (:func:`interpolate_packed`), shared by the
-vectorised evaluation here and by compiled callers (the aerodynamic build-up, the simulation step)
-that hold a :class:`PackedTable`.
+Evaluation packs the table as a :class:`~highalpha.tables.TableSet` of one
+(:mod:`highalpha.tables.packed`) and runs the one compiled lookup
+(:mod:`highalpha.tables.lookup`) that every compiled caller shares.
 """
 
 from __future__ import annotations
@@ -17,11 +17,22 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping, Sequence
 from enum import StrEnum
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from highalpha.tables.lookup import (
+    MAX_DIMENSIONS,
+    POLICY_CLAMP,
+    POLICY_ERROR,
+    POLICY_EXTRAPOLATE,
+    STATUS_INSIDE,
+    interpolate_points,
+    lookup_point,
+    make_lookup_scratch,
+)
+from highalpha.tables.packed import TableSet, pack_tables
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -30,18 +41,10 @@ __all__ = [
     "MAX_DIMENSIONS",
     "Breakpoints",
     "OutOfRange",
-    "PackedTable",
     "Table",
     "TableError",
     "cell_of",
-    "interpolate_packed",
-    "interpolate_point",
 ]
-
-#: Largest number of independent variables a table may have (the kernel's fixed scratch size).
-MAX_DIMENSIONS = 8
-#: Batches at least this large are interpolated on all threads.
-PARALLEL_THRESHOLD = 20_000
 
 
 class TableError(ValueError):
@@ -61,7 +64,11 @@ class OutOfRange(StrEnum):
         return _POLICY_CODES[self]
 
 
-_POLICY_CODES = {OutOfRange.CLAMP: 0, OutOfRange.EXTRAPOLATE: 1, OutOfRange.ERROR: 2}
+_POLICY_CODES = {
+    OutOfRange.CLAMP: POLICY_CLAMP,
+    OutOfRange.EXTRAPOLATE: POLICY_EXTRAPOLATE,
+    OutOfRange.ERROR: POLICY_ERROR,
+}
 
 
 def _as_policy(policy: OutOfRange | str, where: str) -> OutOfRange:
@@ -147,145 +154,6 @@ class Breakpoints:
     def __repr__(self) -> str:
         lo, hi = self._values[0], self._values[-1]
         return f"Breakpoints({self.name!r}, {len(self)} values {lo:g}..{hi:g} {self.unit})"
-
-
-class PackedTable(NamedTuple):
-    """A table flattened into contiguous arrays for compiled callers.
-
-    Fields are what :func:`interpolate_packed` takes: values in C order, the breakpoints of all axes
-    concatenated, each axis' start and length in that array, the element strides of the values
-    and each axis' out-of-range policy code.
-    """
-
-    values: NDArray[np.float64]
-    breakpoints: NDArray[np.float64]
-    starts: NDArray[np.int64]
-    lengths: NDArray[np.int64]
-    strides: NDArray[np.int64]
-    policies: NDArray[np.int64]
-
-
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def _locate(breakpoints, start, length, policy, x):
-    """Cell index and fraction of x on one axis; status 1 if outside, 2 if NaN."""
-    if x != x:
-        return 0, 0.0, 2
-    status = 0
-    if x < breakpoints[start] or x > breakpoints[start + length - 1]:
-        status = 1
-    lo = 0
-    if length <= 64:
-        # Short axes (all aerodynamic tables): count the interior breakpoints <= x. The loop has
-        # no data-dependent branch and vectorises; a binary search costs 5x more on random points.
-        for j in range(start + 1, start + length - 1):
-            lo += breakpoints[j] <= x
-    else:
-        n = length - 1
-        while n > 1:
-            half = n >> 1
-            if breakpoints[start + lo + half] <= x:
-                lo += half
-            n -= half
-    left = breakpoints[start + lo]
-    fraction = (x - left) / (breakpoints[start + lo + 1] - left)
-    if policy != 1:  # clamp (and error, whose value is not used): hold the end values
-        fraction = min(max(fraction, 0.0), 1.0)
-    return lo, fraction, status
-
-
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def interpolate_point(
-    values, breakpoints, starts, lengths, strides, policies, point, weights, offsets
-):
-    """Multilinear value and status at ``point``, for compiled callers in a loop.
-
-    ``weights`` (float64) and ``offsets`` (int64) are caller-owned scratch arrays of at least
-    ``2**ndim`` entries, so the call allocates nothing. Status 0 inside, ``1 + axis`` for the
-    first axis outside its breakpoints, ``-1 - axis`` for a NaN coordinate (value NaN);
-    error-policy axes are clamped and the caller decides to raise.
-
-    Call it from inside a parallel region (a ``prange`` body, even of one iteration): in a plain
-    ``njit`` loop numba reference-counts the table arrays at every call, three times the cost
-    of the lookup itself (benchmarks/bench_tables.py).
-    """
-    ndim = starts.shape[0]
-    status = 0
-    weights[0] = 1.0
-    offsets[0] = 0
-    corners = 1
-    for axis in range(ndim):
-        i, t, s = _locate(breakpoints, starts[axis], lengths[axis], policies[axis], point[axis])
-        if s == 2:
-            return np.nan, -1 - axis
-        if s == 1 and status == 0:
-            status = 1 + axis
-        # Double the corner set: the upper half takes weight t and one more stride.
-        step = strides[axis]
-        base = i * step
-        for c in range(corners):
-            w = weights[c]
-            o = offsets[c] + base
-            weights[c + corners] = w * t
-            offsets[c + corners] = o + step
-            weights[c] = w - w * t
-            offsets[c] = o
-        corners *= 2
-    total = 0.0
-    for c in range(corners):
-        total += weights[c] * values[offsets[c]]
-    return total, status
-
-
-@numba.njit(cache=True, parallel=True)
-def _interpolate_many(values, breakpoints, starts, lengths, strides, policies, points, out, status):
-    n = points.shape[1]
-    ndim = points.shape[0]
-    # Chunks so that each thread allocates its scratch arrays once.
-    chunk = 4096
-    n_chunks = (n + chunk - 1) // chunk
-    for c in numba.prange(n_chunks):
-        point = np.empty(ndim, np.float64)
-        weights = np.empty(1 << ndim, np.float64)
-        offsets = np.empty(1 << ndim, np.int64)
-        for k in range(c * chunk, min(n, (c + 1) * chunk)):
-            for axis in range(ndim):
-                point[axis] = points[axis, k]
-            out[k], status[k] = interpolate_point(
-                values, breakpoints, starts, lengths, strides, policies, point, weights, offsets
-            )
-
-
-@numba.njit(cache=True)
-def _interpolate_many_serial(
-    values, breakpoints, starts, lengths, strides, policies, points, out, status
-):
-    n = points.shape[1]
-    ndim = points.shape[0]
-    # Chunks so that each thread allocates its scratch arrays once.
-    chunk = 4096
-    n_chunks = (n + chunk - 1) // chunk
-    for c in range(n_chunks):
-        point = np.empty(ndim, np.float64)
-        weights = np.empty(1 << ndim, np.float64)
-        offsets = np.empty(1 << ndim, np.int64)
-        for k in range(c * chunk, min(n, (c + 1) * chunk)):
-            for axis in range(ndim):
-                point[axis] = points[axis, k]
-            out[k], status[k] = interpolate_point(
-                values, breakpoints, starts, lengths, strides, policies, point, weights, offsets
-            )
-
-
-def interpolate_packed(packed: PackedTable, points: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
-    """Evaluate a packed table at ``points`` of shape (ndim, n); returns (values, status)."""
-    n = points.shape[1]
-    out = np.empty(n)
-    status = np.empty(n, np.int64)
-    # Waking the thread pool costs more than a few thousand lookups (and is erratic on a busy
-    # machine), so small batches run on the calling thread.
-    kernel = _interpolate_many if n >= PARALLEL_THRESHOLD else _interpolate_many_serial
-    kernel(*packed, points, out, status)
-    return out, status
 
 
 def _format_point(table: Table, point: Sequence[float]) -> str:
@@ -395,7 +263,7 @@ class Table:
             for p, a in zip(policies, axes, strict=True)
         )
         self.provenance = dict(provenance or {})
-        self._packed: PackedTable | None = None
+        self._packed: TableSet | None = None
         self._scratch: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # -- description -------------------------------------------------------------------------
@@ -455,20 +323,10 @@ class Table:
 
     # -- evaluation --------------------------------------------------------------------------
     @property
-    def packed(self) -> PackedTable:
-        """The flat arrays the compiled kernel takes (built once)."""
+    def packed(self) -> TableSet:
+        """The table as a :class:`~highalpha.tables.TableSet` of one (table 0; built once)."""
         if self._packed is None:
-            lengths = np.array([len(a) for a in self.axes], dtype=np.int64)
-            starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64)
-            strides = np.array(self._values.strides, dtype=np.int64) // self._values.itemsize
-            self._packed = PackedTable(
-                np.ascontiguousarray(self._values).ravel(),
-                np.concatenate([a.values for a in self.axes]),
-                starts,
-                lengths,
-                strides,
-                np.array([p.code for p in self.out_of_range], dtype=np.int64),
-            )
+            self._packed = pack_tables([self])
         return self._packed
 
     def __call__(self, *coordinates: ArrayLike) -> NDArray[np.float64] | float:
@@ -489,8 +347,9 @@ class Table:
         points = np.empty((self.ndim, arrays[0].size))
         for axis, array in enumerate(arrays):
             points[axis] = array.ravel()
-        values, status = interpolate_packed(self.packed, points)
-        self._check_status(status, points)
+        values, _ = interpolate_points(self.packed, 0, points)
+        if OutOfRange.ERROR in self.out_of_range:
+            self._check_error_axes(points)
         return values.reshape(shape)
 
     def evaluate(self, **coordinates: ArrayLike) -> NDArray[np.float64] | float:
@@ -508,20 +367,20 @@ class Table:
 
     def _scalar(self, coordinates: Sequence[float]) -> float:
         if self._scratch is None:
-            size = 1 << self.ndim
-            self._scratch = (np.empty(self.ndim), np.empty(size), np.empty(size, np.int64))
-        point, weights, offsets = self._scratch
+            self._scratch = (np.empty(self.ndim), *make_lookup_scratch())
+        point, scratch_ints, scratch_floats = self._scratch
         for axis, x in enumerate(coordinates):
             point[axis] = x
-        value, status = interpolate_point(*self.packed, point, weights, offsets)
-        if status > 0 and self.out_of_range[status - 1] is OutOfRange.ERROR:
-            self._raise_out_of_range(status - 1, point)
+        packed = self.packed
+        value, status = lookup_point(
+            packed.ints, packed.floats, 0, point, scratch_ints, scratch_floats
+        )
+        if status != STATUS_INSIDE and OutOfRange.ERROR in self.out_of_range:
+            self._check_error_axes(point[:, None])
         return value
 
-    def _check_status(self, status: NDArray[np.int64], points: NDArray[np.float64]) -> None:
-        if OutOfRange.ERROR not in self.out_of_range:
-            return
-        # The kernel reports the first axis outside; check every error-policy axis explicitly.
+    def _check_error_axes(self, points: NDArray[np.float64]) -> None:
+        """Raise for the first point outside an ``error`` axis (points of shape (ndim, n))."""
         for axis, policy in enumerate(self.out_of_range):
             if policy is not OutOfRange.ERROR:
                 continue
