@@ -15,7 +15,8 @@ import numba
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
-from highalpha.tables import Breakpoints, Table, interpolate_point
+from highalpha.tables import Breakpoints, Table, make_lookup_scratch
+from highalpha.tables.lookup import lookup
 
 N_POINTS = 1_000_000
 REPEATS = 5
@@ -53,41 +54,30 @@ def random_points(axes: list[np.ndarray], n: int) -> np.ndarray:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def scalar_loop(packed_values, bp, starts, lengths, strides, policies, alphas, betas, dhs):
+def scalar_loop(ints, floats, scratch_ints, scratch_floats, alphas, betas, dhs):
     """What a compiled simulation step does: one lookup per call, inside compiled code."""
     point = np.empty(3)
-    weights = np.empty(8)
-    offsets = np.empty(8, np.int64)
     total = 0.0
     for k in range(alphas.shape[0]):
         point[0] = alphas[k]
         point[1] = betas[k]
         point[2] = dhs[k]
-        value, _ = interpolate_point(
-            packed_values, bp, starts, lengths, strides, policies, point, weights, offsets
-        )
+        value, _ = lookup(ints, floats, 0, point, 0, scratch_ints, scratch_floats)
         total += value
     return total
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def scalar_loop_in_parallel_region(
-    packed_values, bp, starts, lengths, strides, policies, alphas, betas, dhs
-):
-    """The same loop inside a parallel region, as the simulation step runs: numba then keeps
-    no reference counts on the table arrays per call (a plain loop pays them)."""
+def scalar_loop_in_parallel_region(ints, floats, scratch_ints, scratch_floats, alphas, betas, dhs):
+    """The same loop inside a parallel region, as the simulation step runs."""
     total = 0.0
     for _region in numba.prange(1):
         point = np.empty(3)
-        weights = np.empty(8)
-        offsets = np.empty(8, np.int64)
         for k in range(alphas.shape[0]):
             point[0] = alphas[k]
             point[1] = betas[k]
             point[2] = dhs[k]
-            value, _ = interpolate_point(
-                packed_values, bp, starts, lengths, strides, policies, point, weights, offsets
-            )
+            value, _ = lookup(ints, floats, 0, point, 0, scratch_ints, scratch_floats)
             total += value
     return total
 
@@ -142,8 +132,9 @@ def main() -> None:
     n_scalar = 200_000
     pts = random_points(grid, n_scalar)
     a, b, d = (np.ascontiguousarray(pts[:, k]) for k in range(3))
-    compiled = best_time(lambda: scalar_loop(*table.packed, a, b, d)) / n_scalar
-    in_region = best_time(lambda: scalar_loop_in_parallel_region(*table.packed, a, b, d))
+    packed = (*table.packed, *make_lookup_scratch())
+    compiled = best_time(lambda: scalar_loop(*packed, a, b, d)) / n_scalar
+    in_region = best_time(lambda: scalar_loop_in_parallel_region(*packed, a, b, d))
     in_region /= n_scalar
     python_calls = [(float(x), float(y), float(z)) for x, y, z in pts[:20000]]
     from_python = best_time(lambda: [table(*p) for p in python_calls], 3) / len(python_calls)

@@ -1,14 +1,26 @@
-"""Table engine: exactness, agreement with scipy, out-of-range policies, errors, xarray."""
+"""Table engine: exactness, agreement with scipy, out-of-range policies, errors, xarray, the packed
+set and its cell searches."""
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import RegularGridInterpolator
 
-from highalpha.tables import Breakpoints, OutOfRange, Table, TableError, cell_of
+from highalpha.tables import (
+    Breakpoints,
+    OutOfRange,
+    Table,
+    TableError,
+    cell_of,
+    interpolate_points,
+    pack_tables,
+)
+from highalpha.tables.lookup import locate, locate_from
+from highalpha.tables.packed import table_layout
 
 RNG = np.random.default_rng(1538)
 
@@ -211,3 +223,59 @@ def test_corner_weights_reproduce_interpolation() -> None:
     np.testing.assert_allclose(
         (table.values.ravel()[indices] * weights).sum(axis=1), table(*points), atol=1e-12
     )
+
+
+def test_long_axes_are_bisected_and_agree_with_scipy() -> None:
+    # 200 breakpoints: past the counting search's limit, the cell comes from bisection.
+    x = np.cumsum(RNG.uniform(0.1, 1.0, 200))
+    y = np.cumsum(RNG.uniform(0.5, 2.0, 7))
+    values = RNG.normal(size=(200, 7))
+    table = Table("long", [Breakpoints("x", x), Breakpoints("y", y)], values)
+    reference = RegularGridInterpolator((x, y), values)
+    points = np.column_stack([RNG.uniform(x[0], x[-1], 5000), RNG.uniform(y[0], y[-1], 5000)])
+    points[:200, 0] = x[:200]  # exactly on breakpoints, the last one included
+    # Both are exact multilinear interpolation; they differ by the rounding of a few products.
+    np.testing.assert_allclose(table(*points.T), reference(points), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(table(x, y[3]), values[:, 3])
+
+
+@numba.njit(cache=True)
+def _search_both_ways(breakpoints, xs, guesses, out):
+    for k in range(xs.shape[0]):
+        cell, fraction, status = locate(breakpoints, 2, breakpoints.shape[0] - 2, 0, xs[k])
+        other = locate_from(breakpoints, 2, breakpoints.shape[0] - 2, 0, xs[k], guesses[k])
+        out[k] = (
+            cell == other[0]
+            and status == other[2]
+            and (fraction == other[1] or (fraction != fraction and other[1] != other[1]))
+        )
+
+
+def test_guessed_search_finds_the_counting_search_cell_from_any_guess() -> None:
+    # The set starts at offset 2 of a longer array, as in a packed table set.
+    breakpoints = np.concatenate([[99.0, 99.0], np.cumsum(RNG.uniform(0.5, 2.0, 12)), [-1.0]])
+    xs = np.concatenate([RNG.uniform(-5.0, 30.0, 3000), breakpoints[2:-1], [np.nan]])
+    guesses = RNG.integers(-3, 15, xs.size)
+    same = np.zeros(xs.size, np.bool_)
+    _search_both_ways(breakpoints, xs, guesses, same)
+    assert same.all()
+
+
+def test_a_table_set_shares_breakpoint_sets_and_reproduces_each_table() -> None:
+    alpha = Breakpoints("alpha", [0.0, 10.0, 20.0, 30.0], "deg")
+    beta = Breakpoints("beta", [-5.0, 0.0, 5.0], "deg")
+    other_alpha = Breakpoints("alpha_coarse", [0.0, 30.0], "deg", variable="alpha")
+    tables = [
+        Table("a", [alpha, beta], RNG.normal(size=(4, 3))),
+        Table("b", [alpha], RNG.normal(size=4), out_of_range="extrapolate"),
+        Table("c", [other_alpha, beta], RNG.normal(size=(2, 3))),
+    ]
+    packed = pack_tables(tables)
+    layouts = [table_layout(packed.ints, k) for k in range(3)]
+    assert layouts[0].sets[0] == layouts[1].sets[0] != layouts[2].sets[0]
+    assert layouts[0].sets[1] == layouts[2].sets[1]
+    for k, table in enumerate(tables):
+        points = np.array([RNG.uniform(-10.0, 40.0, 500), RNG.uniform(-8.0, 8.0, 500)])
+        points = points[: table.ndim]
+        values, _ = interpolate_points(packed, k, points)
+        np.testing.assert_array_equal(values, table(*points))

@@ -139,6 +139,13 @@ class ProgramBuilder:
         self._start = None
         return len(self.starts) - 1
 
+    def abort(self) -> None:
+        """Drop the expression begun (after an error in a front end)."""
+        if self._start is not None:
+            del self.operations[self._start :]
+            del self.operands[self._start :]
+            self._start = None
+
     # -- instructions ----------------------------------------------------------------------
     def _emit(self, operation: int, operand: int, pops: int) -> int:
         if self._start is None:

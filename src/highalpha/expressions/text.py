@@ -103,9 +103,13 @@ class TextCompiler:
         if key in self._index:
             return self._index[key]
         self.builder.begin()
-        depth = self._emit(tree.body, text, where, 0)
-        if depth > MAX_STACK:
-            raise ExpressionError(f"{where}: {text!r} is nested too deeply")
+        try:
+            depth = self._emit(tree.body, text, where, 0)
+            if depth > MAX_STACK:
+                raise ExpressionError(f"{where}: {text!r} is nested too deeply")
+        except ExpressionError:
+            self.builder.abort()
+            raise
         index = self.builder.end()
         self._index[key] = index
         self.sources.append(text)

@@ -63,6 +63,8 @@ __all__ = [
     "axis_policy",
     "axis_set",
     "axis_stride",
+    "corner_set",
+    "corner_weights_points",
     "corners_1",
     "corners_2",
     "corners_3",
@@ -395,26 +397,60 @@ def gather(ints, floats, table, scratch_ints, scratch_floats):
         return interpolate_3(
             floats, i, s0, s1, scratch_floats[0], scratch_floats[1], scratch_floats[2]
         )
-    # Any dimension: double the set of corners axis by axis (weight w -> w - w t, w t).
-    weights = MAX_DIMENSIONS
-    scratch_floats[weights] = 1.0
-    scratch_ints[weights] = 0
+    corners = corner_set(ints, table, scratch_ints, scratch_floats)
+    total = 0.0
+    for c in range(MAX_DIMENSIONS, MAX_DIMENSIONS + corners):
+        total += scratch_floats[c] * floats[base + np.uint64(scratch_ints[c])]
+    return total
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def corner_set(ints, table, scratch_ints, scratch_floats):
+    """Offsets (from the table's first value) and weights of the cell's ``2**ndim`` corners.
+
+    Reads the per-axis cells and fractions from the scratch and writes the corners after them
+    (from entry :data:`MAX_DIMENSIONS` on), doubling the set axis by axis (weight ``w`` ->
+    ``w - w t``, ``w t``); returns the number of corners.
+    """
+    ndim = table_ndim(ints, table)
+    o_stride = ints[T_AXIS_STRIDE] + ints[ints[T_TABLE_AXIS] + table]
+    first = MAX_DIMENSIONS
+    scratch_floats[first] = 1.0
+    scratch_ints[first] = 0
     corners = 1
     for axis in range(ndim):
         step = ints[o_stride + axis]
         t = scratch_floats[axis]
         shift = scratch_ints[axis] * step
-        for c in range(corners):
-            w = scratch_floats[weights + c]
-            scratch_floats[weights + c + corners] = w * t
-            scratch_ints[weights + c + corners] = scratch_ints[weights + c] + shift + step
-            scratch_floats[weights + c] = w - w * t
-            scratch_ints[weights + c] = scratch_ints[weights + c] + shift
+        for c in range(first, first + corners):
+            w = scratch_floats[c]
+            scratch_floats[c + corners] = w * t
+            scratch_ints[c + corners] = scratch_ints[c] + shift + step
+            scratch_floats[c] = w - w * t
+            scratch_ints[c] = scratch_ints[c] + shift
         corners *= 2
-    total = 0.0
-    for c in range(corners):
-        total += scratch_floats[weights + c] * floats[base + np.uint64(scratch_ints[weights + c])]
-    return total
+    return corners
+
+
+@numba.njit(cache=True, error_model="numpy")
+def corner_weights_points(ints, floats, table, points, indices, weights):
+    """Corner offsets and weights of ``table`` at ``points`` (ndim, n) into (n, 2**ndim) arrays.
+
+    The value at a point is ``sum(weights[k] * values[indices[k]])`` over its corners, with the
+    table's values flat from its first one (what :meth:`Table.corner_weights` returns).
+    """
+    ndim = points.shape[0]
+    scratch_ints = np.empty(LOOKUP_SCRATCH_SIZE, np.int64)
+    scratch_floats = np.empty(LOOKUP_SCRATCH_SIZE)
+    for k in range(points.shape[1]):
+        for axis in range(ndim):
+            cell, fraction, _ = locate_axis(ints, floats, table, axis, points[axis, k])
+            scratch_ints[axis] = cell
+            scratch_floats[axis] = fraction
+        corners = corner_set(ints, table, scratch_ints, scratch_floats)
+        for c in range(corners):
+            indices[k, c] = scratch_ints[MAX_DIMENSIONS + c]
+            weights[k, c] = scratch_floats[MAX_DIMENSIONS + c]
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")

@@ -28,6 +28,7 @@ from highalpha.tables.lookup import (
     POLICY_ERROR,
     POLICY_EXTRAPOLATE,
     STATUS_INSIDE,
+    corner_weights_points,
     interpolate_points,
     lookup_point,
     make_lookup_scratch,
@@ -335,11 +336,7 @@ class Table:
         Scalars in give a float out; arrays give an array of the broadcast shape. A NaN coordinate
         gives NaN for that point only.
         """
-        if len(coordinates) != self.ndim:
-            raise TableError(
-                f"table {self.name!r}: takes {self.ndim} coordinates {self.variables}, "
-                f"got {len(coordinates)}"
-            )
+        self._check_arity(coordinates)
         if all(isinstance(c, float | int) for c in coordinates):
             return self._scalar(coordinates)
         arrays = np.broadcast_arrays(*[np.asarray(c, dtype=np.float64) for c in coordinates])
@@ -364,6 +361,13 @@ class Table:
         if missing:
             raise TableError(f"table {self.name!r}: missing coordinate for axis {missing}")
         return self(*(coordinates[v] for v in self.variables))
+
+    def _check_arity(self, coordinates: Sequence[ArrayLike]) -> None:
+        if len(coordinates) != self.ndim:
+            raise TableError(
+                f"table {self.name!r}: takes {self.ndim} coordinates {self.variables}, "
+                f"got {len(coordinates)}"
+            )
 
     def _scalar(self, coordinates: Sequence[float]) -> float:
         if self._scratch is None:
@@ -404,23 +408,14 @@ class Table:
         the interpolated value is linear in the table's values with these weights, which is
         what a fit of table corrections needs. Policies as in evaluation (no error raised).
         """
+        self._check_arity(coordinates)
         arrays = np.broadcast_arrays(*[np.asarray(c, dtype=np.float64) for c in coordinates])
-        points = [a.ravel() for a in arrays]
-        n = points[0].size
-        indices = np.zeros((n, 1), np.int64)
-        weights = np.ones((n, 1))
-        strides = np.array(self._values.strides) // self._values.itemsize
-        for axis, (bp, x, policy) in enumerate(
-            zip(self.axes, points, self.out_of_range, strict=True)
-        ):
-            values = bp.values
-            cell = np.clip(np.searchsorted(values, x, side="right") - 1, 0, len(values) - 2)
-            t = (x - values[cell]) / (values[cell + 1] - values[cell])
-            if policy is not OutOfRange.EXTRAPOLATE:
-                t = np.clip(t, 0.0, 1.0)
-            base = (cell * strides[axis])[:, None]
-            indices = np.concatenate([indices + base, indices + base + strides[axis]], axis=1)
-            weights = np.concatenate([weights * (1 - t)[:, None], weights * t[:, None]], axis=1)
+        points = np.array([a.ravel() for a in arrays]).reshape(self.ndim, -1)
+        n = points.shape[1]
+        indices = np.empty((n, 1 << self.ndim), np.int64)
+        weights = np.empty((n, 1 << self.ndim))
+        packed = self.packed
+        corner_weights_points(packed.ints, packed.floats, 0, points, indices, weights)
         return indices, weights
 
     # -- xarray ------------------------------------------------------------------------------
@@ -489,8 +484,6 @@ class Table:
 
 def cell_of(table: Table, point: Sequence[float]) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """Lower and upper corner indices of the cell enclosing ``point`` (end cells outside)."""
-    lower = []
-    for axis, x in zip(table.axes, point, strict=True):
-        bp = axis.values
-        lower.append(int(np.clip(np.searchsorted(bp, x, side="right") - 1, 0, len(bp) - 2)))
-    return tuple(lower), tuple(i + 1 for i in lower)
+    indices, _ = table.corner_weights(*(np.array([x], dtype=np.float64) for x in point))
+    lower = tuple(int(i) for i in np.unravel_index(int(indices[0, 0]), table.shape))
+    return lower, tuple(i + 1 for i in lower)

@@ -5,7 +5,10 @@ NESC vehicle (sphere, brick, cannonball, F-16) over any of the case planets, and
 :func:`simulate` integrates it at a fixed step (RK4; or AB2 to reproduce the reference tool sim_05),
 recording every ``record_every`` steps.
 Nothing in the loop calls Python: the aerodynamic, propulsion and control models run through the
-compiled DAVE-ML kernel (:func:`highalpha.daveml.compiled.evaluate_code`).
+compiled DAVE-ML entry point :func:`highalpha.daveml.compiled.evaluate_code` (each model's plan of
+variables on the one expression evaluator and table lookup), called with each model's
+:class:`~highalpha.daveml.compiled.Code` arrays and
+:func:`~highalpha.daveml.compiled.make_workspace` scratch.
 
 State (14 float64): the 13 elements of :data:`highalpha.dynamics.earth.WGS84_STATE` (ECEF
 position ft, Earth-relative body velocity ft/s, body-from-ECEF quaternion, inertial body rates
