@@ -315,9 +315,8 @@ class CompiledModel:
         self.slots: dict[str, int] = {v: i for i, v in enumerate(self.var_ids)}
         self._builder = ProgramBuilder()
         self._lowering = _Lowering(self._builder, self.slots, self._fail)
-        self._steps: list[tuple[int, int, float, float]] = []
-        for var_id in model.evaluation_order:
-            self._steps.append(self._step(var_id))
+        self._functions = {f.dependent.var_id: f for f in model.functions}
+        self._steps = [self._step(var_id) for var_id in model.evaluation_order]
         self.code = self._pack()
         defaults = np.zeros(len(self.var_ids))
         self._missing_inputs: list[str] = []
@@ -356,8 +355,7 @@ class CompiledModel:
                 low,
                 high,
             )
-        function = next(f for f in model.functions if f.dependent.var_id == var_id)
-        return slot, self._function(function), low, high
+        return slot, self._function(self._functions[var_id]), low, high
 
     def _function(self, function: Function) -> int:
         """The expression of a table function: limited and snapped coordinates, one lookup."""

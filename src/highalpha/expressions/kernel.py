@@ -1,8 +1,9 @@
 """The one compiled expression evaluator: a stack machine for one point, three-address code for a
 block of points (numba).
 
-Both forms apply the operations of :mod:`highalpha.expressions.opcodes` through the same scalar
-functions (:func:`unary`, :func:`binary`, :func:`compare`), and table lookups through
+Both forms apply the operations of :mod:`highalpha.expressions.opcodes` with the same formulas
+(the scalar functions :func:`unary`, :func:`binary`, :func:`compare`; the frequent arithmetic
+written out as the same IEEE operation) and table lookups through
 :func:`highalpha.tables.lookup.lookup`, so a point gives the same value to the bit whichever form
 evaluates it.
 

@@ -190,8 +190,8 @@ def locate(breakpoints, start, length, policy, x):
         status = STATUS_OUTSIDE
     cell = 0
     if length <= _COUNTING_LIMIT:
-        # Count the interior breakpoints <= x: no data-dependent branch, and it vectorises; a
-        # bisection costs 5x more on random points of a short axis.
+        # Count the interior breakpoints <= x: no data-dependent branch, and it vectorises,
+        # where a bisection's branches mispredict on scattered points.
         for j in range(start + 1, start + length - 1):
             cell += breakpoints[j] <= x
     else:
