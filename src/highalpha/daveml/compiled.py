@@ -50,12 +50,11 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from highalpha.daveml.checkdata import CheckCaseResult, SignalResult
+from highalpha.daveml.checkdata import CheckCaseResult
 from highalpha.daveml.errors import DaveMLError
 from highalpha.daveml.functions import Function, GriddedTableDef, UngriddedTableDef
 from highalpha.daveml.mathml import CONSTANTS, Apply, Constant, Identifier, Node, Number, Piecewise
 from highalpha.daveml.model import DaveMLModel
-from highalpha.daveml.units import conversion
 from highalpha.expressions import (
     PROGRAM_HEADER_END,
     ProgramBuilder,
@@ -487,52 +486,7 @@ class CompiledModel:
 
     def run_check_cases(self) -> list[CheckCaseResult]:
         """Run the model's embedded check cases with the compiled kernel (as the numpy model)."""
-        results = []
-        for shot in self.model.check_cases:
-            values = {}
-            for signal in shot.inputs:
-                var_id = self._signal_var_id(signal)
-                values[var_id] = self._convert(signal, var_id, signal.value, to_model=True)
-            computed = self.evaluate(values, allow_overrides=True)
-            outputs = tuple(
-                SignalResult(
-                    var_id,
-                    signal.label,
-                    signal.value,
-                    self._convert(signal, var_id, float(computed[var_id]), to_model=False),
-                    signal.tol,
-                )
-                for signal, var_id in ((s, self._signal_var_id(s)) for s in shot.outputs)
-            )
-            internals = tuple(
-                SignalResult(
-                    self._signal_var_id(signal),
-                    signal.label,
-                    signal.value,
-                    float(computed[self._signal_var_id(signal)]),
-                    None,
-                )
-                for signal in shot.internals
-            )
-            results.append(CheckCaseResult(shot.name, outputs, internals))
-        return results
-
-    def _signal_var_id(self, signal) -> str:
-        if signal.name is not None:
-            try:
-                return self.model.var_id_of(signal.name)
-            except DaveMLError:
-                if signal.name in self.slots:
-                    return signal.name
-                raise
-        return str(signal.var_id)
-
-    def _convert(self, signal, var_id: str, value: float, *, to_model: bool) -> float:
-        units = self.model.variables[var_id].units
-        if signal.units is None or signal.units.strip() == units.strip():
-            return value
-        scale, offset = conversion(signal.units, units)
-        return scale * value + offset if to_model else (value - offset) / scale
+        return self.model.run_check_cases(self.evaluate)
 
     def __repr__(self) -> str:
         builder = self._builder

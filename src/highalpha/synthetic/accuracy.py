@@ -11,7 +11,7 @@ interpolation), to be compared with absolute tolerances instead.
 
 The truth is the simulation's: coefficients about the flight c.g. (the model's moment components
 include the c.g. transfer along x; a lateral or vertical c.g. offset is in the truth file's
-``<coefficient>.cg_offset_yz`` component, :func:`~highalpha.synthetic.campaigns.truth_frame`),
+``<coefficient>.cg_offset_yz`` component, :func:`~highalpha.synthetic.truth.truth_frame`),
 body axes, at the record's sample times.
 """
 
@@ -20,13 +20,16 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, TypedDict, Unpack
 
 import numpy as np
 import pandas as pd
 
+from highalpha.aircraft import AircraftData, F16Engine
 from highalpha.flight.record import FlightRecord
+from highalpha.identification.differentiation import Smoothing
 from highalpha.identification.extraction import COEFFICIENTS, Extraction, extract_coefficients
+from highalpha.synthetic.flight_test_point import TestPoint
 
 __all__ = [
     "AccuracyError",
@@ -39,6 +42,16 @@ __all__ = [
 
 #: Noise-free acceptance (absolute coefficient error) of the project.
 NOISE_FREE_TOLERANCE = {"CX": 2e-3, "CY": 2e-3, "CZ": 2e-3, "Cl": 5e-4, "Cm": 5e-4, "Cn": 5e-4}
+
+
+class ExtractOptions(TypedDict, total=False):
+    """Options passed on to :func:`~highalpha.identification.extraction.extract_coefficients`."""
+
+    aircraft: AircraftData | str | None
+    engine: F16Engine | None
+    smoothing: Smoothing | int | Mapping[str, float] | None
+    noise: Mapping[str, float] | None
+    min_qbar: float
 
 
 class AccuracyError(ValueError):
@@ -143,7 +156,7 @@ def extraction_accuracy(
     k_sigma: float = 2.0,
     extraction: Extraction | None = None,
     label: str = "",
-    **extract_options: Any,
+    **extract_options: Unpack[ExtractOptions],
 ) -> AccuracyReport:
     """Compare an extraction of ``record`` with the truth frame (time + ``CX`` ... ``Cn``).
 
@@ -197,7 +210,7 @@ def extraction_accuracy(
 
 
 def test_point_accuracy(
-    point: Any, *, k_sigma: float = 2.0, **extract_options: Any
+    point: TestPoint, *, k_sigma: float = 2.0, **extract_options: Unpack[ExtractOptions]
 ) -> AccuracyReport:
     """Accuracy of the extraction of a generated test point over its manoeuvre's window."""
     window = tuple(point.description["manoeuvre"]["analysis_window_s"])
@@ -235,8 +248,3 @@ def pooled_accuracy(reports: Iterable[AccuracyReport], label: str = "pooled") ->
         )
     pooled.errors = errors
     return pooled
-
-
-def within_tolerance(report: AccuracyReport, tolerance: Mapping[str, float]) -> dict[str, bool]:
-    """Per coefficient: the maximum error is within ``tolerance``."""
-    return {name: report.coefficients[name].max_error <= limit for name, limit in tolerance.items()}
