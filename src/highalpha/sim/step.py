@@ -1,5 +1,8 @@
 """The compiled simulation: one step kernel for the FCS, engine, thrust, aerodynamics and 6-DOF.
 
+One module, although long (a compiled kernel): its pieces are the small inlined functions of one
+time step, read in the order the step runs them; split, one step would be spread over files.
+
 One time step of ``dt`` (the simulation and FCS rate) for one vehicle:
 
 1. **Inputs** of step ``k`` are read from the input table (row ``k``, zero-order hold): pilot
