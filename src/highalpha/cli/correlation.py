@@ -14,7 +14,7 @@ from highalpha.aero import load_model
 from highalpha.cli.common import DatabaseOption, guarded
 from highalpha.correlation import overdrive
 from highalpha.correlation.reports import write_report
-from highalpha.flight import FlightRecord, read_record
+from highalpha.flight import FlightRecord, batch_ids, read_record
 from highalpha.flight.errors import OutputExistsError
 from highalpha.identification import Extraction, ExtractionError, Smoothing, extract_coefficients
 
@@ -59,14 +59,20 @@ def extract_command(
 def read_records(
     paths: list[Path], channel_map: Path | None
 ) -> list[tuple[str, FlightRecord | Exception]]:
-    """Records as (id, record) pairs; an unreadable one is kept as its error (reported later)."""
-    records: list[tuple[str, FlightRecord | Exception]] = []
+    """Records as (id, record) pairs; an unreadable one is kept as its error (reported later).
+
+    Ids come from each record's flight and test point, else its path relative to the batch's
+    common folder (:func:`~highalpha.flight.batch_ids`); a duplicate id is refused before any
+    work is done.
+    """
+    loaded: list[FlightRecord | Exception] = []
     for path in paths:
         try:
-            records.append((path.stem, read_record(path, channel_map)))
+            loaded.append(read_record(path, channel_map))
         except (ValueError, OSError) as error:
-            records.append((path.stem, error))
-    return records
+            loaded.append(error)
+    ids = batch_ids([r if isinstance(r, FlightRecord) else None for r in loaded], paths)
+    return list(zip(ids, loaded, strict=True))
 
 
 @guarded

@@ -208,6 +208,11 @@ def overdrive(
         else:
             identifier = getattr(item, "id", None) or getattr(item, "name", None) or f"record-{k}"
             items.append((str(identifier), item))
+    seen: set[str] = set()
+    for identifier, _ in items:
+        if identifier in seen:  # reports, figures and fits would name two flights as one
+            raise ValueError(f"record id {identifier!r} is given twice; ids must be unique")
+        seen.add(identifier)
     if extract is None:
 
         def extract(item: OverdriveItem) -> ExtractedSlices:

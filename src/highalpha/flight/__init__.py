@@ -8,6 +8,7 @@
 - :mod:`~highalpha.flight.assembly`: a record's quantities converted, checked and completed.
 - :mod:`~highalpha.flight.record`: :class:`FlightRecord` (a
   :class:`~highalpha.timehistory.TimeHistory`), :func:`read_record`.
+- :mod:`~highalpha.flight.identity`: a record's id in a batch (flight/test point, else path).
 - :mod:`~highalpha.flight.airdata`: vanes and airspeed probe to the c.g. (exact inversion).
 """
 
@@ -33,6 +34,7 @@ from highalpha.flight.checks import CheckReport, DropOut, Gap, RangeFlag
 from highalpha.flight.derivations import DERIVATIONS, Derivation
 from highalpha.flight.errors import (
     ChannelMapError,
+    DuplicateRecordError,
     FlightRecordError,
     MissingChannelError,
     OutputExistsError,
@@ -40,6 +42,7 @@ from highalpha.flight.errors import (
     TimeAxisError,
     UnitError,
 )
+from highalpha.flight.identity import batch_ids, common_folder, record_id
 from highalpha.flight.record import (
     FlightRecord,
     RecordInfo,
@@ -61,6 +64,7 @@ __all__ = [
     "CheckReport",
     "ConstantSpec",
     "Derivation",
+    "DuplicateRecordError",
     "DropOut",
     "FlightRecord",
     "FlightRecordError",
@@ -74,11 +78,14 @@ __all__ = [
     "SensorLayout",
     "TimeAxisError",
     "UnitError",
+    "batch_ids",
+    "common_folder",
     "convert",
     "load_channel_map",
     "parse_channel_map",
     "parse_sensors",
     "quantity_table",
     "read_record",
+    "record_id",
     "sidecar_path",
 ]

@@ -8,6 +8,7 @@ from highalpha.timehistory import TimeHistoryError
 
 __all__ = [
     "ChannelMapError",
+    "DuplicateRecordError",
     "FlightRecordError",
     "MissingChannelError",
     "OutputExistsError",
@@ -43,3 +44,7 @@ class TimeAxisError(FlightRecordError):
 
 class OutputExistsError(FlightRecordError):
     """Refusing to overwrite an existing output file (pass ``overwrite=True`` to replace it)."""
+
+
+class DuplicateRecordError(FlightRecordError):
+    """Two records of one batch have the same id (flight and test point, or path)."""
