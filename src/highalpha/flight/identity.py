@@ -58,9 +58,7 @@ def batch_ids(
         Two records of the batch have the same id (the message names both files).
     """
     common = common_folder(paths)
-    ids = [
-        record_id(record, path, common) for record, path in zip(records, paths, strict=True)
-    ]
+    ids = [record_id(record, path, common) for record, path in zip(records, paths, strict=True)]
     seen: dict[str, str | os.PathLike[str]] = {}
     for name, path in zip(ids, paths, strict=True):
         if name in seen:
