@@ -172,6 +172,17 @@ UNITS: dict[str, str] = {
     "dsb": "deg",
     "nozzle_pitch": "deg",
     "nozzle_yaw": "deg",
+    # pilot and cockpit inputs
+    "pitch_force": "lbf",
+    "roll_force": "lbf",
+    "pedal_force": "lbf",
+    "pitch_stick": "in",
+    "roll_stick": "in",
+    "pedal_position": "in",
+    "nozzle_pitch_command": "deg",
+    "nozzle_yaw_command": "deg",
+    "speed_brake_command": "deg",
+    "tv_switch": "1",
     # propulsion
     "throttle": "1",
     "power": "%",

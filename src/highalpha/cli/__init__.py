@@ -17,6 +17,7 @@ from highalpha.cli import (
     jsbsim,
     model,
     nesc,
+    replay,
     sim,
     sources,
     update,
@@ -44,6 +45,7 @@ app.command("trim")(sim.trim_cli)
 app.command("compare")(sim.compare)
 app.command("nesc")(nesc.nesc)
 app.command("demo")(demo.demo)
+app.command("replay")(replay.replay)
 
 
 def main() -> None:  # pragma: no cover - console entry

@@ -34,6 +34,7 @@ by CZ +0.001 or Cl +5e-5, leaves the tolerances there by more than 3 deg/s of ro
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -44,7 +45,15 @@ import pandas as pd
 from highalpha.aero import AeroModel
 from highalpha.database import Edit, apply_edits
 from highalpha.fcs import layout as fcs_layout
-from highalpha.sim import History, InitialCondition, RecordedInput, TrimResult, Vehicle, simulate
+from highalpha.sim import (
+    History,
+    InitialCondition,
+    RecordedInput,
+    TrimResult,
+    Vehicle,
+    simulate,
+    simulate_batch,
+)
 from highalpha.sim.simulation import initial_condition_from_history
 from highalpha.validation.compare import ComparisonError, compare_histories
 
@@ -54,6 +63,7 @@ __all__ = [
     "Flight",
     "ReplayResult",
     "continue_flight",
+    "fit_initial_condition",
     "replay_conditioning",
     "replay_flight",
 ]
@@ -162,6 +172,9 @@ class Flight:
         (as a flight computer records them); empty when pilot replays are flown whole.
     source
         Where the inputs come from (for the replays' metadata).
+    fit_start
+        Adjust each segment's initial state to the flight (:func:`fit_initial_condition`): for a
+        flight whose recorded states carry sensor noise; False when the states are exact.
     """
 
     label: str
@@ -172,6 +185,7 @@ class Flight:
     start: Callable[[Vehicle], TrimResult | InitialCondition]
     restarts: Mapping[int, InitialCondition] = field(default_factory=dict)
     source: str = ""
+    fit_start: bool = False
 
     @property
     def n_steps(self) -> int:
@@ -241,6 +255,10 @@ def replay_flight(
                 else:
                     start = initial_condition_from_history(flight.history, first)
                 record = _inputs_from(flight.inputs, time[first], kind, flight.source)
+                if flight.fit_start and not isinstance(start, TrimResult):
+                    start = fit_initial_condition(
+                        vehicle, start, record, flight.history, first, steps, dt
+                    )
                 history = simulate(
                     vehicle, start, record, duration=steps * dt, dt=dt, components=False
                 )
@@ -345,6 +363,126 @@ def continue_flight(
             f"flight state and FCS state at t = {first * dt:g} s",
         )
     return restarts
+
+
+#: Channels the initial-state fit matches, with the scale each residual is divided by (half the
+#: qualification tolerance of the channel, or of its kind: deg, ft/s, rad/s).
+FIT_SCALES = {
+    "alpha": 0.75, "beta": 0.75, "theta": 0.75, "phi": 0.75, "V": 2.5,
+    "p": 0.0175, "q": 0.0175, "r": 0.0175,
+}  # fmt: skip
+
+#: State perturbations of the fit (name, finite-difference step): body velocities (ft/s), body
+#: rates (rad/s) and rotations about body x and y (rad, the bank and pitch attitude).
+_FIT_PARAMETERS = (
+    ("u", 0.1), ("v", 0.1), ("w", 0.1), ("p", 1e-4), ("q", 1e-4), ("r", 1e-4),
+    ("roll", 1e-4), ("pitch", 1e-4),
+)  # fmt: skip
+
+
+def _perturbed(names: Sequence[str], state: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """``state`` with body velocities, rates and attitude changed by ``delta`` (_FIT_PARAMETERS)."""
+    out = state.copy()
+    index = {name: i for i, name in enumerate(names)}
+    for k, name in enumerate(("u_ft_s", "v_ft_s", "w_ft_s")):
+        out[index[name]] += delta[k]
+    rates = [n for n in names if n.startswith(("p_", "q_", "r_")) and n.endswith("rad_s")]
+    for k, name in enumerate(rates):
+        out[index[name]] += delta[3 + k]
+    quaternion = [i for i, n in enumerate(names) if n in ("q0", "q1", "q2", "q3")]
+    if len(quaternion) == 4:
+        a0, a1, a2, a3 = out[quaternion]
+        # q <- q * dq, dq a small body-axes rotation (roll about x, pitch about y)
+        half_x, half_y = 0.5 * delta[6], 0.5 * delta[7]
+        for axis, half in ((0, half_x), (1, half_y)):
+            c, s_ = np.cos(half), np.sin(half)
+            b = (c, s_, 0.0, 0.0) if axis == 0 else (c, 0.0, s_, 0.0)
+            a0, a1, a2, a3 = (
+                a0 * b[0] - a1 * b[1] - a2 * b[2] - a3 * b[3],
+                a0 * b[1] + a1 * b[0] + a2 * b[3] - a3 * b[2],
+                a0 * b[2] - a1 * b[3] + a2 * b[0] + a3 * b[1],
+                a0 * b[3] + a1 * b[2] - a2 * b[1] + a3 * b[0],
+            )
+        out[quaternion] = (a0, a1, a2, a3)
+    return out
+
+
+def fit_initial_condition(
+    vehicle: Vehicle,
+    start: InitialCondition,
+    inputs: RecordedInput,
+    history: History,
+    first: int,
+    steps: int,
+    dt: float,
+    iterations: int = 3,
+) -> InitialCondition:
+    """The initial state of a segment adjusted so that its replay matches the flight best.
+
+    A recorded state carries sensor noise (0.1 deg on a vane, 0.1 deg/s on a gyro); an unstable
+    airframe doubles such a start error every 0.75 s, so over a 5 s segment the noise alone
+    leaves the tolerances. As in a simulator's proof of match, the start is the one the data
+    fit: Gauss-Newton on the body velocities, rates, bank and pitch attitude (finite differences
+    of replays of the whole segment), residuals of :data:`FIT_SCALES` channels divided by their
+    scale. Eight numbers fitted to a segment's 8 x n samples cannot absorb a model difference
+    that persists over the segment; they do absorb the part of one that looks like a start error.
+    """
+    names = list(history.state_names)
+    needed = {"u_ft_s", "v_ft_s", "w_ft_s", "q0", "q1", "q2", "q3"}
+    if not needed <= set(names):
+        return start  # fitted in the flat Earth's states only
+    channels = [c for c in FIT_SCALES if c in history.channels]
+    scale = np.array([FIT_SCALES[c] for c in channels])
+    target = np.column_stack([history.channels[c][first : first + steps + 1] for c in channels])
+
+    def residuals(runs: list[History]) -> list[np.ndarray]:
+        out = []
+        for run in runs:
+            values = np.column_stack([run.channels[c][: steps + 1] for c in channels])
+            out.append(((values - target) / scale).ravel())
+        return out
+
+    steps_fd = np.array([h for _, h in _FIT_PARAMETERS])
+    delta = np.zeros(len(_FIT_PARAMETERS))
+    best = start
+    best_cost = math.inf
+    for _ in range(iterations):
+        trials = [delta] + [delta + np.eye(delta.size)[k] * steps_fd[k] for k in range(delta.size)]
+        starts = [
+            InitialCondition(
+                _perturbed(names, start.state, d),
+                start.pilot,
+                start.surfaces,
+                start.fcs_state,
+                start.dt,
+                start.description,
+            )
+            for d in trials
+        ]
+        runs = simulate_batch(vehicle, starts, inputs, duration=steps * dt, dt=dt)
+        r = residuals(runs)
+        if not np.all(np.isfinite(r[0])):
+            break
+        cost = float(r[0] @ r[0])
+        if cost < best_cost:
+            best, best_cost = starts[0], cost
+        elif cost >= best_cost:
+            break
+        jacobian = np.column_stack([(r[k + 1] - r[0]) / steps_fd[k] for k in range(delta.size)])
+        finite = np.all(np.isfinite(jacobian), axis=0)
+        if not finite.any():
+            break
+        step = np.zeros(delta.size)
+        step[finite] = np.linalg.lstsq(jacobian[:, finite], -r[0], rcond=None)[0]
+        delta = delta + step
+    return InitialCondition(
+        best.state,
+        best.pilot,
+        best.surfaces,
+        best.fcs_state,
+        best.dt,
+        f"{start.description}, state fitted to the flight over {steps * dt:g} s",
+    )
 
 
 def _inputs_from(inputs: pd.DataFrame, t0: float, kind: str, source: str) -> RecordedInput:
