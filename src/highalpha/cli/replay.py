@@ -54,6 +54,9 @@ def replay(
     channel_map: Annotated[
         Path | None, typer.Option(help="Channel map (default: each record's sidecar).")
     ] = None,
+    aircraft: Annotated[
+        str | None, typer.Option(help="Aircraft data name or file (default: each record's).")
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the judgement as JSON.")] = False,
 ) -> None:
     """Replay records from their recorded states, judged with simulator-qualification tolerances.
@@ -91,7 +94,9 @@ def replay(
                 f"record {identifier}: no pilot-input channel for a pilot replay (one of "
                 f"{', '.join(PILOT_QUANTITIES)}); replay its surfaces with --inputs surfaces"
             )
-        flights.append(flight_from_record(record, label=identifier, models=models))
+        flights.append(
+            flight_from_record(record, label=identifier, aircraft=aircraft, models=models)
+        )
     length = segment or None
     results: list[ReplayResult] = []
     for flight in flights:

@@ -166,7 +166,7 @@ def flight_from_record(
         FCS parameters of pilot replays (default: the aircraft's standard FCS).
     models
         Models the record will be replayed with: a record whose states leave any model's
-        envelope (an input outside its declared range, or a table argument clamped) is refused.
+        envelope (an input outside the range the model declares for it) is refused.
 
     Raises
     ------
@@ -199,21 +199,23 @@ def flight_from_record(
     extraction = extract_coefficients(record, aircraft=data)
     state = extraction.state
     for name, model in (models or {}).items():
-        inputs = {
-            key: np.broadcast_to(np.asarray(getattr(state, key), float), (len(state.time),))
-            for key in model.inputs
-            if hasattr(state, key)
-        }
-        outside = np.flatnonzero(
-            np.asarray(model.evaluate(keep="totals", **inputs).outside_envelope)
-        )
-        if outside.size:
-            k = int(outside[0])
-            raise RecordReplayError(
-                f"record {label}: the state at t = {time[k]:g} s (alpha {state.alpha[k]:.1f}, "
-                f"beta {state.beta[k]:.1f} deg) is outside the envelope of model {name!r} "
-                f"({outside.size} of {n} samples)"
+        for key, declared in model.inputs.items():
+            if not hasattr(state, key):
+                continue
+            values = np.broadcast_to(np.asarray(getattr(state, key), float), (n,))
+            # a surface held at its stop reads beyond it by its noise: 3 sigma of slack
+            sensor = {"alpha": "alpha_vane", "beta": "beta_vane"}.get(key, key)
+            slack = 3.0 * float(np.max(record.sigma(sensor))) if sensor in record.noise else 0.0
+            outside = np.flatnonzero(
+                (values < declared.low - slack) | (values > declared.high + slack)
             )
+            if outside.size:
+                k = int(outside[0])
+                raise RecordReplayError(
+                    f"record {label}: {key} {values[k]:.4g} {declared.unit} at t = {time[k]:g} s "
+                    f"is outside the envelope of model {name!r} ({declared.low:g} .. "
+                    f"{declared.high:g}; {outside.size} of {n} samples)"
+                )
     alpha = _bridged(state.alpha, "alpha", label)
     beta = _bridged(state.beta, "beta", label)
     speed = _bridged(state.V, "V", label)
