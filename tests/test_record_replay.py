@@ -12,9 +12,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from highalpha.aero import load_model
 from highalpha.cli import app
 from highalpha.flight import FlightRecord, read_record
 from highalpha.synthetic import bundled_campaign
+from highalpha.validation.records import flight_from_record
 
 RUNNER = CliRunner()
 TRUTH = str(bundled_campaign() / "truth_database")
@@ -65,6 +67,17 @@ def test_surface_replays_of_the_records_judge_the_models(tmp_path: Path) -> None
     wrong = verdict[("F05/TP01", "f16")]
     assert not wrong["passed"] and "alpha" in wrong["failing"]
     assert (out / "replays.json").is_file() and len(list(out.glob("*.csv"))) == 4
+
+
+def test_the_envelope_check_keeps_the_accelerometer_position() -> None:
+    # The envelope check over the models' inputs once overwrote the sensor position with a
+    # channel name; the reference is the position the record's channel map gives.
+    record = read_record(_record("F01/TP01"))
+    flight = flight_from_record(record, models={"truth": load_model(TRUTH)})
+    vehicle = flight.vehicle(load_model("f16"))
+    expected = record.sensors.position("accelerometer")
+    assert expected is not None
+    np.testing.assert_array_equal(vehicle.sensor_position_ft, expected)  # copied, not computed
 
 
 def _refused(tmp_path: Path, args: list[str], message: str) -> None:

@@ -204,8 +204,10 @@ def flight_from_record(
                 continue
             values = np.broadcast_to(np.asarray(getattr(state, key), float), (n,))
             # a surface held at its stop reads beyond it by its noise: 3 sigma of slack
-            sensor = {"alpha": "alpha_vane", "beta": "beta_vane"}.get(key, key)
-            slack = 3.0 * float(np.max(record.sigma(sensor))) if sensor in record.noise else 0.0
+            measured = {"alpha": "alpha_vane", "beta": "beta_vane"}.get(key, key)
+            slack = (
+                3.0 * float(np.max(record.sigma(measured))) if measured in record.noise else 0.0
+            )
             outside = np.flatnonzero(
                 (values < declared.low - slack) | (values > declared.high + slack)
             )
