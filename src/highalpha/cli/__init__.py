@@ -10,6 +10,7 @@ import typer
 
 from highalpha.cli import (
     aircraft,
+    check,
     correlation,
     db,
     demo,
@@ -46,6 +47,7 @@ app.command("compare")(sim.compare)
 app.command("nesc")(nesc.nesc)
 app.command("demo")(demo.demo)
 app.command("replay")(replay.replay)
+app.command("check")(check.check)
 
 
 def main() -> None:  # pragma: no cover - console entry

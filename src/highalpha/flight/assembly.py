@@ -215,6 +215,8 @@ def assemble(
         "source": None if source is None else str(source),
         "channel_map": None if mapping.source is None else str(mapping.source),
     }
+    if mapping.corrections:  # sensor errors already removed (data-compatibility check)
+        metadata["corrections"] = dict(mapping.corrections)
     # Mass properties must describe a real body: check where they are constants.
     _check_inertia_constants(constants, label)
     return dict(

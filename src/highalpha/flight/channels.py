@@ -341,6 +341,7 @@ class ChannelMap:
     sample_rate: float | None = None
     mass_properties_from: str | None = None
     source: Path | None = None
+    corrections: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """The YAML document of this map."""
@@ -377,6 +378,8 @@ class ChannelMap:
         if self.mass_properties_from:
             document["mass_properties_from"] = self.mass_properties_from
         document["sensors"] = self.sensors.to_dict()
+        if self.corrections:
+            document["corrections"] = dict(self.corrections)
         return document
 
     def to_yaml(self) -> str:
@@ -386,7 +389,7 @@ class ChannelMap:
 
 _TOP_KEYS = {
     "format", "aircraft", "flight", "test_point", "description", "file", "sample_rate",
-    "channels", "constants", "sensors", "mass_properties_from",
+    "channels", "constants", "sensors", "mass_properties_from", "corrections",
 }  # fmt: skip
 _CHANNEL_KEYS = {"column", "unit", "scale", "offset", "noise", "lag"}
 _CONSTANT_KEYS = {"value", "unit", "noise"}
@@ -518,6 +521,10 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
             f"{label}: mass_properties_from must be 'aircraft', got {mass_from!r}"
         )
 
+    corrections = document.get("corrections") or {}
+    if not isinstance(corrections, dict):
+        raise ChannelMapError(f"{label}: corrections must be a mapping of channel -> estimates")
+
     def text(key: str) -> str:
         value = document.get(key, "")
         return "" if value is None else str(value)
@@ -534,6 +541,7 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
         sample_rate=sample_rate,
         mass_properties_from=mass_from,
         source=Path(source) if source is not None else None,
+        corrections=corrections,
     )
 
 

@@ -504,6 +504,7 @@ class FlightRecord(TimeHistory):
             test_point=self.info.test_point,
             description=self.info.description,
             mass_properties_from=self.mass_properties_from,
+            corrections=dict(self.metadata.get("corrections") or {}),  # type: ignore[call-overload]
         )
 
     def write(

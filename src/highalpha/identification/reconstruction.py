@@ -1,0 +1,657 @@
+"""Data compatibility: sensor biases, scale factors and time shifts from the kinematics.
+
+A record's inertial and air-data channels must agree with rigid-body kinematics. With the rate
+gyros and accelerometers as inputs and no wind (the air-relative velocity is the inertial one),
+the body velocity, Euler angles and altitude follow::
+
+    u' = r v - q w - g sin(theta) + ax          phi'   = p + tan(theta) (q sin(phi) + r cos(phi))
+    v' = p w - r u + g cos(theta) sin(phi) + ay theta' = q cos(phi) - r sin(phi)
+    w' = q u - p v + g cos(theta) cos(phi) + az psi'   = (q sin(phi) + r cos(phi)) / cos(theta)
+    h' = u sin(theta) - v sin(phi) cos(theta) - w cos(phi) cos(theta)
+
+with ``p, q, r`` the gyro readings less their biases and ``ax, ay, az`` the accelerometer
+readings less their biases, moved to the c.g. (``- omega' x r - omega x (omega x r)``, ``r`` the
+package's lever arm). The outputs are what the other sensors read of that state: each vane
+(``atan2`` of the local flow at its lever arm, then its declared first-order lag, then
+``scale * reading + bias``), the airspeed probe (``|v + omega x r|``, lag, ``scale * V``), the
+altitude (lag) and the attitude.
+
+**Estimator.** Output error: the initial state (``u, v, w, phi, theta, psi, h``), the six input
+biases, the vane biases and scale factors and the airspeed scale factor are fitted by
+Gauss-Newton (finite-difference sensitivities of the integrated kinematics, Heun's method at the
+record's own interval; a step halved until the cost falls), the output-noise covariance taken
+from the residuals at each iteration (Maine-Iliff relaxation). The 1-sigma uncertainties are the
+Cramer-Rao bounds, ``sqrt(diag(M^-1))`` with ``M = sum J' R^-1 J``. The airspeed bias is not
+estimated: at the nearly constant airspeed of a manoeuvre it is collinear with the scale factor.
+
+Why output error rather than an extended Kalman filter with a smoother: the unknowns are
+constants (biases, scale factors, one time shift per channel), which output error estimates
+directly with their Cramer-Rao bounds and no tuning; a filter needs process-noise covariances
+for every augmented bias state, and the estimates and their uncertainties follow that tuning.
+The price is that gyro and accelerometer noise, integrated, makes the residuals coloured, which
+the bounds do not account for (docs/validation/reconstruction.md says how far that goes).
+
+**Time shifts.** The inertial channels (gyros, accelerometers, attitude) define the time base;
+each vane and the airspeed may be recorded late by a whole number of samples on a +-3 grid.
+After each converged fit every such channel's shift is chosen as the one with the smallest sum
+of squared residuals, and the fit is repeated until the shifts stop changing. A positive
+``time_shift_s`` means the channel reads what happened ``time_shift_s`` earlier.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+from scipy.signal import lfilter, lfilter_zi
+
+from highalpha.aircraft import AircraftData
+from highalpha.flight import FlightRecord, MissingChannelError
+from highalpha.units import DEG_PER_RAD, STANDARD_GRAVITY_FT_S2
+
+__all__ = [
+    "CORRECTED_CHANNELS",
+    "ChannelEstimate",
+    "Reconstruction",
+    "ReconstructionError",
+    "corrected_record",
+    "reconstruct",
+]
+
+#: Channels whose errors are estimated, with the parameters estimated for each.
+CORRECTED_CHANNELS: dict[str, tuple[str, ...]] = {
+    "p": ("bias",),
+    "q": ("bias",),
+    "r": ("bias",),
+    "ax": ("bias",),
+    "ay": ("bias",),
+    "az": ("bias",),
+    "alpha_vane": ("bias", "scale"),
+    "beta_vane": ("bias", "scale"),
+    "V": ("scale",),
+}
+_SHIFTED = ("alpha_vane", "beta_vane", "V")
+_GYROS = ("p", "q", "r")
+_ACCELEROMETERS = ("ax", "ay", "az")
+_REQUIRED = ("p", "q", "r", "ax", "ay", "az", "alpha_vane", "beta_vane", "V", "altitude",
+             "phi", "theta")  # fmt: skip
+# Noise floors of the weighting's first iteration (a channel may declare zero noise).
+_FLOOR = {"alpha_vane": 0.05, "beta_vane": 0.05, "V": 0.5, "altitude": 2.0,
+          "phi": 0.05, "theta": 0.05, "psi": 0.05}  # fmt: skip
+_MAX_SHIFT = 3
+
+
+class ReconstructionError(ValueError):
+    """A record the kinematic check cannot use (a missing channel, too short, no convergence)."""
+
+
+@dataclass(frozen=True)
+class ChannelEstimate:
+    """Estimated errors of one channel, project units (``None``: not estimated).
+
+    The channel reads ``scale * true(t - time_shift_s) + bias``.
+    """
+
+    bias: float = 0.0
+    bias_sigma: float | None = None
+    scale: float = 1.0
+    scale_sigma: float | None = None
+    time_shift_s: float = 0.0
+
+    def to_dict(self) -> dict[str, float | None]:
+        """JSON form."""
+        return {
+            "bias": self.bias,
+            "bias_sigma": self.bias_sigma,
+            "scale": self.scale,
+            "scale_sigma": self.scale_sigma,
+            "time_shift_s": self.time_shift_s,
+        }
+
+
+@dataclass
+class Reconstruction:
+    """Result of :func:`reconstruct`.
+
+    Attributes
+    ----------
+    estimates
+        Channel -> its estimated errors.
+    consistency_rms_before, consistency_rms_after
+        Output channel -> RMS of (record - kinematics), with the initial state fitted only and
+        with the sensor errors estimated too.
+    units
+        Channel -> unit of its bias (scale factors are ratios, shifts in s).
+    initial_state
+        ``u, v, w`` (ft/s), ``phi, theta, psi`` (rad), ``h`` (ft) at the first sample.
+    residuals
+        Output channel -> residual time history after the fit (NaN where not recorded).
+    iterations
+        Gauss-Newton iterations of the final fit.
+    """
+
+    estimates: dict[str, ChannelEstimate]
+    consistency_rms_before: dict[str, float]
+    consistency_rms_after: dict[str, float]
+    units: dict[str, str]
+    initial_state: dict[str, float]
+    residuals: dict[str, NDArray[np.float64]] = field(repr=False, default_factory=dict)
+    iterations: int = 0
+
+    def to_dict(self, record_id: str) -> dict[str, object]:
+        """The ``highalpha check --json`` document."""
+        return {
+            "record": record_id,
+            "estimates": {name: e.to_dict() for name, e in self.estimates.items()},
+            "consistency_rms_before": dict(self.consistency_rms_before),
+            "consistency_rms_after": dict(self.consistency_rms_after),
+            "units": dict(self.units),
+        }
+
+
+def _bridged(values: NDArray[np.float64], name: str, label: str) -> NDArray[np.float64]:
+    values = np.asarray(values, dtype=float).copy()
+    bad = ~np.isfinite(values)
+    if bad.all():
+        raise ReconstructionError(f"record {label}: {name} has no finite sample")
+    if bad.any():
+        index = np.arange(values.size)
+        values[bad] = np.interp(index[bad], index[~bad], values[~bad])
+    return values
+
+
+def _lagged(values: NDArray[np.float64], tau: float, dt: float) -> NDArray[np.float64]:
+    """First-order lag of a signal linear between samples, started steady (along the last axis).
+
+    Exact over an interval: ``y[k] = a y[k-1] + c x[k] + (1 - a - c) x[k-1]``, ``a = exp(-dt/tau)``,
+    ``c = 1 - tau (1 - a) / dt`` (the lag a continuous sensor applies).
+    """
+    if tau <= 0.0:
+        return values
+    a = math.exp(-dt / tau)
+    c = 1.0 - tau * (1.0 - a) / dt
+    b_coef, a_coef = np.array([c, 1.0 - a - c]), np.array([1.0, -a])
+    zi = lfilter_zi(b_coef, a_coef) * values[..., :1]
+    out, _ = lfilter(b_coef, a_coef, values, axis=-1, zi=zi)
+    return np.asarray(out)
+
+
+def _arm(record: FlightRecord, sensor: str, aircraft: AircraftData, n: int) -> NDArray:
+    arm = record.lever_arm(sensor, aircraft.geometry)
+    if arm is None:
+        return np.zeros((n, 3))
+    return np.broadcast_to(np.asarray(arm, float), (n, 3))
+
+
+@numba.njit(cache=True)
+def _derivative(x: NDArray, w: NDArray, f: NDArray, g: float, out: NDArray) -> None:
+    u, v, ww, phi, th = x[0], x[1], x[2], x[3], x[4]
+    p, q, r = w[0], w[1], w[2]
+    sphi, cphi, sth, cth = math.sin(phi), math.cos(phi), math.sin(th), math.cos(th)
+    turn = q * sphi + r * cphi
+    out[0] = r * v - q * ww - g * sth + f[0]
+    out[1] = p * ww - r * u + g * cth * sphi + f[1]
+    out[2] = q * u - p * v + g * cth * cphi + f[2]
+    out[3] = p + sth / cth * turn
+    out[4] = q * cphi - r * sphi
+    out[5] = turn / cth
+    out[6] = u * sth - v * sphi * cth - ww * cphi * cth
+
+
+@numba.njit(cache=True)
+def _integrate(
+    start: NDArray, omega: NDArray, specific: NDArray, dt: float, g: float
+) -> NDArray:  # pragma: no cover - compiled
+    """States (P, n, 7) of the kinematics by Heun's method (inputs at both interval ends)."""
+    batch, n = omega.shape[0], omega.shape[1]
+    states = np.empty((batch, n, 7))
+    d0 = np.empty(7)
+    d1 = np.empty(7)
+    guess = np.empty(7)
+    for b in range(batch):
+        x = start[b].copy()
+        states[b, 0] = x
+        for k in range(n - 1):
+            _derivative(x, omega[b, k], specific[b, k], g, d0)
+            for i in range(7):
+                guess[i] = x[i] + dt * d0[i]
+            _derivative(guess, omega[b, k + 1], specific[b, k + 1], g, d1)
+            for i in range(7):
+                x[i] += 0.5 * dt * (d0[i] + d1[i])
+            states[b, k + 1] = x
+    return states
+
+
+class _Problem:
+    """The record's data and the kinematic model, for batches of parameter vectors."""
+
+    def __init__(self, record: FlightRecord, aircraft: AircraftData) -> None:
+        label = record.label
+        missing = [name for name in _REQUIRED if name not in record.channels]
+        if missing:
+            raise ReconstructionError(
+                f"record {label}: the kinematic check needs recorded {', '.join(missing)}"
+            )
+        if record.report.gaps:
+            raise ReconstructionError(f"record {label}: the time axis has gaps")
+        self.n = n = len(record)
+        if n < 10 * (2 * _MAX_SHIFT + 1):
+            raise ReconstructionError(f"record {label}: {n} samples are too few")
+        self.dt = float(record.report.nominal_interval)
+        self.gyro = np.stack([_bridged(record.get(c), c, label) for c in _GYROS], axis=1)
+        self.accel = np.stack([_bridged(record.get(c), c, label) for c in _ACCELEROMETERS], 1)
+        self.omega_dot = self.angular_acceleration(self.gyro)  # a constant bias has none
+        self.input_noise = np.array(
+            [float(np.max(record.sigma(c))) for c in _GYROS + _ACCELEROMETERS]
+        )
+        self.arm_accel = _arm(record, "accelerometer", aircraft, n)
+        self.arm_alpha = _arm(record, "alpha_vane", aircraft, n)
+        self.arm_beta = _arm(record, "beta_vane", aircraft, n)
+        self.arm_probe = _arm(record, "airspeed_probe", aircraft, n)
+        self.flank = record.sensors.beta_vane_kind == "flank"
+        self.outputs = [c for c in ("alpha_vane", "beta_vane", "V", "altitude", "phi", "theta",
+                                    "psi") if c in record.channels]  # fmt: skip
+        self.has_psi = "psi" in self.outputs
+        self.measured = {c: np.asarray(record.get(c), float) for c in self.outputs}
+        self.lag = {c: float(record.lag.get(c, 0.0)) for c in self.outputs}
+        self.declared_noise = {c: float(np.max(record.sigma(c))) for c in self.outputs}
+        self.declared = {
+            c: max(float(np.max(record.sigma(c))), _FLOOR.get(c, 0.0)) for c in self.outputs
+        }
+        # parameters: initial state, then sensor errors
+        self.names: list[tuple[str, str]] = [
+            ("state", "u0"), ("state", "v0"), ("state", "w0"), ("state", "phi0"),
+            ("state", "theta0"), ("state", "psi0"), ("state", "h0"),
+        ]  # fmt: skip
+        self.names += [(c, kind) for c, kinds in CORRECTED_CHANNELS.items() for kind in kinds]
+        self.index = {name: i for i, name in enumerate(self.names)}
+        step = {"u0": 1e-3, "v0": 1e-3, "w0": 1e-3, "phi0": 1e-6, "theta0": 1e-6, "psi0": 1e-6,
+                "h0": 1e-3}  # fmt: skip
+        self.step = np.array(
+            [
+                step[kind] if channel == "state"
+                else 1e-6 if kind == "scale" or channel in _GYROS
+                else 1e-4
+                for channel, kind in self.names
+            ]
+        )  # fmt: skip
+
+    # -- the model -----------------------------------------------------------------------
+    def initial_guess(self) -> NDArray[np.float64]:
+        """Initial state from the first samples' readings, no sensor errors."""
+        first = slice(0, 5)
+        alpha = math.radians(float(np.nanmean(self.measured["alpha_vane"][first])))
+        beta = math.radians(float(np.nanmean(self.measured["beta_vane"][first])))
+        speed = float(np.nanmean(self.measured["V"][first]))
+        theta = np.zeros(len(self.names))
+        theta[:3] = (
+            speed * math.cos(alpha) * math.cos(beta),
+            speed * math.sin(beta),
+            speed * math.sin(alpha) * math.cos(beta),
+        )
+        for i, channel in ((3, "phi"), (4, "theta"), (5, "psi")):
+            if channel in self.measured:
+                theta[i] = math.radians(float(np.nanmean(self.measured[channel][first])))
+        theta[6] = float(np.nanmean(self.measured["altitude"][first]))
+        return theta
+
+    def _value(self, params: NDArray, channel: str, kind: str) -> NDArray:
+        return params[:, self.index[(channel, kind)]]
+
+    def angular_acceleration(self, gyro: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Angular acceleration of gyro readings (..., n, 3), smoothed over 5 samples."""
+        kernel = np.ones(5) / 5.0
+        padded = np.concatenate(
+            [np.repeat(gyro[..., :1, :], 2, -2), gyro, np.repeat(gyro[..., -1:, :], 2, -2)], -2
+        )
+        smooth = sum(padded[..., i : i + gyro.shape[-2], :] for i in range(5)) * kernel[0]
+        return np.asarray(np.gradient(smooth, self.dt, axis=-2))
+
+    def simulate(
+        self,
+        params: NDArray[np.float64],
+        gyro: NDArray[np.float64] | None = None,
+        accel: NDArray[np.float64] | None = None,
+    ) -> dict[str, NDArray[np.float64]]:
+        """Output channel -> (P, n) model readings for a batch of parameter vectors (P, n_par),
+        from the recorded inputs or from (P, n, 3) replicas of them."""
+        g = STANDARD_GRAVITY_FT_S2
+        dt = self.dt
+        gyro_bias = np.stack([self._value(params, c, "bias") for c in _GYROS], axis=1)
+        accel_bias = np.stack([self._value(params, c, "bias") for c in _ACCELEROMETERS], axis=1)
+        gyro = self.gyro[None, :, :] if gyro is None else gyro
+        accel = self.accel[None, :, :] if accel is None else accel
+        omega_dot = self.omega_dot[None] if gyro.shape[0] == 1 else self.angular_acceleration(gyro)
+        omega = gyro - gyro_bias[:, None, :]
+        arm = self.arm_accel[None, :, :]
+        specific = (
+            accel
+            - accel_bias[:, None, :]
+            - np.cross(omega_dot, arm)
+            - np.cross(omega, np.cross(omega, arm))
+        )
+
+        states = _integrate(np.ascontiguousarray(params[:, :7]), omega, specific, dt, g)
+        velocity = states[:, :, :3]
+
+        def local(arm_sensor: NDArray) -> NDArray:
+            return velocity + np.cross(omega, arm_sensor[None, :, :])
+
+        va, vb, vp = local(self.arm_alpha), local(self.arm_beta), local(self.arm_probe)
+        alpha = np.degrees(np.arctan2(va[..., 2], va[..., 0]))
+        if self.flank:
+            beta = np.degrees(np.arctan2(vb[..., 1], vb[..., 0]))
+        else:
+            beta = np.degrees(np.arcsin(vb[..., 1] / np.linalg.norm(vb, axis=-1)))
+        speed = np.linalg.norm(vp, axis=-1)
+
+        def sensor(values: NDArray, channel: str) -> NDArray:
+            return _lagged(values, self.lag[channel], dt)
+
+        out = {
+            "alpha_vane": (1.0 + self._value(params, "alpha_vane", "scale"))[:, None]
+            * sensor(alpha, "alpha_vane")
+            + self._value(params, "alpha_vane", "bias")[:, None],
+            "beta_vane": (1.0 + self._value(params, "beta_vane", "scale"))[:, None]
+            * sensor(beta, "beta_vane")
+            + self._value(params, "beta_vane", "bias")[:, None],
+            "V": (1.0 + self._value(params, "V", "scale"))[:, None] * sensor(speed, "V"),
+            "altitude": sensor(states[:, :, 6], "altitude"),
+            "phi": sensor(states[:, :, 3] * DEG_PER_RAD, "phi"),
+            "theta": sensor(states[:, :, 4] * DEG_PER_RAD, "theta"),
+            "psi": sensor(states[:, :, 5] * DEG_PER_RAD, "psi"),
+        }
+        return {c: out[c] for c in self.outputs}
+
+    def shifted(self, shifts: Mapping[str, int]) -> dict[str, NDArray[np.float64]]:
+        """Measured outputs with the time shifts undone; NaN where not recorded or cut off."""
+        out = {}
+        for channel in self.outputs:
+            values = np.full(self.n, np.nan)
+            s = shifts.get(channel, 0)
+            source = self.measured[channel]
+            if s >= 0:
+                values[: self.n - s] = source[s:]
+            else:
+                values[-s:] = source[: self.n + s]
+            if channel in _SHIFTED:  # the same samples for every shift of the grid
+                values[:_MAX_SHIFT] = np.nan
+                values[self.n - _MAX_SHIFT :] = np.nan
+            out[channel] = values
+        return out
+
+    def residuals(
+        self, model: Mapping[str, NDArray], measured: Mapping[str, NDArray]
+    ) -> NDArray[np.float64]:
+        """(P, m, n) residuals, 0 where not recorded; the heading difference wrapped."""
+        rows = []
+        for channel in self.outputs:
+            e = measured[channel][None, :] - model[channel]
+            if channel == "psi":
+                e = (e + 180.0) % 360.0 - 180.0
+            rows.append(np.where(np.isfinite(e), e, 0.0))
+        return np.stack(rows, axis=1)
+
+    def valid(self, measured: Mapping[str, NDArray]) -> NDArray[np.bool_]:
+        return np.stack([np.isfinite(measured[c]) for c in self.outputs], axis=0)
+
+
+def _fit(
+    problem: _Problem,
+    theta: NDArray[np.float64],
+    free: NDArray[np.bool_],
+    measured: Mapping[str, NDArray],
+    max_iterations: int = 20,
+    replicas: int = 100,
+    seed: int = 0,
+) -> tuple[NDArray, NDArray, NDArray, NDArray, int]:
+    """Gauss-Newton on the free parameters: (theta, covariance, residuals (m, n), R, iterations)."""
+    valid = problem.valid(measured)
+    counts = np.maximum(valid.sum(axis=1), 1)
+    weights = np.array([1.0 / problem.declared[c] ** 2 for c in problem.outputs])
+    columns = np.flatnonzero(free)
+
+    def evaluate(batch: NDArray) -> NDArray:
+        return problem.residuals(problem.simulate(batch), measured)
+
+    residual = evaluate(theta[None])[0]
+    cost = float(np.sum(weights[:, None] * residual**2))
+    iterations = 0
+    information = np.eye(columns.size)
+    for iterations in range(1, max_iterations + 1):  # noqa: B007 - reported
+        batch = np.repeat(theta[None], columns.size + 1, axis=0)
+        for j, i in enumerate(columns):
+            batch[j + 1, i] += problem.step[i]
+        res = evaluate(batch)
+        # residual = measured - model: its sensitivity is minus the model's
+        jac = -(res[1:] - res[:1]) / problem.step[columns][:, None, None]  # (p, m, n)
+        jac = np.where(valid[None], jac, 0.0)
+        weighted = jac * weights[None, :, None]
+        information = np.einsum("imn,jmn->ij", weighted, jac)
+        gradient = np.einsum("imn,mn->i", weighted, res[0])
+        scale = np.sqrt(np.maximum(np.diag(information), 1e-300))
+        step = (
+            np.linalg.lstsq(information / np.outer(scale, scale), gradient / scale, rcond=1e-12)[0]
+            / scale
+        )
+        accepted = False
+        for _ in range(12):
+            trial = theta.copy()
+            trial[columns] += step
+            trial_residual = evaluate(trial[None])[0]
+            trial_cost = float(np.sum(weights[:, None] * trial_residual**2))
+            if np.isfinite(trial_cost) and trial_cost <= cost:
+                accepted = True
+                break
+            step = step / 2.0
+        if not accepted:
+            break
+        theta, residual = trial, trial_residual
+        # Maine-Iliff: the output noise covariance from the residuals, then the cost again
+        variance = np.sum(residual**2, axis=1) / counts
+        new_weights = 1.0 / np.maximum(variance, 1e-12)
+        converged = abs(cost - trial_cost) <= 1e-8 * max(cost, 1e-300) and np.allclose(
+            new_weights, weights, rtol=1e-3
+        )
+        weights = new_weights
+        cost = float(np.sum(weights[:, None] * residual**2))
+        if converged:
+            break
+    # Cramer-Rao bound at the solution, with the residuals' covariance, corrected for their
+    # colour (the integrated input noise): Morelli-Klein, cov = M^-1 C M^-1
+    batch = np.repeat(theta[None], columns.size + 1, axis=0)
+    for j, i in enumerate(columns):
+        batch[j + 1, i] += problem.step[i]
+    res = evaluate(batch)
+    jac = np.where(valid[None], -(res[1:] - res[:1]) / problem.step[columns][:, None, None], 0.0)
+    information = np.einsum("imn,jmn->ij", jac * weights[None, :, None], jac)
+    inverse = np.linalg.pinv(information)
+    # The input noise, integrated, is no output noise: its effect on the estimates is found by
+    # flying the kinematics with replicas of the inputs carrying fresh draws of the declared
+    # gyro and accelerometer noise; the linearised estimator maps each replica's output change
+    # to a parameter change. The remaining, white, part of each output's residual variance is
+    # what the replicas do not explain (at least the declared noise).
+    rng = np.random.default_rng(seed)
+    draws = rng.normal(size=(replicas, problem.n, 6)) * problem.input_noise
+    base = problem.simulate(theta[None])
+    moved = problem.simulate(
+        np.repeat(theta[None], replicas, axis=0),
+        gyro=problem.gyro[None] + draws[..., :3],
+        accel=problem.accel[None] + draws[..., 3:],
+    )
+    delta = np.stack(
+        [np.where(valid[c], moved[name] - base[name], 0.0)
+         for c, name in enumerate(problem.outputs)], axis=1,
+    )  # fmt: skip
+    if "psi" in problem.outputs:
+        k = problem.outputs.index("psi")
+        delta[:, k] = (delta[:, k] + 180.0) % 360.0 - 180.0
+    counts = np.maximum(valid.sum(axis=1), 1)
+    explained = np.mean(np.sum(delta**2, axis=2), axis=0) / counts
+    declared = np.array([float(np.max(problem.declared_noise[c])) ** 2 for c in problem.outputs])
+    white = np.maximum(1.0 / weights - explained, declared)
+    weighted = jac * weights[None, :, None]
+    measurement = np.einsum("imn,jmn->ij", weighted * white[None, :, None], weighted)
+    shifts = inverse @ np.einsum("imn,rmn->ri", weighted, delta).T  # (p, replicas)
+    covariance = np.full((theta.size, theta.size), np.nan)
+    covariance[np.ix_(columns, columns)] = (
+        inverse @ measurement @ inverse + shifts @ shifts.T / replicas
+    )
+    return theta, covariance, res[0], 1.0 / weights, iterations
+
+
+def reconstruct(
+    record: FlightRecord,
+    aircraft: AircraftData | str | None = None,
+    *,
+    time_shifts: bool = True,
+) -> Reconstruction:
+    """Estimate the record's sensor errors from its kinematic consistency (module docstring).
+
+    Parameters
+    ----------
+    record
+        A record with rate gyros, accelerometers, vanes, airspeed, altitude and attitude
+        (``phi``, ``theta``; ``psi`` where recorded).
+    aircraft
+        Aircraft data for the lever arms (default: the record's own).
+    time_shifts
+        Estimate the vane and airspeed time shifts (+-3 samples).
+
+    Raises
+    ------
+    ReconstructionError
+        A required channel is missing, the record is too short or has gaps.
+    """
+    try:
+        data = record.aircraft_data(aircraft)
+    except MissingChannelError as error:
+        raise ReconstructionError(str(error)) from None
+    problem = _Problem(record, data)
+    start = problem.initial_guess()
+    state_free = np.zeros(len(problem.names), bool)
+    state_free[:7] = True
+    if not problem.has_psi:
+        state_free[5] = False
+    all_free = state_free.copy()
+    all_free[7:] = True
+
+    shifts = dict.fromkeys(_SHIFTED, 0)
+    before_theta, _, before_res, _, _ = _fit(problem, start, state_free, problem.shifted(shifts))
+    theta = before_theta.copy()
+    for _ in range(4):
+        measured = problem.shifted(shifts)
+        theta, covariance, residual, _, iterations = _fit(problem, theta, all_free, measured)
+        if not time_shifts:
+            break
+        model = problem.simulate(theta[None])
+        new = {}
+        for channel in _SHIFTED:
+            # the channel's own reading of the kinematics (its bias and scale taken out), its
+            # bias and scale refitted for each shift (linear least squares)
+            kinds = CORRECTED_CHANNELS[channel]
+            bias = theta[problem.index[(channel, "bias")]] if "bias" in kinds else 0.0
+            gain = 1.0 + theta[problem.index[(channel, "scale")]]
+            kinematic = (model[channel][0] - bias) / gain
+            costs = {}
+            for s in range(-_MAX_SHIFT, _MAX_SHIFT + 1):
+                reading = problem.shifted({channel: s})[channel]
+                ok = np.isfinite(reading)
+                design = np.stack(
+                    [kinematic[ok]] + ([np.ones(int(ok.sum()))] if "bias" in kinds else []), 1
+                )
+                fit, *_ = np.linalg.lstsq(design, reading[ok], rcond=None)
+                costs[s] = float(np.sum((reading[ok] - design @ fit) ** 2))
+            new[channel] = min(costs, key=lambda s: costs[s])
+        if new == shifts:
+            break
+        shifts = new
+    valid = problem.valid(problem.shifted(shifts))
+
+    def rms(res: NDArray, mask: NDArray) -> dict[str, float]:
+        return {
+            c: float(np.sqrt(np.sum(res[i] ** 2) / max(int(mask[i].sum()), 1)))
+            for i, c in enumerate(problem.outputs)
+        }
+
+    sigma = np.sqrt(np.diag(covariance))
+    estimates: dict[str, ChannelEstimate] = {}
+    for channel, kinds in CORRECTED_CHANNELS.items():
+        values: dict[str, float | None] = {}
+        for kind in kinds:
+            i = problem.index[(channel, kind)]
+            values[kind] = float(theta[i]) + (1.0 if kind == "scale" else 0.0)
+            values[f"{kind}_sigma"] = float(sigma[i])
+        estimates[channel] = ChannelEstimate(
+            bias=float(values.get("bias") or 0.0),
+            bias_sigma=values.get("bias_sigma"),
+            scale=float(values.get("scale") or 1.0),
+            scale_sigma=values.get("scale_sigma"),
+            time_shift_s=shifts.get(channel, 0) * problem.dt,
+        )
+    units = {c: record.unit(c) for c in CORRECTED_CHANNELS}
+    units |= {"scale": "1", "time_shift_s": "s"}
+    units |= {f"consistency.{c}": record.unit(c) for c in problem.outputs}
+    names = ("u", "v", "w", "phi", "theta", "psi", "h")
+    return Reconstruction(
+        estimates=estimates,
+        consistency_rms_before=rms(before_res, problem.valid(problem.shifted({}))),
+        consistency_rms_after=rms(residual, valid),
+        units=units,
+        initial_state={name: float(theta[i]) for i, name in enumerate(names)},
+        residuals={
+            c: np.where(valid[i], residual[i], np.nan) for i, c in enumerate(problem.outputs)
+        },
+        iterations=iterations,
+    )
+
+
+def corrected_record(record: FlightRecord, reconstruction: Reconstruction) -> FlightRecord:
+    """The record with its estimated sensor errors removed (a new record; the input untouched).
+
+    Each corrected channel is ``(reading(t + time_shift_s) - bias) / scale`` (the samples shifted
+    past the end repeat the last one); its declared noise is divided by the scale. The
+    corrections are in the new record's metadata (``corrections``).
+    """
+    channels = {name: np.asarray(record.channels[name], float).copy() for name in record.recorded}
+    noise = {
+        name: float(np.max(record.noise[name])) for name in record.recorded if name in record.noise
+    }
+    dt = float(record.report.nominal_interval)
+    for name, estimate in reconstruction.estimates.items():
+        if name not in channels:
+            continue
+        values = channels[name]
+        s = round(estimate.time_shift_s / dt)
+        if s > 0:
+            values = np.concatenate([values[s:], np.repeat(values[-1:], s)])
+        elif s < 0:
+            values = np.concatenate([np.repeat(values[:1], -s), values[:s]])
+        channels[name] = (values - estimate.bias) / estimate.scale
+        if name in noise:
+            noise[name] = noise[name] / estimate.scale
+    constants = {
+        name: value
+        for name, value in record.constants.items()
+        if not record.origin.get(name, "").startswith("aircraft data")
+    }
+    corrected = FlightRecord.from_arrays(
+        channels,
+        record.sensors,
+        constants=constants,
+        noise=noise,
+        lag=record.lag,
+        aircraft=record.info.aircraft,
+        flight=record.info.flight,
+        test_point=record.info.test_point,
+        description=record.info.description,
+        mass_properties_from=record.mass_properties_from,
+    )
+    corrected.metadata["corrections"] = {
+        name: estimate.to_dict() for name, estimate in reconstruction.estimates.items()
+    }
+    return corrected
