@@ -1,0 +1,113 @@
+"""Data compatibility (highalpha check): sensor errors injected into a new noise realisation of a
+bundled test point are recovered (the independent reference is the injected truth); a record
+without errors gives estimates consistent with none. The 3-sigma bounds follow from the
+estimator's own 1-sigma figures (a miss beyond 3 sigma has a 0.3 % chance per figure)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from highalpha.cli import app
+from highalpha.flight import FlightRecord, read_record
+from highalpha.identification.reconstruction import Reconstruction, reconstruct
+from highalpha.synthetic import bundled_campaign
+from highalpha.synthetic.rerecording import rerecord
+from highalpha.units import STANDARD_GRAVITY_FT_S2
+
+RUNNER = CliRunner()
+POINT = "F01/TP01"  # pitch, roll and pedal doublets at 5 deg alpha
+TURN = "F02/TP02"  # wind-up turn into the stall: alpha and airspeed vary (their scales show)
+BIAS = {
+    "p": math.radians(0.5),
+    "q": -math.radians(0.5),
+    "r": math.radians(0.5),
+    "ax": 0.05 * STANDARD_GRAVITY_FT_S2,
+    "ay": -0.05 * STANDARD_GRAVITY_FT_S2,
+    "az": 0.05 * STANDARD_GRAVITY_FT_S2,
+    "alpha_vane": 1.0,
+    "beta_vane": -1.0,
+}
+SCALE = {"alpha_vane": 1.05, "beta_vane": 0.95, "V": 1.02}
+SHIFT = {"alpha_vane": 2}
+
+
+def _within(result: Reconstruction, bias: dict[str, float], scale: dict[str, float]) -> None:
+    for name, estimate in result.estimates.items():
+        if estimate.bias_sigma is not None:
+            miss = abs(estimate.bias - bias.get(name, 0.0))
+            assert miss < 3.0 * estimate.bias_sigma, (name, estimate)
+        if estimate.scale_sigma is not None:
+            miss = abs(estimate.scale - scale.get(name, 1.0))
+            assert miss < 3.0 * estimate.scale_sigma, (name, estimate)
+
+
+def test_injected_sensor_errors_are_recovered() -> None:
+    record = rerecord(bundled_campaign() / TURN, seed=11, bias=BIAS, scale=SCALE, shift=SHIFT)
+    result = reconstruct(record)
+    _within(result, BIAS, SCALE)
+    # the injected errors are many sigma: the check sees them, not only bounds them
+    assert result.estimates["p"].bias_sigma < 0.1 * BIAS["p"]
+    assert result.estimates["alpha_vane"].scale_sigma < 0.01
+    dt = 1.0 / record.sample_rate
+    assert abs(result.estimates["alpha_vane"].time_shift_s - 2 * dt) <= dt + 1e-9
+    assert result.estimates["beta_vane"].time_shift_s == 0.0
+    # 1 deg of vane bias and 5 % of scale dominate the vane residual before the correction
+    assert (
+        result.consistency_rms_before["alpha_vane"] > 5 * result.consistency_rms_after["alpha_vane"]
+    )
+
+
+def test_a_record_without_errors_gives_estimates_consistent_with_none() -> None:
+    record = rerecord(bundled_campaign() / POINT, seed=23)
+    result = reconstruct(record)
+    _within(result, {}, {})
+    dt = 1.0 / record.sample_rate
+    for vane in ("alpha_vane", "beta_vane"):
+        assert abs(result.estimates[vane].time_shift_s) <= dt + 1e-9
+
+
+def test_check_writes_a_corrected_record_and_strict_json(tmp_path: Path) -> None:
+    source = tmp_path / "in" / "record.parquet"
+    rerecord(bundled_campaign() / POINT, seed=5, bias={"q": BIAS["q"]}).write(source)
+    digest = hashlib.sha256(source.read_bytes()).hexdigest()
+    out = tmp_path / "check"
+    result = RUNNER.invoke(app, ["check", str(source), "--out", str(out), "--json"])
+    assert result.exit_code == 0, result.stderr
+    document = json.loads(result.stdout, parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
+    assert document["record"] == POINT
+    q = document["estimates"]["q"]
+    assert abs(q["bias"] - BIAS["q"]) < 3.0 * q["bias_sigma"]
+    assert document["units"]["q"] == "rad/s" and set(document["consistency_rms_after"]) >= {
+        "alpha_vane", "V", "theta"
+    }  # fmt: skip
+    assert hashlib.sha256(source.read_bytes()).hexdigest() == digest  # the original untouched
+    corrected = read_record(out / "record.parquet")
+    original = read_record(source)
+    applied = corrected.metadata["corrections"]["q"]["bias"]
+    assert applied == pytest.approx(q["bias"], rel=1e-12)
+    # the correction is the estimate removed, sample by sample (float32 storage: 1e-6 rad/s)
+    assert abs(float((original["q"] - corrected["q"]).mean()) - q["bias"]) < 1e-6
+
+
+def test_check_refuses_a_record_without_attitude(tmp_path: Path) -> None:
+    record = rerecord(bundled_campaign() / POINT, seed=1)
+    channels = {n: record.channels[n] for n in record.recorded if n not in ("phi", "theta")}
+    bare = FlightRecord.from_arrays(
+        channels,
+        record.sensors,
+        constants={n: v for n, v in record.constants.items() if n in ("ycg", "zcg")},
+        flight="F01",
+        test_point="TP01",
+        mass_properties_from="aircraft",
+    ).write(tmp_path / "bare.parquet")
+    out = tmp_path / "check"
+    result = RUNNER.invoke(app, ["check", str(bare), "--out", str(out)])
+    assert result.exit_code == 1
+    assert result.stderr.strip().count("\n") == 0 and "phi, theta" in result.stderr
+    assert not out.exists()
