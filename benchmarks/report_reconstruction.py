@@ -1,0 +1,108 @@
+"""Coverage of the data-compatibility check (``highalpha check``) over noise realisations.
+
+Three bundled test points (pitch/roll/pedal doublets at 5 deg alpha, the wind-up turn into the
+stall, the sideslip sweep at 25 deg alpha) are recorded again with fresh sensor noise
+(:func:`~highalpha.synthetic.rerecording.rerecord`, one seed per realisation) and injected errors
+of realistic size: rate-gyro biases 0.5 deg/s, accelerometer biases 0.05 g, vane biases 1 deg and
+scale factors 5 %, airspeed scale factor 2 %, time shifts of 2 (alpha vane) and 1 (beta vane,
+airspeed) samples. For every estimated figure: the fraction of realisations whose estimate is
+within 2 and 3 of its own 1-sigma of the injected truth, and the spread of the normalised errors
+(1 for a correct sigma); for the shifts, the fraction within one sample. The last line is one
+JSON object. ``--realisations N`` per test point (default 20: 60 in all).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+import numpy as np
+
+from highalpha.identification.reconstruction import reconstruct
+from highalpha.synthetic import bundled_campaign
+from highalpha.synthetic.rerecording import rerecord
+from highalpha.units import STANDARD_GRAVITY_FT_S2
+
+POINTS = {"F01/TP01": "doublets at 5 deg", "F02/TP02": "wind-up turn", "F02/TP04": "sideslip sweep"}
+BIAS = {
+    "p": math.radians(0.5),
+    "q": -math.radians(0.5),
+    "r": math.radians(0.5),
+    "ax": 0.05 * STANDARD_GRAVITY_FT_S2,
+    "ay": -0.05 * STANDARD_GRAVITY_FT_S2,
+    "az": 0.05 * STANDARD_GRAVITY_FT_S2,
+    "alpha_vane": 1.0,
+    "beta_vane": -1.0,
+}
+SCALE = {"alpha_vane": 1.05, "beta_vane": 0.95, "V": 1.02}
+SHIFT = {"alpha_vane": 2, "beta_vane": 1, "V": 1}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--realisations", type=int, default=20, help="per test point")
+    args = parser.parse_args()
+    z: dict[str, list[float]] = {}
+    shift_ok: dict[str, list[bool]] = {}
+    started = time.perf_counter()
+    for point, what in POINTS.items():
+        for seed in range(args.realisations):
+            record = rerecord(
+                bundled_campaign() / point, 1000 + seed, bias=BIAS, scale=SCALE, shift=SHIFT
+            )
+            result = reconstruct(record)
+            dt = 1.0 / record.sample_rate
+            for name, estimate in result.estimates.items():
+                if estimate.bias_sigma is not None:
+                    error = estimate.bias - BIAS.get(name, 0.0)
+                    z.setdefault(f"{name}.bias", []).append(error / estimate.bias_sigma)
+                if estimate.scale_sigma is not None:
+                    error = estimate.scale - SCALE.get(name, 1.0)
+                    z.setdefault(f"{name}.scale", []).append(error / estimate.scale_sigma)
+                if name in SHIFT:
+                    miss = abs(estimate.time_shift_s / dt - SHIFT[name])
+                    shift_ok.setdefault(f"{name}.shift ({what})", []).append(miss <= 1.0 + 1e-9)
+        print(f"{point} ({what}): {args.realisations} realisations done", flush=True)
+    elapsed = time.perf_counter() - started
+    n = len(next(iter(z.values())))
+    print(f"\n{n} realisations, injected errors as in the docstring")
+    print(
+        f"{'figure':18s} {'within 2 sigma':>14s} {'within 3 sigma':>14s} "
+        f"{'mean z':>8s} {'std z':>7s}"
+    )
+    summary: dict[str, dict[str, float]] = {}
+    for name, values in z.items():
+        v = np.asarray(values)
+        row = {
+            "within_2_sigma": float(np.mean(np.abs(v) <= 2.0)),
+            "within_3_sigma": float(np.mean(np.abs(v) <= 3.0)),
+            "mean_z": float(v.mean()),
+            "std_z": float(v.std(ddof=1)),
+        }
+        summary[name] = row
+        print(
+            f"{name:18s} {row['within_2_sigma']:14.2f} {row['within_3_sigma']:14.2f} "
+            f"{row['mean_z']:8.2f} {row['std_z']:7.2f}"
+        )
+    print()
+    shifts = {name: float(np.mean(ok)) for name, ok in shift_ok.items()}
+    for name, fraction in shifts.items():
+        print(f"{name:40s} within one sample: {fraction:.2f}")
+    worst = min(row["within_2_sigma"] for row in summary.values())
+    print(
+        json.dumps(
+            {
+                "realisations": n,
+                "worst_within_2_sigma": worst,
+                "figures": summary,
+                "shifts_within_one_sample": shifts,
+                "seconds_per_record": elapsed / n,
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()
