@@ -10,13 +10,16 @@ import json
 import math
 from pathlib import Path
 
+import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
 from highalpha.cli import app
 from highalpha.flight import FlightRecord, read_record
+from highalpha.identification import Extraction
 from highalpha.identification.reconstruction import Reconstruction, reconstruct
 from highalpha.synthetic import bundled_campaign
+from highalpha.synthetic.accuracy import NOISE_FREE_TOLERANCE, extraction_accuracy
 from highalpha.synthetic.rerecording import rerecord
 from highalpha.units import STANDARD_GRAVITY_FT_S2
 
@@ -111,3 +114,26 @@ def test_check_refuses_a_record_without_attitude(tmp_path: Path) -> None:
     assert result.exit_code == 1
     assert result.stderr.strip().count("\n") == 0 and "phi, theta" in result.stderr
     assert not out.exists()
+
+
+def test_extract_reconstruct_removes_the_sensor_errors_from_the_coefficients(
+    tmp_path: Path,
+) -> None:
+    source = tmp_path / "in" / "record.parquet"
+    rerecord(bundled_campaign() / TURN, seed=3, bias=BIAS, scale=SCALE, shift=SHIFT).write(source)
+    truth = pd.read_parquet(bundled_campaign() / TURN / "truth.parquet")
+    record = read_record(source)
+    bias = {}
+    for flag in ([], ["--reconstruct"]):
+        out = tmp_path / f"coefficients{len(flag)}.parquet"
+        result = RUNNER.invoke(app, ["extract", str(source), "--out", str(out), *flag])
+        assert result.exit_code == 0, result.stderr
+        extraction = Extraction.read(out)
+        report = extraction_accuracy(record, truth, extraction=extraction)
+        bias[bool(flag)] = {c: abs(a.mean_error) for c, a in report.coefficients.items()}
+    # reconstructed: the mean error inside the extraction's noise-free accuracy
+    for name, tolerance in NOISE_FREE_TOLERANCE.items():
+        assert bias[True][name] < tolerance, (name, bias)
+    # not reconstructed: the vane and accelerometer errors bias the forces well outside it
+    for name in ("CX", "CY", "CZ"):
+        assert bias[False][name] > 3 * NOISE_FREE_TOLERANCE[name], (name, bias)

@@ -17,6 +17,7 @@ from highalpha.correlation.reports import write_report
 from highalpha.flight import FlightRecord, batch_ids, read_record
 from highalpha.flight.errors import OutputExistsError
 from highalpha.identification import Extraction, ExtractionError, Smoothing, extract_coefficients
+from highalpha.identification.reconstruction import corrected_record, reconstruct
 
 __all__ = ["extract_command", "read_records"]
 
@@ -29,6 +30,7 @@ def extract_command(
     aircraft: str | None = None,
     smoothing: Smoothing | int | Mapping[str, object] | None = None,
     noise: Mapping[str, object] | None = None,
+    reconstruct_first: bool = False,
 ) -> Extraction:
     """Read a record, extract its coefficients and write them (CSV or Parquet by suffix).
 
@@ -44,6 +46,9 @@ def extract_command(
         Replace an existing output (default: refuse, before any work is done).
     aircraft, smoothing, noise
         As :func:`~highalpha.identification.extract_coefficients`.
+    reconstruct_first
+        Extract from the record with its sensor errors removed
+        (:func:`~highalpha.identification.reconstruction.reconstruct`).
     """
     out = Path(out_path)
     if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
@@ -51,6 +56,8 @@ def extract_command(
     if out.exists() and not overwrite:
         raise OutputExistsError(f"{out}: exists; not overwriting (pass --overwrite)")
     record = read_record(record_path, channel_map_path)
+    if reconstruct_first:
+        record = corrected_record(record, reconstruct(record, aircraft))
     extraction = extract_coefficients(record, aircraft=aircraft, smoothing=smoothing, noise=noise)
     extraction.write(out, overwrite=overwrite)
     return extraction
@@ -82,9 +89,15 @@ def extract(
     channel_map: Annotated[
         Path | None, typer.Option(help="Channel map (default: the record's sidecar).")
     ] = None,
+    reconstruct_first: Annotated[
+        bool,
+        typer.Option(
+            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
+        ),
+    ] = False,
 ) -> None:
     """Extract the six aerodynamic coefficients per slice from a flight record."""
-    result = extract_command(record, channel_map, out)
+    result = extract_command(record, channel_map, out, reconstruct_first=reconstruct_first)
     valid = int(result.valid.sum())
     typer.echo(f"wrote {out}: {len(result)} slices, {valid} valid")
 
