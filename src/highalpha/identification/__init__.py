@@ -8,6 +8,8 @@
   (:mod:`~highalpha.identification.thrust`), noise figures and sensor lags
   (:mod:`~highalpha.identification.noise`) and the compiled per-slice loop
   (:mod:`~highalpha.identification.kernel`).
+- :mod:`~highalpha.identification.reconstruction`: data compatibility, the sensor biases, scale
+  factors and time shifts a record's kinematics reveal, and the corrected record.
 """
 
 from highalpha.identification.differentiation import (
