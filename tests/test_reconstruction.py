@@ -137,3 +137,22 @@ def test_extract_reconstruct_removes_the_sensor_errors_from_the_coefficients(
     # not reconstructed: the vane and accelerometer errors bias the forces well outside it
     for name in ("CX", "CY", "CZ"):
         assert bias[False][name] > 3 * NOISE_FREE_TOLERANCE[name], (name, bias)
+
+
+def test_replay_reconstruct_removes_the_sensor_errors_from_the_judgement(tmp_path: Path) -> None:
+    # the truth model flies the record's own flight: only the sensor errors can put it outside
+    source = tmp_path / "in" / "record.parquet"
+    errors = {"bias": {"alpha_vane": 1.0, "q": BIAS["q"]}, "scale": {"alpha_vane": 1.05}}
+    rerecord(bundled_campaign() / "F01/TP02", seed=8, **errors).write(source)
+    truth = str(bundled_campaign() / "truth_database")
+    verdict = {}
+    for flag in ([], ["--reconstruct"]):
+        out = tmp_path / f"replay{len(flag)}"
+        args = ["replay", str(source), "--db", truth, "--out", str(out), "--json", *flag]
+        result = RUNNER.invoke(app, args)
+        assert result.exit_code == 0, result.stderr
+        (replay,) = json.loads(result.stdout)["replays"]
+        verdict[bool(flag)] = replay
+    assert verdict[True]["passed"], verdict[True]["failing"]
+    # 1 deg + 5 % of 10 deg on the vane: the recorded alpha is 1.5 deg off the flight
+    assert not verdict[False]["passed"] and "alpha" in verdict[False]["failing"]

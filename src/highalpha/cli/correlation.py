@@ -64,18 +64,22 @@ def extract_command(
 
 
 def read_records(
-    paths: list[Path], channel_map: Path | None
+    paths: list[Path], channel_map: Path | None, reconstruct_first: bool = False
 ) -> list[tuple[str, FlightRecord | Exception]]:
     """Records as (id, record) pairs; an unreadable one is kept as its error (reported later).
 
     Ids come from each record's flight and test point, else its path relative to the batch's
     common folder (:func:`~highalpha.flight.batch_ids`); a duplicate id is refused before any
-    work is done.
+    work is done. With ``reconstruct_first`` each record comes with its sensor errors removed
+    (:func:`~highalpha.identification.reconstruction.reconstruct`).
     """
     loaded: list[FlightRecord | Exception] = []
     for path in paths:
         try:
-            loaded.append(read_record(path, channel_map))
+            record = read_record(path, channel_map)
+            if reconstruct_first:
+                record = corrected_record(record, reconstruct(record))
+            loaded.append(record)
         except (ValueError, OSError) as error:
             loaded.append(error)
     ids = batch_ids([r if isinstance(r, FlightRecord) else None for r in loaded], paths)
@@ -112,10 +116,17 @@ def overdrive_command(
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
     png: Annotated[bool, typer.Option(help="Also write four-panel PNGs.")] = True,
+    reconstruct_first: Annotated[
+        bool,
+        typer.Option(
+            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
+        ),
+    ] = False,
 ) -> None:
     """Model against flight-extracted coefficients at every slice, with attribution."""
     model = load_model(db)
-    result = overdrive(read_records(records, channel_map), model, progress=not as_json)
+    loaded = read_records(records, channel_map, reconstruct_first)
+    result = overdrive(loaded, model, progress=not as_json)
     page = write_report(result, out, png=png)
     failed = [r for r in result.records if not r.ok]
     if as_json:

@@ -58,6 +58,12 @@ def replay(
         str | None, typer.Option(help="Aircraft data name or file (default: each record's).")
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the judgement as JSON.")] = False,
+    reconstruct_first: Annotated[
+        bool,
+        typer.Option(
+            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
+        ),
+    ] = False,
 ) -> None:
     """Replay records from their recorded states, judged with simulator-qualification tolerances.
 
@@ -77,7 +83,7 @@ def replay(
         label = name if name not in models else f"{name} ({len(models) + 1})"
         models[label] = model
     loaded: list[tuple[str, FlightRecord]] = []
-    for identifier, record in read_records(records, channel_map):
+    for identifier, record in read_records(records, channel_map, reconstruct_first):
         if isinstance(record, Exception):
             fail(f"{identifier}: {str(record).splitlines()[0]}")
         assert isinstance(record, FlightRecord)
