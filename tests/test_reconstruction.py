@@ -156,3 +156,23 @@ def test_replay_reconstruct_removes_the_sensor_errors_from_the_judgement(tmp_pat
     assert verdict[True]["passed"], verdict[True]["failing"]
     # 1 deg + 5 % of 10 deg on the vane: the recorded alpha is 1.5 deg off the flight
     assert not verdict[False]["passed"] and "alpha" in verdict[False]["failing"]
+
+
+def test_overdrive_reconstruct_finds_no_false_table_error(tmp_path: Path) -> None:
+    # the truth model against its own flight: a significant force residual is a false finding
+    source = tmp_path / "in" / "record.parquet"
+    errors = {"bias": {"alpha_vane": 1.0, "az": 0.05 * STANDARD_GRAVITY_FT_S2}}
+    rerecord(bundled_campaign() / TURN, seed=4, scale={"alpha_vane": 1.05}, **errors).write(source)
+    truth = str(bundled_campaign() / "truth_database")
+    significant = {}
+    for flag in ([], ["--reconstruct"]):
+        out = tmp_path / f"overdrive{len(flag)}"
+        args = ["overdrive", str(source), "--db", truth, "--out", str(out), "--json", "--no-png"]
+        result = RUNNER.invoke(app, [*args, *flag])
+        assert result.exit_code == 0, result.stderr
+        (record,) = json.loads(result.stdout)["records"]
+        significant[bool(flag)] = {
+            name: record["coefficients"][name]["significant"] for name in ("CX", "CY", "CZ")
+        }
+    assert significant[False]["CX"], significant  # the vane errors rotate the forces
+    assert not any(significant[True].values()), significant

@@ -50,10 +50,17 @@ def update_fit(
     edit_out: Annotated[
         Path | None, typer.Option(help="Where to write the fitted edit (default OUT.edit.json).")
     ] = None,
+    reconstruct_first: Annotated[
+        bool,
+        typer.Option(
+            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
+        ),
+    ] = False,
 ) -> None:
     """Fit corrections of tables to the flights' residuals; write the edit and the new version."""
     model = load_model(db)
-    result = overdrive(read_records(records, channel_map), model, progress=True)
+    loaded = read_records(records, channel_map, reconstruct_first)
+    result = overdrive(loaded, model, progress=True)
     failed = [r for r in result.records if not r.ok]
     for record in failed:
         typer.echo(f"highalpha: error: {record.id}: {record.error}", err=True)
