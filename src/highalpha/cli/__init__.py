@@ -10,6 +10,7 @@ import typer
 
 from highalpha.cli import (
     aircraft,
+    check,
     correlation,
     db,
     demo,
@@ -17,6 +18,7 @@ from highalpha.cli import (
     jsbsim,
     model,
     nesc,
+    replay,
     sim,
     sources,
     update,
@@ -44,6 +46,8 @@ app.command("trim")(sim.trim_cli)
 app.command("compare")(sim.compare)
 app.command("nesc")(nesc.nesc)
 app.command("demo")(demo.demo)
+app.command("replay")(replay.replay)
+app.command("check")(check.check)
 
 
 def main() -> None:  # pragma: no cover - console entry

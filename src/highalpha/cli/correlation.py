@@ -14,9 +14,10 @@ from highalpha.aero import load_model
 from highalpha.cli.common import DatabaseOption, guarded
 from highalpha.correlation import overdrive
 from highalpha.correlation.reports import write_report
-from highalpha.flight import FlightRecord, read_record
+from highalpha.flight import FlightRecord, batch_ids, read_record
 from highalpha.flight.errors import OutputExistsError
 from highalpha.identification import Extraction, ExtractionError, Smoothing, extract_coefficients
+from highalpha.identification.reconstruction import corrected_record, reconstruct
 
 __all__ = ["extract_command", "read_records"]
 
@@ -29,6 +30,7 @@ def extract_command(
     aircraft: str | None = None,
     smoothing: Smoothing | int | Mapping[str, object] | None = None,
     noise: Mapping[str, object] | None = None,
+    reconstruct_first: bool = False,
 ) -> Extraction:
     """Read a record, extract its coefficients and write them (CSV or Parquet by suffix).
 
@@ -44,6 +46,9 @@ def extract_command(
         Replace an existing output (default: refuse, before any work is done).
     aircraft, smoothing, noise
         As :func:`~highalpha.identification.extract_coefficients`.
+    reconstruct_first
+        Extract from the record with its sensor errors removed
+        (:func:`~highalpha.identification.reconstruction.reconstruct`).
     """
     out = Path(out_path)
     if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
@@ -51,22 +56,34 @@ def extract_command(
     if out.exists() and not overwrite:
         raise OutputExistsError(f"{out}: exists; not overwriting (pass --overwrite)")
     record = read_record(record_path, channel_map_path)
+    if reconstruct_first:
+        record = corrected_record(record, reconstruct(record, aircraft))
     extraction = extract_coefficients(record, aircraft=aircraft, smoothing=smoothing, noise=noise)
     extraction.write(out, overwrite=overwrite)
     return extraction
 
 
 def read_records(
-    paths: list[Path], channel_map: Path | None
+    paths: list[Path], channel_map: Path | None, reconstruct_first: bool = False
 ) -> list[tuple[str, FlightRecord | Exception]]:
-    """Records as (id, record) pairs; an unreadable one is kept as its error (reported later)."""
-    records: list[tuple[str, FlightRecord | Exception]] = []
+    """Records as (id, record) pairs; an unreadable one is kept as its error (reported later).
+
+    Ids come from each record's flight and test point, else its path relative to the batch's
+    common folder (:func:`~highalpha.flight.batch_ids`); a duplicate id is refused before any
+    work is done. With ``reconstruct_first`` each record comes with its sensor errors removed
+    (:func:`~highalpha.identification.reconstruction.reconstruct`).
+    """
+    loaded: list[FlightRecord | Exception] = []
     for path in paths:
         try:
-            records.append((path.stem, read_record(path, channel_map)))
+            record = read_record(path, channel_map)
+            if reconstruct_first:
+                record = corrected_record(record, reconstruct(record))
+            loaded.append(record)
         except (ValueError, OSError) as error:
-            records.append((path.stem, error))
-    return records
+            loaded.append(error)
+    ids = batch_ids([r if isinstance(r, FlightRecord) else None for r in loaded], paths)
+    return list(zip(ids, loaded, strict=True))
 
 
 @guarded
@@ -76,9 +93,15 @@ def extract(
     channel_map: Annotated[
         Path | None, typer.Option(help="Channel map (default: the record's sidecar).")
     ] = None,
+    reconstruct_first: Annotated[
+        bool,
+        typer.Option(
+            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
+        ),
+    ] = False,
 ) -> None:
     """Extract the six aerodynamic coefficients per slice from a flight record."""
-    result = extract_command(record, channel_map, out)
+    result = extract_command(record, channel_map, out, reconstruct_first=reconstruct_first)
     valid = int(result.valid.sum())
     typer.echo(f"wrote {out}: {len(result)} slices, {valid} valid")
 
@@ -93,10 +116,17 @@ def overdrive_command(
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
     png: Annotated[bool, typer.Option(help="Also write four-panel PNGs.")] = True,
+    reconstruct_first: Annotated[
+        bool,
+        typer.Option(
+            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
+        ),
+    ] = False,
 ) -> None:
     """Model against flight-extracted coefficients at every slice, with attribution."""
     model = load_model(db)
-    result = overdrive(read_records(records, channel_map), model, progress=not as_json)
+    loaded = read_records(records, channel_map, reconstruct_first)
+    result = overdrive(loaded, model, progress=not as_json)
     page = write_report(result, out, png=png)
     failed = [r for r in result.records if not r.ok]
     if as_json:

@@ -38,15 +38,6 @@ def update_apply(
     typer.echo(f"wrote {new.name} v{new.version} (parent v{database.version}) to {path}")
 
 
-def _labels(paths: list[Path]) -> list[str]:
-    """Record labels: file names, or the two folders above them when names repeat
-    (``F01/TP01`` for ``.../F01/TP01/record.parquet``)."""
-    names = [path.stem for path in paths]
-    if len(set(names)) < len(names):
-        names = ["/".join(path.parts[-3:-1]) for path in paths]
-    return names if len(set(names)) == len(names) else [str(path) for path in paths]
-
-
 @app.command("fit")
 @guarded
 def update_fit(
@@ -67,6 +58,12 @@ def update_fit(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print every changed cell (information, sigma) as JSON.")
     ] = False,
+    reconstruct_first: Annotated[
+        bool,
+        typer.Option(
+            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
+        ),
+    ] = False,
 ) -> None:
     """Fit corrections of tables to the flights' residuals; write the edit and the new version.
 
@@ -74,13 +71,8 @@ def update_fit(
     fit that changes nothing writes neither the edit nor a new version.
     """
     model = load_model(db)
-    labelled = [
-        (label, item)
-        for label, (_, item) in zip(
-            _labels(records), read_records(records, channel_map), strict=True
-        )
-    ]
-    result = overdrive(labelled, model, progress=not as_json)
+    loaded = read_records(records, channel_map, reconstruct_first)
+    result = overdrive(loaded, model, progress=not as_json)
     failed = [r for r in result.records if not r.ok]
     for record in failed:
         typer.echo(f"highalpha: error: {record.id}: {record.error}", err=True)

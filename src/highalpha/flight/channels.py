@@ -175,6 +175,18 @@ _VOCABULARY = (
        "thrust-vectoring pitch deflection dp, positive jet down (nose-down moment)", -30, 30, 0.0),
     _q("nozzle_yaw", OPTIONAL,
        "thrust-vectoring yaw deflection dy, positive jet left (nose-left moment)", -30, 30, 0.0),
+    _q("pitch_force", OPTIONAL, "longitudinal stick force, positive aft (pull)", -200, 200),
+    _q("roll_force", OPTIONAL, "lateral stick force, positive right", -100, 100),
+    _q("pedal_force", OPTIONAL, "pedal force, positive right pedal (nose right)", -500, 500),
+    _q("pitch_stick", OPTIONAL, "longitudinal stick position, positive aft", -10, 10),
+    _q("roll_stick", OPTIONAL, "lateral stick position, positive right", -10, 10),
+    _q("pedal_position", OPTIONAL, "pedal position, positive right pedal", -10, 10),
+    _q("nozzle_pitch_command", OPTIONAL,
+       "pilot thrust-vectoring pitch command (through the FCS), positive jet down", -30, 30),
+    _q("nozzle_yaw_command", OPTIONAL,
+       "pilot thrust-vectoring yaw command (through the FCS), positive jet left", -30, 30),
+    _q("speed_brake_command", OPTIONAL, "speed-brake command (through the FCS)", -5, 65),
+    _q("tv_switch", OPTIONAL, "thrust-vectoring mode switch, 1 engaged, 0 off", 0, 1),
     _q("throttle", OPTIONAL, "throttle position 0..1 (engine model input)", 0, 1),
     _q("power", OPTIONAL,
        "engine power level 0..100 % (50 military; engine model input)", 0, 100),
@@ -329,6 +341,7 @@ class ChannelMap:
     sample_rate: float | None = None
     mass_properties_from: str | None = None
     source: Path | None = None
+    corrections: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """The YAML document of this map."""
@@ -365,6 +378,8 @@ class ChannelMap:
         if self.mass_properties_from:
             document["mass_properties_from"] = self.mass_properties_from
         document["sensors"] = self.sensors.to_dict()
+        if self.corrections:
+            document["corrections"] = dict(self.corrections)
         return document
 
     def to_yaml(self) -> str:
@@ -374,7 +389,7 @@ class ChannelMap:
 
 _TOP_KEYS = {
     "format", "aircraft", "flight", "test_point", "description", "file", "sample_rate",
-    "channels", "constants", "sensors", "mass_properties_from",
+    "channels", "constants", "sensors", "mass_properties_from", "corrections",
 }  # fmt: skip
 _CHANNEL_KEYS = {"column", "unit", "scale", "offset", "noise", "lag"}
 _CONSTANT_KEYS = {"value", "unit", "noise"}
@@ -506,6 +521,10 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
             f"{label}: mass_properties_from must be 'aircraft', got {mass_from!r}"
         )
 
+    corrections = document.get("corrections") or {}
+    if not isinstance(corrections, dict):
+        raise ChannelMapError(f"{label}: corrections must be a mapping of channel -> estimates")
+
     def text(key: str) -> str:
         value = document.get(key, "")
         return "" if value is None else str(value)
@@ -522,6 +541,7 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
         sample_rate=sample_rate,
         mass_properties_from=mass_from,
         source=Path(source) if source is not None else None,
+        corrections=corrections,
     )
 
 
