@@ -9,9 +9,11 @@ tests are skipped, and the end of the run says how many.
 
 from __future__ import annotations
 
+import zlib
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from highalpha.aero import AeroModel, load_model
@@ -59,6 +61,12 @@ def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
         if isinstance(longrepr, tuple) and SHARED_ABSENT in str(longrepr[-1]):
             skipped += 1
     terminalreporter.write_line(f"skipped for want of ../shared (public source data): {skipped}")
+
+
+@pytest.fixture
+def rng(request: pytest.FixtureRequest) -> np.random.Generator:
+    """The test's own generator, seeded from its name: the same draws whatever else runs."""
+    return np.random.default_rng(zlib.crc32(request.node.name.encode()))
 
 
 @pytest.fixture(scope="session")

@@ -11,8 +11,6 @@ from highalpha.aero import AeroModel, BuildUpError, ModelInputError, kalviste
 from highalpha.database import Database, DatabaseError
 from highalpha.tables import Breakpoints, Table
 
-RNG = np.random.default_rng(42)
-
 
 def _unit_velocity(alpha, beta):
     a, b = np.deg2rad(alpha), np.deg2rad(beta)
@@ -20,10 +18,10 @@ def _unit_velocity(alpha, beta):
 
 
 @pytest.mark.parametrize("method", ["projection", "case_logic"])
-def test_pure_coning_gives_zero_oscillatory_rates(method) -> None:
-    alpha = RNG.uniform(5, 85, 2000)
-    beta = RNG.uniform(-25, 25, 2000)
-    omega = RNG.uniform(-2, 2, 2000)
+def test_pure_coning_gives_zero_oscillatory_rates(rng: np.random.Generator, method) -> None:
+    alpha = rng.uniform(5, 85, 2000)
+    beta = rng.uniform(-25, 25, 2000)
+    omega = rng.uniform(-2, 2, 2000)
     p, q, r = omega * _unit_velocity(alpha, beta)
     parts = kalviste(alpha, beta, p, q, r, method=method)
     np.testing.assert_allclose(parts["Omega"], omega, atol=1e-12)
@@ -31,9 +29,9 @@ def test_pure_coning_gives_zero_oscillatory_rates(method) -> None:
         np.testing.assert_allclose(parts[name], 0.0, atol=1e-12)
 
 
-def test_projection_output_is_perpendicular_to_velocity() -> None:
-    alpha, beta = RNG.uniform(-80, 90, 5000), RNG.uniform(-30, 30, 5000)
-    p, q, r = RNG.normal(size=(3, 5000))
+def test_projection_output_is_perpendicular_to_velocity(rng: np.random.Generator) -> None:
+    alpha, beta = rng.uniform(-80, 90, 5000), rng.uniform(-30, 30, 5000)
+    p, q, r = rng.normal(size=(3, 5000))
     parts = kalviste(alpha, beta, p, q, r)
     v = _unit_velocity(alpha, beta)
     oscillation = np.stack([parts["p_osc"], parts["q_osc"], parts["r_osc"]])
@@ -59,13 +57,13 @@ def test_case_logic_rules() -> None:
     assert parts["Omega"] == 0.0
 
 
-def _small_database(**changes) -> Database:
+def _small_database(rng: np.random.Generator, **changes) -> Database:
     alpha = Breakpoints("alpha", [-10.0, 0.0, 10.0, 40.0], "deg")
     beta = Breakpoints("beta", [-20.0, 0.0, 20.0], "deg")
     tables = {
         "CZ_basic": Table("CZ_basic", [alpha, beta], -np.outer([0.1, 0.2, 1.0, 2.0], [1, 1, 1])),
         "eta": Table("eta", [Breakpoints("dh", [-25.0, 25.0], "deg")], [1.0, 0.9]),
-        "Cm_basic": Table("Cm_basic", [alpha, beta], RNG.normal(size=(4, 3))),
+        "Cm_basic": Table("Cm_basic", [alpha, beta], rng.normal(size=(4, 3))),
     }
     buildup = {
         "format": "highalpha-buildup/1",
@@ -98,8 +96,8 @@ def _small_database(**changes) -> Database:
     return Database("small", "1", "test", tables, buildup)
 
 
-def test_factor_reads_other_totals_and_table_calls() -> None:
-    model = AeroModel(_small_database())
+def test_factor_reads_other_totals_and_table_calls(rng: np.random.Generator) -> None:
+    model = AeroModel(_small_database(rng))
     result = model.evaluate(alpha=10.0, beta=5.0, dh=25.0, xcg=0.25, V=400.0)
     cz = -1.0
     cm_table = model.database.tables["Cm_basic"](10.0, 5.0)
@@ -109,8 +107,8 @@ def test_factor_reads_other_totals_and_table_calls() -> None:
     assert result.total["Cm"] == pytest.approx(cm_table * 0.9 + cz * 0.10)
 
 
-def test_configuration_replaces_tables_on_the_same_breakpoints() -> None:
-    base = AeroModel(_small_database())
+def test_configuration_replaces_tables_on_the_same_breakpoints(rng: np.random.Generator) -> None:
+    base = AeroModel(_small_database(rng))
     table = base.database.tables["CZ_basic"]
     vista = base.configure({"CZ_basic": table.replace(values=table.values + 0.25)}, "VISTA-like")
     a = base.evaluate(alpha=np.linspace(-10, 40, 11), V=400.0)
@@ -128,8 +126,8 @@ def test_configuration_replaces_tables_on_the_same_breakpoints() -> None:
         base.configure({"CL_new": table.replace(name="CL_new")})
 
 
-def test_bad_model_inputs_are_named() -> None:
-    model = AeroModel(_small_database())
+def test_bad_model_inputs_are_named(rng: np.random.Generator) -> None:
+    model = AeroModel(_small_database(rng))
     with pytest.raises(ModelInputError, match=r"unknown model input \['mach'\]"):
         model.evaluate(alpha=1.0, V=300.0, mach=0.5)
     with pytest.raises(ModelInputError, match=r"'V' \(ft/s\) is required"):
@@ -140,8 +138,8 @@ def test_bad_model_inputs_are_named() -> None:
         model.evaluate(keep=["CZ.nothing"], alpha=1.0, V=300.0)
 
 
-def test_nan_input_gives_nan_only_for_that_slice() -> None:
-    model = AeroModel(_small_database())
+def test_nan_input_gives_nan_only_for_that_slice(rng: np.random.Generator) -> None:
+    model = AeroModel(_small_database(rng))
     result = model.evaluate(alpha=np.array([1.0, np.nan, 5.0]), V=300.0)
     assert np.isnan(result.total["CZ"][1])
     assert np.all(np.isfinite(result.total["CZ"][[0, 2]]))
@@ -149,11 +147,11 @@ def test_nan_input_gives_nan_only_for_that_slice() -> None:
     assert "an input was NaN" in model.describe_flags(int(result.flags[1]))
 
 
-def test_pint_quantities_are_converted_at_the_edge() -> None:
+def test_pint_quantities_are_converted_at_the_edge(rng: np.random.Generator) -> None:
     import pint
 
     units = pint.UnitRegistry()
-    model = AeroModel(_small_database())
+    model = AeroModel(_small_database(rng))
     degrees = model.evaluate(alpha=10.0, V=400.0)
     radians = model.evaluate(
         alpha=units.Quantity(np.deg2rad(10.0), "rad"), V=units.Quantity(400 * 0.3048, "m/s")
@@ -192,13 +190,50 @@ def test_pint_quantities_are_converted_at_the_edge() -> None:
         ({"format": "other"}, "'format' must be"),
     ],
 )
-def test_bad_buildup_definitions_are_refused(change, message) -> None:
+def test_bad_buildup_definitions_are_refused(rng: np.random.Generator, change, message) -> None:
     with pytest.raises(DatabaseError, match=message):
-        AeroModel(_small_database(**change))
+        AeroModel(_small_database(rng, **change))
     assert issubclass(BuildUpError, ValueError)
 
 
+def _numbers(node: object) -> list[float]:
+    if isinstance(node, bool):
+        return []
+    if isinstance(node, (int, float)):
+        return [float(node)]
+    if isinstance(node, dict):
+        return [x for value in node.values() for x in _numbers(value)]
+    if isinstance(node, list):
+        return [x for value in node for x in _numbers(value)]
+    return []
+
+
+def _same_within(committed: object, rebuilt: object, atol: float, where: str) -> None:
+    """Same structure and text; numbers equal to within ``atol`` (the file's ulp scale)."""
+    if isinstance(committed, dict):
+        assert isinstance(rebuilt, dict) and sorted(committed) == sorted(rebuilt), where
+        for key in committed:
+            _same_within(committed[key], rebuilt[key], atol, f"{where}/{key}")
+    elif isinstance(committed, list):
+        assert isinstance(rebuilt, list) and len(committed) == len(rebuilt), where
+        for i, (a, b) in enumerate(zip(committed, rebuilt, strict=True)):
+            _same_within(a, b, atol, f"{where}[{i}]")
+    elif isinstance(committed, (int, float)) and not isinstance(committed, bool):
+        assert isinstance(rebuilt, (int, float)) and abs(committed - rebuilt) <= atol, where
+    else:
+        assert committed == rebuilt, where
+
+
 def test_committed_f16_database_is_the_builder_output(tp1538_dir: Path, tmp_path: Path) -> None:
+    """The builder remakes the committed database: same files, same text, same numbers.
+
+    The rotary tables go through ``np.cos``/``np.sin``, whose last bit differs between maths
+    libraries (each call is within 1 ulp, and a value passes through a few of them), so numbers
+    are compared to 16 ulp of the file's largest magnitude, and the manifest's hashes (which
+    follow every bit) are not compared; the text files and the list of files must match exactly.
+    """
+    import json
+
     from highalpha.builders.f16_database import build_f16_database
     from highalpha.database import resolve_database
 
@@ -207,4 +242,13 @@ def test_committed_f16_database_is_the_builder_output(tp1538_dir: Path, tmp_path
     files = sorted(p.relative_to(committed) for p in committed.rglob("*") if p.is_file())
     assert files == sorted(p.relative_to(rebuilt) for p in rebuilt.rglob("*") if p.is_file())
     for relative in files:
-        assert (committed / relative).read_bytes() == (rebuilt / relative).read_bytes(), relative
+        old, new = (committed / relative).read_text(), (rebuilt / relative).read_text()
+        if relative.suffix != ".json":
+            assert old == new, relative
+            continue
+        old_json, new_json = json.loads(old), json.loads(new)
+        if relative.name == "manifest.json":
+            assert sorted(old_json.pop("files")) == sorted(new_json.pop("files")), relative
+            old_json.pop("digest"), new_json.pop("digest")
+        scale = max((abs(x) for x in _numbers(old_json)), default=0.0)
+        _same_within(old_json, new_json, 16 * np.finfo(float).eps * scale, str(relative))

@@ -11,23 +11,23 @@ import pytest
 from highalpha.aero import COEFFICIENTS
 from support.tp1538_equations import from_voted
 
-RNG = np.random.default_rng(1979)
 
-
-def _random_inputs(n: int, alpha: tuple[float, float], **fixed) -> dict[str, np.ndarray]:
+def _random_inputs(
+    rng: np.random.Generator, n: int, alpha: tuple[float, float], **fixed
+) -> dict[str, np.ndarray]:
     inputs = {
-        "alpha": RNG.uniform(*alpha, n),
-        "beta": RNG.uniform(-30, 30, n),
-        "dh": RNG.uniform(-25, 25, n),
-        "da": RNG.uniform(0, 21.5, n),
-        "dr": RNG.uniform(0, 30, n),
-        "dlef": RNG.uniform(0, 25, n),
-        "dsb": RNG.uniform(0, 60, n),
-        "p": RNG.uniform(-1.5, 1.5, n),
-        "q": RNG.uniform(-0.6, 0.6, n),
-        "r": RNG.uniform(-0.8, 0.8, n),
-        "V": RNG.uniform(150, 900, n),
-        "xcg": RNG.uniform(0.2, 0.45, n),
+        "alpha": rng.uniform(*alpha, n),
+        "beta": rng.uniform(-30, 30, n),
+        "dh": rng.uniform(-25, 25, n),
+        "da": rng.uniform(0, 21.5, n),
+        "dr": rng.uniform(0, 30, n),
+        "dlef": rng.uniform(0, 25, n),
+        "dsb": rng.uniform(0, 60, n),
+        "p": rng.uniform(-1.5, 1.5, n),
+        "q": rng.uniform(-0.6, 0.6, n),
+        "r": rng.uniform(-0.8, 0.8, n),
+        "V": rng.uniform(150, 900, n),
+        "xcg": rng.uniform(0.2, 0.45, n),
     }
     inputs.update({k: np.full(n, v, dtype=float) for k, v in fixed.items()})
     return inputs
@@ -100,10 +100,12 @@ def test_deep_stall_and_eta_from_the_source(f16_model, tp1538_dir) -> None:
     [((-20.0, 45.0), {}), ((45.0, 90.0), {"dlef": 25.0})],
     ids=["alpha-20..45", "alpha45..90-lef25"],
 )
-def test_totals_equal_the_tp1538_equations(f16_model, voted_tables, alpha_range, fixed) -> None:
+def test_totals_equal_the_tp1538_equations(
+    rng: np.random.Generator, f16_model, voted_tables, alpha_range, fixed
+) -> None:
     """Positive deflections, any dh, dlef, dsb, rates: body-axis damping, to 1e-9."""
     reference = from_voted(voted_tables)
-    inputs = _random_inputs(20000, alpha_range, **fixed)
+    inputs = _random_inputs(rng, 20000, alpha_range, **fixed)
     expected = reference.evaluate(**inputs)
     model = f16_model.with_rate_method("body")
     result = model.evaluate(keep="totals", **inputs)
@@ -111,19 +113,21 @@ def test_totals_equal_the_tp1538_equations(f16_model, voted_tables, alpha_range,
         np.testing.assert_allclose(result.total[c], expected[c], rtol=0, atol=1e-9, err_msg=c)
 
 
-def test_kalviste_model_reproduces_tp1538_damping(f16_model, voted_tables) -> None:
+def test_kalviste_model_reproduces_tp1538_damping(
+    rng: np.random.Generator, f16_model, voted_tables
+) -> None:
     """Rotary tables + oscillatory damping = TP-1538 body-axis damping, for any body rates."""
     reference = from_voted(voted_tables)
     n = 20000
-    inputs = _random_inputs(n, (-20.0, 45.0))
+    inputs = _random_inputs(rng, n, (-20.0, 45.0))
     # Rates of up to |Omega b/2V| = 0.1 with oscillation on top.
     inputs["V"] = np.full(n, 300.0)
     scale = 0.1 * 2 * 300.0 / 30.0
     a, b = np.deg2rad(inputs["alpha"]), np.deg2rad(inputs["beta"])
-    omega = RNG.uniform(-scale, scale, n)
-    inputs["p"] = omega * np.cos(a) * np.cos(b) + RNG.normal(0, 0.3, n)
-    inputs["q"] = omega * np.sin(b) + RNG.normal(0, 0.2, n)
-    inputs["r"] = omega * np.sin(a) * np.cos(b) + RNG.normal(0, 0.3, n)
+    omega = rng.uniform(-scale, scale, n)
+    inputs["p"] = omega * np.cos(a) * np.cos(b) + rng.normal(0, 0.3, n)
+    inputs["q"] = omega * np.sin(b) + rng.normal(0, 0.2, n)
+    inputs["r"] = omega * np.sin(a) * np.cos(b) + rng.normal(0, 0.3, n)
     expected = reference.evaluate(**inputs)
     for method in ("projection", "case_logic"):
         model = f16_model if method == "projection" else f16_model.with_rate_method(method)
@@ -135,24 +139,26 @@ def test_kalviste_model_reproduces_tp1538_damping(f16_model, voted_tables) -> No
             error = np.abs(result.total[c] - expected[c])
             assert np.max(error) < 1.5e-3, (method, c, np.max(error))
     # At the rotary breakpoints the reproduction is exact.
-    inputs["alpha"] = RNG.choice(np.arange(-20.0, 45.1, 2.5), n)
-    inputs["beta"] = RNG.choice(np.arange(-30.0, 30.1, 2.5), n)
+    inputs["alpha"] = rng.choice(np.arange(-20.0, 45.1, 2.5), n)
+    inputs["beta"] = rng.choice(np.arange(-30.0, 30.1, 2.5), n)
     a, b = np.deg2rad(inputs["alpha"]), np.deg2rad(inputs["beta"])
-    inputs["p"] = omega * np.cos(a) * np.cos(b) + RNG.normal(0, 0.3, n)
-    inputs["q"] = omega * np.sin(b) + RNG.normal(0, 0.2, n)
-    inputs["r"] = omega * np.sin(a) * np.cos(b) + RNG.normal(0, 0.3, n)
+    inputs["p"] = omega * np.cos(a) * np.cos(b) + rng.normal(0, 0.3, n)
+    inputs["q"] = omega * np.sin(b) + rng.normal(0, 0.2, n)
+    inputs["r"] = omega * np.sin(a) * np.cos(b) + rng.normal(0, 0.3, n)
     expected = reference.evaluate(**inputs)
     result = f16_model.evaluate(keep="totals", **inputs)
     for c in COEFFICIENTS:
         np.testing.assert_allclose(result.total[c], expected[c], rtol=0, atol=1e-9, err_msg=c)
 
 
-def test_negative_deflections_follow_the_mirror_identity(f16_model, voted_tables) -> None:
+def test_negative_deflections_follow_the_mirror_identity(
+    rng: np.random.Generator, f16_model, voted_tables
+) -> None:
     n = 5000
-    alpha = RNG.uniform(-20, 90, n)
-    beta = RNG.uniform(-30, 30, n)
-    da = RNG.uniform(0.5, 21.5, n)
-    dr = RNG.uniform(0.5, 30.0, n)
+    alpha = rng.uniform(-20, 90, n)
+    beta = rng.uniform(-30, 30, n)
+    da = rng.uniform(0.5, 21.5, n)
+    dr = rng.uniform(0.5, 30.0, n)
     plus = f16_model.evaluate(alpha=alpha, beta=beta, da=da, dr=dr, dlef=25.0, V=500.0)
     minus = f16_model.evaluate(alpha=alpha, beta=-beta, da=-da, dr=-dr, dlef=25.0, V=500.0)
     for c in ("CY", "Cn", "Cl"):

@@ -129,10 +129,10 @@ def test_sim_trim_and_compare_commands(tmp_path: Path) -> None:
     assert bad.exit_code == 1 and len(bad.output.strip().splitlines()) == 1
 
 
-def test_nesc_dropped_sphere_command() -> None:
-    result = runner.invoke(app, ["nesc", "1", "--json"])
-    if result.exit_code == 2:
-        pytest.skip("NESC data not found")
+def test_nesc_dropped_sphere_command(nesc_dir: Path) -> None:
+    # The data come from the fixture (a counted skip without ../shared): any non-zero exit,
+    # 2 included (a usage error or missing data), is a failure here.
+    result = runner.invoke(app, ["nesc", "1", "--json", "--data-dir", str(nesc_dir)])
     assert result.exit_code == 0, result.output[-2000:]
     assert json.loads(result.output)["passed"] is True
 

@@ -4,7 +4,7 @@ that names the file and the element (with its identifier)."""
 from __future__ import annotations
 
 import socket
-import time
+import tracemalloc
 from pathlib import Path
 
 import pytest
@@ -81,10 +81,17 @@ def test_bad_file_raises_one_line_error_naming_file_and_element(stem):
 
 
 def test_billion_laughs_is_refused_before_any_expansion():
-    start = time.perf_counter()
-    with pytest.raises(DaveMLError):
-        read_daveml(BAD / "billion_laughs.dml")
-    assert time.perf_counter() - start < 1.0
+    # Expanded, the file is 10^9 copies of "lol" (3 GB): refused before expansion, the read
+    # allocates a few times the file's size (tracemalloc's peak, not a clock).
+    tracemalloc.start()
+    try:
+        with pytest.raises(DaveMLError) as raised:
+            read_daveml(BAD / "billion_laughs.dml")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 5_000_000
+    assert len(str(raised.value)) < 500
 
 
 def test_external_entity_content_never_reaches_the_model(tmp_path):

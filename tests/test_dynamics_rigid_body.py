@@ -113,21 +113,18 @@ def _stevens_lewis_rates(p, q, r, moment, inertia, engine_momentum):
     return np.array([p_dot, q_dot, r_dot])
 
 
-RNG = np.random.default_rng(7)
-
-
-def _random_state() -> np.ndarray:
+def _random_state(rng: np.random.Generator) -> np.ndarray:
     return flat_earth_initial_state(
-        north_ft=RNG.normal(0, 1e4),
-        east_ft=RNG.normal(0, 1e4),
-        altitude_ft=RNG.uniform(0, 4e4),
-        velocity_body_ft_s=tuple(RNG.normal(0, 300, 3)),
+        north_ft=rng.normal(0, 1e4),
+        east_ft=rng.normal(0, 1e4),
+        altitude_ft=rng.uniform(0, 4e4),
+        velocity_body_ft_s=tuple(rng.normal(0, 300, 3)),
         euler_rad=(
-            RNG.uniform(-np.pi, np.pi),
-            RNG.uniform(-1.5, 1.5),
-            RNG.uniform(-np.pi, np.pi),
+            rng.uniform(-np.pi, np.pi),
+            rng.uniform(-1.5, 1.5),
+            rng.uniform(-np.pi, np.pi),
         ),
-        body_rates_rad_s=tuple(RNG.normal(0, 1.0, 3)),
+        body_rates_rad_s=tuple(rng.normal(0, 1.0, 3)),
     )
 
 
@@ -137,11 +134,11 @@ def test_state_layout_is_documented() -> None:
     assert STATE[6:10] == ("q0", "q1", "q2", "q3")
 
 
-def test_derivative_matches_independent_vector_form() -> None:
+def test_derivative_matches_independent_vector_form(rng: np.random.Generator) -> None:
     for _ in range(50):
-        state = _random_state()
-        force = RNG.normal(0, 1e4, 3)
-        moment = RNG.normal(0, 1e5, 3)
+        state = _random_state(rng)
+        force = rng.normal(0, 1e4, 3)
+        moment = rng.normal(0, 1e5, 3)
         gravity = np.array([0.1, -0.2, G])
         ours = rigid_body_derivatives(
             state, force, moment, F16_MASS, F16_INERTIA, F16_ENGINE_MOMENTUM, gravity
@@ -325,8 +322,8 @@ def test_quaternion_norm_is_held() -> None:
     assert np.linalg.norm(records[-1, 6:10]) == pytest.approx(1.0, abs=1e-8)
 
 
-def test_specific_force_at_cg_and_sensor() -> None:
-    state = _random_state()
+def test_specific_force_at_cg_and_sensor(rng: np.random.Generator) -> None:
+    state = _random_state(rng)
     force = np.array([3_000.0, -500.0, -40_000.0])
     moment = np.array([2e4, -5e4, 1e4])
     gravity = np.array([0.0, 0.0, G])
@@ -365,10 +362,10 @@ def test_centripetal_reading_of_a_spinning_body() -> None:
     np.testing.assert_allclose(reading, [-40.0, 0.0, 0.0], atol=1e-14)
 
 
-def test_flat_earth_model_interface_matches_rigid_body() -> None:
+def test_flat_earth_model_interface_matches_rigid_body(rng: np.random.Generator) -> None:
     earth = flat_earth()
-    state = _random_state()
-    force, moment = RNG.normal(0, 1e4, 3), RNG.normal(0, 1e4, 3)
+    state = _random_state(rng)
+    force, moment = rng.normal(0, 1e4, 3), rng.normal(0, 1e4, 3)
     out = np.empty(N_STATES)
     earth.derivatives(
         state, force, moment, F16_MASS, F16_INERTIA, F16_ENGINE_MOMENTUM, earth.params, out

@@ -35,26 +35,26 @@ def _dcm_321(phi: float, theta: float, psi: float) -> np.ndarray:
     return _elementary(0, phi) @ _elementary(1, theta) @ _elementary(2, psi)
 
 
-RNG = np.random.default_rng(20240611)
-EULER_SAMPLES = np.column_stack(
-    [
-        RNG.uniform(-np.pi, np.pi, 200),
-        RNG.uniform(-np.pi / 2 + 1e-3, np.pi / 2 - 1e-3, 200),
-        RNG.uniform(-np.pi, np.pi, 200),
-    ]
-)
+def _euler_samples(rng: np.random.Generator) -> np.ndarray:
+    return np.column_stack(
+        [
+            rng.uniform(-np.pi, np.pi, 200),
+            rng.uniform(-np.pi / 2 + 1e-3, np.pi / 2 - 1e-3, 200),
+            rng.uniform(-np.pi, np.pi, 200),
+        ]
+    )
 
 
-def test_dcm_matches_product_of_elementary_rotations() -> None:
-    for phi, theta, psi in EULER_SAMPLES:
+def test_dcm_matches_product_of_elementary_rotations(rng: np.random.Generator) -> None:
+    for phi, theta, psi in _euler_samples(rng):
         quaternion = quaternion_from_euler(phi, theta, psi)
         np.testing.assert_allclose(
             dcm_body_from_ned(quaternion), _dcm_321(phi, theta, psi), rtol=0, atol=2e-15
         )
 
 
-def test_euler_quaternion_round_trip() -> None:
-    for phi, theta, psi in EULER_SAMPLES:
+def test_euler_quaternion_round_trip(rng: np.random.Generator) -> None:
+    for phi, theta, psi in _euler_samples(rng):
         quaternion = quaternion_from_euler(phi, theta, psi)
         assert np.linalg.norm(quaternion) == pytest.approx(1.0, abs=1e-15)
         back = np.array(euler_from_quaternion(quaternion))
@@ -63,8 +63,8 @@ def test_euler_quaternion_round_trip() -> None:
         np.testing.assert_allclose(back_dcm, [phi, theta, psi], rtol=0, atol=1e-9)
 
 
-def test_quaternion_round_trip_through_euler_keeps_the_rotation() -> None:
-    quaternions = RNG.normal(size=(200, 4))
+def test_quaternion_round_trip_through_euler_keeps_the_rotation(rng: np.random.Generator) -> None:
+    quaternions = rng.normal(size=(200, 4))
     for raw in quaternions:
         quaternion = quaternion_normalize(raw)
         again = quaternion_from_euler(*euler_from_quaternion(quaternion))

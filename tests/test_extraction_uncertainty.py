@@ -11,17 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from highalpha.identification import ExtractionError, Smoothing, extract_coefficients
-from test_extraction_analytic import (
-    AIRCRAFT,
-    COEFFICIENTS,
-    G0,
-    make_record,
-    synthesise,
-)
-from test_extraction_analytic import (
-    sinusoidal_rates as rates,
-)
+from highalpha.identification import COEFFICIENTS, ExtractionError, Smoothing, extract_coefficients
+from support.analytic_flight import AIRCRAFT, G0, make_record, synthesise
+from support.analytic_flight import sinusoidal_rates as rates
 
 NOISE = {
     "ax": 0.01 * G0,

@@ -3,7 +3,8 @@ same record and the same extraction as the same flight in US customary units.
 
 ``tests/data/flight/si_example.csv`` and ``si_example.yaml`` were written by
 :func:`si_example_columns` below (``python tests/test_extraction_units.py`` rewrites them); a test
-checks that the files still hold exactly what the generator makes.
+checks that the files still hold what the generator makes (to the last bits a maths library may
+change).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import pytest
 from highalpha.dynamics.atmosphere import us1976
 from highalpha.flight import read_record
 from highalpha.identification import COEFFICIENTS, extract_coefficients
-from test_extraction_analytic import (
+from support.analytic_flight import (
     HE,
     MASS,
     SENSORS,
@@ -139,9 +140,14 @@ def si_record():
 def test_the_example_files_hold_what_the_generator_makes():
     import pandas as pd
 
+    # The columns go through sin/cos/arctan2 and unit factors (each within 1 ulp, a few dozen
+    # operations at most) and a CSV round trip of repr (exact): 64 ulp relative covers any libm.
     frame = pd.read_csv(DATA / "si_example.csv")
     for name, values in si_example_columns().items():
-        np.testing.assert_array_equal(frame[name].to_numpy(), values, err_msg=name)
+        tolerance = 64 * np.finfo(float).eps * np.max(np.abs(values))
+        np.testing.assert_allclose(
+            frame[name].to_numpy(), values, rtol=0, atol=tolerance, err_msg=name
+        )
     assert (DATA / "si_example.yaml").read_text(encoding="utf-8") == si_example_map()
 
 

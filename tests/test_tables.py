@@ -10,14 +10,12 @@ from scipy.interpolate import RegularGridInterpolator
 
 from highalpha.tables import Breakpoints, OutOfRange, Table, TableError, cell_of
 
-RNG = np.random.default_rng(1538)
 
-
-def _axes(*sizes: int) -> list[Breakpoints]:
+def _axes(rng: np.random.Generator, *sizes: int) -> list[Breakpoints]:
     names = ["alpha", "beta", "dh", "da", "dr", "dlef", "dsb", "mach"]
     axes = []
     for name, n in zip(names, sizes, strict=False):
-        values = np.cumsum(RNG.uniform(0.5, 3.0, n)) - 10.0  # non-uniform, increasing
+        values = np.cumsum(rng.uniform(0.5, 3.0, n)) - 10.0  # non-uniform, increasing
         axes.append(Breakpoints(f"{name}_set", values, "deg", variable=name))
     return axes
 
@@ -36,29 +34,31 @@ def _multilinear(coefficients: np.ndarray, points: list[np.ndarray]) -> np.ndarr
 
 
 @pytest.mark.parametrize("ndim", [1, 2, 3, 4, 5, 6])
-def test_multilinear_function_reproduced_exactly(ndim: int) -> None:
-    axes = _axes(*([7, 6, 5, 4, 3, 3][:ndim]))
-    coefficients = RNG.normal(size=1 << ndim)
+def test_multilinear_function_reproduced_exactly(rng: np.random.Generator, ndim: int) -> None:
+    axes = _axes(rng, *([7, 6, 5, 4, 3, 3][:ndim]))
+    coefficients = rng.normal(size=1 << ndim)
     grids = np.meshgrid(*[a.values for a in axes], indexing="ij")
     table = Table("f", axes, _multilinear(coefficients, grids))
-    points = [RNG.uniform(a.values[0], a.values[-1], 5000) for a in axes]
+    points = [rng.uniform(a.values[0], a.values[-1], 5000) for a in axes]
     expected = _multilinear(coefficients, points)
     np.testing.assert_allclose(table(*points), expected, rtol=0, atol=1e-10)
 
 
 @pytest.mark.parametrize("shape", [(20, 19), (20, 19, 5), (20, 19, 5, 4)])
-def test_agrees_with_scipy_inside_the_grid(shape: tuple[int, ...]) -> None:
-    axes = _axes(*shape)
-    values = RNG.normal(size=shape)
+def test_agrees_with_scipy_inside_the_grid(
+    rng: np.random.Generator, shape: tuple[int, ...]
+) -> None:
+    axes = _axes(rng, *shape)
+    values = rng.normal(size=shape)
     table = Table("t", axes, values)
     reference = RegularGridInterpolator([a.values for a in axes], values, method="linear")
-    points = np.column_stack([RNG.uniform(a.values[0], a.values[-1], 20000) for a in axes])
+    points = np.column_stack([rng.uniform(a.values[0], a.values[-1], 20000) for a in axes])
     np.testing.assert_allclose(table(*points.T), reference(points), rtol=0, atol=1e-12)
 
 
-def test_values_at_breakpoints_are_the_table_values() -> None:
-    axes = _axes(6, 5, 4)
-    values = RNG.normal(size=(6, 5, 4))
+def test_values_at_breakpoints_are_the_table_values(rng: np.random.Generator) -> None:
+    axes = _axes(rng, 6, 5, 4)
+    values = rng.normal(size=(6, 5, 4))
     table = Table("t", axes, values)
     grids = np.meshgrid(*[a.values for a in axes], indexing="ij")
     np.testing.assert_array_equal(table(*grids), values)
@@ -101,17 +101,17 @@ def test_mixed_policies_per_axis() -> None:
     assert table(2.0, 2.0) == pytest.approx(21.0)
 
 
-def test_nan_gives_nan_only_for_that_point() -> None:
-    table = Table("t", _axes(5, 4), RNG.normal(size=(5, 4)))
+def test_nan_gives_nan_only_for_that_point(rng: np.random.Generator) -> None:
+    table = Table("t", _axes(rng, 5, 4), rng.normal(size=(5, 4)))
     alpha = np.array([0.0, np.nan, 1.0])
     out = table(alpha, 0.0)
     assert np.isnan(out[1]) and np.all(np.isfinite(out[[0, 2]]))
     assert np.isnan(table(float("nan"), 0.0))
 
 
-def test_broadcasting_and_shapes() -> None:
-    axes = _axes(5, 4, 3)
-    table = Table("t", axes, RNG.normal(size=(5, 4, 3)))
+def test_broadcasting_and_shapes(rng: np.random.Generator) -> None:
+    axes = _axes(rng, 5, 4, 3)
+    table = Table("t", axes, rng.normal(size=(5, 4, 3)))
     alpha = np.linspace(axes[0].values[0], axes[0].values[-1], 6).reshape(2, 3)
     out = table(alpha, axes[1].values[1], axes[2].values[0])
     assert out.shape == (2, 3)
@@ -181,12 +181,12 @@ def test_table_errors_name_table_and_axis() -> None:
         Table("CZ", [alpha, alpha], np.zeros((3, 3)))
 
 
-def test_xarray_round_trip() -> None:
-    axes = _axes(5, 4, 3)
+def test_xarray_round_trip(rng: np.random.Generator) -> None:
+    axes = _axes(rng, 5, 4, 3)
     table = Table(
         "Cm_basic",
         axes,
-        RNG.normal(size=(5, 4, 3)),
+        rng.normal(size=(5, 4, 3)),
         unit="1",
         out_of_range=["clamp", "extrapolate", "error"],
         provenance={"source": "TP-1538", "method": "voted"},
@@ -200,12 +200,12 @@ def test_xarray_round_trip() -> None:
     assert back.out_of_range[2] is OutOfRange.ERROR
 
 
-def test_corner_weights_reproduce_interpolation() -> None:
-    axes = _axes(6, 5, 4)
+def test_corner_weights_reproduce_interpolation(rng: np.random.Generator) -> None:
+    axes = _axes(rng, 6, 5, 4)
     table = Table(
-        "t", axes, RNG.normal(size=(6, 5, 4)), out_of_range=["clamp", "extrapolate", "clamp"]
+        "t", axes, rng.normal(size=(6, 5, 4)), out_of_range=["clamp", "extrapolate", "clamp"]
     )
-    points = [RNG.uniform(a.values[0] - 2, a.values[-1] + 2, 3000) for a in axes]
+    points = [rng.uniform(a.values[0] - 2, a.values[-1] + 2, 3000) for a in axes]
     indices, weights = table.corner_weights(*points)
     assert indices.shape == (3000, 8)
     np.testing.assert_allclose(

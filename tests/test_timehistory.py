@@ -27,16 +27,15 @@ from highalpha.timehistory import (
     read_time_history,
 )
 
-RNG = np.random.default_rng(7)
 BUNDLED_POINT = (
     Path(highalpha.__file__).parent / "data" / "campaigns" / "vista_demo" / "F01" / "TP01"
 )
 N = 50
 
 
-def history() -> TimeHistory:
+def history(rng: np.random.Generator) -> TimeHistory:
     time = np.arange(N) * 0.02
-    awkward = RNG.normal(size=N) * 10.0 ** RNG.integers(-300, 300, N)  # every exponent
+    awkward = rng.normal(size=N) * 10.0 ** rng.integers(-300, 300, N)  # every exponent
     awkward[[3, 4, 5, 6]] = [np.nan, np.inf, -0.0, 5e-324]  # NaN, inf, signed zero, subnormal
     return TimeHistory(
         channels={
@@ -78,8 +77,8 @@ def test_malformed_histories_are_one_line_errors(channels, units, message) -> No
     assert "\n" not in str(error.value)
 
 
-def test_selection_by_slice_mask_indices_and_time_window() -> None:
-    h = history()
+def test_selection_by_slice_mask_indices_and_time_window(rng: np.random.Generator) -> None:
+    h = history(rng)
     part = h.select(slice(10, 20))
     assert len(part) == 10 and part.units == h.units and part.metadata == h.metadata
     np.testing.assert_array_equal(part["odd"], h["odd"][10:20])
@@ -108,8 +107,8 @@ def test_a_window_keeps_the_kind() -> None:
     np.testing.assert_array_equal(part.frame["time"].to_numpy(), [1.0, 2.0, 3.0])
 
 
-def test_pandas_and_xarray() -> None:
-    h = history()
+def test_pandas_and_xarray(rng: np.random.Generator) -> None:
+    h = history(rng)
     frame = h.to_pandas()
     assert list(frame.columns) == list(h.names)
     for name in h.names:
@@ -121,8 +120,8 @@ def test_pandas_and_xarray() -> None:
     assert json.loads(dataset.attrs["metadata"]) == h.metadata
 
 
-def test_plot_draws_the_chosen_channels_with_their_units() -> None:
-    h = history()
+def test_plot_draws_the_chosen_channels_with_their_units(rng: np.random.Generator) -> None:
+    h = history(rng)
     figure = h.plot(["alpha", "flags"], title="two channels")
     assert isinstance(figure, Figure)
     axes = figure.get_axes()
@@ -147,8 +146,8 @@ def test_plot_and_to_xarray_need_no_pyplot_and_import_xarray_lazily() -> None:
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])
-def test_files_round_trip_exactly(tmp_path, suffix) -> None:
-    h = history()
+def test_files_round_trip_exactly(rng: np.random.Generator, tmp_path, suffix) -> None:
+    h = history(rng)
     path = h.write(tmp_path / f"h{suffix}")
     back = read_time_history(path)
     assert back.names == h.names and back.units == {n: h.unit(n) for n in h.names}
@@ -167,8 +166,10 @@ def test_files_round_trip_exactly(tmp_path, suffix) -> None:
     assert document["units"]["odd"] == "ft/s^2" and document["metadata"]["dt_s"] == 0.02
 
 
-def test_writing_refuses_to_replace_and_reading_names_the_problem(tmp_path) -> None:
-    h = history()
+def test_writing_refuses_to_replace_and_reading_names_the_problem(
+    rng: np.random.Generator, tmp_path
+) -> None:
+    h = history(rng)
     h.write(tmp_path / "h.csv")
     (tmp_path / "other.csv").write_text("x\n1\n")
     before = (tmp_path / "h.csv").read_bytes()
