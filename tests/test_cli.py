@@ -10,6 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from highalpha.cli import app
+from highalpha.dynamics.atmosphere import us1976
+from highalpha.fcs.system import F16ControlSystem
 
 runner = CliRunner()
 
@@ -20,11 +22,23 @@ def test_model_eval_json_matches_the_api(f16_model) -> None:
     )
     assert result.exit_code == 0, result.output
     document = json.loads(result.output)
-    expected = f16_model.evaluate(alpha=35.0, beta=-5.0, da=-8.0, V=300.0, p=0.2)
+    inputs = {name: entry["value"] for name, entry in document["inputs"].items()}
+    # dlef not given: scheduled as the FCS would, from alpha and qbar/ps at sea level
+    air = us1976(0.0, units="US")
+    lef = F16ControlSystem().lef_schedule_deg(
+        35.0, 0.5 * float(air.density) * 300.0**2, air.pressure
+    )
+    assert inputs["dlef"] == pytest.approx(lef, rel=1e-14) and lef == 25.0  # the flap's limit
+    assert document["inputs"]["dlef"]["source"].startswith("scheduled as the FCS would")
+    assert document["inputs"]["alpha"]["source"] == "given"
+    assert document["inputs"]["xcg"]["source"].startswith("default")
+    expected = f16_model.evaluate(**inputs)
+    # the JSON carries 15 significant digits: at most 5e-15 relative
     for coefficient, total in expected.total.items():
-        assert document["total"][coefficient] == pytest.approx(total, abs=1e-15)
+        assert document["total"][coefficient] == pytest.approx(total, rel=5e-15, abs=1e-300)
         for name, value in expected.components[coefficient].items():
-            assert document["components"][coefficient][name] == pytest.approx(value, abs=1e-15)
+            got = document["components"][coefficient][name]
+            assert got == pytest.approx(value, rel=5e-15, abs=1e-300)
 
 
 @pytest.mark.parametrize(
@@ -33,6 +47,9 @@ def test_model_eval_json_matches_the_api(f16_model) -> None:
         (["model", "eval", "alpha=35", "gamma=1", "V=300"], "unknown model input ['gamma']"),
         (["model", "eval", "alpha=abc", "V=300"], "alpha: 'abc' is not a number"),
         (["model", "eval", "alpha", "V=300"], "expected NAME=VALUE"),
+        (["model", "eval", "alpha=inf", "V=300"], "alpha: 'inf' is not a finite number"),
+        (["model", "eval", "alpha=10", "alpha=80", "V=300"], "alpha: given twice"),
+        (["model", "eval", "alpha=true", "V=300"], "alpha: 'true' is not a number"),
         (["model", "eval", "alpha=1", "--db", "missing"], "no such database"),
         (["model", "plot", "CQ", "--out", "unused"], "unknown coefficient 'CQ'"),
     ],

@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 
 from highalpha.identification import (
+    COEFFICIENTS,
     FLAG_DROPOUT,
     FLAG_EDGE,
     FLAG_GAP,
+    FLAG_IMPLAUSIBLE,
     FLAG_LOW_QBAR,
     FLAG_OUT_OF_RANGE,
     Smoothing,
@@ -16,12 +18,7 @@ from highalpha.identification import (
     differentiate,
     extract_coefficients,
 )
-from test_extraction_analytic import (
-    COEFFICIENTS,
-    make_record,
-    polynomial_rates,
-    synthesise,
-)
+from support.analytic_flight import make_record, polynomial_rates, synthesise
 
 N = 120
 
@@ -95,7 +92,9 @@ def test_low_dynamic_pressure_and_out_of_range_flags(flight):
     qbar = channels["qbar"].copy()
     qbar[30] = 0.5
     dh = channels["dh"].copy()
-    dh[50] = 31.0  # beyond the stabilator's physical range: flagged, slice kept
+    # Up to 31 deg at row 50 (beyond the stabilator's physical range) at 350 deg/s (a rate an
+    # actuator can reach, so the samples are plausible): flagged, slice kept.
+    dh[40:61] = 31.0 - 3.5 * np.abs(np.arange(40, 61) - 50)
     extraction = extract({**channels, "qbar": qbar, "dh": dh})
     assert extraction.flags[30] & FLAG_LOW_QBAR and not extraction.valid[30]
     assert extraction.flags[50] & FLAG_OUT_OF_RANGE and extraction.valid[50]
@@ -122,3 +121,46 @@ def test_differentiator_weights_and_settings():
     ):
         with pytest.raises(SmoothingError):
             Smoothing(**bad)
+
+
+@pytest.mark.parametrize(
+    ("name", "first", "last", "value"),
+    [
+        ("alpha_vane", 50, 69, 400.0),  # a vane at 400 deg for 0.2 s
+        ("ax", 60, 60, 1e300),  # one accelerometer sample at 1e300
+        ("q", 30, 30, 3.0),  # a one-sample spike of 3 rad/s (300 rad/s^2 each way)
+        ("dh", 80, 80, 25.0),  # a stabilator that jumps 29 deg in 10 ms
+    ],
+)
+@pytest.mark.parametrize("window", [5, 9])
+def test_implausible_samples_invalidate_their_window_and_are_counted(
+    flight, name, first, last, value, window
+):
+    channels, reference = flight
+    values = channels[name].copy()
+    values[first : last + 1] = value
+    extraction = extract({**channels, name: values}, window)
+    h = window // 2
+    index = np.arange(N)
+    # The step into and out of the fault is too fast: both of its samples are implausible.
+    bad_first, bad_last = first - 1, last + 1
+    touched = (index >= bad_first - h) & (index <= bad_last + h)
+    np.testing.assert_array_equal((extraction.flags & FLAG_IMPLAUSIBLE) != 0, touched)
+    assert not extraction.valid[touched].any()
+    report = extraction.settings["implausible"]
+    assert report["samples"] == {name: bad_last - bad_first + 1}
+    assert report["slices_invalidated"] == touched.sum()
+    # every other slice is the exact answer (nothing smeared out of the window)
+    for coefficient in COEFFICIENTS:
+        error = np.abs(extraction.coefficients[coefficient] - reference[coefficient])
+        assert error[extraction.valid].max() < 1e-9, coefficient
+    assert extraction.valid.sum() == N - 2 * h - touched.sum()
+
+
+def test_noise_widens_the_rate_limit(flight):
+    """White noise sampled fast is not a fault: the rate limit allows 6 sigma of its rate."""
+    channels, _ = flight
+    rng = np.random.default_rng(17)
+    noisy = {**channels, "az": channels["az"] + rng.normal(0.0, 20.0, N)}  # 20 ft/s^2 at 100 Hz
+    quiet = extract_coefficients(make_record(noisy, noise={"az": 20.0}), smoothing=Smoothing(5, 2))
+    assert quiet.settings["implausible"]["samples"] == {}

@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
 from highalpha.aircraft.engine import VARIANTS, F16Engine
@@ -31,6 +30,7 @@ from highalpha.aircraft.geometry import (
 )
 from highalpha.aircraft.thrust_vectoring import NozzleLimits, ThrustVectoringNozzle
 from highalpha.database import load_database
+from highalpha.safeyaml import load_yaml_text
 
 __all__ = [
     "AIRCRAFT_FORMAT",
@@ -201,10 +201,10 @@ def load_aircraft(name_or_path: str | os.PathLike[str] = "f16") -> AircraftData:
     """Load an aircraft data file by bundled name (``"f16"``) or path, validated."""
     path = _resolve(name_or_path)
     try:
-        document = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as error:
-        first = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise AircraftDataError(f"{path}: not valid YAML ({first})") from None
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise AircraftDataError(f"{path}: cannot read ({str(error)[:120]})") from None
+    document = load_yaml_text(text, str(path), AircraftDataError)
     if not isinstance(document, dict) or document.get("format") != AIRCRAFT_FORMAT:
         raise AircraftDataError(f"{path}: not a {AIRCRAFT_FORMAT} file")
     references = document.get("references") or {}

@@ -3,18 +3,41 @@
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+import json
+import math
+from collections.abc import Callable, Mapping
 from typing import Annotated, ParamSpec, TypeVar
 
+import numpy as np
 import typer
 
-__all__ = ["DatabaseOption", "fail", "guarded", "parse_assignments"]
+__all__ = [
+    "PREFIX",
+    "DatabaseOption",
+    "JsonOption",
+    "echo_json",
+    "fail",
+    "guarded",
+    "parse_assignments",
+    "strict_json",
+]
+
+#: Every error line starts with this.
+PREFIX = "highalpha: error: "
 
 P = ParamSpec("P")
 R = TypeVar("R")
 
 DatabaseOption = Annotated[
     str, typer.Option("--db", help="Bundled database name or a database folder.")
+]
+JsonOption = Annotated[
+    bool,
+    typer.Option(
+        "--json",
+        help="Print one JSON object (strict: a number that is not finite is null, and "
+        "'null_reasons' says why).",
+    ),
 ]
 
 #: The errors a command reports as one line: the project's ValueError subclasses name the
@@ -31,7 +54,7 @@ REPORTED = (
 
 def fail(message: str) -> None:
     """Print one line naming the problem and exit with status 1."""
-    typer.echo(f"highalpha: error: {message}", err=True)
+    typer.echo(PREFIX + message, err=True)
     raise typer.Exit(code=1)
 
 
@@ -50,14 +73,61 @@ def guarded(function: Callable[P, R]) -> Callable[P, R]:
 
 
 def parse_assignments(assignments: list[str]) -> dict[str, float]:
-    """``NAME=VALUE`` arguments as a dict of floats."""
-    values = {}
+    """``NAME=VALUE`` arguments as a dict of finite floats (a name given twice is refused)."""
+    values: dict[str, float] = {}
     for item in assignments:
         name, sep, text = item.partition("=")
+        name = name.strip()
         if not sep or not name:
-            fail(f"expected NAME=VALUE, got {item!r}")
+            fail(f"expected NAME=VALUE, got {item[:60]!r}")
+        if name in values:
+            fail(f"{name[:40]}: given twice")
         try:
-            values[name.strip()] = float(text)
+            value = float(text)
         except ValueError:
-            fail(f"{name}: {text!r} is not a number")
+            fail(f"{name[:40]}: {text[:60]!r} is not a number")
+        if not math.isfinite(value):
+            fail(f"{name[:40]}: {text[:60]!r} is not a finite number")
+        values[name] = value
     return values
+
+
+JsonScalar = str | int | float | bool | None
+JsonTree = JsonScalar | list["JsonTree"] | dict[str, "JsonTree"]
+
+
+def _clean(node: object, path: str, reasons: dict[str, str], digits: int) -> JsonTree:
+    if isinstance(node, bool) or node is None or isinstance(node, str):
+        return node
+    if isinstance(node, int | np.integer):
+        return int(node)
+    if isinstance(node, float | np.floating):
+        value = float(node)
+        if not math.isfinite(value):
+            reasons[path or "."] = "not a number" if math.isnan(value) else f"{value} (infinite)"
+            return None
+        # 15 significant digits: no 0.07060000000000001, no -0.0
+        return float(f"{value:.{digits}g}") + 0.0
+    if isinstance(node, Mapping):
+        return {str(k): _clean(v, f"{path}/{k}", reasons, digits) for k, v in node.items()}
+    if isinstance(node, list | tuple | np.ndarray):
+        return [_clean(v, f"{path}/{i}", reasons, digits) for i, v in enumerate(node)]
+    return str(node)
+
+
+def strict_json(document: Mapping[str, object], digits: int = 15) -> str:
+    """``document`` as strictly valid JSON (RFC 8259: no NaN or Infinity).
+
+    A number that is not finite becomes ``null`` and ``null_reasons`` (JSON-pointer-like path
+    -> reason) says which and why; floats carry ``digits`` significant digits.
+    """
+    reasons: dict[str, str] = {}
+    cleaned = {str(k): _clean(v, f"/{k}", reasons, digits) for k, v in document.items()}
+    if reasons:
+        cleaned["null_reasons"] = reasons
+    return json.dumps(cleaned, indent=2, allow_nan=False)
+
+
+def echo_json(document: Mapping[str, object]) -> None:
+    """Print ``document`` as strict JSON on stdout."""
+    typer.echo(strict_json(document))

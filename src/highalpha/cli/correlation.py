@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -11,7 +10,7 @@ from typing import Annotated
 import typer
 
 from highalpha.aero import load_model
-from highalpha.cli.common import DatabaseOption, guarded
+from highalpha.cli.common import PREFIX, DatabaseOption, JsonOption, echo_json, fail, guarded
 from highalpha.correlation import overdrive
 from highalpha.correlation.reports import write_report
 from highalpha.flight import FlightRecord, read_record
@@ -76,11 +75,30 @@ def extract(
     channel_map: Annotated[
         Path | None, typer.Option(help="Channel map (default: the record's sidecar).")
     ] = None,
+    as_json: JsonOption = False,
 ) -> None:
     """Extract the six aerodynamic coefficients per slice from a flight record."""
     result = extract_command(record, channel_map, out)
     valid = int(result.valid.sum())
+    implausible = result.settings.get("implausible", {})
+    if as_json:
+        echo_json(
+            {
+                "out": str(out),
+                "slices": len(result),
+                "valid": valid,
+                "flags": result.flag_counts(),
+                "implausible": implausible,
+            }
+        )
+        return
     typer.echo(f"wrote {out}: {len(result)} slices, {valid} valid")
+    if isinstance(implausible, dict) and implausible.get("samples"):
+        counts = ", ".join(f"{k} {v}" for k, v in implausible["samples"].items())
+        typer.echo(
+            f"implausible samples (sensor faults): {counts}; "
+            f"{implausible['slices_invalidated']} slices invalidated"
+        )
 
 
 @guarded
@@ -91,16 +109,23 @@ def overdrive_command(
     channel_map: Annotated[
         Path | None, typer.Option(help="Channel map (default: each record's sidecar).")
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+    as_json: JsonOption = False,
     png: Annotated[bool, typer.Option(help="Also write four-panel PNGs.")] = True,
 ) -> None:
     """Model against flight-extracted coefficients at every slice, with attribution."""
+    if out.exists() and any(out.iterdir()):
+        fail(f"{out}: exists and is not empty; not overwritten")
     model = load_model(db)
     result = overdrive(read_records(records, channel_map), model, progress=not as_json)
-    page = write_report(result, out, png=png)
     failed = [r for r in result.records if not r.ok]
+    if len(failed) == len(result.records):
+        # No report of residuals computed from nothing.
+        first = failed[0] if failed else None
+        reason = f" ({first.id}: {str(first.error).splitlines()[0][:200]})" if first else ""
+        fail(f"no record could be used; no report written{reason}")
+    page = write_report(result, out, png=png)
     if as_json:
-        typer.echo(json.dumps(result.summary(), indent=2, default=float))
+        echo_json(result.summary())
     else:
         for record in result.records:
             if record.ok:
@@ -112,6 +137,6 @@ def overdrive_command(
             typer.echo(f"  {finding.sentence()}")
         typer.echo(f"report: {page}")
     for record in failed:
-        typer.echo(f"highalpha: error: {record.id}: {record.error}", err=True)
+        typer.echo(f"{PREFIX}{record.id}: {str(record.error).splitlines()[0][:300]}", err=True)
     if failed:
         raise typer.Exit(code=1)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import json
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -10,11 +10,60 @@ import typer
 from rich.console import Console
 from rich.table import Table as RichTable
 
-from highalpha.aero import load_model
+from highalpha.aero import AeroModel, load_model
 from highalpha.aero.plots import carpet_plots
-from highalpha.cli.common import DatabaseOption, guarded, parse_assignments
+from highalpha.cli.common import (
+    DatabaseOption,
+    JsonOption,
+    echo_json,
+    fail,
+    guarded,
+    parse_assignments,
+)
+from highalpha.dynamics.atmosphere import us1976
+from highalpha.fcs.system import F16ControlSystem
 
 app = typer.Typer(help="Evaluate, inspect and plot an aerodynamic model.", no_args_is_help=True)
+
+
+#: Where an input's value came from, as ``model eval`` reports it.
+GIVEN = "given"
+
+
+def _inputs_used(
+    model: AeroModel, given: dict[str, float], altitude_ft: float
+) -> tuple[dict[str, float], dict[str, str]]:
+    """Every model input's value and where it came from (given, scheduled, or the default)."""
+    unknown = sorted(set(given) - set(model.inputs))
+    if unknown:
+        fail(f"unknown model input {unknown}; the inputs are {list(model.inputs)}")
+    values: dict[str, float] = {}
+    sources: dict[str, str] = {}
+    for name, item in model.inputs.items():
+        if name in given:
+            values[name], sources[name] = given[name], GIVEN
+        elif name == "dlef" and "alpha" in given and "V" in given:
+            # The leading-edge flap is not free in flight: the FCS schedules it from alpha and
+            # qbar/ps (steady state: the lead filter's output is alpha).
+            air = us1976(altitude_ft, units="US")
+            qbar = 0.5 * float(air.density) * given["V"] ** 2
+            ps = float(air.pressure)
+            values[name] = F16ControlSystem().lef_schedule_deg(given["alpha"], qbar, ps)
+            sources[name] = (
+                f"scheduled as the FCS would (steady state) at alpha {given['alpha']:g} deg, "
+                f"qbar {qbar:.1f} psf, ps {ps:.0f} psf ({altitude_ft:g} ft standard day)"
+            )
+        elif item.default is not None:
+            values[name] = float(item.default)
+            sources[name] = "default of the model's build-up"
+        else:
+            fail(f"model input {name!r} ({item.unit}) is required (give {name}=VALUE)")
+    return values, sources
+
+
+def _plain(value: float, places: int = 6) -> str:
+    """Signed fixed-point text without a negative zero."""
+    return f"{round(value, places) + 0.0:+.{places}f}"
 
 
 @app.command("eval")
@@ -24,23 +73,53 @@ def model_eval(
         list[str], typer.Argument(help="Inputs as NAME=VALUE, e.g. alpha=30 beta=5 V=400.")
     ],
     db: DatabaseOption = "f16",
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+    altitude: Annotated[
+        float,
+        typer.Option(
+            "--altitude",
+            help="Altitude (ft) for the leading-edge flap schedule when dlef is not given.",
+        ),
+    ] = 0.0,
+    as_json: JsonOption = False,
 ) -> None:
-    """Evaluate the model at one point: totals and every component."""
+    """Evaluate the model at one point: the inputs used, totals and every component.
+
+    An input not given takes its default, except the leading-edge flap, which is scheduled from
+    alpha, V and --altitude as the FCS would; the output says where each input came from.
+    """
+    if not math.isfinite(altitude) or not -2_000.0 <= altitude <= 100_000.0:
+        fail(f"--altitude {altitude!r}: must be -2000..100000 ft")
     model = load_model(db)
-    result = model.evaluate(**parse_assignments(assignments))
+    values, sources = _inputs_used(model, parse_assignments(assignments), altitude)
+    result = model.evaluate(**values)
+    numbers = [*result.total.values(), *(v for c in result.components.values() for v in c.values())]
+    if not all(math.isfinite(v) for v in numbers):
+        bad = [c for c, v in result.total.items() if not math.isfinite(v)]
+        where = ", ".join(f"{k}={v:g}" for k, v in values.items())
+        fail(f"the model gives a non-finite {', '.join(bad) or 'component'} at {where}")
+    inputs = {
+        name: {"value": values[name], "unit": model.inputs[name].unit, "source": sources[name]}
+        for name in values
+    }
     if as_json:
         document = result.to_dict()
         document["model"] = model.name
-        typer.echo(json.dumps(document, indent=2))
+        document["inputs"] = inputs
+        echo_json(document)
         return
     console = Console()
+    table = RichTable(title="inputs", show_header=True)
+    for column in ("input", "value", "unit", "from"):
+        table.add_column(column)
+    for name, entry in inputs.items():
+        table.add_row(name, f"{entry['value']:g}", entry["unit"], entry["source"])
+    console.print(table)
     for coefficient, total in result.total.items():
-        table = RichTable(title=f"{coefficient} = {total:+.6f}", show_header=True)
+        table = RichTable(title=f"{coefficient} = {_plain(total)}", show_header=True)
         table.add_column("component")
         table.add_column("value", justify="right")
         for name, value in result.components[coefficient].items():
-            table.add_row(name, f"{value:+.6f}")
+            table.add_row(name, _plain(value))
         console.print(table)
     for line in model.describe_flags(int(result.flags)):
         console.print(f"[yellow]flag:[/] {line}")

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from highalpha.aero import load_model
-from highalpha.cli.common import DatabaseOption, fail, guarded
+from highalpha.cli.common import PREFIX, DatabaseOption, fail, guarded
 from highalpha.cli.correlation import read_records
 from highalpha.correlation import overdrive
 from highalpha.database import apply_edits, load_database, load_edits, save_edits
@@ -53,10 +53,18 @@ def update_fit(
 ) -> None:
     """Fit corrections of tables to the flights' residuals; write the edit and the new version."""
     model = load_model(db)
+    # Everything that can be checked is checked before the long work.
+    unknown = [name for name in table if name not in model.database.tables]
+    if unknown:
+        fail(f"--table {unknown[0]!r}: database {model.database.name!r} has no such table")
+    edit_target = edit_out or out.with_name(out.name + ".edit.json")
+    for target in (out, edit_target):
+        if target.exists():
+            fail(f"{target}: already exists; not overwritten")
     result = overdrive(read_records(records, channel_map), model, progress=True)
     failed = [r for r in result.records if not r.ok]
     for record in failed:
-        typer.echo(f"highalpha: error: {record.id}: {record.error}", err=True)
+        typer.echo(f"{PREFIX}{record.id}: {record.error}", err=True)
     chunks = [r.slices for r in result.records if r.ok]
     if not chunks:
         fail("no record could be used")
@@ -65,7 +73,6 @@ def update_fit(
     edits = [
         fit.edit(f"fitted from flights {', '.join(flights)}", flights) for fit in fits.values()
     ]
-    edit_path = save_edits(edits, edit_out or out.with_name(out.name + ".edit.json"))
     for fit in fits.values():
         report = fit.report()
         typer.echo(
@@ -76,6 +83,7 @@ def update_fit(
         )
     database = apply_edits(model.database, edits, f"fitted from {len(flights)} flight(s)")
     path = database.save(out)
+    edit_path = save_edits(edits, edit_target)
     typer.echo(f"edit: {edit_path}")
     typer.echo(
         f"wrote {database.name} v{database.version} (parent v{model.database.version}) to {path}"

@@ -22,6 +22,7 @@ import shutil
 import tempfile
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from glob import escape as glob_escape
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -37,10 +38,16 @@ from highalpha.database.files import (
     table_from_text,
     table_to_text,
 )
+from highalpha.safeyaml import brief
 from highalpha.tables import Breakpoints, Table
 
 DATABASE_FORMAT = "highalpha-database/1"
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.\-]*$")
+#: The only paths a manifest may list: nothing outside the folder, no sub-folders but tables/.
+_MANIFEST_PATH = re.compile(
+    r"^(breakpoints\.json|buildup\.yaml|tables/[A-Za-z0-9_][A-Za-z0-9_.\-]*\.json)$"
+)
+_PARTIAL = ".partial-"
 
 
 def _check_name(name: str, what: str) -> None:
@@ -185,15 +192,23 @@ class Database:
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the database to a new folder ``path`` atomically; refuse an existing path."""
         target = Path(path)
-        if target.exists():
+        if target.exists() or target.is_symlink():
             raise DatabaseError(
                 f"{target}: already exists; a database is never overwritten (save a new version "
                 f"to a new folder)"
             )
+        _check_name(target.name, "database folder")
+        for folder in Path(os.path.abspath(target)).parents:
+            if (folder / "manifest.json").is_file():
+                raise DatabaseError(
+                    f"{target}: inside the database folder {folder}; a database folder holds only "
+                    "its own files (save beside it)"
+                )
         target.parent.mkdir(parents=True, exist_ok=True)
+        _remove_stale_partials(target)
         files = self.files()
         manifest = self.manifest(files)
-        staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
+        staging = Path(tempfile.mkdtemp(prefix=f".{target.name}{_PARTIAL}", dir=target.parent))
         try:
             (staging / "tables").mkdir()
             for relative, text in {**files, "manifest.json": dump_json(manifest)}.items():
@@ -202,8 +217,11 @@ class Database:
                     handle.flush()
                     os.fsync(handle.fileno())
             os.chmod(staging, 0o755)  # mkdtemp makes 0700; a database is readable like any folder
-            # Claim the name (fails if it appeared meanwhile), then swap the full folder in.
-            target.mkdir()
+            # One rename puts the full folder in place; on POSIX, renaming a directory onto an
+            # existing empty one would replace it, so refuse if the name appeared meanwhile
+            # (no empty folder is ever made under the final name).
+            if target.exists() or target.is_symlink():
+                raise DatabaseError(f"{target}: appeared while saving; not overwritten")
             os.rename(staging, target)
         except BaseException:
             shutil.rmtree(staging, ignore_errors=True)
@@ -227,10 +245,14 @@ class Database:
             raise DatabaseError(f"{manifest_path}: not valid JSON ({error})") from None
         if not isinstance(manifest, dict) or manifest.get("format") != DATABASE_FORMAT:
             raise DatabaseError(f"{manifest_path}: not a {DATABASE_FORMAT} manifest")
+        _check_manifest(manifest, manifest_path)
         hashes = manifest.get("files", {})
         texts: dict[str, str] = {}
+        root = folder.resolve()
         for relative, expected in hashes.items():
             file = folder / relative
+            if file.is_symlink() or not file.resolve().is_relative_to(root):
+                raise DatabaseError(f"{file}: a symbolic link or outside the database folder")
             if not file.is_file():
                 raise DatabaseError(f"{file}: listed in the manifest but missing")
             data = file.read_bytes()
@@ -238,7 +260,10 @@ class Database:
                 raise DatabaseError(
                     f"{file}: content does not match the manifest hash (changed outside the tools)"
                 )
-            texts[relative] = data.decode("utf-8")
+            try:
+                texts[relative] = data.decode("utf-8")
+            except UnicodeDecodeError:
+                raise DatabaseError(f"{file}: not UTF-8 text") from None
         on_disk = {str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file()} - {
             "manifest.json"
         }
@@ -252,10 +277,17 @@ class Database:
         for relative in sorted(texts):
             if relative.startswith("tables/") and relative.endswith(".json"):
                 table = table_from_text(texts[relative], sets, str(folder / relative))
+                if table.name != relative[len("tables/") : -len(".json")]:
+                    raise DatabaseError(
+                        f"{folder / relative}: holds table {brief(table.name)}; a table's file "
+                        "is named after it"
+                    )
                 tables[table.name] = table
         buildup = None
         if "buildup.yaml" in texts:
             buildup = load_yaml(texts["buildup.yaml"], str(folder / "buildup.yaml"))
+        if buildup is not None and not isinstance(buildup, dict):
+            raise DatabaseError(f"{folder / 'buildup.yaml'}: must be a mapping")
         database = cls(
             name=manifest["name"],
             version=str(manifest["version"]),
@@ -269,6 +301,38 @@ class Database:
         if database.digest != manifest.get("digest"):
             raise DatabaseError(f"{manifest_path}: digest does not match the files")
         return database
+
+
+def _check_manifest(manifest: Mapping[str, Any], where: Path) -> None:
+    """The manifest's fields have their types, and its paths stay inside the folder."""
+    for key in ("name", "version"):
+        if not isinstance(manifest.get(key), str | int) or isinstance(manifest.get(key), bool):
+            raise DatabaseError(f"{where}: {key!r} must be a string")
+    files = manifest.get("files", {})
+    if not isinstance(files, dict) or not all(
+        isinstance(k, str) and isinstance(v, str) for k, v in files.items()
+    ):
+        raise DatabaseError(f"{where}: 'files' must map relative paths to SHA-256 strings")
+    for relative in files:
+        if not _MANIFEST_PATH.match(relative):
+            raise DatabaseError(
+                f"{where}: file {brief(relative)} is not breakpoints.json, buildup.yaml or "
+                "tables/<name>.json (nothing outside the database folder)"
+            )
+    if not isinstance(manifest.get("history", []), list):
+        raise DatabaseError(f"{where}: 'history' must be a list")
+    parent = manifest.get("parent")
+    if parent is not None and not isinstance(parent, dict):
+        raise DatabaseError(f"{where}: 'parent' must be a mapping or null")
+    if not isinstance(manifest.get("description", ""), str):
+        raise DatabaseError(f"{where}: 'description' must be a string")
+
+
+def _remove_stale_partials(target: Path) -> None:
+    """Remove what a killed save of ``target`` left (``.NAME.partial-*`` staging folders)."""
+    for stale in target.parent.glob(f".{glob_escape(target.name)}{_PARTIAL}*"):
+        if stale.is_dir() and not stale.is_symlink():
+            shutil.rmtree(stale, ignore_errors=True)
 
 
 def next_version(version: str) -> str:

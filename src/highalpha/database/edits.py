@@ -28,6 +28,7 @@ Kinds:
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -38,6 +39,7 @@ from numpy.typing import ArrayLike
 
 from highalpha.database.database import Database, next_version
 from highalpha.database.files import DatabaseError
+from highalpha.safeyaml import brief
 from highalpha.tables import Table
 
 KINDS = ("mirror_sideslip", "add", "scale", "replace", "replace_table", "add_table")
@@ -83,12 +85,20 @@ class Edit:
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise EditError(f"unknown edit kind {self.kind!r} (use {', '.join(KINDS)})")
-        if self.kind in ("add", "scale", "replace") and not isinstance(self.value, int | float):
-            raise EditError(f"edit {self.kind} of {self.table!r}: value must be a number")
+        if self.kind in ("add", "scale", "replace") and not _finite_number(self.value):
+            raise EditError(
+                f"edit {self.kind} of {brief(self.table)}: value must be a finite number, "
+                f"got {brief(self.value)}"
+            )
+        if self.kind in ("replace_table", "add_table") and not _finite_array(self.value):
+            raise EditError(
+                f"edit {self.kind} of {brief(self.table)}: value must be a nested list of "
+                "finite numbers"
+            )
         if self.kind == "mirror_sideslip" and self.parity not in ("odd", "even"):
             raise EditError(f"edit of {self.table!r}: parity must be 'odd' or 'even'")
         for variable, bounds in self.region.items():
-            if len(bounds) != 2 or not bounds[0] <= bounds[1]:
+            if len(bounds) != 2 or not all(map(math.isfinite, bounds)) or bounds[0] > bounds[1]:
                 raise EditError(f"edit of {self.table!r}: region {variable} must be [low, high]")
 
     def to_dict(self) -> dict[str, Any]:
@@ -101,19 +111,37 @@ class Edit:
     @classmethod
     def from_dict(cls, document: Mapping[str, Any]) -> Edit:
         """From the JSON form; a clear error for unknown or missing fields."""
+        if not isinstance(document, Mapping):
+            raise EditError(f"edit: each edit is a JSON object, got {brief(document)}")
         known = set(cls.__dataclass_fields__)
-        unknown = set(document) - known
+        unknown = set(map(str, document)) - known
         if unknown:
-            raise EditError(f"edit: unknown field {sorted(unknown)}")
+            raise EditError(f"edit: unknown field {brief(sorted(unknown))}")
         for needed in ("kind", "table"):
             if needed not in document:
                 raise EditError(f"edit: missing field {needed!r}")
+            if not isinstance(document[needed], str):
+                raise EditError(f"edit: {needed!r} must be a string, got {brief(document[needed])}")
         values = dict(document)
-        values["region"] = {
-            k: tuple(float(x) for x in v) for k, v in values.get("region", {}).items()
-        }
-        values["blend"] = {k: float(v) for k, v in values.get("blend", {}).items()}
-        values["flights"] = tuple(values.get("flights", ()))
+        where = f"edit {brief(values['kind'])} of {brief(values['table'])}"
+        region = values.get("region", {})
+        if not isinstance(region, Mapping) or not all(
+            isinstance(v, list | tuple) and len(v) == 2 and all(map(_finite_number, v))
+            for v in region.values()
+        ):
+            raise EditError(f"{where}: region must map variables to [low, high] numbers")
+        values["region"] = {str(k): (float(v[0]), float(v[1])) for k, v in region.items()}
+        blend = values.get("blend", {})
+        if not isinstance(blend, Mapping) or not all(map(_finite_number, blend.values())):
+            raise EditError(f"{where}: blend must map variables to finite widths")
+        values["blend"] = {str(k): float(v) for k, v in blend.items()}
+        flights = values.get("flights", ())
+        if not isinstance(flights, list | tuple) or not all(isinstance(f, str) for f in flights):
+            raise EditError(f"{where}: flights must be a list of strings")
+        values["flights"] = tuple(flights)
+        for text in ("parity", "reason"):
+            if text in values and not isinstance(values[text], str):
+                raise EditError(f"{where}: {text} must be a string")
         return cls(**values)
 
 
@@ -130,11 +158,27 @@ def load_edits(path: str | Path) -> list[Edit]:
     """Read edits written by :func:`save_edits` (or by a fit)."""
     try:
         document = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as error:
-        raise EditError(f"{path}: cannot read edits ({error})") from None
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise EditError(f"{path}: cannot read edits ({str(error)[:200]})") from None
     if isinstance(document, dict):
         document = document.get("edits", [document])
+    if not isinstance(document, list):
+        raise EditError(f"{path}: an edit file is a JSON list of edits (or {{'edits': [...]}})")
     return [Edit.from_dict(entry) for entry in document]
+
+
+def _finite_number(value: object) -> bool:
+    """A real, finite number (``true``/``false`` are not numbers)."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _finite_array(value: object) -> bool:
+    """A nested list (or array) of finite numbers, no booleans."""
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "iuf" and bool(np.isfinite(value).all())
+    if isinstance(value, list | tuple):
+        return len(value) > 0 and all(_finite_array(v) for v in value)
+    return _finite_number(value)
 
 
 def _ramp(x: np.ndarray, low: float, high: float, width: float) -> np.ndarray:
@@ -191,7 +235,12 @@ def _mirror(table: Table, edit: Edit) -> np.ndarray:
 def edited_values(table: Table, edit: Edit) -> np.ndarray:
     """The new values of ``table`` under ``edit`` (the table itself is unchanged)."""
     if edit.kind in ("replace_table", "add_table"):
-        values = np.asarray(edit.value, dtype=float)
+        try:
+            values = np.asarray(edit.value, dtype=float)
+        except (ValueError, TypeError):
+            raise EditError(
+                f"{edit.kind} {table.name!r}: values are not a rectangular array of numbers"
+            ) from None
         if values.shape != table.shape:
             raise EditError(
                 f"{edit.kind} {table.name!r}: values have shape {values.shape}, the table "
@@ -257,7 +306,12 @@ def _record(edit: Edit) -> dict[str, Any]:
     """The edit as recorded in provenance and history (a replaced table's values omitted)."""
     entry = edit.to_dict()
     if edit.kind in ("replace_table", "add_table"):
-        values = np.asarray(edit.value, dtype=float)
+        try:
+            values = np.asarray(edit.value, dtype=float)
+        except (ValueError, TypeError):
+            raise EditError(
+                f"{edit.kind} {table.name!r}: values are not a rectangular array of numbers"
+            ) from None
         entry["value"] = (
             "new values on the same breakpoints"
             if edit.kind == "replace_table"

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from highalpha.safeyaml import brief, load_yaml_text
 from highalpha.tables import Breakpoints, Table
 
 TABLE_FORMAT = "highalpha-table/1"
@@ -85,11 +86,19 @@ def table_from_text(text: str, breakpoints: Mapping[str, Breakpoints], where: st
     for key in ("name", "unit", "axes", "values"):
         if key not in document:
             raise DatabaseError(f"{where}: missing field {key!r}")
+    if not isinstance(document["axes"], list) or not all(
+        isinstance(axis, dict) for axis in document["axes"]
+    ):
+        raise DatabaseError(f"{where}: 'axes' must be a list of {{variable, breakpoints}} entries")
+    if not isinstance(document["name"], str) or not isinstance(document["unit"], str):
+        raise DatabaseError(f"{where}: 'name' and 'unit' must be strings")
+    if not isinstance(document.get("provenance", {}), dict):
+        raise DatabaseError(f"{where}: 'provenance' must be a mapping")
     axes = []
     for axis in document["axes"]:
         name = axis.get("breakpoints")
-        if name not in breakpoints:
-            raise DatabaseError(f"{where}: unknown breakpoint set {name!r}")
+        if not isinstance(name, str) or name not in breakpoints:
+            raise DatabaseError(f"{where}: unknown breakpoint set {brief(name)}")
         bp = breakpoints[name]
         if axis.get("variable", bp.variable) != bp.variable:
             raise DatabaseError(
@@ -109,8 +118,8 @@ def table_from_text(text: str, breakpoints: Mapping[str, Breakpoints], where: st
             out_of_range=document.get("out_of_range", "clamp"),
             provenance=provenance,
         )
-    except ValueError as error:
-        raise DatabaseError(f"{where}: {error}") from None
+    except (ValueError, TypeError) as error:
+        raise DatabaseError(f"{where}: {str(error)[:200]}") from None
 
 
 def breakpoints_to_text(sets: Mapping[str, Breakpoints]) -> str:
@@ -137,18 +146,22 @@ def breakpoints_from_text(text: str, where: str) -> dict[str, Breakpoints]:
         raise DatabaseError(f"{where}: not valid JSON ({error})") from None
     if not isinstance(document, dict) or document.get("format") != BREAKPOINTS_FORMAT:
         raise DatabaseError(f"{where}: not a {BREAKPOINTS_FORMAT} file")
+    if not isinstance(document.get("sets", {}), dict):
+        raise DatabaseError(f"{where}: 'sets' must be a mapping of name -> breakpoint set")
     sets = {}
     for name, entry in document.get("sets", {}).items():
+        if not isinstance(entry, dict):
+            raise DatabaseError(f"{where}: breakpoint set {brief(name)} must be a mapping")
         try:
             sets[name] = Breakpoints(
                 name, entry["values"], entry.get("unit", ""), entry.get("variable")
             )
         except (KeyError, TypeError) as error:
             raise DatabaseError(
-                f"{where}: breakpoint set {name!r} is malformed ({error})"
+                f"{where}: breakpoint set {brief(name)} is malformed ({brief(error)})"
             ) from None
         except ValueError as error:
-            raise DatabaseError(f"{where}: {error}") from None
+            raise DatabaseError(f"{where}: {str(error)[:200]}") from None
     return sets
 
 
@@ -160,12 +173,8 @@ def dump_yaml(document: Mapping[str, Any]) -> str:
 
 
 def load_yaml(text: str, where: str) -> Any:
-    """Parse YAML safely (no object construction)."""
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        first = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise DatabaseError(f"{where}: not valid YAML ({first})") from None
+    """Parse YAML safely (no object construction, bounded alias expansion)."""
+    return load_yaml_text(text, where, DatabaseError)
 
 
 def read_spec(
@@ -181,12 +190,12 @@ def read_spec(
     """
     where = str(path)
     try:
-        document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+        text = Path(path).read_text(encoding="utf-8")
     except OSError as failure:
         raise error(f"{where}: cannot read ({failure.strerror or failure})") from None
-    except yaml.YAMLError as failure:
-        first = str(failure).splitlines()[0] if str(failure) else type(failure).__name__
-        raise error(f"{where}: not valid YAML ({first})") from None
+    except UnicodeDecodeError:
+        raise error(f"{where}: not UTF-8 text") from None
+    document = load_yaml_text(text, where, error)
     if not isinstance(document, dict) or document.get("format") != form:
         raise error(f"{where}: 'format' must be {form!r}")
     for key in required:

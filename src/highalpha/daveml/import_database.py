@@ -203,14 +203,27 @@ def database_from_daveml(
     DaveMLError
         The file is malformed or hostile (raised by the reader).
     DaveMLImportError
-        The file's export record is unusable or no longer matches its calculations, or nothing
-        in the file can be imported.
+        The file fails its own check cases, its export record is unusable or no longer matches
+        its calculations, or nothing in the file can be imported.
     """
     model, where, file_hash = _read(source)
+    # The file's own check data first: a model that fails them is not imported.
+    checks = model.run_check_cases()
+    failed = [result for result in checks if not result.passed]
+    if failed:
+        raise _fail(
+            where,
+            f"fails {len(failed)} of its {len(checks)} check cases (first: {failed[0]}); "
+            "not imported",
+        )
     record = None if tables_only else export_record(model)
     if record is not None:
-        return _rebuild_export(model, record, where, name, verify_points)
-    return _tables_of(model, where, file_hash, name)
+        report = _rebuild_export(model, record, where, name, verify_points)
+    else:
+        report = _tables_of(model, where, file_hash, name)
+    if checks:
+        report.notes.append(f"the file's {len(checks)} check cases pass")
+    return report
 
 
 def import_daveml(

@@ -65,6 +65,7 @@ from numpy.typing import ArrayLike
 
 from highalpha import units
 from highalpha.flight.errors import ChannelMapError, UnitError
+from highalpha.safeyaml import brief, load_yaml_text
 from highalpha.units import Conversion
 
 __all__ = [
@@ -242,7 +243,7 @@ def convert(values: ArrayLike, unit: str, quantity: str) -> ArrayLike:
 def conversion(unit: str, quantity: str) -> Conversion:
     """The linear map from ``unit`` to the project unit of ``quantity`` (see :func:`convert`)."""
     if quantity not in QUANTITIES:
-        raise ChannelMapError(f"unknown quantity {quantity!r}")
+        raise ChannelMapError(f"unknown quantity {brief(quantity)}")
     return _conversion(str(unit), QUANTITIES[quantity].unit, quantity)
 
 
@@ -382,15 +383,15 @@ _CONSTANT_KEYS = {"value", "unit", "noise"}
 
 def _number(where: str, value: object, *, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ChannelMapError(f"{where} must be a finite number, got {value!r}")
+        raise ChannelMapError(f"{where} must be a finite number, got {brief(value)}")
     if positive and value < 0:
-        raise ChannelMapError(f"{where} must not be negative, got {value!r}")
+        raise ChannelMapError(f"{where} must not be negative, got {brief(value)}")
     return float(value)
 
 
 def _check_unit(where: str, unit: object, quantity: str) -> str:
     if not isinstance(unit, str | int | float):
-        raise ChannelMapError(f"{where}: unit must be a string, got {unit!r}")
+        raise ChannelMapError(f"{where}: unit must be a string, got {brief(unit)}")
     try:
         conversion(str(unit), quantity)
     except UnitError as error:
@@ -405,11 +406,11 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
         raise ChannelMapError(f"{label}: not a mapping (a channel map is a YAML mapping)")
     if document.get("format") != CHANNEL_MAP_FORMAT:
         raise ChannelMapError(
-            f"{label}: format is {document.get('format')!r}, expected {CHANNEL_MAP_FORMAT!r}"
+            f"{label}: format is {brief(document.get('format'))}, expected {CHANNEL_MAP_FORMAT!r}"
         )
     unknown = sorted(set(document) - _TOP_KEYS)
     if unknown:
-        raise ChannelMapError(f"{label}: unknown key {unknown[0]!r}")
+        raise ChannelMapError(f"{label}: unknown key {brief(unknown[0])}")
 
     raw_channels = document.get("channels")
     if not isinstance(raw_channels, dict) or not raw_channels:
@@ -424,7 +425,7 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
             raise ChannelMapError(f"{where}: must be a mapping with 'column' and 'unit'")
         extra = sorted(set(entry) - _CHANNEL_KEYS)
         if extra:
-            raise ChannelMapError(f"{where}: unknown key {extra[0]!r}")
+            raise ChannelMapError(f"{where}: unknown key {brief(extra[0])}")
         column = entry.get("column")
         if not isinstance(column, str | int) or str(column) == "":
             raise ChannelMapError(f"{where}: needs a 'column' name")
@@ -432,7 +433,7 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
             raise ChannelMapError(f"{where}: needs a 'unit' (e.g. {QUANTITIES[name].unit!r})")
         if str(column) in columns:
             raise ChannelMapError(
-                f"{where}: column {column!r} is already mapped to {columns[str(column)]}"
+                f"{where}: column {brief(column)} is already mapped to {columns[str(column)]}"
             )
         columns[str(column)] = name
         unit = _check_unit(where, entry["unit"], name)
@@ -467,7 +468,7 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
             raise ChannelMapError(f"{where}: must be a mapping with 'value' and 'unit'")
         extra = sorted(set(entry) - _CONSTANT_KEYS)
         if extra:
-            raise ChannelMapError(f"{where}: unknown key {extra[0]!r}")
+            raise ChannelMapError(f"{where}: unknown key {brief(extra[0])}")
         constants[name] = ConstantSpec(
             quantity=name,
             value=_number(f"{where}.value", entry["value"]),
@@ -484,7 +485,9 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
         raise ChannelMapError(f"{label}: 'file' must be a mapping")
     file_format = file_options.get("format")
     if file_format is not None and file_format not in ("csv", "parquet", "hdf5", "mat"):
-        raise ChannelMapError(f"{label}: file.format {file_format!r} (use csv, parquet, hdf5, mat)")
+        raise ChannelMapError(
+            f"{label}: file.format {brief(file_format)} (use csv, parquet, hdf5, mat)"
+        )
 
     sample_rate = None
     if document.get("sample_rate") is not None:
@@ -503,7 +506,7 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
     mass_from = document.get("mass_properties_from")
     if mass_from is not None and mass_from != "aircraft":
         raise ChannelMapError(
-            f"{label}: mass_properties_from must be 'aircraft', got {mass_from!r}"
+            f"{label}: mass_properties_from must be 'aircraft', got {brief(mass_from)}"
         )
 
     def text(key: str) -> str:
@@ -555,7 +558,9 @@ def parse_sensors(raw: object, label: str = "sensors") -> SensorLayout:
                 continue
             raise ChannelMapError(f"{label}: sensors.{sensor} position is missing")
         if not isinstance(value, list | tuple) or len(value) != 3:
-            raise ChannelMapError(f"{label}: sensors.{sensor} must be [x, y, z], got {value!r}")
+            raise ChannelMapError(
+                f"{label}: sensors.{sensor} must be [x, y, z], got {brief(value)}"
+            )
         coords = [_number(f"{label}: sensors.{sensor}", v) * factor for v in value]
         positions[sensor] = (coords[0], coords[1], coords[2])
     return SensorLayout(positions=positions, reference=reference, beta_vane_kind=kind)
@@ -568,9 +573,7 @@ def load_channel_map(path: str | os.PathLike[str]) -> ChannelMap:
         text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise ChannelMapError(f"{path}: cannot read ({error.strerror or error})") from None
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        first = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise ChannelMapError(f"{path}: not valid YAML ({first})") from None
+    except UnicodeDecodeError as error:
+        raise ChannelMapError(f"{path}: not UTF-8 text (byte {error.start})") from None
+    document = load_yaml_text(text, str(path), ChannelMapError)
     return parse_channel_map(document, path)

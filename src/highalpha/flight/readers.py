@@ -3,15 +3,21 @@
 Readers open files read-only and return float64 columns by name; they never change the file.
 Layouts:
 
-- **CSV**: one header row of column names, one row per sample, ``,`` separated. Empty cells (and
-  ``nan``, ``NA``, ``null``) are drop-outs (NaN). A row with the wrong number of fields, a blank
-  line or a non-numeric cell is an error naming the file, the column and the line.
-- **Parquet**: one column per channel (pyarrow).
+- **CSV**: one header row of column names, one row per sample, ``,`` separated, LF or CRLF line
+  endings (a lone CR, as classic Mac OS wrote, is refused). Empty cells (and ``nan``, ``NA``,
+  ``null``) are drop-outs (NaN). A row with the wrong number of fields, a blank line, a
+  non-numeric cell or binary content (a NUL byte) is an error naming the file and the line.
+- **Parquet**: one column per channel (pyarrow); only the named columns are read.
 - **HDF5**: 1-D datasets named by the column, in the group ``file.group`` (default ``/``); or one
-  compound dataset ``file.dataset`` whose fields are the columns (h5py).
+  compound dataset ``file.dataset`` whose fields are the columns (h5py). Datasets stored outside
+  the file (external storage, virtual datasets, external links) are refused: a record file must
+  not read other files of the machine.
 - **MAT** (v4 to v7.2, scipy.io): top-level 1-D variables named by the column, or the fields of the
-  struct ``file.variable``. A v7.3 file is HDF5 and is read with h5py (``file.variable`` is then
-  its group).
+  struct ``file.variable``; other variables are skipped unread. A v7.3 file is HDF5 and is read
+  with h5py (``file.variable`` is then its group).
+
+No column may hold more than :data:`MAX_SAMPLES` values (checked from the file's headers before
+anything is decompressed), so a small compressed file cannot claim unbounded memory.
 
 Writers (:func:`write_columns`) produce the same layouts and embed an optional metadata text (the
 channel map) where the format has room for it: Parquet key-value metadata, an HDF5 attribute, a
@@ -24,7 +30,9 @@ from __future__ import annotations
 import csv
 import io
 import os
+import struct
 import tempfile
+import zlib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -42,6 +50,7 @@ from highalpha.flight.errors import OutputExistsError, RecordFileError
 
 __all__ = [
     "FORMATS",
+    "MAX_SAMPLES",
     "METADATA_KEY",
     "file_format",
     "read_columns",
@@ -62,6 +71,8 @@ FORMATS = {
 }
 #: Name of the embedded channel-map text (Parquet metadata key, HDF5 attribute, MAT variable).
 METADATA_KEY = "highalpha_channel_map"
+#: Largest column a reader accepts (10 h at 1 kHz is 3.6e7 samples; 1e8 float64 is 800 MB).
+MAX_SAMPLES = 100_000_000
 #: CSV cells read as a drop-out (NaN).
 _MISSING_CELLS = frozenset({"", "nan", "NaN", "NAN", "-nan", "NA", "N/A", "null", "NULL"})
 
@@ -154,10 +165,20 @@ def _read_csv(path: Path, wanted: list[str], options: Mapping[str, str]) -> dict
         raw = path.read_bytes()
     except OSError as error:
         raise RecordFileError(f"{path}: cannot read ({error.strerror or error})") from None
+    nul = raw.find(b"\x00")
+    if nul >= 0:
+        line = raw.count(b"\n", 0, nul) + 1
+        raise RecordFileError(f"{path}: binary content (NUL byte on line {line}); not a CSV file")
+    lone_cr = raw.replace(b"\r\n", b"\n").find(b"\r")
+    if lone_cr >= 0:
+        line = raw.replace(b"\r\n", b"\n").count(b"\n", 0, lone_cr) + 1
+        raise RecordFileError(
+            f"{path}: malformed CSV (CR-only line ending on line {line}; use LF or CRLF)"
+        )
     lines = _Lines(raw)
     if lines.count == 0 or not lines.text(0).strip():
         raise RecordFileError(f"{path}: empty file (no header line)")
-    header = [c.strip() for c in next(csv.reader([lines.text(0)]))]
+    header = [c.strip() for c in _csv_fields(path, lines.text(0), 1)]
     seen: set[str] = set()
     for name in header:
         if name in seen:
@@ -226,6 +247,14 @@ class _Lines:
         return np.searchsorted(commas, self.ends) - np.searchsorted(commas, self.starts)
 
 
+def _csv_fields(path: Path, line: str, number: int) -> list[str]:
+    """The fields of one CSV line (quoted fields may hold commas)."""
+    try:
+        return next(csv.reader([line]))
+    except csv.Error as error:
+        raise RecordFileError(f"{path}: malformed CSV (line {number}: {error})") from None
+
+
 def _check_field_counts(path: Path, lines: _Lines, expected: int) -> None:
     """Every data line has as many fields as the header (pandas pads short rows silently)."""
     suspects = np.flatnonzero(lines.separators() != expected - 1)
@@ -233,7 +262,7 @@ def _check_field_counts(path: Path, lines: _Lines, expected: int) -> None:
         line = lines.text(int(index))
         if not line.strip():
             raise RecordFileError(f"{path}: malformed CSV (line {index + 1} is blank)")
-        fields = next(csv.reader([line]))  # quoted fields may hold commas
+        fields = _csv_fields(path, line, int(index) + 1)  # quoted fields may hold commas
         if len(fields) != expected:
             raise RecordFileError(
                 f"{path}: malformed CSV (line {index + 1} has {len(fields)} fields, "
@@ -246,12 +275,18 @@ def _read_parquet(
 ) -> dict[str, ArrayLike]:
 
     try:
-        table = pq.read_table(path)
+        parquet = pq.ParquetFile(path)
+        _missing(path, wanted, parquet.schema_arrow.names)
+        rows = parquet.metadata.num_rows
+        if rows > MAX_SAMPLES:
+            raise RecordFileError(f"{path}: {rows} rows, more than {MAX_SAMPLES} samples")
+        table = parquet.read(columns=wanted)
+    except RecordFileError:
+        raise
     except Exception as error:  # pyarrow raises ArrowInvalid, OSError, ...
         raise RecordFileError(
             f"{path}: not a readable Parquet file ({_first_line(error)})"
         ) from None
-    _missing(path, wanted, table.column_names)
     return {name: table.column(name).to_numpy(zero_copy_only=False) for name in wanted}
 
 
@@ -275,28 +310,81 @@ def _columns_from_h5(
     dataset_name: str | None,
 ) -> dict[str, ArrayLike]:
 
+    _local_link(path, handle, group_name)
     if group_name not in handle:
         raise RecordFileError(f"{path}: HDF5 group {group_name!r} not found")
     group = handle[group_name]
     if dataset_name is not None:
+        if not isinstance(group, h5py.Group):
+            raise RecordFileError(f"{path}: {group_name!r} is not an HDF5 group")
+        _local_link(path, group, dataset_name)
         if dataset_name not in group or not isinstance(group[dataset_name], h5py.Dataset):
             raise RecordFileError(f"{path}: HDF5 dataset {dataset_name!r} not found")
-        table = group[dataset_name][()]
-        names = table.dtype.names or ()
+        dataset = group[dataset_name]
+        _stored_here(path, dataset, dataset_name)
+        names = dataset.dtype.names or ()
         _missing(path, wanted, names)
+        table = dataset[()]
         return {name: table[name] for name in wanted}
     if not isinstance(group, h5py.Group):
         raise RecordFileError(f"{path}: {group_name!r} is not an HDF5 group")
-    available = [k for k, v in group.items() if isinstance(v, h5py.Dataset)]
+    available = [
+        k
+        for k in group
+        if not isinstance(group.get(k, getlink=True), h5py.ExternalLink)
+        and isinstance(group.get(k), h5py.Dataset)
+    ]
+    for name in wanted:
+        _local_link(path, group, name)
     _missing(path, wanted, available)
+    for name in wanted:
+        _stored_here(path, group[name], name)
     return {name: group[name][()] for name in wanted}
+
+
+def _local_link(path: Path, group: h5py.File | h5py.Group, name: str) -> None:
+    """Refuse an HDF5 external link (it would open another file)."""
+    if name in ("/", "") or not isinstance(group, h5py.Group):
+        return
+    link = group.get(name, getlink=True)
+    if isinstance(link, h5py.ExternalLink):
+        raise RecordFileError(
+            f"{path}: HDF5 {name!r} is an external link to {link.filename!r}; refused"
+        )
+
+
+def _stored_here(path: Path, dataset: h5py.Dataset, name: str) -> None:
+    """Refuse data kept outside the file, and columns larger than :data:`MAX_SAMPLES`."""
+    if dataset.external:
+        raise RecordFileError(
+            f"{path}: HDF5 dataset {name!r} uses external storage "
+            f"({dataset.external[0][0]!r}); refused"
+        )
+    if dataset.is_virtual:
+        raise RecordFileError(f"{path}: HDF5 dataset {name!r} is a virtual dataset; refused")
+    if dataset.size > MAX_SAMPLES:
+        raise RecordFileError(
+            f"{path}: HDF5 dataset {name!r} holds {dataset.size} values, more than {MAX_SAMPLES}"
+        )
 
 
 def _read_mat(path: Path, wanted: list[str], options: Mapping[str, str]) -> dict[str, ArrayLike]:
 
     variable = options.get("variable")
+    names = [variable] if variable is not None else wanted
     try:
-        contents = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)
+        # The headers say each variable's size before anything is decompressed.
+        for name, shape in _mat5_shapes(path):
+            if name in names and int(np.prod(shape, dtype=np.float64)) > MAX_SAMPLES:
+                raise RecordFileError(
+                    f"{path}: MAT variable {name!r} has shape {shape}, more than "
+                    f"{MAX_SAMPLES} values"
+                )
+        contents = scipy.io.loadmat(
+            path, squeeze_me=True, struct_as_record=False, variable_names=names
+        )
+    except RecordFileError:
+        raise
     except NotImplementedError:
         # MATLAB v7.3 files are HDF5 files.
 
@@ -314,8 +402,65 @@ def _read_mat(path: Path, wanted: list[str], options: Mapping[str, str]) -> dict
         _missing(path, wanted, names)
         return {name: getattr(struct, name) for name in wanted}
     available = [k for k in contents if not k.startswith("__")]
+    if any(name not in contents for name in wanted):
+        available = [n for n, _ in _mat5_shapes(path)] or available  # what the file holds
     _missing(path, wanted, available)
     return {name: contents[name] for name in wanted}
+
+
+def _mat5_shapes(path: Path) -> list[tuple[str, tuple[int, ...]]]:
+    """Name and shape of each variable of a MAT v5 file, from the headers alone.
+
+    A compressed variable is inflated only as far as its header (a few hundred bytes), so a
+    small file claiming a huge variable costs nothing to inspect. Other versions give ``[]``
+    (v4 is never compressed; v7.3 is HDF5 and checked there).
+    """
+    with open(path, "rb") as stream:
+        head = stream.read(128)
+        if len(head) < 128 or head[126:128] not in (b"IM", b"MI"):
+            return []
+        order = "<" if head[126:128] == b"IM" else ">"
+        shapes = []
+        while True:
+            tag = stream.read(8)
+            if len(tag) < 8:
+                return shapes
+            kind, size = struct.unpack(order + "II", tag)
+            if kind == 15:  # miCOMPRESSED: the header is at the start of the inflated bytes
+                inflater = zlib.decompressobj()
+                start = stream.tell()
+                try:
+                    element = inflater.decompress(stream.read(min(size, 4096)), 4096)
+                except zlib.error:
+                    return shapes
+                stream.seek(start + size)
+            else:
+                element = tag + stream.read(min(size, 4096))
+                stream.seek(stream.tell() - min(size, 4096) + size + (-size % 8))
+            parsed = _mat5_matrix_header(element, order)
+            if parsed is not None:
+                shapes.append(parsed)
+
+
+def _mat5_matrix_header(element: bytes, order: str) -> tuple[str, tuple[int, ...]] | None:
+    """Name and dimensions from the first bytes of a miMATRIX element (None if not one)."""
+    try:
+        kind, _ = struct.unpack_from(order + "II", element, 0)
+        if kind != 14:
+            return None
+        # array flags: tag (8) + 8 bytes; dimensions: tag + n int32 (padded to 8)
+        _, dims_bytes = struct.unpack_from(order + "II", element, 24)
+        dims = struct.unpack_from(order + f"{dims_bytes // 4}i", element, 32)
+        offset = 32 + dims_bytes + (-dims_bytes % 8)
+        first, second = struct.unpack_from(order + "II", element, offset)
+        if first >> 16:  # small data element: the name is in the tag's last 4 bytes
+            length = first >> 16
+            name = element[offset + 4 : offset + 4 + length]
+        else:
+            name = element[offset + 8 : offset + 8 + second]
+    except struct.error:
+        return None
+    return name.decode("latin-1"), tuple(int(d) for d in dims)
 
 
 def read_embedded_metadata(

@@ -35,7 +35,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from highalpha.aircraft import AircraftData, ReferenceGeometry, load_aircraft
@@ -65,6 +64,7 @@ from highalpha.flight.readers import (
     read_embedded_metadata,
     write_columns,
 )
+from highalpha.safeyaml import load_yaml_text
 from highalpha.state import AeroState
 from highalpha.timehistory import TimeHistory
 
@@ -584,10 +584,8 @@ def read_record(
                 f"{path}: no channel map given, none at {sidecar_path(path).name} and none "
                 "embedded in the file"
             )
-        try:
-            mapping = parse_channel_map(yaml.safe_load(text), f"{path} (embedded channel map)")
-        except yaml.YAMLError:
-            raise ChannelMapError(f"{path}: embedded channel map is not valid YAML") from None
+        where = f"{path} (embedded channel map)"
+        mapping = parse_channel_map(load_yaml_text(text, where, ChannelMapError), where)
     columns_by_quantity = {name: spec.column for name, spec in mapping.channels.items()}
     raw = read_columns(path, columns_by_quantity.values(), mapping.file_options)
     columns = {name: raw[column] for name, column in columns_by_quantity.items()}

@@ -79,6 +79,7 @@ from numpy.typing import ArrayLike
 
 from highalpha.aircraft import AircraftData, F16Engine
 from highalpha.flight.airdata import flow_at_cg
+from highalpha.flight.plausibility import implausible
 from highalpha.flight.record import FlightRecord
 from highalpha.identification.differentiation import (
     FLAG_DROPOUT,
@@ -91,6 +92,7 @@ from highalpha.identification.noise import lag_compensated, noise_figures
 from highalpha.identification.result import (
     COEFFICIENTS,
     FLAG_AIRDATA,
+    FLAG_IMPLAUSIBLE,
     FLAG_INVALIDATING,
     FLAG_LOW_QBAR,
     FLAG_NO_THRUST,
@@ -130,6 +132,14 @@ _POINT_INPUTS = (
     "ram_drag",
     "engine_momentum",
 )
+
+
+def _dilate(mask: np.ndarray, half: int) -> np.ndarray:
+    """``mask`` widened by ``half`` samples on each side."""
+    if not mask.any() or half <= 0:
+        return mask.copy()
+    counts = np.convolve(mask.astype(np.int64), np.ones(2 * half + 1, np.int64), mode="same")
+    return counts > 0
 
 
 def _smoothing(
@@ -301,6 +311,18 @@ def extract_coefficients(
         if name in record.in_range:
             out_of_range |= ~record.in_range[name]
     flags[out_of_range] |= FLAG_OUT_OF_RANGE
+    # Sensor faults: an implausible sample invalidates every slice whose window holds it (the
+    # rates' fit and the lag compensation spread a sample over the window).
+    plausibility = implausible(
+        {
+            **record.constants,
+            **{name: record.channels[name] for name in record.recorded if name in record.channels},
+        },
+        time,
+        {name: record.noise.get(name) for name in record.recorded},
+    )
+    touched = _dilate(plausibility.mask, smoothing.window // 2)
+    flags[touched] |= FLAG_IMPLAUSIBLE
     finite = np.all([np.isfinite(coefficients[c]) for c in COEFFICIENTS], axis=0)
     valid = ((flags & FLAG_INVALIDATING) == 0) & finite
     for c in COEFFICIENTS:
@@ -361,6 +383,10 @@ def extract_coefficients(
         # per-slice figures (propagated to derived channels) by their largest value
         "noise": {name: float(np.max(value)) for name, value in figures.items()},
         "min_qbar_psf": min_qbar,
+        "implausible": {
+            "samples": plausibility.counts,
+            "slices_invalidated": int(np.count_nonzero(touched)),
+        },
         "derived": dict(record.derived),
         "defaulted": dict(record.defaulted),
     }

@@ -37,6 +37,7 @@ __all__ = [
     "FLAG_EDGE",
     "FLAG_ENGINE_CLAMPED",
     "FLAG_GAP",
+    "FLAG_IMPLAUSIBLE",
     "FLAG_INVALIDATING",
     "FLAG_LOW_QBAR",
     "FLAG_NO_THRUST",
@@ -62,9 +63,17 @@ FLAG_NO_THRUST = 32
 FLAG_OUT_OF_RANGE = 64
 #: The engine model clamped Mach or altitude to its tables (informational).
 FLAG_ENGINE_CLAMPED = 128
+#: An implausible sample (:mod:`highalpha.flight.plausibility`) at the slice or in its window.
+FLAG_IMPLAUSIBLE = 256
 #: Flags that make a slice invalid.
 FLAG_INVALIDATING = (
-    FLAG_EDGE | FLAG_DROPOUT | FLAG_GAP | FLAG_LOW_QBAR | FLAG_AIRDATA | FLAG_NO_THRUST
+    FLAG_EDGE
+    | FLAG_DROPOUT
+    | FLAG_GAP
+    | FLAG_LOW_QBAR
+    | FLAG_AIRDATA
+    | FLAG_NO_THRUST
+    | FLAG_IMPLAUSIBLE
 )
 _FLAG_TEXT = {
     FLAG_EDGE: "differentiation window runs off the record",
@@ -75,6 +84,7 @@ _FLAG_TEXT = {
     FLAG_NO_THRUST: "no thrust (engine model input missing or out of range)",
     FLAG_OUT_OF_RANGE: "an input outside its physical range (flagged, kept)",
     FLAG_ENGINE_CLAMPED: "engine model clamped Mach or altitude to its tables",
+    FLAG_IMPLAUSIBLE: "implausible sample (sensor fault) at the slice or in its window",
 }
 
 #: Units of the extraction's channels (those of :data:`highalpha.units.UNITS`).

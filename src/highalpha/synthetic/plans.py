@@ -9,8 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from highalpha.safeyaml import load_yaml_text
 from highalpha.synthetic.errors import GenerationError
 from highalpha.synthetic.manoeuvres import manoeuvre
 
@@ -114,7 +113,13 @@ class CampaignPlan:
             text = path.read_text(encoding="utf-8")
         except OSError as error:
             raise GenerationError(f"{path}: cannot read the campaign plan ({error})") from None
-        document = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
+        if path.suffix.lower() == ".json":
+            try:
+                document = json.loads(text)
+            except json.JSONDecodeError as error:
+                raise GenerationError(f"{path}: not valid JSON ({error})") from None
+        else:
+            document = load_yaml_text(text, str(path), GenerationError)
         if not isinstance(document, Mapping):
             raise GenerationError(f"{path}: a campaign plan is a mapping")
         return cls.from_dict(document)
