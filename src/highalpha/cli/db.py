@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -10,7 +9,7 @@ import typer
 
 from highalpha.builders.f16_database import build_f16_database
 from highalpha.builders.f100_engine import build_f100_engine_database
-from highalpha.cli.common import fail, guarded
+from highalpha.cli.common import JsonOption, echo_json, fail, guarded
 from highalpha.database import diff_databases, load_database
 from highalpha.daveml import read_daveml
 from highalpha.daveml.errors import DaveMLExportError
@@ -52,15 +51,55 @@ def db_build_engine(
 
 @app.command("log")
 @guarded
-def db_log(db: Annotated[str, typer.Argument(help="Database name or folder.")] = "f16") -> None:
-    """The version history of a database."""
+def db_log(
+    db: Annotated[str, typer.Argument(help="Database name or folder.")] = "f16",
+    as_json: JsonOption = False,
+) -> None:
+    """The version history of a database (one line per edit; --json for everything)."""
     database = load_database(db)
+    if as_json:
+        echo_json(
+            {
+                "name": database.name,
+                "version": database.version,
+                "digest": database.digest,
+                "history": database.history,
+            }
+        )
+        return
     for entry in database.history:
         parent = entry.get("parent") or "-"
         typer.echo(f"{entry['version']:>8}  parent {parent:>6}  {entry.get('description', '')}")
         for edit in entry.get("edits", []):
-            typer.echo(f"{'':>10}edit: {json.dumps(edit, sort_keys=True)}")
+            typer.echo(f"{'':>10}edit: {_edit_line(edit)}")
     typer.echo(f"digest {database.digest}")
+
+
+def _edit_line(edit: dict) -> str:
+    """One short line for a recorded edit (cell values are in the JSON, not here)."""
+    if not isinstance(edit, dict):
+        return str(edit)[:120]
+    words = [str(edit.get("kind", "?")), str(edit.get("table", "?"))]
+    region = edit.get("region")
+    if isinstance(region, dict) and region:
+        words.append(
+            ", ".join(
+                f"{k} {v[0]:g}..{v[1]:g}"
+                for k, v in region.items()
+                if isinstance(v, list | tuple) and len(v) == 2
+            )
+        )
+    value = edit.get("value")
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        words.append(f"value {value:g}")
+    elif isinstance(value, list):
+        words.append("values of the whole table")
+    for key in ("max_change", "max_abs_increment"):
+        if isinstance(edit.get(key), int | float):
+            words.append(f"max change {edit[key]:.4g}")
+    if edit.get("reason"):
+        words.append(f"({str(edit['reason'])[:80]})")
+    return " ".join(words)
 
 
 @app.command("diff")
@@ -68,10 +107,30 @@ def db_log(db: Annotated[str, typer.Argument(help="Database name or folder.")] =
 def db_diff(
     a: Annotated[str, typer.Argument(help="First database (name or folder).")],
     b: Annotated[str, typer.Argument(help="Second database (name or folder).")],
+    as_json: JsonOption = False,
 ) -> None:
     """Every changed table and cell range between two databases, with the size of the change."""
     first, second = load_database(a), load_database(b)
     changes = diff_databases(first, second)
+    if as_json:
+        echo_json(
+            {
+                "from": {"name": first.name, "version": first.version, "digest": first.digest},
+                "to": {"name": second.name, "version": second.version, "digest": second.digest},
+                "changes": [
+                    {
+                        "table": c.table,
+                        "status": c.status,
+                        "cells": c.cells,
+                        "max_abs_change": c.max_abs_change,
+                        "mean_change": c.mean_change,
+                        "ranges": {k: list(v) for k, v in c.ranges.items()},
+                    }
+                    for c in changes
+                ],
+            }
+        )
+        return
     typer.echo(
         f"{first.name} v{first.version} -> {second.name} v{second.version}: "
         f"{len(changes)} table(s) differ"

@@ -11,14 +11,14 @@ subclass with a one-line message on bad input, which the command reports as one 
 
 from __future__ import annotations
 
-import json
+import math
 import os
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
-from highalpha.cli.common import fail, guarded
+from highalpha.cli.common import JsonOption, echo_json, fail, guarded
 from highalpha.sim.history import read_history
 from highalpha.sim.inputs import InputError, RecordedInput, ScriptedInput
 from highalpha.sim.manoeuvres import MANOEUVRES, default_duration, manoeuvre
@@ -97,6 +97,11 @@ def sim_command(
         ``history`` (path), ``plot`` (path or None), ``trim`` (summary), ``rows``, ``duration_s``,
         ``rate_hz``, ``wall_time_s``, ``real_time_factor``, ``completed``.
     """
+    for name, value in (("altitude", altitude), ("airspeed", airspeed), ("rate", rate)):
+        if not math.isfinite(float(value)):
+            raise SimulationError(f"{name} must be a finite number, got {value!r}")
+    if duration is not None and not (math.isfinite(duration) and duration > 0.0):
+        raise SimulationError(f"duration must be a positive number of seconds, got {duration!r}")
     if not (isinstance(rate, int | float) and rate > 0.0):
         raise SimulationError(f"rate must be positive (Hz), got {rate!r}")
     if not (isinstance(airspeed, int | float) and airspeed > 0.0):
@@ -109,6 +114,14 @@ def sim_command(
     source_name = str(manoeuvre_or_input_file)
     if source_name in MANOEUVRES:
         inputs: ScriptedInput | RecordedInput = manoeuvre(source_name, scale)
+        forces = sorted({s.channel for s in inputs.signals} - {"throttle"})
+        if not fcs and forces:
+            # Without the FCS nothing turns pilot forces into surface motion.
+            raise InputError(
+                f"{source_name!r} is pilot inputs ({', '.join(forces)}), which without the FCS "
+                "move no surface; fly it with the FCS, or give an input file of surface "
+                "positions (dh, da, dr, ...)"
+            )
         length = default_duration(source_name) if duration is None else float(duration)
     elif Path(source_name).suffix.lower() in (".csv", ".parquet", ".pq", ".txt"):
         inputs = RecordedInput.from_file(source_name, kind=input_kind)
@@ -236,12 +249,18 @@ def trim_cli(
     gamma: Annotated[float, typer.Option(help="Flight-path angle, deg.")] = 0.0,
     turn_rate: Annotated[float, typer.Option(help="Turn rate, deg/s.")] = 0.0,
     beta: Annotated[float | None, typer.Option(help="Steady sideslip, deg.")] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+    as_json: JsonOption = False,
 ) -> None:
     """Trim the F-16 and print the trim state and residual accelerations."""
+    for name, value in (("altitude", altitude), ("airspeed", airspeed), ("gamma", gamma)):
+        if not math.isfinite(value):
+            fail(f"--{name} must be a finite number, got {value!r}")
     summary = trim_command(altitude, airspeed, gamma=gamma, turn_rate=turn_rate, beta=beta)
     text = summary.pop("text")
-    typer.echo(json.dumps(summary, indent=2, default=float) if as_json else text)
+    if as_json:
+        echo_json(summary)
+    else:
+        typer.echo(text)
 
 
 @guarded
@@ -249,9 +268,28 @@ def compare(
     reference: Annotated[Path, typer.Argument(help="Reference history (e.g. the flight).")],
     test: Annotated[Path, typer.Argument(help="History to judge (e.g. a replay).")],
     out: Annotated[Path | None, typer.Option(help="Also write the table as CSV.")] = None,
+    as_json: JsonOption = False,
 ) -> None:
-    """Compare two time histories with simulator-qualification tolerances."""
+    """Compare two time histories with simulator-qualification tolerances.
+
+    Exit status: 0 when every judged channel is within its tolerance, 1 when one is outside
+    (or nothing could be judged).
+    """
+    if out is not None and out.exists():
+        fail(f"{out}: already exists; not overwritten")
     result = compare_command(reference, test, out=out)
-    typer.echo(result["text"])
-    if result["passed"] is False:
+    failed = [
+        row.get("channel", row.get("index", "?"))
+        for row in result["table"]
+        if row.get("passed") is False
+    ]
+    if as_json:
+        echo_json({k: v for k, v in result.items() if k != "text"} | {"outside": failed})
+    else:
+        typer.echo(result["text"])
+        verdict = {True: "PASS: every channel within tolerance", None: "nothing judged"}
+        typer.echo(
+            verdict.get(result["passed"], f"FAIL: outside tolerance: {', '.join(map(str, failed))}")
+        )
+    if result["passed"] is not True:
         raise typer.Exit(code=1)

@@ -306,12 +306,7 @@ def _record(edit: Edit) -> dict[str, Any]:
     """The edit as recorded in provenance and history (a replaced table's values omitted)."""
     entry = edit.to_dict()
     if edit.kind in ("replace_table", "add_table"):
-        try:
-            values = np.asarray(edit.value, dtype=float)
-        except (ValueError, TypeError):
-            raise EditError(
-                f"{edit.kind} {table.name!r}: values are not a rectangular array of numbers"
-            ) from None
+        values = np.asarray(edit.value, dtype=float)  # checked by edited_values before
         entry["value"] = (
             "new values on the same breakpoints"
             if edit.kind == "replace_table"
