@@ -285,11 +285,53 @@ def test_hdf5_that_is_not_hdf5_is_refused(hostile):
     )
 
 
+def _mat_with_a_huge_variable(
+    path, columns: dict, name: str, count: int, stored: int | None = None
+) -> None:
+    """A MAT v5 file of ``columns`` plus a compressed variable of ``count`` zeros.
+
+    Written element by element (a miCOMPRESSED miMATRIX of class double) and compressed in
+    chunks, so the test never holds the decompressed variable. With ``stored`` the header claims
+    ``count`` values but only ``stored`` follow (a lying header).
+    """
+    import io
+    import struct
+    import zlib
+
+    buffer = io.BytesIO()
+    scipy.io.savemat(buffer, columns, do_compression=True)
+    label = name.encode()
+    padded = label + b"\0" * (-len(label) % 8)
+    payload = 8 * count
+    written = payload if stored is None else 8 * stored
+    body = (
+        struct.pack("<II", 6, 8)
+        + struct.pack("<II", 6, 0)  # array flags: mxDOUBLE_CLASS
+        + struct.pack("<II", 5, 8)
+        + struct.pack("<ii", 1, count)  # dimensions 1 x count
+        + struct.pack("<II", 1, len(label))
+        + padded  # name
+        + struct.pack("<II", 9, payload)  # miDOUBLE data follows
+    )
+    compressor = zlib.compressobj(1)
+    chunks = [compressor.compress(struct.pack("<II", 14, len(body) + payload) + body)]
+    zeros = bytes(1 << 24)
+    for _ in range(written // len(zeros)):
+        chunks.append(compressor.compress(zeros))
+    chunks.append(compressor.compress(bytes(written % len(zeros))))
+    chunks.append(compressor.flush())
+    compressed = b"".join(chunks)
+    with open(path, "wb") as stream:
+        stream.write(buffer.getvalue())
+        stream.write(struct.pack("<II", 15, len(compressed)) + compressed)
+
+
 def test_a_mat_file_claiming_a_huge_variable_is_refused(hostile):
+    # The header claims 1.2 GB of doubles: refused from the header, before any inflating.
     columns = _columns()
-    columns["DH_DEG"] = np.zeros(150_000_000)  # 1.2 GB decompressed, ~1 MB on disk
+    del columns["DH_DEG"]
     path = hostile.path("rec.mat")
-    scipy.io.savemat(path, columns, do_compression=True)
+    _mat_with_a_huge_variable(path, columns, "DH_DEG", 150_000_000, stored=1000)
     mapping = hostile.write("rec.map.yaml", BASE_MAP)
     hostile.refused(
         ["extract", path, "--channel-map", mapping, "--out", "out.csv"],
@@ -297,13 +339,12 @@ def test_a_mat_file_claiming_a_huge_variable_is_refused(hostile):
     )
 
 
-def test_an_unused_huge_mat_variable_costs_nothing(hostile, tmp_path):
+def test_an_unused_huge_mat_variable_costs_nothing(hostile):
     import tracemalloc
 
-    columns = _columns()
-    columns["junk"] = np.zeros(150_000_000)
     path = hostile.path("rec.mat")
-    scipy.io.savemat(path, columns, do_compression=True)
+    # 160 MB of zeros compressed to ~0.2 MB (a real one, smaller than the limit)
+    _mat_with_a_huge_variable(path, _columns(), "junk", 20_000_000)
     mapping = hostile.write("rec.map.yaml", BASE_MAP)
     tracemalloc.start()
     try:
@@ -315,7 +356,7 @@ def test_an_unused_huge_mat_variable_costs_nothing(hostile, tmp_path):
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    assert peak < 200e6  # the 1.2 GB variable is skipped unread
+    assert peak < 40e6  # the 160 MB variable is skipped unread
 
 
 @pytest.mark.parametrize(

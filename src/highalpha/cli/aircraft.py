@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from highalpha.cli.common import fail, guarded
+from highalpha.cli.common import JsonOption, echo_json, fail, guarded
 from highalpha.jsbsim import (
     CheckResult,
     JSBSimUnavailableError,
@@ -17,8 +16,6 @@ from highalpha.jsbsim import (
 )
 
 app = typer.Typer(help="Aircraft from other tools: import and verify.", no_args_is_help=True)
-
-JsonOption = Annotated[bool, typer.Option("--json", help="Print the report as JSON.")]
 
 
 def _errors_line(check: CheckResult) -> str:
@@ -48,7 +45,7 @@ def import_jsbsim_command(
         fail(str(error))
         return
     if as_json:
-        typer.echo(json.dumps(report.to_dict(), indent=2))
+        echo_json(report.to_dict())
         return
     typer.echo(
         f"wrote {report.out}: {report.tables} tables, {report.components} components, "
@@ -68,6 +65,6 @@ def check_command(
     result = verify_import(folder)
     if as_json:
         document = {"states": result.states, "errors": result.errors, "scale": result.scale}
-        typer.echo(json.dumps(document, indent=2))
+        echo_json(document)
         return
     typer.echo(_errors_line(result))

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
 import typer
 
-from highalpha.cli.common import fail, guarded
+from highalpha.cli.common import JsonOption, echo_json, fail, guarded
 from highalpha.jsbsim import JSBSimImportError, JSBSimUnavailableError, convert_aircraft
 from highalpha.jsbsim.flight import FlightCase, fly, read_aero_functions
 from highalpha.jsbsim.manoeuvres import MANOEUVRES, manoeuvre
@@ -37,7 +36,7 @@ def fly_command(
     moment_reference_xcg: Annotated[
         float, typer.Option(help="Where the AERORP is on the chord (fraction of cbar).")
     ] = 0.25,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
+    as_json: JsonOption = False,
 ) -> None:
     """Trim, fly a manoeuvre through JSBSim's FCS, write record, truth and pilot inputs."""
     output_paths(out)  # refuse an existing output before flying
@@ -79,7 +78,7 @@ def fly_command(
         "note": note,
     }
     if as_json:
-        typer.echo(json.dumps(summary, indent=2))
+        echo_json(summary)
         return
     typer.echo(
         f"wrote {paths['record']} ({len(flight)} samples), {paths['truth'].name}, "

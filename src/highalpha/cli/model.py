@@ -127,9 +127,39 @@ def model_eval(
 
 @app.command("info")
 @guarded
-def model_info(db: DatabaseOption = "f16") -> None:
+def model_info(db: DatabaseOption = "f16", as_json: JsonOption = False) -> None:
     """List the model's tables with their ranges, units and provenance."""
     model = load_model(db)
+    if as_json:
+        echo_json(
+            {
+                "name": model.name,
+                "description": model.database.description,
+                "rate_method": model.rate_method,
+                "reference": dict(model.reference),
+                "tables": {
+                    name: {
+                        "unit": item.unit,
+                        "axes": [
+                            {
+                                "variable": a.variable,
+                                "unit": a.unit,
+                                "low": float(a.values[0]),
+                                "high": float(a.values[-1]),
+                                "points": len(a.values),
+                            }
+                            for a in item.axes
+                        ],
+                        "provenance": item.provenance,
+                    }
+                    for name, item in model.database.tables.items()
+                },
+                "components": {
+                    c: len(model.components_of(c)) for c in model.compiled.coefficient_order
+                },
+            }
+        )
+        return
     console = Console(width=160)
     console.print(f"[bold]{model.name}[/]: {model.database.description}")
     console.print(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -11,6 +10,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from highalpha.cli.common import PREFIX, JsonOption, strict_json
 from highalpha.validation.nesc.cases import CASES, UnknownCase
 from highalpha.validation.nesc.compare import CaseComparison
 from highalpha.validation.nesc.plots import plot_case
@@ -122,19 +122,19 @@ def nesc_command(
                 if plot:
                     console.print(f"plots: {', '.join(summary['plots'])}")
     except (UnknownCase, NescDataNotFound, ValueError) as error:
-        print(f"highalpha nesc: {error}", file=sys.stderr)
+        print(f"{PREFIX}{str(error).splitlines()[0] if str(error) else error!r}", file=sys.stderr)
         return EXIT_ERROR
     if as_json:
         payload = {"passed": all_passed, "cases": summaries} if every else summaries[0]
         # Plain print: one JSON object on stdout, whatever the console does with colour.
-        print(json.dumps(payload))
+        print(strict_json(payload))
     return EXIT_PASSED if all_passed else EXIT_FAILED
 
 
 def nesc(
     case: Annotated[str, typer.Argument(help="Case 1..16, 13.1..13.4, or 'all'.")],
     plot: Annotated[bool, typer.Option("--plot", help="Write overplots.")] = False,
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+    as_json: JsonOption = False,
     data_dir: Annotated[Path | None, typer.Option(help="NESC data folder.")] = None,
     out: Annotated[Path, typer.Option(help="Folder for the plots.")] = Path("nesc_plots"),
 ) -> None:

@@ -2,21 +2,19 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from highalpha.builders.windtunnel import import_runs
-from highalpha.cli.common import guarded
+from highalpha.cli.common import JsonOption, echo_json, guarded
 from highalpha.database.configure import configure
 from highalpha.database.merge import merge
 
 __all__ = ["register"]
 
 OutOption = Annotated[Path, typer.Option("--out", help="New folder for the database.")]
-JsonOption = Annotated[bool, typer.Option("--json", help="Print the report as JSON.")]
 
 
 @guarded
@@ -32,7 +30,7 @@ def import_runs_command(
     path = result.database.save(out)
     report = result.summary() | {"out": str(path)}
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        echo_json(report)
         return
     typer.echo(f"wrote {path}: {len(result.database.tables)} tables from {result.rows} rows")
     for row, column in result.dropped.items():
@@ -53,7 +51,7 @@ def merge_command(
     path = result.database.save(out)
     report = result.summary() | {"out": str(path)}
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        echo_json(report)
         return
     typer.echo(f"wrote {path}: {result.database.name} v{result.database.version}")
     for name, seam in result.seams.items():
@@ -80,7 +78,7 @@ def configure_command(
             "version": database.version,
             "changed": changed,
         }
-        typer.echo(json.dumps(report, indent=2))
+        echo_json(report)
         return
     typer.echo(f"wrote {path}: {database.name} v{database.version}")
     for edit in changed:

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from highalpha.aero import load_model
-from highalpha.cli.common import PREFIX, DatabaseOption, fail, guarded
+from highalpha.cli.common import PREFIX, DatabaseOption, JsonOption, echo_json, fail, guarded
 from highalpha.cli.correlation import read_records
 from highalpha.correlation import overdrive
 from highalpha.database import apply_edits, load_database, load_edits, save_edits
@@ -50,6 +50,7 @@ def update_fit(
     edit_out: Annotated[
         Path | None, typer.Option(help="Where to write the fitted edit (default OUT.edit.json).")
     ] = None,
+    as_json: JsonOption = False,
 ) -> None:
     """Fit corrections of tables to the flights' residuals; write the edit and the new version."""
     model = load_model(db)
@@ -61,7 +62,7 @@ def update_fit(
     for target in (out, edit_target):
         if target.exists():
             fail(f"{target}: already exists; not overwritten")
-    result = overdrive(read_records(records, channel_map), model, progress=True)
+    result = overdrive(read_records(records, channel_map), model, progress=not as_json)
     failed = [r for r in result.records if not r.ok]
     for record in failed:
         typer.echo(f"{PREFIX}{record.id}: {record.error}", err=True)
@@ -75,6 +76,8 @@ def update_fit(
     ]
     for fit in fits.values():
         report = fit.report()
+        if as_json:
+            continue
         typer.echo(
             f"{report['table']}: {report['observed_cells']} of {report['cells']} cells observed "
             f"({report['well_observed_cells']} well), max |correction| "
@@ -84,6 +87,21 @@ def update_fit(
     database = apply_edits(model.database, edits, f"fitted from {len(flights)} flight(s)")
     path = database.save(out)
     edit_path = save_edits(edits, edit_target)
+    if as_json:
+        echo_json(
+            {
+                "out": str(path),
+                "edit": str(edit_path),
+                "version": database.version,
+                "parent": model.database.version,
+                "flights": flights,
+                "failed": {r.id: str(r.error)[:300] for r in failed},
+                "fits": [fit.report() for fit in fits.values()],
+            }
+        )
+        if failed:
+            raise typer.Exit(code=1)
+        return
     typer.echo(f"edit: {edit_path}")
     typer.echo(
         f"wrote {database.name} v{database.version} (parent v{model.database.version}) to {path}"

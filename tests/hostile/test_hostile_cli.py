@@ -1,0 +1,136 @@
+"""Hostile command-line arguments and output folders."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+EVAL = ["model", "eval"]
+
+ARGUMENT_CASES: dict[str, tuple[list[str], str]] = {
+    "alpha infinite": ([*EVAL, "alpha=inf", "V=300"], "alpha: 'inf' is not a finite number"),
+    "alpha -infinite": ([*EVAL, "alpha=-inf", "V=300"], "not a finite number"),
+    "alpha NaN": ([*EVAL, "alpha=nan", "V=300"], "alpha: 'nan' is not a finite number"),
+    "alpha overflowing": ([*EVAL, "alpha=1e400", "V=300"], "not a finite number"),
+    "alpha true": ([*EVAL, "alpha=true", "V=300"], "alpha: 'true' is not a number"),
+    "alpha empty": ([*EVAL, "alpha=", "V=300"], "alpha: '' is not a number"),
+    "alpha with unit": ([*EVAL, "alpha=10deg", "V=300"], "'10deg' is not a number"),
+    "no name": ([*EVAL, "=5", "V=300"], "expected NAME=VALUE"),
+    "no value": ([*EVAL, "alpha", "V=300"], "expected NAME=VALUE"),
+    "name twice": ([*EVAL, "alpha=10", "alpha=80", "V=300"], "alpha: given twice"),
+    "unknown input": ([*EVAL, "alpha=10", "gamma=1", "V=300"], "unknown model input ['gamma']"),
+    "missing airspeed": ([*EVAL, "alpha=10"], "model input 'V'"),
+    "missing alpha": ([*EVAL, "V=300"], "model input 'alpha'"),
+    "unknown database": ([*EVAL, "alpha=10", "V=300", "--db", "nope"], "no such database"),
+    "altitude infinite": ([*EVAL, "alpha=10", "V=300", "--altitude", "inf"], "--altitude"),
+    "altitude in space": ([*EVAL, "alpha=10", "V=300", "--altitude", "1e9"], "--altitude"),
+    "long garbage echoed briefly": ([*EVAL, "alpha=" + "x" * 10_000, "V=300"], "is not a number"),
+    "plot of no coefficient": (["model", "plot", "CQ", "--out", "plots"], "unknown coefficient"),
+    "log of no database": (["db", "log", "nope"], "no such database"),
+    "diff of no database": (["db", "diff", "f16", "nope"], "no such database"),
+    "info of no database": (["model", "info", "--db", "nope"], "no such database"),
+    "sim of no manoeuvre": (["sim", "loop-the-loop", "--out", "h.csv"], "neither a manoeuvre"),
+    "sim to a text file": (["sim", "pitch-doublet", "--out", "h.txt"], "must end in .csv"),
+    "sim pilot inputs without FCS": (
+        ["sim", "roll-doublet", "--no-fcs", "--out", "h.csv"],
+        "without the FCS move no surface",
+    ),
+    "sim rate zero": (["sim", "pitch-doublet", "--rate", "0", "--out", "h.csv"], "rate"),
+    "sim rate NaN": (["sim", "pitch-doublet", "--rate", "nan", "--out", "h.csv"], "rate"),
+    "sim airspeed negative": (
+        ["sim", "pitch-doublet", "--airspeed", "-5", "--out", "h.csv"],
+        "airspeed",
+    ),
+    "sim duration negative": (
+        ["sim", "pitch-doublet", "--duration", "-1", "--out", "h.csv"],
+        "duration",
+    ),
+    "sim altitude infinite": (
+        ["sim", "pitch-doublet", "--altitude", "inf", "--out", "h.csv"],
+        "altitude",
+    ),
+    "trim airspeed NaN": (["trim", "--airspeed", "nan"], "--airspeed"),
+    "compare missing files": (["compare", "a.csv", "b.csv"], "a.csv"),
+    "extract to a text file": (
+        ["extract", str(DATA / "flight" / "si_example.csv"), "--out", "out.txt"],
+        "must be .csv or .parquet",
+    ),
+    "overdrive of unreadable records": (
+        ["overdrive", "nope1.csv", "nope2.csv", "--out", "report"],
+        "no record could be used",
+    ),
+    "update fit of no table": (
+        ["update", "fit", "nope.csv", "--table", "NO_SUCH", "--out", "v2"],
+        "--table 'NO_SUCH'",
+    ),
+    "nesc of no case": (["nesc", "99", "--data-dir", "."], "99"),
+    "import-daveml of no file": (["db", "import-daveml", "nope.dml", "out"], "nope.dml"),
+    "export-daveml of no database": (["db", "export-daveml", "nope", "x.dml"], "no such database"),
+}
+
+
+@pytest.mark.parametrize("case", list(ARGUMENT_CASES))
+def test_a_bad_argument_is_refused(hostile, case):
+    args, fragment = ARGUMENT_CASES[case]
+    hostile.refused(args, fragment)
+
+
+def test_update_fit_of_no_table_is_refused_before_reading_anything(hostile):
+    # The record exists but is not a record: the table is checked first.
+    record = hostile.write("rec.csv", "garbage")
+    hostile.refused(["update", "fit", record, "--table", "NO_SUCH", "--out", "v2"], "NO_SUCH")
+
+
+def test_update_fit_into_an_existing_folder_is_refused_before_reading_anything(hostile):
+    hostile.path("v2").mkdir()
+    hostile.refused(
+        ["update", "fit", "nope.csv", "--table", "CX_basic", "--out", "v2"], "already exists"
+    )
+
+
+def test_extract_refuses_an_existing_output_before_reading(hostile):
+    hostile.write("out.csv", "keep me")
+    record = hostile.copy(DATA / "flight" / "si_example.csv", "rec.csv")
+    hostile.copy(DATA / "flight" / "si_example.yaml", "rec.yaml")
+    hostile.refused(["extract", record, "--out", "out.csv"], "exists")
+    assert hostile.path("out.csv").read_text() == "keep me"
+
+
+def test_overdrive_into_a_non_empty_folder_is_refused(hostile):
+    hostile.write("report/keep.txt", "keep me")
+    hostile.refused(["overdrive", "nope.csv", "--out", "report"], "not empty")
+
+
+def test_sim_refuses_an_existing_history(hostile):
+    hostile.write("h.csv", "keep me")
+    hostile.refused(["sim", "pitch-doublet", "--out", "h.csv"], "already exists")
+
+
+def test_compare_refuses_an_existing_table(hostile):
+    hostile.write("table.csv", "keep me")
+    hostile.refused(["compare", "a.csv", "b.csv", "--out", "table.csv"], "already exists")
+
+
+def test_export_daveml_refuses_an_existing_file(hostile):
+    hostile.write("x.dml", "keep me")
+    hostile.refused(["db", "export-daveml", "f16", "x.dml"], "x.dml")
+
+
+def test_version(hostile):
+    from highalpha import __version__
+
+    out = hostile.flagged(["--version"], lambda out: None)
+    assert out.strip() == f"highalpha {__version__}"
+
+
+def test_model_eval_json_is_strict_and_echoes_its_inputs(hostile):
+    def check(out: str) -> None:
+        document = json.loads(out, parse_constant=lambda c: pytest.fail(f"non-strict {c}"))
+        assert document["inputs"]["dlef"]["source"].startswith("scheduled as the FCS would")
+        assert not re.search(r"-0\.0[,\n]", out) and "00000000001" not in out
+
+    hostile.flagged([*EVAL, "alpha=35", "V=300", "--json"], check)
