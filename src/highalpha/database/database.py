@@ -197,7 +197,6 @@ class Database:
                 f"{target}: already exists; a database is never overwritten (save a new version "
                 f"to a new folder)"
             )
-        _check_name(target.name, "database folder")
         for folder in Path(os.path.abspath(target)).parents:
             if (folder / "manifest.json").is_file():
                 raise DatabaseError(

@@ -97,6 +97,7 @@ class ImportReport:
     path: Path | None = None
     unchanged: bool | None = None  # highalpha: content identical to the exported database
     graph: str = ""
+    checks: str = ""  # the outcome of the file's own check cases
 
     def summary(self) -> str:
         """Readable report, one fact per line."""
@@ -115,6 +116,8 @@ class ImportReport:
             lines.append(f"highalpha export recognised: build-up rebuilt, {state}")
         else:
             lines.append(self.graph)
+        if self.checks:
+            lines.append(f"check data: {self.checks}")
         lines += [f"skipped {ident}: {reason}" for ident, reason in self.skipped]
         lines += [f"note: {note}" for note in self.notes]
         return "\n".join(lines)
@@ -207,22 +210,38 @@ def database_from_daveml(
         its calculations, or nothing in the file can be imported.
     """
     model, where, file_hash = _read(source)
-    # The file's own check data first: a model that fails them is not imported.
+    # The file's own check data: a model that fails them is not imported, but for a highalpha
+    # export whose tables were edited since (a new version, its calculations verified against
+    # the rebuilt build-up), where the check data still hold the exported values, and when only
+    # the tables are asked for (said in the report).
     checks = model.run_check_cases()
     failed = [result for result in checks if not result.passed]
-    if failed:
-        raise _fail(
-            where,
-            f"fails {len(failed)} of its {len(checks)} check cases (first: {failed[0]}); "
-            "not imported",
-        )
     record = None if tables_only else export_record(model)
     if record is not None:
         report = _rebuild_export(model, record, where, name, verify_points)
     else:
         report = _tables_of(model, where, file_hash, name)
-    if checks:
-        report.notes.append(f"the file's {len(checks)} check cases pass")
+    edited_export = report.kind == "highalpha" and report.unchanged is False
+    if failed and not edited_export and not tables_only:
+        raise _fail(
+            where,
+            f"fails {len(failed)} of its {len(checks)} check cases (first: {failed[0]}); "
+            "not imported",
+        )
+    if not checks:
+        report.checks = "the file has no check cases"
+    elif failed and tables_only:
+        report.checks = (
+            f"{len(failed)} of {len(checks)} check cases FAIL (tables taken as asked; the "
+            "file's graph, which they check, is not imported)"
+        )
+    elif failed:
+        report.checks = (
+            f"{len(failed)} of {len(checks)} check cases fail, as expected: they hold the "
+            "exported tables' values"
+        )
+    else:
+        report.checks = f"the file's {len(checks)} check cases pass"
     return report
 
 
