@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 from typing import Annotated
 
@@ -174,17 +175,14 @@ def model_info(db: DatabaseOption = "f16", as_json: JsonOption = False) -> None:
             f"{a.variable} {a.values[0]:g}..{a.values[-1]:g} {a.unit}".strip() for a in item.axes
         )
         provenance = item.provenance
-        estimated = "; ".join(
-            str(e.get("region")) if isinstance(e, dict) else str(e)
-            for e in provenance.get("estimated", [])
-        )
+        estimated = "; ".join(_region_text(e) for e in provenance.get("estimated", []))
         table.add_row(
             name,
             axes,
             item.unit,
             provenance.get("method", ""),
             estimated,
-            str(provenance.get("source", ""))[:60],
+            textwrap.shorten(str(provenance.get("source", "")), 60, placeholder=" ..."),
         )
     console.print(table)
     order = model.compiled.coefficient_order
@@ -192,6 +190,25 @@ def model_info(db: DatabaseOption = "f16", as_json: JsonOption = False) -> None:
     console.print(
         f"{len(model.database.tables)} tables, {len(model.component_keys)} components ({counts})"
     )
+
+
+def _region_text(entry: object) -> str:
+    """``alpha 45..90, beta -30..30`` for an estimated region (not a Python dict)."""
+    region = entry.get("region") if isinstance(entry, dict) else entry
+    if isinstance(region, dict):
+        parts = []
+        lows = {k[: -len("_min")]: v for k, v in region.items() if k.endswith("_min")}
+        highs = {k[: -len("_max")]: v for k, v in region.items() if k.endswith("_max")}
+        for name in [n for n in lows if n in highs]:
+            parts.append(f"{name} {lows[name]:g}..{highs[name]:g}")
+            region = {k: v for k, v in region.items() if k not in (f"{name}_min", f"{name}_max")}
+        for name, bounds in region.items():
+            if isinstance(bounds, list | tuple) and len(bounds) == 2:
+                parts.append(f"{name} {bounds[0]:g}..{bounds[1]:g}")
+            else:
+                parts.append(f"{name} {bounds}")
+        return ", ".join(parts)
+    return str(region)
 
 
 @app.command("plot")
