@@ -134,3 +134,22 @@ def test_model_eval_json_is_strict_and_echoes_its_inputs(hostile):
         assert not re.search(r"-0\.0[,\n]", out) and "00000000001" not in out
 
     hostile.flagged([*EVAL, "alpha=35", "V=300", "--json"], check)
+
+
+BOMB_PLAN = 'a: &a ["x","x","x","x","x","x","x","x","x"]\n' + "".join(
+    f"{c}: &{c} [{', '.join([f'*{p}'] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi", strict=True)
+)
+PLAN_CASES = {
+    "plan not YAML": ("plan.yaml", "points: [", "not valid YAML"),
+    "plan alias bomb": ("plan.yaml", BOMB_PLAN, "alias bomb"),
+    "plan a list": ("plan.yaml", "- 1\n", "a campaign plan is a mapping"),
+    "plan not JSON": ("plan.json", "{", "not valid JSON"),
+    "plan binary": ("plan.yaml", b"\xff\xfe\x00", "cannot read the campaign plan"),
+}
+
+
+@pytest.mark.parametrize("case", list(PLAN_CASES))
+def test_a_bad_campaign_plan_is_refused(hostile, case):
+    name, content, fragment = PLAN_CASES[case]
+    plan = hostile.write(name, content)
+    hostile.refused(["flighttest", "campaign", "--out", "campaign", "--plan", plan], fragment)

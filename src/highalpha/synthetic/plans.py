@@ -111,8 +111,10 @@ class CampaignPlan:
         path = Path(path)
         try:
             text = path.read_text(encoding="utf-8")
-        except OSError as error:
-            raise GenerationError(f"{path}: cannot read the campaign plan ({error})") from None
+        except (OSError, UnicodeDecodeError) as error:
+            raise GenerationError(
+                f"{path}: cannot read the campaign plan ({str(error)[:120]})"
+            ) from None
         if path.suffix.lower() == ".json":
             try:
                 document = json.loads(text)
