@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import replace
 from pathlib import Path
@@ -9,7 +10,7 @@ from typing import Annotated, Any
 
 import typer
 
-from highalpha.cli.common import guarded
+from highalpha.cli.common import JsonOption, echo_json, fail, guarded
 from highalpha.synthetic import (
     MANOEUVRES,
     VISTA_DEMO_PLAN,
@@ -94,9 +95,22 @@ def flighttest_generate(
     rate: Annotated[float, typer.Option(help="Record rate, Hz.")] = 50.0,
     seed: Annotated[int, typer.Option(help="Noise seed.")] = 0,
     noise: Annotated[bool, typer.Option(help="Instrumentation noise on.")] = True,
+    as_json: JsonOption = False,
 ) -> None:
     """Fly one manoeuvre with the truth aircraft and record it like an instrumented aircraft."""
+    if not (math.isfinite(rate) and rate > 0.0):
+        fail(f"--rate must be a positive number of Hz, got {rate!r}")
     point = generate_command(truth, manoeuvre, out, rate_hz=rate, seed=seed, noise=noise)
+    if as_json:
+        echo_json(
+            {
+                "folder": str(point.folder),
+                "label": point.label,
+                "manoeuvre": manoeuvre,
+                "checks": point.description.get("checks", []),
+            }
+        )
+        return
     typer.echo(f"wrote {point.folder}: {point.label} {manoeuvre}")
     for check in point.description.get("checks", []):
         mark = "ok" if check["passed"] else "FAILED"
@@ -109,14 +123,26 @@ def flighttest_campaign(
     out: Annotated[Path, typer.Option(help="New folder for the campaign.")],
     plan: Annotated[str, typer.Option(help="vista-demo or a plan file.")] = "vista-demo",
     truth: Annotated[str, typer.Option(help="Truth database.")] = "vista-truth",
+    as_json: JsonOption = False,
 ) -> None:
     """Fly and record every test point of a campaign plan."""
     points = campaign_command(truth, plan, out)
+    if as_json:
+        echo_json(
+            {
+                "out": str(out),
+                "points": [{"label": p.label, "folder": str(p.folder)} for p in points],
+            }
+        )
+        return
     typer.echo(f"wrote {len(points)} test points to {out}")
 
 
 @app.command("list")
-def flighttest_list() -> None:
+def flighttest_list(as_json: JsonOption = False) -> None:
     """The manoeuvre library."""
+    if as_json:
+        echo_json({name: item.title for name, item in MANOEUVRES.items()})
+        return
     for name, item in MANOEUVRES.items():
         typer.echo(f"{name:24s} {item.title}")
