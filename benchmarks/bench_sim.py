@@ -17,7 +17,7 @@ Manoeuvre: the F-16 trimmed at 10,000 ft and 400 KTAS, FCS on, 60 s of pitch and
   number of evaluations per step.
 - JSBSim (``pip install jsbsim``; its ``aircraft/f16``, with its own FCS): the same length, rate
   and doublet times through ``fcs/elevator-cmd-norm`` and ``fcs/aileron-cmd-norm`` after
-  ``simulation/do_simple_trim``; the time loop only. Its aggregate throughput on this machine is
+  ``simulation/do_simple_trim``; the time loop only. Its aggregate throughput here is
   measured with one JSBSim process per core, the processes started on a barrier so that their
   time loops run at the same time: all their simulated seconds over the slowest one's loops.
 
@@ -133,7 +133,7 @@ def slice_costs(model, group: int) -> dict[str, float]:
     inputs[10] = 675.0
     inputs[11] = 0.35
     out = np.zeros(1)
-    tables, build = model.compiled.tables, model.compiled.build
+    tables, build = model.compiled.program, model.compiled.build
     costs = {}
     runs = {
         "aero_slice_ns_plain_njit_loop": lambda i: _plain_loop(tables, build, i, out),

@@ -80,9 +80,8 @@ def test_trim_at_the_case_11_condition(nesc_dir):
 
 @pytest.mark.parametrize("name", ["11", "12", "13p1", "13p2", "13p3", "13p4", "15", "16"])
 def test_case_passes_the_band_rule(name, nesc_dir):
-    result, comparison, _ = run_case(name, nesc_dir)
+    _, comparison, _ = run_case(name, nesc_dir)
     assert comparison.passed, {n: comparison.variables[n].max_error for n in comparison.failures}
-    assert result.wall_time_s > 0.0  # speed: benchmarks/bench_nesc.py
     if name in ("11", "12"):
         # Trimmed flight needs no allowance: the plain band holds everywhere.
         verdicts = comparison.variables.values()

@@ -35,12 +35,15 @@ def test_fit_recovers_the_truth_in_well_excited_cells(f16_model, campaign) -> No
     sigma2 = np.median(result.slices["sigma.CZ"]) ** 2
     well = (fit.information * sigma2 >= 50) & (difference != 0)
     assert well.sum() >= 15
-    assert np.max(np.abs(fit.delta - difference)[well]) <= 0.15 * 0.25
-    assert np.all(fit.delta[~fit.observed] == 0.0)  # unobserved cells keep their values
+    assert np.all(fit.changed[well])  # every well-excited cell with an error changes ...
+    assert np.max(np.abs(fit.delta - difference)[well | fit.changed]) <= 0.15 * 0.25  # ... right
+    assert not np.any(fit.changed & (difference == 0))  # and none where the truth is the model
+    assert np.all(fit.delta[~fit.observed] == 0.0)  # undetermined cells keep their values
     assert np.all(np.isfinite(fit.sigma[fit.observed]))
     report = fit.report()
     assert report["observed_cells"] == int(fit.observed.sum()) < report["cells"]
-    assert report["weighted_rms_after"] < report["weighted_rms_before"] / 5
+    assert report["changed_cells"] == int(fit.changed.sum())
+    assert report["weighted_rms_after"] < report["weighted_rms_before"]
 
 
 def test_the_fitted_edit_removes_the_residual(f16_model, campaign, tmp_path: Path) -> None:
@@ -54,9 +57,21 @@ def test_the_fitted_edit_removes_the_residual(f16_model, campaign, tmp_path: Pat
     assert updated.database.tables["CZ_basic"].provenance["edits"][-1]["kind"] == "add_table"
     extractions = [(r.id, _as_extraction(r)) for r in result.records]
     again = overdrive(extractions, updated)
-    before = np.sqrt(np.nanmean(result.slices["residual.CZ"] ** 2))
-    after = np.sqrt(np.nanmean(again.slices["residual.CZ"] ** 2))
-    assert after < before / 5
+    # where the correction acts (at least 80 % of a slice's interpolation weight on changed
+    # cells) at most the rest of the error remains; cells the flights do not determine (the
+    # stabilator axis, seen only along one line dh(alpha) in these states) keep their values
+    share = np.concatenate([fits["CZ_basic"].acts_on(f16_model, r.slices) for r in result.records])
+    acts = share >= 0.8
+    before = result.slices["residual.CZ"].to_numpy()
+    after = again.slices["residual.CZ"].to_numpy()
+    assert acts.sum() > 1000
+    assert np.sqrt(np.nanmean(after[acts] ** 2)) < 0.25 * np.sqrt(np.nanmean(before[acts] ** 2))
+    np.testing.assert_allclose(
+        after[(share == 0) & (np.abs(before) < 0.01)],
+        before[(share == 0) & (np.abs(before) < 0.01)],
+        atol=1e-12,
+    )
+    assert np.sqrt(np.nanmean(after**2)) < np.sqrt(np.nanmean(before**2))
 
 
 def _as_extraction(record):
@@ -85,3 +100,56 @@ def test_fit_errors(f16_model, campaign) -> None:
         fit_corrections(f16_model, chunks, ["CQ"])
     with pytest.raises(FitError, match="no valid slices"):
         fit_corrections(f16_model, [c[c["alpha"] > 200] for c in chunks], ["CZ_basic"])
+
+
+def test_records_from_ideal_sensors_fit(f16_model) -> None:
+    # stated sigma 0 (ideal sensors): the slices weigh alike and the residuals set the scale
+    truth = AeroModel(apply_edits(f16_model.database, [TRUTH_EDIT], "truth"))
+    records = []
+    for k in range(2):
+        extraction = truth_extraction(truth, manoeuvre_states(n=4000, seed=k), noise=False)
+        extraction.uncertainty = {c: np.zeros_like(v) for c, v in extraction.uncertainty.items()}
+        records.append((f"TP{k}", extraction))
+    result = overdrive(records, f16_model)
+    fit = fit_corrections(f16_model, [r.slices for r in result.records], ["CZ_basic"])["CZ_basic"]
+    difference = (
+        truth.database.tables["CZ_basic"].values - f16_model.database.tables["CZ_basic"].values
+    )
+    assert fit.changed.sum() >= 10
+    # noise-free: the correction is the truth difference, but for what the pull towards zero
+    # of the cells the slices barely touch leaves to their neighbours (within 2 %)
+    np.testing.assert_allclose(fit.delta[fit.changed], difference[fit.changed], atol=0.02 * 0.25)
+
+
+def test_flights_without_model_error_change_no_cell(f16_model) -> None:
+    records = [
+        (f"TP{k}", truth_extraction(f16_model, manoeuvre_states(n=6000, seed=k), seed=40 + k))
+        for k in range(3)
+    ]
+    result = overdrive(records, f16_model)
+    chunks = [r.slices for r in result.records]
+    fits = fit_corrections(f16_model, chunks, ["CZ_basic", "Cl_basic", "dCl_da", "Cn_basic"])
+    assert sum(int(fit.determined.sum()) for fit in fits.values()) > 100
+    for name, fit in fits.items():
+        assert not fit.changed.any(), (name, fit.largest())
+
+
+def test_intervals_cover_the_truth_with_white_noise(f16_model) -> None:
+    # white noise of the stated sigma: the 95 % intervals hold the truth in 95 % of the
+    # determined cells (25 realisations of about 40 cells: +-2.5 % at 2 sigma of a binomial)
+    edit = Edit("add", "CZ_basic", region={"alpha": (20.0, 40.0)}, value=0.1, blend={"alpha": 5.0})
+    truth = AeroModel(apply_edits(f16_model.database, [edit], "truth"))
+    difference = (
+        truth.database.tables["CZ_basic"].values - f16_model.database.tables["CZ_basic"].values
+    )
+    states = manoeuvre_states(n=6000, seed=3)
+    inside, count = 0, 0
+    for seed in range(25):
+        result = overdrive([("TP", truth_extraction(truth, states, seed=seed))], f16_model)
+        fit = fit_corrections(f16_model, [result.records[0].slices], ["CZ_basic"])["CZ_basic"]
+        low, high = fit.interval(0.95)
+        d = fit.determined
+        inside += int(np.sum((difference[d] >= low[d]) & (difference[d] <= high[d])))
+        count += int(d.sum())
+    assert count > 800
+    assert abs(inside / count - 0.95) < 0.025

@@ -10,7 +10,7 @@ import typer
 from highalpha.builders.f16_database import build_f16_database
 from highalpha.builders.f100_engine import build_f100_engine_database
 from highalpha.cli.common import JsonOption, echo_json, fail, guarded
-from highalpha.database import diff_databases, load_database
+from highalpha.database import describe_edit, diff_databases, load_database
 from highalpha.daveml import read_daveml
 from highalpha.daveml.errors import DaveMLExportError
 from highalpha.daveml.export import export_database
@@ -71,35 +71,8 @@ def db_log(
         parent = entry.get("parent") or "-"
         typer.echo(f"{entry['version']:>8}  parent {parent:>6}  {entry.get('description', '')}")
         for edit in entry.get("edits", []):
-            typer.echo(f"{'':>10}edit: {_edit_line(edit)}")
+            typer.echo(f"{'':>10}edit: {describe_edit(edit)}")
     typer.echo(f"digest {database.digest}")
-
-
-def _edit_line(edit: dict) -> str:
-    """One short line for a recorded edit (cell values are in the JSON, not here)."""
-    if not isinstance(edit, dict):
-        return str(edit)[:120]
-    words = [str(edit.get("kind", "?")), str(edit.get("table", "?"))]
-    region = edit.get("region")
-    if isinstance(region, dict) and region:
-        words.append(
-            ", ".join(
-                f"{k} {v[0]:g}..{v[1]:g}"
-                for k, v in region.items()
-                if isinstance(v, list | tuple) and len(v) == 2
-            )
-        )
-    value = edit.get("value")
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        words.append(f"value {value:g}")
-    elif isinstance(value, list):
-        words.append("values of the whole table")
-    for key in ("max_change", "max_abs_increment"):
-        if isinstance(edit.get(key), int | float):
-            words.append(f"max change {edit[key]:.4g}")
-    if edit.get("reason"):
-        words.append(f"({str(edit['reason'])[:80]})")
-    return " ".join(words)
 
 
 @app.command("diff")
@@ -125,6 +98,9 @@ def db_diff(
                         "max_abs_change": c.max_abs_change,
                         "mean_change": c.mean_change,
                         "ranges": {k: list(v) for k, v in c.ranges.items()},
+                        "largest_change": c.largest_change,
+                        "largest_at": c.largest_at,
+                        "flights": list(c.flights),
                     }
                     for c in changes
                 ],
@@ -137,12 +113,18 @@ def db_diff(
     )
     for change in changes:
         extent = ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in change.ranges.items())
-        detail = (
-            f"{change.cells} cells, max |change| {change.max_abs_change:.4g}, "
-            f"mean change {change.mean_change:+.4g}; {extent}"
-            if change.status == "changed"
-            else ""
-        )
+        detail = ""
+        if change.status == "changed":
+            where = ", ".join(f"{k} {v:g}" for k, v in change.largest_at.items())
+            detail = (
+                f"{change.cells} cells, max |change| {change.max_abs_change:.4g} "
+                f"({change.largest_change:+.4g} at {where}), mean change "
+                f"{change.mean_change:+.4g}; {extent}"
+            )
+            if change.flights:
+                shown = ", ".join(change.flights[:4])
+                more = len(change.flights) - 4
+                detail += f"; flights {shown}" + (f" and {more} more" if more > 0 else "")
         typer.echo(f"  {change.table}: {change.status} {detail}".rstrip())
 
 

@@ -26,7 +26,7 @@ import heapq
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -52,6 +52,14 @@ __all__ = ["DaveMLModel", "VariableDef"]
 
 Array = NDArray[np.float64]
 Kind = Literal["input", "constant", "calculation", "function"]
+
+
+class Evaluator(Protocol):
+    """What :meth:`DaveMLModel.run_check_cases` evaluates with (:meth:`DaveMLModel.evaluate`)."""
+
+    def __call__(
+        self, inputs: Mapping[str, ArrayLike] | None = None, *, allow_overrides: bool = False
+    ) -> dict[str, Array]: ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -538,13 +546,15 @@ class DaveMLModel:
         return np.asarray(step.payload, dtype=np.float64)
 
     # -- check data --------------------------------------------------------------------------
-    def run_check_cases(self) -> list[CheckCaseResult]:
+    def run_check_cases(self, evaluate: Evaluator | None = None) -> list[CheckCaseResult]:
         """Run every embedded static check case; one result per case, in file order.
 
         Inputs are converted from the signal's units to the variable's, and computed outputs to
         the signal's units, when the two differ (see :mod:`highalpha.daveml.units`). A check input
-        that is not an input of the model overrides that variable.
+        that is not an input of the model overrides that variable. ``evaluate`` is the evaluator
+        (signature of :meth:`evaluate`; this model's by default, or a compiled twin's).
         """
+        evaluate = self.evaluate if evaluate is None else evaluate
         results = []
         for shot, (input_ids, internal_ids, output_ids) in zip(
             self.check_cases, self._check_ids, strict=True
@@ -552,7 +562,7 @@ class DaveMLModel:
             values = {}
             for signal, var_id in zip(shot.inputs, input_ids, strict=True):
                 values[var_id] = self._to_model_units(shot, signal, var_id, signal.value)
-            computed = self.evaluate(values, allow_overrides=True)
+            computed = evaluate(values, allow_overrides=True)
             outputs = tuple(
                 SignalResult(
                     var_id,

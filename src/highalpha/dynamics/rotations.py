@@ -31,6 +31,7 @@ __all__ = [
     "dcm_body_from_ned_into",
     "dcm_body_from_wind",
     "euler_from_dcm",
+    "euler_from_elements",
     "euler_from_quaternion",
     "euler_rates",
     "quaternion_derivative_into",
@@ -120,10 +121,11 @@ GIMBAL_LOCK_COS_THETA = 1e-10
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _euler_from_elements(
+def euler_from_elements(
     c11: float, c12: float, c13: float, c21: float, c22: float, c23: float, c33: float
 ) -> tuple[float, float, float]:
-    """3-2-1 Euler angles from the needed body-from-NED direction cosines."""
+    """3-2-1 Euler angles ``(phi, theta, psi)`` in rad from the needed body-from-NED direction
+    cosines ``C11, C12, C13, C21, C22, C23, C33`` (gimbal lock as in :func:`euler_from_dcm`)."""
     cos_theta = np.sqrt(c11 * c11 + c12 * c12)
     # atan2 rather than asin(-c13): accurate near +-90 deg and never NaN from round-off.
     theta = np.arctan2(-c13, cos_theta)
@@ -141,7 +143,7 @@ def euler_from_dcm(dcm: np.ndarray) -> tuple[float, float, float]:
     ``phi - psi`` (or ``phi + psi``) is defined; ``phi = 0`` is returned with the ``psi`` that
     reproduces the rotation.
     """
-    return _euler_from_elements(
+    return euler_from_elements(
         dcm[0, 0], dcm[0, 1], dcm[0, 2], dcm[1, 0], dcm[1, 1], dcm[1, 2], dcm[2, 2]
     )
 
@@ -154,7 +156,7 @@ def euler_from_quaternion(quaternion: np.ndarray) -> tuple[float, float, float]:
     """
     q0, q1, q2, q3 = quaternion[0], quaternion[1], quaternion[2], quaternion[3]
     inv_norm2 = 1.0 / (q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-    return _euler_from_elements(
+    return euler_from_elements(
         (q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3) * inv_norm2,
         2.0 * (q1 * q2 + q0 * q3) * inv_norm2,
         2.0 * (q1 * q3 - q0 * q2) * inv_norm2,

@@ -11,10 +11,12 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from highalpha.fcs import F16FcsParameters
 from highalpha.sim.inputs import Signal
 from highalpha.sim.trim import TrimResult, trim
 from highalpha.sim.vehicle import Vehicle
 from highalpha.synthetic.checks import Check
+from highalpha.synthetic.matv import matv_fcs
 from highalpha.synthetic.pilot import PilotGains
 from highalpha.synthetic.targets import PilotTargets, Schedule
 
@@ -92,6 +94,10 @@ class Manoeuvre:
     def start(self, vehicle: Vehicle) -> TrimResult:
         """The trimmed start of this point for ``vehicle``."""
         return trim(vehicle, self.altitude_ft, self.airspeed_ft_s, gamma_deg=self.gamma_deg)
+
+    def flight_control(self) -> F16FcsParameters:
+        """The FCS parameters this point is flown with (:func:`matv_fcs` of :attr:`fcs`)."""
+        return matv_fcs(**dict(self.fcs))
 
     def targets(self, start: TrimResult) -> PilotTargets:
         """Target schedules with ``"trim"`` replaced by the start's values."""

@@ -92,7 +92,6 @@ from highalpha.synthetic.checks import Check, CheckResult, evaluate_checks
 from highalpha.synthetic.errors import ManoeuvreError
 from highalpha.synthetic.flying import FlownManoeuvre, fly
 from highalpha.synthetic.manoeuvre_definition import TRIM, Manoeuvre, Point
-from highalpha.synthetic.matv import matv_fcs
 from highalpha.synthetic.pilot import PilotGains
 
 __all__ = [
@@ -651,6 +650,10 @@ def _library() -> dict[str, Manoeuvre]:
 
 #: The library, by name.
 MANOEUVRES: dict[str, Manoeuvre] = _library()
+# input-design families (multisines, held-alpha surface sweeps, configurations): their module
+from highalpha.synthetic.excitation import excitation_manoeuvres  # noqa: E402
+
+MANOEUVRES |= {m.name: m for m in excitation_manoeuvres()}
 
 
 def manoeuvre_names() -> list[str]:
@@ -671,7 +674,7 @@ def vehicle_for(item: Manoeuvre, aero: AeroModel | Database | str = "f16") -> Ve
     """The F-16 with the manoeuvre's FCS and the given aerodynamic model or database."""
     if isinstance(aero, Database):
         aero = AeroModel(aero)
-    return f16(fcs=matv_fcs(**dict(item.fcs)), aero=aero)
+    return f16(fcs=item.flight_control(), aero=aero)
 
 
 def fly_manoeuvre(

@@ -5,7 +5,10 @@ NESC vehicle (sphere, brick, cannonball, F-16) over any of the case planets, and
 :func:`simulate` integrates it at a fixed step (RK4; or AB2 to reproduce the reference tool sim_05),
 recording every ``record_every`` steps.
 Nothing in the loop calls Python: the aerodynamic, propulsion and control models run through the
-compiled DAVE-ML kernel (:func:`highalpha.daveml.compiled.evaluate_code`).
+compiled DAVE-ML entry point :func:`highalpha.daveml.compiled.evaluate_code` (each model's plan of
+variables on the one expression evaluator and table lookup), called with each model's
+:class:`~highalpha.daveml.compiled.Code` arrays and
+:func:`~highalpha.daveml.compiled.make_workspace` scratch.
 
 State (14 float64): the 13 elements of :data:`highalpha.dynamics.earth.WGS84_STATE` (ECEF
 position ft, Earth-relative body velocity ft/s, body-from-ECEF quaternion, inertial body rates
@@ -44,11 +47,10 @@ from highalpha.dynamics.earth import (
     P_FLATTENING,
     P_OMEGA,
     geodetic_from_ecef,
-    j2_gravity_ecef,
     wgs84_derivatives_into,
 )
 from highalpha.dynamics.integrators import ab2_step, rk4_step, rk4_workspace
-from highalpha.dynamics.rotations import _euler_from_elements
+from highalpha.dynamics.rotations import euler_from_elements
 
 __all__ = ["N_AUX", "N_STATE", "evaluate_vehicle", "simulate", "vehicle_derivative"]
 
@@ -93,7 +95,7 @@ N_HOLD = 2
 AERO_NONE, AERO_WIND_AXES, AERO_BODY_AXES = 0, 1, 2
 CONTROL_NONE, CONTROL_F16, CONTROL_GNC = 0, 1, 2
 RATES_INERTIAL, RATES_EARTH, RATES_NED = 0, 1, 2
-WIND_NONE, WIND_CONSTANT, WIND_EAST_SHEAR = 0, 1, 2
+WIND_CONSTANT, WIND_EAST_SHEAR = 1, 2  # VP_WIND_KIND 0: no wind
 
 # --- Slots of the models' variables (int64 vector, -1: the model has no such variable) --------
 # Aero inputs, then outputs (coefficients in the order X/D, Y, Z/L, roll, pitch, yaw), geometry.
@@ -227,7 +229,7 @@ def evaluate_vehicle(t_hold, x, args, force, moment, aux):
     b31 = e31 * n11 + e32 * n12 + e33 * n13
     b32 = e31 * n21 + e32 * n22 + e33 * n23
     b33 = e31 * n31 + e32 * n32 + e33 * n33
-    phi, theta, psi = _euler_from_elements(b11, b12, b13, b21, b22, b23, b33)
+    phi, theta, psi = euler_from_elements(b11, b12, b13, b21, b22, b23, b33)
     u, v, w = x[3], x[4], x[5]
     v_n = b11 * u + b21 * v + b31 * w
     v_e = b12 * u + b22 * v + b32 * w
@@ -515,10 +517,3 @@ def simulate(x0, dt, n_steps, record_every, window, args):
                 auxes[record, i] = aux[i]
             record += 1
     return states, auxes
-
-
-@numba.njit(cache=True, error_model="numpy")
-def gravitation_magnitude(x, params):
-    """|J2 gravitation| at an ECEF position, ft/s^2 (the NESC ``localGravity`` column)."""
-    gx, gy, gz = j2_gravity_ecef(x[0], x[1], x[2], params)
-    return np.sqrt(gx * gx + gy * gy + gz * gz)
