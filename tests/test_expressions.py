@@ -19,7 +19,6 @@ from highalpha.expressions import (
 from highalpha.expressions import opcodes as op
 from highalpha.tables import Breakpoints, Table, TablePacker
 
-RNG = np.random.default_rng(2024)
 ETA = Table("eta", [Breakpoints("x", [-10.0, 0.0, 5.0, 20.0])], [0.5, 1.0, 0.8, 0.1])
 EXPRESSIONS = [
     "beta*sgn(da)",
@@ -36,11 +35,12 @@ VARIABLES = ("beta", "da", "dlef", "q")
 
 
 def _inputs(n: int) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(2024)  # each caller its own draws, whatever ran before
     values = {
-        "beta": RNG.uniform(-8.0, 8.0, n),
-        "da": RNG.uniform(-9.0, 9.0, n),
-        "dlef": RNG.uniform(0.0, 25.0, n),
-        "q": RNG.normal(0.0, 1.0, n),
+        "beta": rng.uniform(-8.0, 8.0, n),
+        "da": rng.uniform(-9.0, 9.0, n),
+        "dlef": rng.uniform(0.0, 25.0, n),
+        "q": rng.normal(0.0, 1.0, n),
     }
     # sgn(0) = +1 and sgn(-0) = +1; NaN propagates through min, max and clip.
     values["da"][:4] = [0.0, -0.0, np.nan, 2.0]

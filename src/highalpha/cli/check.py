@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-import math
 import shutil
 from pathlib import Path
 from typing import Annotated
@@ -11,22 +9,11 @@ from typing import Annotated
 import pandas as pd
 import typer
 
-from highalpha.cli.common import fail, guarded
+from highalpha.cli.common import JsonOption, fail, guarded, strict_json
 from highalpha.flight import batch_ids, read_record
 from highalpha.identification.reconstruction import corrected_record, reconstruct
 
 __all__ = ["check"]
-
-
-def _strict(value: object) -> object:
-    """JSON without NaN or infinity (an undetermined figure is null)."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _strict(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_strict(v) for v in value]
-    return value
 
 
 @guarded
@@ -41,7 +28,7 @@ def check(
     aircraft: Annotated[
         str | None, typer.Option(help="Aircraft data name or file (default: the record's).")
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the estimates as JSON.")] = False,
+    as_json: JsonOption = False,
 ) -> None:
     """Estimate the biases, scale factors and time shifts of the record's sensors from its
     kinematic consistency; write the corrected record (a new file) and the report."""
@@ -51,8 +38,7 @@ def check(
     (identifier,) = batch_ids([loaded], [record])
     result = reconstruct(loaded, aircraft)
     corrected = corrected_record(loaded, result)
-    document = _strict(result.to_dict(identifier))
-    text = json.dumps(document, indent=2, allow_nan=False)
+    text = strict_json(result.to_dict(identifier))
     staging = out.with_name(f".{out.name}.partial")
     if staging.exists():
         shutil.rmtree(staging)

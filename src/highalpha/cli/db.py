@@ -9,7 +9,7 @@ import typer
 
 from highalpha.builders.f16_database import build_f16_database
 from highalpha.builders.f100_engine import build_f100_engine_database
-from highalpha.cli.common import fail, guarded
+from highalpha.cli.common import JsonOption, echo_json, fail, guarded
 from highalpha.database import describe_edit, diff_databases, load_database
 from highalpha.daveml import read_daveml
 from highalpha.daveml.errors import DaveMLExportError
@@ -51,9 +51,22 @@ def db_build_engine(
 
 @app.command("log")
 @guarded
-def db_log(db: Annotated[str, typer.Argument(help="Database name or folder.")] = "f16") -> None:
-    """The version history of a database."""
+def db_log(
+    db: Annotated[str, typer.Argument(help="Database name or folder.")] = "f16",
+    as_json: JsonOption = False,
+) -> None:
+    """The version history of a database (one line per edit; --json for everything)."""
     database = load_database(db)
+    if as_json:
+        echo_json(
+            {
+                "name": database.name,
+                "version": database.version,
+                "digest": database.digest,
+                "history": database.history,
+            }
+        )
+        return
     for entry in database.history:
         parent = entry.get("parent") or "-"
         typer.echo(f"{entry['version']:>8}  parent {parent:>6}  {entry.get('description', '')}")
@@ -67,10 +80,33 @@ def db_log(db: Annotated[str, typer.Argument(help="Database name or folder.")] =
 def db_diff(
     a: Annotated[str, typer.Argument(help="First database (name or folder).")],
     b: Annotated[str, typer.Argument(help="Second database (name or folder).")],
+    as_json: JsonOption = False,
 ) -> None:
     """Every changed table and cell range between two databases, with the size of the change."""
     first, second = load_database(a), load_database(b)
     changes = diff_databases(first, second)
+    if as_json:
+        echo_json(
+            {
+                "from": {"name": first.name, "version": first.version, "digest": first.digest},
+                "to": {"name": second.name, "version": second.version, "digest": second.digest},
+                "changes": [
+                    {
+                        "table": c.table,
+                        "status": c.status,
+                        "cells": c.cells,
+                        "max_abs_change": c.max_abs_change,
+                        "mean_change": c.mean_change,
+                        "ranges": {k: list(v) for k, v in c.ranges.items()},
+                        "largest_change": c.largest_change,
+                        "largest_at": c.largest_at,
+                        "flights": list(c.flights),
+                    }
+                    for c in changes
+                ],
+            }
+        )
+        return
     typer.echo(
         f"{first.name} v{first.version} -> {second.name} v{second.version}: "
         f"{len(changes)} table(s) differ"

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
 from highalpha.aero import load_model
-from highalpha.cli.common import fail, guarded
+from highalpha.cli.common import JsonOption, fail, guarded, strict_json
 from highalpha.cli.correlation import read_records
 from highalpha.flight import FlightRecord
 from highalpha.validation.records import PILOT_QUANTITIES, RecordReplayError, flight_from_record
@@ -57,7 +56,7 @@ def replay(
     aircraft: Annotated[
         str | None, typer.Option(help="Aircraft data name or file (default: each record's).")
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the judgement as JSON.")] = False,
+    as_json: JsonOption = False,
     reconstruct_first: Annotated[
         bool,
         typer.Option(
@@ -123,9 +122,9 @@ def replay(
     for result in results:
         name = f"{_safe(result.test_point)}.{_safe(Path(result.model).name)}.{result.kind}.csv"
         result.frame.to_csv(out / name, index=False)
-    (out / "replays.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    (out / "replays.json").write_text(strict_json(summary) + "\n")
     if as_json:
-        typer.echo(json.dumps(summary, indent=2, default=float))
+        typer.echo(strict_json(summary))
     else:
         for result in results:
             verdict = "inside" if result.passed else f"outside: {', '.join(result.failing)}"

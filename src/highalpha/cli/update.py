@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from highalpha.aero import load_model
-from highalpha.cli.common import DatabaseOption, fail, guarded
+from highalpha.cli.common import PREFIX, DatabaseOption, JsonOption, echo_json, fail, guarded
 from highalpha.cli.correlation import read_records
 from highalpha.correlation import overdrive
 from highalpha.database import apply_edits, load_database, load_edits, save_edits
@@ -55,9 +54,7 @@ def update_fit(
         float | None,
         typer.Option(help="Keep corrections this many sigma from zero (default: Bonferroni 5 %)."),
     ] = None,
-    as_json: Annotated[
-        bool, typer.Option("--json", help="Print every changed cell (information, sigma) as JSON.")
-    ] = False,
+    as_json: JsonOption = False,
     reconstruct_first: Annotated[
         bool,
         typer.Option(
@@ -71,11 +68,19 @@ def update_fit(
     fit that changes nothing writes neither the edit nor a new version.
     """
     model = load_model(db)
+    # Everything that can be checked is checked before the long work.
+    unknown = [name for name in table if name not in model.database.tables]
+    if unknown:
+        fail(f"--table {unknown[0]!r}: database {model.database.name!r} has no such table")
+    edit_target = edit_out or out.with_name(out.name + ".edit.json")
+    for target in (out, edit_target):
+        if target.exists():
+            fail(f"{target}: already exists; not overwritten")
     loaded = read_records(records, channel_map, reconstruct_first)
     result = overdrive(loaded, model, progress=not as_json)
     failed = [r for r in result.records if not r.ok]
     for record in failed:
-        typer.echo(f"highalpha: error: {record.id}: {record.error}", err=True)
+        typer.echo(f"{PREFIX}{record.id}: {record.error}", err=True)
     chunks = [r.slices for r in result.records if r.ok]
     if not chunks:
         fail("no record could be used")
@@ -85,17 +90,18 @@ def update_fit(
     edits = [fit.edit(f"fitted from {len(flights)} flight record(s)", flights) for fit in changed]
     written: dict[str, str] = {}
     if edits:
-        edit_path = save_edits(edits, edit_out or out.with_name(out.name + ".edit.json"))
         database = apply_edits(model.database, edits, f"fitted from {len(flights)} flight(s)")
         path = database.save(out)
+        edit_path = save_edits(edits, edit_target)
         written = {"edit": str(edit_path), "database": str(path), "version": database.version}
     if as_json:
         document = {
             "tables": {name: fit.report() | {"changed": fit.cells()} for name, fit in fits.items()},
             "flights": flights,
+            "failed": {r.id: str(r.error).splitlines()[0][:300] for r in failed},
             **written,
         }
-        typer.echo(json.dumps(document, indent=1, default=float))
+        echo_json(document)
     else:
         for fit in fits.values():
             report = fit.report()

@@ -205,9 +205,7 @@ def flight_from_record(
             values = np.broadcast_to(np.asarray(getattr(state, key), float), (n,))
             # a surface held at its stop reads beyond it by its noise: 3 sigma of slack
             measured = {"alpha": "alpha_vane", "beta": "beta_vane"}.get(key, key)
-            slack = (
-                3.0 * float(np.max(record.sigma(measured))) if measured in record.noise else 0.0
-            )
+            slack = 3.0 * float(np.max(record.sigma(measured))) if measured in record.noise else 0.0
             outside = np.flatnonzero(
                 (values < declared.low - slack) | (values > declared.high + slack)
             )
