@@ -82,7 +82,7 @@ def _flown(truth_db, tmp_path: Path, name: str):
     from highalpha.synthetic import generate
 
     point = generate(truth_db, name, tmp_path / name, seed=5)
-    return point.label, point.record()
+    return name, point.record()  # each generated point is F01/TP01: name it by its manoeuvre
 
 
 def test_flown_with_the_model_as_truth_residuals_stay_within_uncertainty(
