@@ -14,7 +14,7 @@ slice:
 
 :func:`evaluate_slice` serves one slice (the stack machine of
 :func:`highalpha.expressions.evaluate`); :func:`evaluate_block` a block of slices as columns (block
-code of :func:`highalpha.expressions.run_block`; each search and component group one loop over the
+code of :func:`highalpha.expressions.run_code`; each search and component group one loop over the
 block) with caller-owned scratch from :func:`make_block_scratch` (the simulation steps a group of
 vehicles with one block per RK stage); :func:`evaluate_slices` runs blocks in parallel
 (Overdrive). All give the same numbers to the bit (the same operations in the same order).
@@ -47,7 +47,7 @@ from highalpha.expressions import (
     compile_block,
     evaluate,
     make_evaluator_scratch,
-    run_block,
+    run_code,
 )
 from highalpha.tables.lookup import (
     MAX_DIMENSIONS,
@@ -574,86 +574,88 @@ def evaluate_block(
             work[first_rate + j, k] = rate_values[j]
     code = build.block_code
     lookup_args = build.block_lookup_args
-    # The derived variables and every distinct table argument and total-free factor.
-    run_block(ints, floats, code, lookup_args, work, 0, build.block_early_stop, m, clamped, sf, si)
-    for slot in range(build.slot_argument.shape[0]):
-        bp_set = build.slot_set[slot]
-        first = set_start(ints, bp_set)
-        length = set_length(ints, bp_set)
-        policy = build.slot_policy[slot]
-        argument = build.slot_argument_row[slot]
-        for k in range(m):
-            x = work[argument, k]
-            if guessed:
-                i, t, status = locate_from(floats, first, length, policy, x, slot_index[slot, k])
-            else:
-                i, t, status = locate(floats, first, length, policy, x)
-            if status == STATUS_OUTSIDE:
-                clamped[k] = True
-            slot_index[slot, k] = i
-            slot_fraction[slot, k] = t
-    # Total-free components: by cell group, then the others one by one.
     members = build.members
     n_grouped = build.member_counts[1]
     n_early = build.member_counts[2]
     n_members = build.member_counts[3]
-    for g in range(build.member_counts[0]):
-        _group_values(
-            floats,
-            build.groups,
-            g,
-            members,
-            m,
-            slot_index,
-            slot_fraction,
-            cell_offset,
-            corner_weights,
-            work,
-            values_of,
-        )
-    for row in range(n_grouped, n_early):
-        _member_values(program, build, row, m, work, slot_index, slot_fraction, values_of, sf, si)
-    # Totals: each coefficient's running sum in build-up order.
-    for coefficient in range(6):
-        if m < _FEW_SLICES:
+    # One loop over the block code, so that it is inlined once (compile time): part 0 runs the
+    # derived variables and every distinct table argument and total-free factor, then the table
+    # searches, the total-free components and the totals; each later part the factor of one
+    # component that reads a total, in evaluation order (the order puts the coefficients they
+    # read first), the component then added to its total.
+    for part in range(1 + n_members - n_early):
+        row = n_early + part - 1
+        code_first = 0 if part == 0 else members[row, _MEMBER_CODE_FIRST]
+        code_stop = build.block_early_stop if part == 0 else members[row, _MEMBER_CODE_STOP]
+        run_code(ints, floats, code, lookup_args, work, code_first, code_stop, m, clamped, sf, si)
+        if part > 0:
+            _member_values(
+                program, build, row, m, work, slot_index, slot_fraction, values_of, sf, si
+            )
+            c = members[row, _MEMBER_COMPONENT]
+            coefficient = members[row, _MEMBER_COEFFICIENT]
+            target = build.total_slots[coefficient]
             for k in range(m):
-                total = 0.0
-                for r in range(build.order_start[coefficient], build.order_start[coefficient + 1]):
-                    total += values_of[build.order[r], k]
-                totals[coefficient, k] = total
-        else:
+                totals[coefficient, k] += values_of[c, k]
+                work[target, k] = totals[coefficient, k]
+            continue
+        for slot in range(build.slot_argument.shape[0]):
+            bp_set = build.slot_set[slot]
+            first = set_start(ints, bp_set)
+            length = set_length(ints, bp_set)
+            policy = build.slot_policy[slot]
+            argument = build.slot_argument_row[slot]
             for k in range(m):
-                totals[coefficient, k] = 0.0
-            for r in range(build.order_start[coefficient], build.order_start[coefficient + 1]):
-                c = build.order[r]
+                x = work[argument, k]
+                if guessed:
+                    i, t, status = locate_from(
+                        floats, first, length, policy, x, slot_index[slot, k]
+                    )
+                else:
+                    i, t, status = locate(floats, first, length, policy, x)
+                if status == STATUS_OUTSIDE:
+                    clamped[k] = True
+                slot_index[slot, k] = i
+                slot_fraction[slot, k] = t
+        # Total-free components: by cell group, then the others one by one.
+        for g in range(build.member_counts[0]):
+            _group_values(
+                floats,
+                build.groups,
+                g,
+                members,
+                m,
+                slot_index,
+                slot_fraction,
+                cell_offset,
+                corner_weights,
+                work,
+                values_of,
+            )
+        for row in range(n_grouped, n_early):
+            _member_values(
+                program, build, row, m, work, slot_index, slot_fraction, values_of, sf, si
+            )
+        # Totals: each coefficient's running sum in build-up order.
+        for coefficient in range(6):
+            if m < _FEW_SLICES:
                 for k in range(m):
-                    totals[coefficient, k] += values_of[c, k]
-        target = build.total_slots[coefficient]  # read by the factors that follow
-        for k in range(m):
-            work[target, k] = totals[coefficient, k]
-    # The factors that read a total, each with its component, in evaluation order (the order
-    # puts the coefficients they read first), each added to its total as it comes.
-    for row in range(n_early, n_members):
-        run_block(
-            ints,
-            floats,
-            code,
-            lookup_args,
-            work,
-            members[row, _MEMBER_CODE_FIRST],
-            members[row, _MEMBER_CODE_STOP],
-            m,
-            clamped,
-            sf,
-            si,
-        )
-        _member_values(program, build, row, m, work, slot_index, slot_fraction, values_of, sf, si)
-        c = members[row, _MEMBER_COMPONENT]
-        coefficient = members[row, _MEMBER_COEFFICIENT]
-        target = build.total_slots[coefficient]
-        for k in range(m):
-            totals[coefficient, k] += values_of[c, k]
-            work[target, k] = totals[coefficient, k]
+                    total = 0.0
+                    for r in range(
+                        build.order_start[coefficient], build.order_start[coefficient + 1]
+                    ):
+                        total += values_of[build.order[r], k]
+                    totals[coefficient, k] = total
+            else:
+                for k in range(m):
+                    totals[coefficient, k] = 0.0
+                for r in range(build.order_start[coefficient], build.order_start[coefficient + 1]):
+                    c = build.order[r]
+                    for k in range(m):
+                        totals[coefficient, k] += values_of[c, k]
+            target = build.total_slots[coefficient]  # read by the factors that follow
+            for k in range(m):
+                work[target, k] = totals[coefficient, k]
     if keep_components:
         for c in range(build.component_table.shape[0]):
             for k in range(m):

@@ -6,8 +6,8 @@
 - :mod:`~highalpha.expressions.text`: the text front end (build-up expressions, Python syntax)
   and its numpy twin :func:`evaluate_numpy`.
 - :mod:`~highalpha.expressions.kernel`: the compiled evaluator, a stack machine for one point
-  (:func:`run_stack`, :func:`evaluate_expression`) and block code for many
-  (:func:`run_block`); :mod:`~highalpha.expressions.block` compiles the block code.
+  (:func:`run_stack`, :func:`evaluate_expression`) and block code for many (:func:`run_code`,
+  :func:`run_block`); :mod:`~highalpha.expressions.block` compiles the block code.
 
 The DAVE-ML reader lowers MathML into the same programs (:mod:`highalpha.daveml.compiled`).
 """
@@ -19,6 +19,7 @@ from highalpha.expressions.kernel import (
     make_evaluator_scratch,
     program_scratch,
     run_block,
+    run_code,
     run_stack,
 )
 from highalpha.expressions.program import PROGRAM_HEADER_END, Program, ProgramBuilder
@@ -47,5 +48,6 @@ __all__ = [
     "names_in",
     "program_scratch",
     "run_block",
+    "run_code",
     "run_stack",
 ]

@@ -112,6 +112,7 @@ __all__ = [
     "make_evaluator_scratch",
     "program_scratch",
     "run_block",
+    "run_code",
     "run_stack",
     "truth",
     "unary",
@@ -422,13 +423,16 @@ def _apply(ints, floats, code, i, lookup_args, work, start, stop, clamped, sf, s
             work[to, k] = _snap_to(ints, floats, op, b, work[a, k])
 
 
-@numba.njit(cache=True, error_model="numpy")
-def run_block(ints, floats, code, lookup_args, work, first, stop, m, clamped, sf, si):
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def run_code(ints, floats, code, lookup_args, work, first, stop, m, clamped, sf, si):
     """Run block-code rows ``first..stop-1`` on columns ``0..m-1`` of ``work``.
 
     ``ints, floats`` the program whose tables ``LOOKUP`` reads; ``clamped`` (bool per column) is
     set where a lookup argument was outside its breakpoints; ``sf, si`` from
     :func:`make_evaluator_scratch` (a stack of at least the largest table's axes).
+
+    Inlined into its caller: a call costs a reference count on each of its eight arrays, on
+    entry and on exit, which for a block of one column is much of the work.
     """
     few = m < FEW_COLUMNS
     # One pass over the code per column for a few columns (cheaper than short loops per
@@ -438,3 +442,9 @@ def run_block(ints, floats, code, lookup_args, work, first, stop, m, clamped, sf
         end = column + 1 if few else m
         for i in range(first, stop):
             _apply(ints, floats, code, i, lookup_args, work, start, end, clamped, sf, si)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def run_block(ints, floats, code, lookup_args, work, first, stop, m, clamped, sf, si):
+    """:func:`run_code` as a call."""
+    run_code(ints, floats, code, lookup_args, work, first, stop, m, clamped, sf, si)
