@@ -47,8 +47,12 @@ from highalpha.sim.inputs import Pulse, Ramp, Signal
 from highalpha.sim.trim import TrimResult, trim
 from highalpha.sim.vehicle import Vehicle
 from highalpha.synthetic.checks import Check
-from highalpha.synthetic.manoeuvre_definition import TRIM, Manoeuvre
-from highalpha.synthetic.manoeuvres import HIGH_ALPHA_FCS, HIGH_ALPHA_PILOT
+from highalpha.synthetic.manoeuvre_definition import (
+    HIGH_ALPHA_FCS,
+    HIGH_ALPHA_PILOT,
+    TRIM,
+    Manoeuvre,
+)
 from highalpha.synthetic.matv import matv_fcs
 from highalpha.synthetic.multisine import orthogonal_multisines
 from highalpha.synthetic.pilot import PilotGains

@@ -20,7 +20,17 @@ from highalpha.synthetic.matv import matv_fcs
 from highalpha.synthetic.pilot import PilotGains
 from highalpha.synthetic.targets import PilotTargets, Schedule
 
-__all__ = ["TRIM", "Manoeuvre", "Point", "TargetPoints"]
+__all__ = ["HIGH_ALPHA_FCS", "HIGH_ALPHA_PILOT", "TRIM", "Manoeuvre", "Point", "TargetPoints"]
+
+#: FCS options (:func:`matv_fcs` keywords) of the high-alpha lateral technique.
+HIGH_ALPHA_FCS: dict[str, float | bool] = {
+    "nozzle_per_rudder": 0.0,
+    "aileron_rudder_interconnect": False,
+}
+#: Pilot gains of the high-alpha lateral technique (sideslip on the nozzle, rudder for roll).
+HIGH_ALPHA_PILOT = PilotGains(
+    beta_with_nozzle=True, rudder_roll_deg_per_deg_s=0.2, k_bank_per_s=0.7, ki_bank_per_s2=0.1
+)
 
 #: Stands for the trimmed value in a target.
 TRIM = "trim"

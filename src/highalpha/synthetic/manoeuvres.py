@@ -90,9 +90,15 @@ from highalpha.sim.inputs import Doublet, Pulse, Ramp
 from highalpha.sim.vehicle import Vehicle, f16
 from highalpha.synthetic.checks import Check, CheckResult, evaluate_checks
 from highalpha.synthetic.errors import ManoeuvreError
+from highalpha.synthetic.excitation import excitation_manoeuvres
 from highalpha.synthetic.flying import FlownManoeuvre, fly
-from highalpha.synthetic.manoeuvre_definition import TRIM, Manoeuvre, Point
-from highalpha.synthetic.pilot import PilotGains
+from highalpha.synthetic.manoeuvre_definition import (
+    HIGH_ALPHA_FCS,
+    HIGH_ALPHA_PILOT,
+    TRIM,
+    Manoeuvre,
+    Point,
+)
 
 __all__ = [
     "HIGH_ALPHA_FCS",
@@ -111,15 +117,6 @@ __all__ = [
     "vehicle_for",
 ]
 
-#: FCS options (:func:`matv_fcs` keywords) of the high-alpha lateral technique.
-HIGH_ALPHA_FCS: dict[str, float | bool] = {
-    "nozzle_per_rudder": 0.0,
-    "aileron_rudder_interconnect": False,
-}
-#: Pilot gains of the high-alpha lateral technique (sideslip on the nozzle, rudder for roll).
-HIGH_ALPHA_PILOT = PilotGains(
-    beta_with_nozzle=True, rudder_roll_deg_per_deg_s=0.2, k_bank_per_s=0.7, ki_bank_per_s2=0.1
-)
 #: The lateral technique of the negative sideslip sweep: the high-alpha technique, plus the
 #: pilot's own roll-rate loop around the roll CAS (proportional and integral: he holds whatever
 #: lateral stick stops the roll, and damps a roll-off at once) and the rudder following the
@@ -650,9 +647,7 @@ def _library() -> dict[str, Manoeuvre]:
 
 #: The library, by name.
 MANOEUVRES: dict[str, Manoeuvre] = _library()
-# input-design families (multisines, held-alpha surface sweeps, configurations): their module
-from highalpha.synthetic.excitation import excitation_manoeuvres  # noqa: E402
-
+# with the input-design families (multisines, held-alpha surface sweeps, configurations)
 MANOEUVRES |= {m.name: m for m in excitation_manoeuvres()}
 
 
