@@ -198,8 +198,14 @@ def test_mass_properties_follow_fuel_burn(results):
     ],
 )
 def test_the_check_catches_mistakes(diagnostic, coefficient):
-    """Each mistake or peer artefact pushes a coefficient past the 1% target."""
+    """Each mistake or peer artefact pushes a coefficient past the 1% target, or is refused."""
     result = peer.run_diagnostic(diagnostic)
+    if diagnostic == "aileron_step":
+        # One-sample steps move faster than any actuator: the plausibility check invalidates
+        # the slices they touch instead of letting the artefact into the coefficients.
+        implausible = result.extraction.settings["implausible"]
+        assert implausible["samples"].get("da", 0) > 0 and implausible["slices_invalidated"] > 0
+        return
     assert result.errors["cg"][coefficient].ratio > 0.01
 
 

@@ -83,5 +83,6 @@ def test_overdrive_writes_one_page_and_one_figure_set_per_record(tmp_path: Path)
     assert [r["id"] for r in summary["records"]] == ["F01/TP01", "F01/TP02"]
     pages = sorted(p.name for p in (out / "records").glob("*.html"))
     assert pages == ["F01_TP01.html", "F01_TP02.html"]
-    figures = {p.name.split("_C")[0] for p in (out / "png").iterdir()}
+    # campaign-level figures (campaign_*.png) beside the per-record ones
+    figures = {p.name.split("_C")[0] for p in (out / "png").iterdir()} - {"campaign"}
     assert figures == {"F01_TP01", "F01_TP02"}
