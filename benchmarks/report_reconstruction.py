@@ -15,28 +15,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 
 import numpy as np
 
 from highalpha.identification.reconstruction import reconstruct
 from highalpha.synthetic import bundled_campaign
-from highalpha.synthetic.rerecording import rerecord
-from highalpha.units import STANDARD_GRAVITY_FT_S2
+from highalpha.synthetic.rerecording import TYPICAL_BIAS, TYPICAL_SCALE, rerecord
 
 POINTS = {"F01/TP01": "doublets at 5 deg", "F02/TP02": "wind-up turn", "F02/TP04": "sideslip sweep"}
-BIAS = {
-    "p": math.radians(0.5),
-    "q": -math.radians(0.5),
-    "r": math.radians(0.5),
-    "ax": 0.05 * STANDARD_GRAVITY_FT_S2,
-    "ay": -0.05 * STANDARD_GRAVITY_FT_S2,
-    "az": 0.05 * STANDARD_GRAVITY_FT_S2,
-    "alpha_vane": 1.0,
-    "beta_vane": -1.0,
-}
-SCALE = {"alpha_vane": 1.05, "beta_vane": 0.95, "V": 1.02}
+BIAS = TYPICAL_BIAS
+SCALE = TYPICAL_SCALE
 SHIFT = {"alpha_vane": 2, "beta_vane": 1, "V": 1}
 
 

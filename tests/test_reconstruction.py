@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from pathlib import Path
 
 import pandas as pd
@@ -20,23 +19,14 @@ from highalpha.identification import Extraction
 from highalpha.identification.reconstruction import Reconstruction, reconstruct
 from highalpha.synthetic import bundled_campaign
 from highalpha.synthetic.accuracy import NOISE_FREE_TOLERANCE, extraction_accuracy
-from highalpha.synthetic.rerecording import rerecord
+from highalpha.synthetic.rerecording import TYPICAL_BIAS, TYPICAL_SCALE, rerecord
 from highalpha.units import STANDARD_GRAVITY_FT_S2
 
 RUNNER = CliRunner()
 POINT = "F01/TP01"  # pitch, roll and pedal doublets at 5 deg alpha
 TURN = "F02/TP02"  # wind-up turn into the stall: alpha and airspeed vary (their scales show)
-BIAS = {
-    "p": math.radians(0.5),
-    "q": -math.radians(0.5),
-    "r": math.radians(0.5),
-    "ax": 0.05 * STANDARD_GRAVITY_FT_S2,
-    "ay": -0.05 * STANDARD_GRAVITY_FT_S2,
-    "az": 0.05 * STANDARD_GRAVITY_FT_S2,
-    "alpha_vane": 1.0,
-    "beta_vane": -1.0,
-}
-SCALE = {"alpha_vane": 1.05, "beta_vane": 0.95, "V": 1.02}
+BIAS = TYPICAL_BIAS
+SCALE = TYPICAL_SCALE
 SHIFT = {"alpha_vane": 2}
 
 

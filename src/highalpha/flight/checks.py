@@ -27,6 +27,7 @@ __all__ = [
     "DropOut",
     "Gap",
     "RangeFlag",
+    "bridge_dropouts",
     "check_time",
     "find_dropouts",
     "find_gaps",
@@ -219,3 +220,18 @@ def flag_range(
         unit=unit,
     )
     return ~outside, flag
+
+
+def bridge_dropouts(
+    values: np.ndarray, name: str, label: str, error: type[ValueError] = ValueError
+) -> np.ndarray:
+    """A copy of ``values`` with NaN samples (drop-outs) bridged linearly between their finite
+    neighbours; a channel with no finite sample raises ``error`` naming ``label`` and ``name``."""
+    values = np.asarray(values, dtype=float).copy()
+    bad = ~np.isfinite(values)
+    if bad.all():
+        raise error(f"record {label}: {name} has no finite sample")
+    if bad.any():
+        index = np.arange(values.size)
+        values[bad] = np.interp(index[bad], index[~bad], values[~bad])
+    return values

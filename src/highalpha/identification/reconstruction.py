@@ -51,6 +51,7 @@ from scipy.signal import lfilter, lfilter_zi
 
 from highalpha.aircraft import AircraftData
 from highalpha.flight import FlightRecord, MissingChannelError
+from highalpha.flight.checks import bridge_dropouts
 from highalpha.units import DEG_PER_RAD, STANDARD_GRAVITY_FT_S2
 
 __all__ = [
@@ -154,14 +155,7 @@ class Reconstruction:
 
 
 def _bridged(values: NDArray[np.float64], name: str, label: str) -> NDArray[np.float64]:
-    values = np.asarray(values, dtype=float).copy()
-    bad = ~np.isfinite(values)
-    if bad.all():
-        raise ReconstructionError(f"record {label}: {name} has no finite sample")
-    if bad.any():
-        index = np.arange(values.size)
-        values[bad] = np.interp(index[bad], index[~bad], values[~bad])
-    return values
+    return bridge_dropouts(values, name, label, ReconstructionError)
 
 
 def _lagged(values: NDArray[np.float64], tau: float, dt: float) -> NDArray[np.float64]:

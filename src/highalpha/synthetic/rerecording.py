@@ -10,6 +10,7 @@ of a data-compatibility check is known exactly.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -20,8 +21,24 @@ import pandas as pd
 from highalpha.flight import FlightRecord, read_record
 from highalpha.synthetic.flight_test_point import TRUTH_FILE
 from highalpha.synthetic.sensors import SensorSuite, record_flight
+from highalpha.units import STANDARD_GRAVITY_FT_S2
 
-__all__ = ["rerecord"]
+__all__ = ["TYPICAL_BIAS", "TYPICAL_SCALE", "rerecord"]
+
+#: Sensor biases of realistic size (project units): rate gyros 0.5 deg/s, accelerometers
+#: 0.05 g, vanes 1 deg.
+TYPICAL_BIAS: dict[str, float] = {
+    "p": math.radians(0.5),
+    "q": -math.radians(0.5),
+    "r": math.radians(0.5),
+    "ax": 0.05 * STANDARD_GRAVITY_FT_S2,
+    "ay": -0.05 * STANDARD_GRAVITY_FT_S2,
+    "az": 0.05 * STANDARD_GRAVITY_FT_S2,
+    "alpha_vane": 1.0,
+    "beta_vane": -1.0,
+}
+#: Scale factors of realistic size: vanes 5 %, airspeed 2 %.
+TYPICAL_SCALE: dict[str, float] = {"alpha_vane": 1.05, "beta_vane": 0.95, "V": 1.02}
 
 
 def rerecord(

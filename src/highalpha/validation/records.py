@@ -42,6 +42,7 @@ from highalpha.dynamics.atmosphere import us1976
 from highalpha.fcs import F16ControlSystem, F16FcsParameters
 from highalpha.fcs import layout as fcs_layout
 from highalpha.flight import FlightRecord
+from highalpha.flight.checks import bridge_dropouts
 from highalpha.identification import extract_coefficients
 from highalpha.sim import History, InitialCondition, Vehicle, f16
 from highalpha.sim import layout as sim_layout
@@ -69,15 +70,7 @@ class RecordReplayError(ValueError):
 
 
 def _bridged(values: NDArray[np.float64], name: str, label: str) -> NDArray[np.float64]:
-    """NaN samples (drop-outs) bridged linearly; a channel with no finite sample is refused."""
-    values = np.asarray(values, dtype=float).copy()
-    bad = ~np.isfinite(values)
-    if bad.all():
-        raise RecordReplayError(f"record {label}: {name} has no finite sample")
-    if bad.any():
-        index = np.arange(values.size)
-        values[bad] = np.interp(index[bad], index[~bad], values[~bad])
-    return values
+    return bridge_dropouts(values, name, label, RecordReplayError)
 
 
 def _power(record: FlightRecord, engine: F16Engine, mach: NDArray[np.float64]) -> NDArray:
