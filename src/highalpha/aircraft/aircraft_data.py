@@ -98,8 +98,8 @@ class AircraftData:
     description: str
     geometry: ReferenceGeometry
     mass: MassProperties
-    engine: EngineInstallation
-    nozzle: ThrustVectoringNozzle
+    engine: EngineInstallation | None
+    nozzle: ThrustVectoringNozzle | None
     provenance: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict, compare=False)
     references: dict[str, str] = field(default_factory=dict, compare=False)
     source: Path | None = field(default=None, compare=False)
@@ -110,6 +110,8 @@ class AircraftData:
 
     def nozzle_arm_ft(self) -> NDArray[np.float64]:
         """Vector from the c.g. to the nozzle exit (ft), body axes."""
+        if self.nozzle is None:
+            raise AircraftDataError(f"aircraft {self.name}: has no nozzle")
         return self.nozzle.position_ft - self.cg_position_ft()
 
     def with_mass(self, **changes: float) -> AircraftData:
@@ -118,6 +120,8 @@ class AircraftData:
 
     def make_engine(self, database: Any = None) -> F16Engine:
         """The engine model this aircraft uses (database loaded unless given)."""
+        if self.engine is None:
+            raise AircraftDataError(f"aircraft {self.name}: has no engine thrust tables")
         if database is None:
             database = load_database(self.engine.thrust_database)
         return F16Engine(

@@ -124,14 +124,27 @@ class InputTable(TimeHistory):
         columns: Mapping[str, NDArray[np.float64]],
         mode: int,
         kind: str = "pilot",
+        model_channels: Mapping[str, str] | None = None,
     ) -> InputTable:
-        """A table of input channels sampled at ``time``, all in one mode (``INPUT_MODE_*``)."""
-        names = [_check_channel(name) for name in columns]
+        """A table of input channels sampled at ``time``, all in one mode (``INPUT_MODE_*``).
+
+        ``model_channels`` (name -> unit, in :meth:`Vehicle.model_channels` order) are the
+        vehicle's own model channels: columns of those names drive them.
+        """
+        order = list(model_channels or {})
+        units = _input_units(n for n in columns if n not in order)
+        codes = []
+        for name in columns:
+            if name in order:
+                codes.append(sim_layout.IN_CHANNEL_BASE + order.index(name))
+                units[name] = (model_channels or {})[name]
+            else:
+                codes.append(sim_layout.INPUT_CHANNELS[_check_channel(name)][0])
         return cls(
             channels={TIME: np.asarray(time, dtype=float)} | dict(columns),
-            units=_input_units(names),
-            codes=np.array([sim_layout.INPUT_CHANNELS[c][0] for c in names], dtype=np.int64),
-            modes=np.full(len(names), mode, dtype=np.int64),
+            units=units,
+            codes=np.array(codes, dtype=np.int64),
+            modes=np.full(len(codes), mode, dtype=np.int64),
             kind=kind,
         )
 
@@ -371,6 +384,7 @@ class RecordedInput(TimeHistory):
 
     kind: str = "pilot"
     source: str = "recorded input"
+    model_channels: Mapping[str, str] | None = None
 
     Error = InputError
 
@@ -392,6 +406,7 @@ class RecordedInput(TimeHistory):
         source: str = "input table",
         time_column: str = "time",
         channels: Sequence[str] | None = None,
+        model_channels: Mapping[str, str] | None = None,
     ) -> RecordedInput:
         """Validate a table of inputs: a time column plus input channels (others are ignored).
 
@@ -408,6 +423,11 @@ class RecordedInput(TimeHistory):
             Name of the time column (s).
         channels
             The channels to use (default: every known input channel present for that kind).
+        model_channels
+            A vehicle's model channels (name -> unit, :meth:`Vehicle.model_channels` order):
+            every one must be a column and is kept. With them, a surface replay needs only
+            ``throttle`` of :data:`REQUIRED_SURFACE_CHANNELS` if the vehicle has no F-16
+            surfaces among its model's inputs (the caller passes ``channels``).
 
         Raises
         ------
@@ -443,8 +463,10 @@ class RecordedInput(TimeHistory):
                 wanted = [c for c in present if c in sim_layout.PILOT_CHANNELS]
         else:
             wanted = [_check_channel(c) for c in channels]
+        own = list(model_channels or {})
         if kind == "surfaces":
-            missing = [c for c in REQUIRED_SURFACE_CHANNELS if c not in frame.columns]
+            required = REQUIRED_SURFACE_CHANNELS if not own else ()
+            missing = [c for c in required if c not in frame.columns]
             if missing:
                 raise InputError(
                     f"{source}: a surface replay needs channels {list(REQUIRED_SURFACE_CHANNELS)}; "
@@ -457,7 +479,7 @@ class RecordedInput(TimeHistory):
                     "bypassed); drop it or use kind='pilot'"
                 )
         else:
-            if not wanted:
+            if not wanted and not own:
                 raise InputError(
                     f"{source}: no pilot input channel; expected one of "
                     f"{', '.join(sim_layout.PILOT_CHANNELS)} (or kind='surfaces' with "
@@ -469,11 +491,11 @@ class RecordedInput(TimeHistory):
                     f"{source}: surface channel {surface_like[0]!r} in a pilot-input replay; "
                     "recorded surfaces replay with kind='surfaces'"
                 )
-        missing = [c for c in wanted if c not in frame.columns]
+        missing = [c for c in [*wanted, *own] if c not in frame.columns]
         if missing:
             raise InputError(f"{source}: missing channels {missing}")
         values: dict[str, NDArray[np.float64]] = {}
-        for name in wanted:
+        for name in [*wanted, *(c for c in own if c not in wanted)]:
             column = _numeric_column(frame, name, source)
             bad = np.flatnonzero(~np.isfinite(column))
             if bad.size:
@@ -489,11 +511,14 @@ class RecordedInput(TimeHistory):
                 raise InputError(
                     f"{source}: throttle {values['throttle'][i]:g} at row {i} is outside 0..1"
                 )
+        units = _input_units(v for v in values if v not in own)
+        units |= {name: (model_channels or {})[name] for name in own}
         return cls(
             channels={TIME: time - time[0]} | values,
-            units=_input_units(values),
+            units=units,
             kind=kind,
             source=source,
+            model_channels=dict(model_channels) if model_channels else None,
         )
 
     @classmethod
@@ -518,7 +543,9 @@ class RecordedInput(TimeHistory):
                 f"{time[-1]:g} s (shorten the run)"
             )
         columns = {name: np.interp(time, self.time, self.channels[name]) for name in self.inputs}
-        return InputTable.of(time, columns, sim_layout.INPUT_MODE_SET, self.kind)
+        return InputTable.of(
+            time, columns, sim_layout.INPUT_MODE_SET, self.kind, self.model_channels
+        )
 
 
 def _numeric_column(frame: pd.DataFrame, name: str, source: str) -> NDArray[np.float64]:

@@ -21,9 +21,14 @@ simulation variables (``SV_*``)
 aux (``AX_*``)
     Per-evaluation by-products of the derivative (air data, forces, totals) used for the sensors
     and the records.
+model channels (``IN_CHANNEL_BASE + i``, ``SV`` index ``N_SIM_VARIABLES + i``)
+    Aerodynamic-model inputs that are not simulation variables (an aircraft's own surfaces such
+    as ``elevator`` or ``canard``, a flap, a recorded quantity) and, with recorded propulsion,
+    the six :data:`PROPULSION_CHANNELS` first: set or added per input-table row, linear over a
+    step, recorded as ``input.<name>`` after the states.
 record channels (:data:`CHANNELS`, ``R_*``)
-    Every column of the output time history except the aerodynamic components, which follow in
-    the model's ``component_keys`` order.
+    Every column of the output time history except the model channels and the aerodynamic
+    components, which follow in the vehicle's ``model_channels`` and ``component_keys`` order.
 """
 
 from __future__ import annotations
@@ -59,12 +64,15 @@ VP_AERO_ON = 19  # > 0.5: aerodynamic forces on
 VP_THRUST_ON = 20  # > 0.5: thrust on
 VP_G0 = 21  # standard gravity for "g" units, ft/s^2
 VP_WEIGHT = 22  # lbf (reported)
-N_VEHICLE_PARAMETERS = 23
+VP_TRANSFER_X = 23  # > 0.5: the model's moments are about the reference point (no xcg input)
+VP_PROPULSION_RECORDED = 24  # > 0.5: propulsion from the six PROPULSION_CHANNELS, not tables
+N_VEHICLE_PARAMETERS = 25
 
 # --------------------------------------------------------------------------- input codes
 N_PILOT_INPUTS = fcs_layout.N_PILOT_INPUTS
 IN_SURFACE_BASE = N_PILOT_INPUTS  # + actuator index
 N_INPUT_CODES = IN_SURFACE_BASE + fcs_layout.N_ACTUATORS
+IN_CHANNEL_BASE = N_INPUT_CODES  # + index of a model channel (Vehicle.model_channels)
 INPUT_MODE_ADD = 0  # the column is added to the base value (scripted increments)
 INPUT_MODE_SET = 1  # the column replaces the base value (recorded absolute values)
 
@@ -98,12 +106,24 @@ SIM_VARIABLES = (
     "mach",
     "qbar",  # lbf/ft^2
     "altitude",  # ft
+    "rho",  # slug/ft^3
 )
 SV_ALPHA, SV_BETA = 0, 1
 SV_SURFACE_BASE = 2  # + actuator index (dh, da, dd, dr, dlef, dsb, nozzle_pitch, nozzle_yaw)
 SV_P, SV_Q, SV_R = 10, 11, 12
-SV_V, SV_XCG, SV_MACH, SV_QBAR, SV_ALTITUDE = 13, 14, 15, 16, 17
-N_SIM_VARIABLES = len(SIM_VARIABLES)
+SV_V, SV_XCG, SV_MACH, SV_QBAR, SV_ALTITUDE, SV_RHO = 13, 14, 15, 16, 17, 18
+N_SIM_VARIABLES = len(SIM_VARIABLES)  # model channels follow (SV index N_SIM_VARIABLES + i)
+
+#: With recorded propulsion, the first six model channels (name, unit): the propulsive force in
+#: body axes and its moment about the c.g. (thrust, propeller torque and gyroscopic moments).
+PROPULSION_CHANNELS: tuple[tuple[str, str], ...] = (
+    ("thrust_fx", "lbf"),
+    ("thrust_fy", "lbf"),
+    ("thrust_fz", "lbf"),
+    ("thrust_l", "ft*lbf"),
+    ("thrust_m", "ft*lbf"),
+    ("thrust_n", "ft*lbf"),
+)
 
 # --------------------------------------------------------------------------- aux
 AX_ALTITUDE = 0  # ft

@@ -14,6 +14,7 @@ from highalpha.sim import layout as sim_layout
 from highalpha.sim.inputs import InputTable
 from highalpha.sim.step import simulate_kernel
 from highalpha.sim.vehicle import SimulationError, Vehicle
+from highalpha.tables import TableSet
 
 __all__ = ["InitialCondition", "KernelResult", "evaluate_points", "run_kernel"]
 
@@ -39,6 +40,8 @@ class InitialCondition:
         Base surface positions in actuator order (deg), used when the FCS is bypassed.
     fcs_state
         FCS state that holds this condition at sample time ``dt`` (None: only a bypassed run).
+    channels
+        Base values of the vehicle's model channels (None: the model's defaults).
     dt
         Sample time ``fcs_state`` was initialised for, s.
     description
@@ -51,6 +54,7 @@ class InitialCondition:
     fcs_state: NDArray[np.float64] | None = None
     dt: float | None = None
     description: str = ""
+    channels: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
@@ -69,8 +73,12 @@ class KernelResult:
     status: NDArray[np.int64]
 
 
-def _shared_key(vehicle: Vehicle) -> tuple[int, int, int]:
-    return (id(vehicle.model), id(vehicle.engine), id(vehicle.earth))
+def _shared_key(vehicle: Vehicle) -> tuple[int, int, int, tuple[str, ...]]:
+    return (id(vehicle.model), id(vehicle.engine), id(vehicle.earth), vehicle.model_channels())
+
+
+# Packed thrust tables of a vehicle without an engine (recorded propulsion): never read.
+_NO_ENGINE = TableSet(np.zeros(1, dtype=np.int64), np.zeros(1))
 
 
 def _merge_tables(tables: Sequence[InputTable], n_rows: int) -> tuple[NDArray, NDArray, NDArray]:
@@ -144,13 +152,15 @@ def run_kernel(
     first = vehicles[0]
     if any(_shared_key(v) != _shared_key(first) for v in vehicles[1:]):
         raise SimulationError(
-            "a batch must share one aerodynamic model, engine and Earth model (vary mass, FCS, "
-            "sensor position or switches per vehicle instead)"
+            "a batch must share one aerodynamic model, engine, Earth model and model channels "
+            "(vary mass, FCS, sensor position or switches per vehicle instead)"
         )
     fcs_mode = MODES[mode]
     codes, modes, values = _merge_tables(tables, n_steps + 1)
     if fcs_mode == sim_layout.MODE_FCS and np.any(
-        (codes >= sim_layout.IN_SURFACE_BASE) & (modes == sim_layout.INPUT_MODE_SET)
+        (codes >= sim_layout.IN_SURFACE_BASE)
+        & (codes < sim_layout.IN_CHANNEL_BASE)
+        & (modes == sim_layout.INPUT_MODE_SET)
     ):
         raise SimulationError(
             "absolute surface positions need the FCS bypassed (mode 'surfaces'); with the FCS on "
@@ -182,6 +192,24 @@ def run_kernel(
                     f"the start's FCS state is for dt = {start.dt:g} s, the run uses {dt:g} s"
                 )
             fcs0[i] = start.fcs_state
+    model_channels = first.model_channels()
+    base_channels = np.tile(first.base_channels(), (n, 1))
+    for start_index, start in enumerate(starts):
+        if start.channels is not None:
+            if len(start.channels) != len(model_channels):
+                raise SimulationError(
+                    f"the start has {len(start.channels)} model-channel values, the vehicle "
+                    f"{len(model_channels)}"
+                )
+            base_channels[start_index] = start.channels
+    if np.any(codes >= sim_layout.IN_CHANNEL_BASE + len(model_channels)):
+        raise SimulationError("an input table names a model channel this vehicle does not have")
+    given = {int(c) - sim_layout.IN_CHANNEL_BASE for c in codes if c >= sim_layout.IN_CHANNEL_BASE}
+    for i, name in enumerate(model_channels):
+        if i not in given and np.isnan(base_channels[:, i]).any():
+            raise SimulationError(
+                f"model channel {name!r} has no default and the inputs do not give it"
+            )
     # Set-mode columns a vehicle's table lacks take that vehicle's base value.
     for j in range(codes.size):
         if modes[j] != sim_layout.INPUT_MODE_SET:
@@ -190,16 +218,17 @@ def run_kernel(
             holes = np.isnan(values[i, :, j])
             if holes.any():
                 code = codes[j]
-                base = (
-                    base_pilot[i, code]
-                    if code < sim_layout.IN_SURFACE_BASE
-                    else base_surfaces[i, code - sim_layout.IN_SURFACE_BASE]
-                )
+                if code < sim_layout.IN_SURFACE_BASE:
+                    base = base_pilot[i, code]
+                elif code < sim_layout.IN_CHANNEL_BASE:
+                    base = base_surfaces[i, code - sim_layout.IN_SURFACE_BASE]
+                else:
+                    base = base_channels[i, code - sim_layout.IN_CHANNEL_BASE]
                 values[i, holes, j] = base
     codes_aero, defaults = first.aero_input_map()
     n_records = n_steps // record_every + 1
     n_components = len(first.component_keys)
-    records = np.empty((n, n_records, sim_layout.N_RECORD_CHANNELS))
+    records = np.empty((n, n_records, sim_layout.N_RECORD_CHANNELS + len(model_channels)))
     components = np.empty((n, n_records if keep_components else 0, max(n_components, 1)))
     final_x = np.empty((n, sim_layout.N_SIM_STATES))
     final_fcs = np.empty((n, fcs_layout.N_STATES))
@@ -216,7 +245,7 @@ def run_kernel(
         first.model.compiled.build,
         codes_aero,
         defaults,
-        first.engine.tables,
+        first.engine.tables if first.engine is not None else _NO_ENGINE,
         first.earth_kind,
         np.ascontiguousarray(first.earth.params, dtype=np.float64),
         vehicle_params,
@@ -225,6 +254,7 @@ def run_kernel(
         fcs0,
         base_pilot,
         base_surfaces,
+        base_channels,
         codes,
         modes,
         np.ascontiguousarray(values),

@@ -167,8 +167,8 @@ def _air_data(x, earth_kind, earth_params, aux):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _simulation_variables(sim_vars, aux, surfaces, vp):
-    """The quantities an aerodynamic-model input can read (``SV_*``)."""
+def _simulation_variables(sim_vars, aux, surfaces, chan, vp):
+    """The quantities an aerodynamic-model input can read (``SV_*``, then the model channels)."""
     sim_vars[sim_layout.SV_ALPHA] = aux[sim_layout.AX_ALPHA] * _DEG
     sim_vars[sim_layout.SV_BETA] = aux[sim_layout.AX_BETA] * _DEG
     for i in range(fcs_layout.N_ACTUATORS):
@@ -181,12 +181,16 @@ def _simulation_variables(sim_vars, aux, surfaces, vp):
     sim_vars[sim_layout.SV_MACH] = aux[sim_layout.AX_MACH]
     sim_vars[sim_layout.SV_QBAR] = aux[sim_layout.AX_QBAR]
     sim_vars[sim_layout.SV_ALTITUDE] = aux[sim_layout.AX_ALTITUDE]
+    sim_vars[sim_layout.SV_RHO] = aux[sim_layout.AX_RHO]
+    for i in range(chan.shape[0]):
+        sim_vars[sim_layout.N_SIM_VARIABLES + i] = chan[i]
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _finish_derivative(
     x,
     surfaces,
+    chan,
     throttle,
     vp,
     earth,
@@ -203,7 +207,8 @@ def _finish_derivative(
     ``aux`` holds the air data of :func:`_air_data` on entry and, with ``by_products``, every
     by-product on exit (the sensors and records need those of the first RK stage only).
     ``earth`` is ``(earth_kind, earth_params)``, ``engine`` the packed thrust tables,
-    ``work`` the vehicle's work vectors (force, moment, inertia filled by the caller, ...).
+    ``work`` the vehicle's work vectors (force, moment, inertia filled by the caller, ...),
+    ``chan`` the model channels (with recorded propulsion, its six forces and moments first).
     """
     earth_kind, earth_params = earth
     force, moment, inertia = work[0], work[1], work[2]
@@ -227,30 +232,42 @@ def _finish_derivative(
         l_aero = qs * vp[sim_layout.VP_B] * totals[3] - cg_y * fz_aero + cg_z * fy_aero
         m_aero = qs * vp[sim_layout.VP_CBAR] * totals[4] - cg_z * fx_aero
         n_aero = qs * vp[sim_layout.VP_B] * totals[5] + cg_y * fx_aero
+        if vp[sim_layout.VP_TRANSFER_X] > 0.5:
+            # a model without an xcg input gives moments about the reference point: the x part
+            # of (r_ref - r_cg) x F as well
+            cg_x = vp[sim_layout.VP_CG_X]
+            m_aero += cg_x * fz_aero
+            n_aero -= cg_x * fy_aero
 
-    # propulsion: net thrust turned by the nozzle, moment about the c.g.
+    # propulsion: net thrust turned by the nozzle, moment about the c.g. (or recorded)
     power = x[sim_layout.X_POWER]
     thrust = 0.0
-    if vp[sim_layout.VP_THRUST_ON] > 0.5:
-        thrust = thrust_from_tables(power, altitude, mach, engine.ints, engine.floats)
-    dp = surfaces[fcs_layout.A_NOZZLE_PITCH]
-    dy = surfaces[fcs_layout.A_NOZZLE_YAW]
-    if dp == 0.0 and dy == 0.0:
-        ux, uy, uz = 1.0, 0.0, 0.0
+    if vp[sim_layout.VP_PROPULSION_RECORDED] > 0.5:
+        on = 1.0 if vp[sim_layout.VP_THRUST_ON] > 0.5 else 0.0
+        fx_t, fy_t, fz_t = on * chan[0], on * chan[1], on * chan[2]
+        l_t, m_t, n_t = on * chan[3], on * chan[4], on * chan[5]
+        thrust = fx_t
     else:
-        cdy = math.cos(dy / _DEG)
-        ux = cdy * math.cos(dp / _DEG)
-        uy = math.sin(dy / _DEG)
-        uz = -cdy * math.sin(dp / _DEG)
-    fx_t = thrust * ux
-    fy_t = thrust * uy
-    fz_t = thrust * uz
-    rx = vp[sim_layout.VP_NOZZLE_X] - vp[sim_layout.VP_CG_X]
-    ry = vp[sim_layout.VP_NOZZLE_Y] - vp[sim_layout.VP_CG_Y]
-    rz = vp[sim_layout.VP_NOZZLE_Z] - vp[sim_layout.VP_CG_Z]
-    l_t = ry * fz_t - rz * fy_t
-    m_t = rz * fx_t - rx * fz_t
-    n_t = rx * fy_t - ry * fx_t
+        if vp[sim_layout.VP_THRUST_ON] > 0.5:
+            thrust = thrust_from_tables(power, altitude, mach, engine.ints, engine.floats)
+        dp = surfaces[fcs_layout.A_NOZZLE_PITCH]
+        dy = surfaces[fcs_layout.A_NOZZLE_YAW]
+        if dp == 0.0 and dy == 0.0:
+            ux, uy, uz = 1.0, 0.0, 0.0
+        else:
+            cdy = math.cos(dy / _DEG)
+            ux = cdy * math.cos(dp / _DEG)
+            uy = math.sin(dy / _DEG)
+            uz = -cdy * math.sin(dp / _DEG)
+        fx_t = thrust * ux
+        fy_t = thrust * uy
+        fz_t = thrust * uz
+        rx = vp[sim_layout.VP_NOZZLE_X] - vp[sim_layout.VP_CG_X]
+        ry = vp[sim_layout.VP_NOZZLE_Y] - vp[sim_layout.VP_CG_Y]
+        rz = vp[sim_layout.VP_NOZZLE_Z] - vp[sim_layout.VP_CG_Z]
+        l_t = ry * fz_t - rz * fy_t
+        m_t = rz * fx_t - rx * fz_t
+        n_t = rx * fy_t - ry * fx_t
 
     force[0] = fx_aero + fx_t
     force[1] = fy_aero + fy_t
@@ -314,7 +331,7 @@ def _fill_sensors(sensors, x, aux, vp):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _write_record(row, t, x, dx, aux, surfaces, commands, pilot, fcs_out, fcs_ran, vp, earth):
+def _write_record(row, t, x, dx, aux, surfaces, chan, commands, pilot, fcs_out, fcs_ran, vp, earth):
     """Fill one record row (layout ``R_*``) from the stage-1 evaluation of a step."""
     earth_kind, earth_params = earth
     mass = vp[sim_layout.VP_MASS]
@@ -428,6 +445,8 @@ def _write_record(row, t, x, dx, aux, surfaces, commands, pilot, fcs_out, fcs_ra
             row[i] = np.nan
     for i in range(sim_layout.N_SIM_STATES):
         row[sim_layout.R_STATE_BASE + i] = x[i]
+    for i in range(chan.shape[0]):
+        row[sim_layout.N_RECORD_CHANNELS + i] = chan[i]
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -449,12 +468,28 @@ def _input_row(v, row, table, pilot, surface_in):
                 pilot[code] = value
             else:
                 pilot[code] += value
-        else:
+        elif code < sim_layout.IN_CHANNEL_BASE:
             j = code - sim_layout.IN_SURFACE_BASE
             if modes[c] == sim_layout.INPUT_MODE_SET:
                 surface_in[j] = value
             else:
                 surface_in[j] += value
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _channel_row(v, row, table, base_channels, chan):
+    """Model channels of one input-table row (set or add to the vehicle's base values)."""
+    inputs, codes, modes = table[0], table[1], table[2]
+    for i in range(chan.shape[0]):
+        chan[i] = base_channels[v, i]
+    for c in range(codes.shape[0]):
+        code = codes[c]
+        if code >= sim_layout.IN_CHANNEL_BASE:
+            j = code - sim_layout.IN_CHANNEL_BASE
+            if modes[c] == sim_layout.INPUT_MODE_SET:
+                chan[j] = inputs[v, row, c]
+            else:
+                chan[j] += inputs[v, row, c]
 
 
 # --------------------------------------------------------------------------- one control step
@@ -597,6 +632,7 @@ def simulate_kernel(
     fcs_state0,
     base_pilot,
     base_surfaces,
+    base_channels,
     input_codes,
     input_modes,
     inputs,
@@ -635,6 +671,8 @@ def simulate_kernel(
         One row per vehicle: ``VP_*`` vector, FCS parameter vector (sample time ``dt``), initial
         14 states, initial FCS state, base pilot inputs (trim; direct surface entries = trim),
         base surface positions (bypass mode).
+    base_channels
+        ``(n_vehicles, n_model_channels)``: model-channel values where the input table has none.
     input_codes, input_modes, inputs
         Input table columns: code (``IN_*``), ``INPUT_MODE_*``, values ``(n_vehicles,
         n_steps + 1, n_columns)`` on the simulation clock.
@@ -665,8 +703,9 @@ def simulate_kernel(
     n_groups = (n_vehicles + group_size - 1) // group_size
     has_surface_inputs = False
     for c in range(n_columns):
-        if input_codes[c] >= sim_layout.IN_SURFACE_BASE:
+        if sim_layout.IN_SURFACE_BASE <= input_codes[c] < sim_layout.IN_CHANNEL_BASE:
             has_surface_inputs = True
+    n_chan = base_channels.shape[1]
     for group in numba.prange(n_groups):
         first = group * group_size
         m = min(n_vehicles, first + group_size) - first
@@ -685,6 +724,7 @@ def simulate_kernel(
         pilot = np.empty((m, fcs_layout.N_PILOT_INPUTS))
         surface_in = np.empty((m, fcs_layout.N_ACTUATORS))
         surfaces = np.empty((3, m, fcs_layout.N_ACTUATORS))  # at t_k, mid-step, t_(k+1)
+        channels = np.empty((3, m, n_chan))  # likewise, linear over the step
         commands = np.empty((m, fcs_layout.N_ACTUATORS))
         fcs_out = np.zeros((m, fcs_layout.N_OUTPUTS))
         throttle = np.empty(m)
@@ -699,8 +739,9 @@ def simulate_kernel(
         slope = np.empty(sim_layout.N_SIM_STATES)
         aux = np.empty(sim_layout.N_AUX)
         surf = np.empty(fcs_layout.N_ACTUATORS)
+        chan = np.empty(n_chan)
         totals = np.zeros(6)
-        sim_vars = np.zeros(sim_layout.N_SIM_VARIABLES)
+        sim_vars = np.zeros(sim_layout.N_SIM_VARIABLES + n_chan)
         sensors = np.zeros(fcs_layout.N_SENSORS)
         surface_next = np.empty(fcs_layout.N_ACTUATORS)
         pilot_next = np.empty(fcs_layout.N_PILOT_INPUTS)
@@ -724,6 +765,14 @@ def simulate_kernel(
                     surfaces[0, j, i] = (
                         fs[j, fcs_layout.S_ACTUATOR_BASE + i] if run_fcs else surface_in[j, i]
                     )
+                if n_chan > 0:
+                    _channel_row(first + j, k, table, base_channels, channels[0, j])
+                    if k < n_steps:
+                        _channel_row(first + j, k + 1, table, base_channels, channels[2, j])
+                    for i in range(n_chan):
+                        if k == n_steps:
+                            channels[2, j, i] = channels[0, j, i]
+                        channels[1, j, i] = 0.5 * (channels[0, j, i] + channels[2, j, i])
             for stage in range(n_stages):
                 # surfaces of the stage: at t_k, mid-step (stages 2 and 3), at t_(k+1)
                 which = 0 if stage == 0 else (1 if stage < 3 else 2)
@@ -743,7 +792,9 @@ def simulate_kernel(
                         stage_air[j, _N_AIR + i] = aux[sim_layout.AX_P_AIR + i]
                     for i in range(fcs_layout.N_ACTUATORS):
                         surf[i] = surfaces[which, j, i]
-                    _simulation_variables(sim_vars, aux, surf, vp)
+                    for i in range(n_chan):
+                        chan[i] = channels[which, j, i]
+                    _simulation_variables(sim_vars, aux, surf, chan, vp)
                     for c in range(n_aero_inputs):
                         code = aero_codes[c]
                         aero_in[c, j] = sim_vars[code] if code >= 0 else aero_defaults[c]
@@ -774,6 +825,8 @@ def simulate_kernel(
                         aux[sim_layout.AX_P_AIR + i] = stage_air[j, _N_AIR + i]
                     for i in range(fcs_layout.N_ACTUATORS):
                         surf[i] = surfaces[which, j, i]
+                    for i in range(n_chan):
+                        chan[i] = channels[which, j, i]
                     aero_on = vp[sim_layout.VP_AERO_ON] > 0.5
                     for c in range(6):
                         totals[c] = block_totals[c, j] if aero_on else 0.0
@@ -785,6 +838,7 @@ def simulate_kernel(
                     _finish_derivative(
                         xs,
                         surf,
+                        chan,
                         throttle[j],
                         vp,
                         earth,
@@ -836,6 +890,7 @@ def simulate_kernel(
                             slope,
                             aux,
                             surf,
+                            chan,
                             commands[j],
                             pilot[j],
                             fcs_out[j],

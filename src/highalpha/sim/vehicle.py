@@ -55,12 +55,15 @@ class Vehicle:
     Attributes
     ----------
     model
-        Aerodynamic model (its inputs are fed by name from the simulation variables
-        :data:`highalpha.sim.layout.SIM_VARIABLES`; any other input takes its declared default).
+        Aerodynamic model. Its inputs are fed by name from the simulation variables
+        :data:`highalpha.sim.layout.SIM_VARIABLES`, then from the model channels; any other
+        input takes its declared default. A model without an ``xcg`` input gives its moments
+        about the moment reference point and the step transfers them to the c.g.; one with it
+        transfers along x itself (as the F-16 build-up's ``cg_transfer`` components do).
     aircraft
         Geometry, mass properties, engine installation and nozzle (:func:`load_aircraft`).
     engine
-        Thrust tables and power lag.
+        Thrust tables and power lag (None: recorded propulsion or none).
     fcs
         Control-law parameters (switches, gains, limits, actuators).
     earth
@@ -72,17 +75,28 @@ class Vehicle:
         Switch the aerodynamic and propulsive forces off (analytic checks).
     engine_momentum
         Engine angular momentum along +x body, slug ft^2/s (default: the aircraft data's).
+    channels
+        Model channels: aerodynamic-model inputs that are not simulation variables and that a
+        run feeds from its input table (an aircraft's own surfaces, a flap, a recorded
+        quantity), by name; linear over a step; recorded as ``input.<name>``.
+    propulsion
+        ``"tables"``: the engine's thrust tables and power lag, turned by the nozzle;
+        ``"recorded"``: the propulsive forces and moments are the six
+        :data:`~highalpha.sim.layout.PROPULSION_CHANNELS` of the inputs (which come first in
+        :meth:`model_channels`); no engine tables or nozzle are needed.
     """
 
     model: AeroModel
     aircraft: AircraftData
-    engine: F16Engine
+    engine: F16Engine | None
     fcs: F16FcsParameters = field(default_factory=F16FcsParameters)
     earth: EarthModel = field(default_factory=flat_earth)
     sensor_position_ft: tuple[float, float, float] = (0.0, 0.0, 0.0)
     aerodynamics: bool = True
     thrust: bool = True
     engine_momentum: float | None = None
+    channels: tuple[str, ...] = ()
+    propulsion: str = "tables"
 
     def __post_init__(self) -> None:
         if self.earth.name not in EARTH_KINDS:
@@ -96,15 +110,43 @@ class Vehicle:
         object.__setattr__(self, "sensor_position_ft", position)
         mass = self.aircraft.mass
         check_mass_properties(mass.mass, np.array([mass.ixx, mass.iyy, mass.izz, mass.ixz]))
+        if self.propulsion not in ("tables", "recorded"):
+            raise SimulationError(
+                f"propulsion must be 'tables' or 'recorded', got {self.propulsion!r}"
+            )
+        if self.propulsion == "tables" and self.engine is None:
+            raise SimulationError("propulsion 'tables' needs an engine (or use 'recorded')")
+        if self.propulsion == "tables" and self.aircraft.nozzle is None:
+            raise SimulationError(
+                f"aircraft {self.aircraft.name}: propulsion 'tables' needs a nozzle position"
+            )
+        channels = tuple(str(c) for c in self.channels)
+        object.__setattr__(self, "channels", channels)
+        inputs = {item.name for item in self.model.compiled.inputs}
+        reserved = {name for name, _ in sim_layout.PROPULSION_CHANNELS}
+        for name in channels:
+            if name in sim_layout.SIM_VARIABLES or name in sim_layout.INPUT_CHANNELS:
+                raise SimulationError(
+                    f"model channel {name!r} is a simulation variable or input channel already"
+                )
+            if name in reserved or name not in inputs:
+                raise SimulationError(
+                    f"model channel {name!r} is not an input of aerodynamic model "
+                    f"{self.model.name!r}"
+                )
+        if len(set(channels)) != len(channels):
+            raise SimulationError(f"model channels repeat a name: {', '.join(channels)}")
         unknown = [
             item.name
             for item in self.model.compiled.inputs
-            if item.name not in sim_layout.SIM_VARIABLES and item.default is None
+            if item.name not in sim_layout.SIM_VARIABLES
+            and item.name not in channels
+            and item.default is None
         ]
         if unknown:
             raise SimulationError(
-                f"aerodynamic model input {unknown[0]!r} has no default and is not a simulation "
-                f"variable ({', '.join(sim_layout.SIM_VARIABLES)})"
+                f"aerodynamic model input {unknown[0]!r} has no default and is neither a "
+                f"simulation variable ({', '.join(sim_layout.SIM_VARIABLES)}) nor a model channel"
             )
 
     # ------------------------------------------------------------------ variants
@@ -115,6 +157,29 @@ class Vehicle:
     def with_mass(self, **changes: float) -> Vehicle:
         """A copy with mass properties changed (``xcg=0.30``, ``weight=18000.0``, ``ixz=0.0``)."""
         return self.replace(aircraft=self.aircraft.with_mass(**changes))
+
+    def model_channels(self) -> tuple[str, ...]:
+        """Channels the run feeds from its inputs, in kernel order (propulsion first)."""
+        propulsion = (
+            tuple(name for name, _ in sim_layout.PROPULSION_CHANNELS)
+            if self.propulsion == "recorded"
+            else ()
+        )
+        return (*propulsion, *self.channels)
+
+    def model_channel_units(self) -> dict[str, str]:
+        """Unit of every model channel (the model input's declared unit)."""
+        units = {item.name: item.unit for item in self.model.compiled.inputs}
+        units |= dict(sim_layout.PROPULSION_CHANNELS)
+        return {name: units.get(name, "") for name in self.model_channels()}
+
+    def base_channels(self) -> NDArray[np.float64]:
+        """Model-channel values where the inputs have none (model defaults; propulsion 0)."""
+        defaults = {
+            item.name: (float(item.default) if item.default is not None else np.nan)
+            for item in self.model.compiled.inputs
+        }
+        return np.array([defaults.get(name, 0.0) for name in self.model_channels()])
 
     def with_fcs(self, **changes: Any) -> Vehicle:
         """A copy with FCS parameters changed (``fcs_on=False``, ``g_command_max=9.0``...)."""
@@ -156,26 +221,34 @@ class Vehicle:
         vector[sim_layout.VP_S] = geometry.wing_area
         vector[sim_layout.VP_B] = geometry.span
         vector[sim_layout.VP_CBAR] = geometry.mean_aerodynamic_chord
-        vector[sim_layout.VP_ENGINE_MOMENTUM] = (
-            self.engine.angular_momentum if self.engine_momentum is None else self.engine_momentum
-        )
-        vector[sim_layout.VP_NOZZLE_X : sim_layout.VP_NOZZLE_Z + 1] = (
-            self.aircraft.nozzle.position_ft
-        )
+        if self.engine_momentum is not None:
+            vector[sim_layout.VP_ENGINE_MOMENTUM] = self.engine_momentum
+        elif self.engine is not None:
+            vector[sim_layout.VP_ENGINE_MOMENTUM] = self.engine.angular_momentum
+        if self.aircraft.nozzle is not None:
+            vector[sim_layout.VP_NOZZLE_X : sim_layout.VP_NOZZLE_Z + 1] = (
+                self.aircraft.nozzle.position_ft
+            )
         vector[sim_layout.VP_SENSOR_X : sim_layout.VP_SENSOR_Z + 1] = self.sensor_position_ft
         vector[sim_layout.VP_AERO_ON] = float(self.aerodynamics)
         vector[sim_layout.VP_THRUST_ON] = float(self.thrust)
         vector[sim_layout.VP_G0] = STANDARD_GRAVITY_FT_S2
         vector[sim_layout.VP_WEIGHT] = mass.weight
+        names = {item.name for item in self.model.compiled.inputs}
+        vector[sim_layout.VP_TRANSFER_X] = float("xcg" not in names)
+        vector[sim_layout.VP_PROPULSION_RECORDED] = float(self.propulsion == "recorded")
         return vector
 
     def aero_input_map(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """Per model input: the simulation variable feeding it (or -1) and its default."""
         codes = np.full(len(self.model.compiled.inputs), -1, dtype=np.int64)
         defaults = np.zeros(len(self.model.compiled.inputs))
+        channels = self.model_channels()
         for k, item in enumerate(self.model.compiled.inputs):
             if item.name in sim_layout.SIM_VARIABLES:
                 codes[k] = sim_layout.SIM_VARIABLES.index(item.name)
+            elif item.name in channels:
+                codes[k] = sim_layout.N_SIM_VARIABLES + channels.index(item.name)
             else:
                 defaults[k] = float(item.default)  # checked in __post_init__
         return codes, defaults
@@ -193,10 +266,12 @@ class Vehicle:
         return (*self.earth.state_units, "%")
 
     def channel_names(self) -> list[str]:
-        """Record channels: fixed channels, ``state.<name>``, then ``<coefficient>.<component>``."""
+        """Record channels: fixed channels, ``state.<name>``, ``input.<model channel>``, then
+        ``<coefficient>.<component>``."""
         return [
             *(name for name, _ in sim_layout.CHANNELS),
             *(f"state.{name}" for name in self.state_names()),
+            *(f"input.{name}" for name in self.model_channels()),
             *self.component_keys,
         ]
 
@@ -206,6 +281,7 @@ class Vehicle:
         units |= {
             f"state.{n}": u for n, u in zip(self.state_names(), self.state_units(), strict=True)
         }
+        units |= {f"input.{n}": u for n, u in self.model_channel_units().items()}
         units |= {key: "1" for key in self.component_keys}
         return units
 

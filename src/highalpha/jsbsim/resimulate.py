@@ -1,0 +1,194 @@
+"""A JSBSim flight flown again in highalpha's simulator, with the imported aerodynamics.
+
+The check that an imported aircraft *flies* as it does in JSBSim, not only that its coefficients
+match at given states: highalpha's 6-DOF (:func:`highalpha.sim.simulate`, FCS bypassed) is
+started at JSBSim's first recorded state and driven by what JSBSim recorded outside the
+aerodynamics; the aerodynamic forces and the motion are highalpha's own.
+
+- **Vehicle** (:func:`imported_vehicle`): the imported database as the aerodynamic model (moments
+  about the AERORP, transferred to the c.g. by the step), JSBSim's reference geometry, and its
+  mass, inertias and c.g. at the first sample (:func:`~highalpha.jsbsim.record.mass_properties_at`;
+  the fuel burnt over a short flight changes them by a few parts in 10^4). Propulsion is
+  *recorded*: JSBSim's propulsive force and moment about the c.g. (``forces/fb*-prop-lbs``,
+  ``moments/*-prop-lbsft``, which include propeller torque and gyroscopic moments).
+- **Model channels**: every build-up input that is not one of highalpha's simulation variables
+  (surfaces, flaps, and quantities such as ``alpha_dot``, a stall-hysteresis state or the
+  propeller-induced velocity) is fed from JSBSim's values along the flight
+  (:func:`~highalpha.jsbsim.record.truth_frame`). Inputs that are simulation variables (alpha,
+  beta, body rates, airspeed, dynamic pressure, density, Mach, altitude) are highalpha's own.
+- **Start** (:func:`initial_condition`): JSBSim's first sample: altitude, body velocity relative
+  to the air, Euler angles and air-relative body rates, on a flat Earth by default.
+
+What differs between the two runs is therefore the 6-DOF, the integrator, atmosphere and gravity
+(JSBSim: rotating WGS-84 Earth, J2 gravity; highalpha's flat Earth: constant standard gravity), and
+how surfaces and channels are held between samples (highalpha: linear over a step).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+
+from highalpha.aero import AeroModel
+from highalpha.aircraft import AircraftData, ReferenceGeometry
+from highalpha.dynamics.earth import flat_earth
+from highalpha.fcs import F16FcsParameters
+from highalpha.fcs import layout as fcs_layout
+from highalpha.jsbsim.flight import JSBSimFlight
+from highalpha.jsbsim.functions import InputUse
+from highalpha.jsbsim.record import MOMENT_REFERENCE_XCG, mass_properties_at, truth_frame
+from highalpha.sim import History, RecordedInput, Vehicle, simulate
+from highalpha.sim import layout as sim_layout
+from highalpha.sim.runner import InitialCondition
+from highalpha.sim.vehicle import initial_state_from_flight
+
+__all__ = [
+    "PROPULSION_PROPERTIES",
+    "imported_vehicle",
+    "initial_condition",
+    "model_channel_inputs",
+    "reference_history",
+    "resimulate",
+]
+
+#: JSBSim properties of the six recorded propulsion channels, in their order.
+PROPULSION_PROPERTIES = (
+    "forces/fbx-prop-lbs",
+    "forces/fby-prop-lbs",
+    "forces/fbz-prop-lbs",
+    "moments/l-prop-lbsft",
+    "moments/m-prop-lbsft",
+    "moments/n-prop-lbsft",
+)
+
+
+def imported_vehicle(model: AeroModel, flight: JSBSimFlight, index: int = 0) -> Vehicle:
+    """highalpha's vehicle of a JSBSim aircraft: imported model, JSBSim's mass at ``index``.
+
+    Model channels are every model input that is not a simulation variable; propulsion is
+    recorded; the FCS is off (the surfaces are channels).
+    """
+    layout = flight.layout
+    geometry = ReferenceGeometry(
+        wing_area=layout.wing_area,
+        span=layout.span,
+        mean_aerodynamic_chord=layout.chord,
+        moment_reference_xcg=MOMENT_REFERENCE_XCG,
+    )
+    aircraft = AircraftData(
+        name=flight.case.aircraft,
+        description=f"JSBSim {flight.case.aircraft} at t = {flight.data['time'][index]:g} s",
+        geometry=geometry,
+        mass=mass_properties_at(flight, index),
+        engine=None,
+        nozzle=None,
+    )
+    channels = tuple(
+        item.name for item in model.compiled.inputs if item.name not in sim_layout.SIM_VARIABLES
+    )
+    return Vehicle(
+        model=model,
+        aircraft=aircraft,
+        engine=None,
+        fcs=F16FcsParameters(fcs_on=False),
+        earth=flat_earth(),
+        channels=channels,
+        propulsion="recorded",
+    )
+
+
+def model_channel_inputs(
+    vehicle: Vehicle, flight: JSBSimFlight, inputs: Mapping[str, InputUse]
+) -> RecordedInput:
+    """The vehicle's model channels along the flight (JSBSim's propulsion and input values)."""
+    truth = truth_frame(flight, inputs)
+    columns: dict[str, np.ndarray] = {"time": flight.data["time"]}
+    for name, prop in zip(vehicle.model_channels()[:6], PROPULSION_PROPERTIES, strict=True):
+        columns[name] = flight.data[prop]
+    for name in vehicle.channels:
+        column = f"input:{name}"
+        if column not in truth.columns:
+            raise ValueError(
+                f"JSBSim flight {flight.case.name}: no recorded value for model input {name!r} "
+                "(fly with the import's input properties recorded)"
+            )
+        columns[name] = truth[column].to_numpy()
+    return RecordedInput.from_frame(
+        pd.DataFrame(columns),
+        kind="surfaces",
+        source=f"JSBSim flight {flight.case.name}",
+        channels=(),
+        model_channels=vehicle.model_channel_units(),
+    )
+
+
+def initial_condition(vehicle: Vehicle, flight: JSBSimFlight, index: int = 0) -> InitialCondition:
+    """highalpha's start at JSBSim's sample ``index`` (still air, flat Earth)."""
+    d = flight.data
+
+    def at(name: str) -> float:
+        return float(d[name][index])
+
+    state = initial_state_from_flight(
+        vehicle,
+        altitude_ft=at("position/h-sl-ft"),
+        velocity_body_ft_s=(
+            at("velocities/u-aero-fps"),
+            at("velocities/v-aero-fps"),
+            at("velocities/w-aero-fps"),
+        ),
+        euler_rad=(at("attitude/phi-rad"), at("attitude/theta-rad"), at("attitude/psi-rad")),
+        body_rates_rad_s=(
+            at("velocities/p-aero-rad_sec"),
+            at("velocities/q-aero-rad_sec"),
+            at("velocities/r-aero-rad_sec"),
+        ),
+        power_percent=0.0,
+    )
+    return InitialCondition(
+        state=state,
+        pilot=np.zeros(fcs_layout.N_PILOT_INPUTS),
+        surfaces=np.zeros(fcs_layout.N_ACTUATORS),
+        description=f"JSBSim {flight.case.name} at t = {d['time'][index]:g} s",
+    )
+
+
+def reference_history(flight: JSBSimFlight) -> pd.DataFrame:
+    """JSBSim's flight in highalpha's record channels and units (for :func:`compare_histories`)."""
+    d = flight.data
+    deg = 180.0 / math.pi
+    return pd.DataFrame(
+        {
+            "time": d["time"],
+            "alpha": d["aero/alpha-rad"] * deg,
+            "beta": d["aero/beta-rad"] * deg,
+            "phi": d["attitude/phi-rad"] * deg,
+            "theta": d["attitude/theta-rad"] * deg,
+            "psi": d["attitude/psi-rad"] * deg,
+            "V": d["velocities/vt-fps"],
+            "altitude": d["position/h-sl-ft"],
+            "p": d["velocities/p-aero-rad_sec"],
+            "q": d["velocities/q-aero-rad_sec"],
+            "r": d["velocities/r-aero-rad_sec"],
+        }
+    )
+
+
+def resimulate(
+    model: AeroModel, flight: JSBSimFlight, inputs: Mapping[str, InputUse], method: str = "rk4"
+) -> History:
+    """Fly the JSBSim flight again in highalpha (module docstring), at JSBSim's own rate."""
+    vehicle = imported_vehicle(model, flight)
+    dt = 1.0 / flight.case.rate_hz
+    duration = round(float(flight.data["time"][-1]) / dt) * dt
+    return simulate(
+        vehicle,
+        initial_condition(vehicle, flight),
+        model_channel_inputs(vehicle, flight, inputs),
+        duration=duration,
+        dt=dt,
+        method=method,
+    )
