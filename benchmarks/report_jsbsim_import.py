@@ -5,7 +5,11 @@ For each aircraft folder of ``jsbsim.get_default_root_dir()/aircraft``: convert 
 JSBSim evaluate its own aerodynamics at random states inside the aircraft's table ranges
 (highalpha.jsbsim.check) and evaluate the imported database at the same inputs. The error of a
 coefficient is the largest |highalpha - JSBSim| over the states divided by the largest
-|JSBSim|; the table gives the worst of the six.
+|JSBSim|; the table gives the worst of the six. "Flies": JSBSim trimmed at the first condition
+of highalpha.jsbsim.resimulate.TRIM_CONDITIONS it accepts and flew 10 s of doublets through its
+FCS; highalpha flew the imported aircraft from JSBSim's first state with JSBSim's surfaces and
+propulsion (FCS none); "yes" when every motion channel stays within RESIMULATION_TOLERANCES
+(worst channel's largest difference as a fraction of its tolerance given).
 
 Usage: ``python benchmarks/report_jsbsim_import.py [--states N] [--seed S]``. Prints a markdown
 table (the one in docs/validation/jsbsim_import.md); the last line is JSON.
@@ -27,6 +31,7 @@ from highalpha.jsbsim import (
     jsbsim_check_data,
 )
 from highalpha.jsbsim.package import jsbsim_version
+from highalpha.jsbsim.resimulate import RESIMULATION_TOLERANCES, fly_and_resimulate
 
 
 def _row(name: str, states: int, seed: int) -> dict:
@@ -39,7 +44,9 @@ def _row(name: str, states: int, seed: int) -> dict:
     result = compare_with_jsbsim(converted.database, check)
     buildup = converted.database.buildup or {}
     scale = max(result.scale.values())
+    flies = _flies(name)
     return {
+        "flies": flies,
         "aircraft": name,
         "imports": True,
         "tables": len(converted.database.tables),
@@ -51,6 +58,38 @@ def _row(name: str, states: int, seed: int) -> dict:
         "all_zero": scale == 0.0,
         "seconds": time.perf_counter() - started,
     }
+
+
+def _flies(name: str) -> dict:
+    """Fly JSBSim and highalpha (module docstring); the verdict and the worst channel."""
+    try:
+        result = fly_and_resimulate(name)
+    except Exception as error:  # a report row, whatever JSBSim or highalpha says
+        return {"flies": False, "why": str(error).split(" (")[0][:160]}
+    table = result.comparison
+    worst, ratio = "", 0.0
+    for channel, row in table.iterrows():
+        tolerance = RESIMULATION_TOLERANCES.get(str(channel))
+        if tolerance is None or row["passed"] is None:
+            continue
+        allowed = float(row["max_abs_difference"]) - float(row["worst_margin"])
+        share = float(row["max_abs_difference"]) / allowed if allowed > 0 else float("inf")
+        if share > ratio:
+            worst, ratio = str(channel), share
+    case = result.flight.case
+    return {
+        "flies": result.passed,
+        "condition": f"{case.altitude_ft:g} ft, {case.true_airspeed_kts:g} kt",
+        "worst": worst,
+        "share": ratio,
+    }
+
+
+def _flies_cell(flies: dict) -> str:
+    if "why" in flies:
+        return f"no: {flies['why']}"
+    verdict = "yes" if flies["flies"] else "outside"
+    return f"{verdict} ({flies['condition']}; {flies['worst']} {flies['share']:.2f} of tolerance)"
 
 
 def _refusal(message: str) -> str:
@@ -84,7 +123,7 @@ def main() -> int:
         print(
             f"| {row['aircraft']} | yes ({row['tables']} tables, {row['components']} "
             f"components, {row['inputs']} inputs) | {row['worst_error']:.1e} "
-            f"({row['worst_coefficient']}){note} | |"
+            f"({row['worst_coefficient']}){note} | {_flies_cell(row['flies'])} |"
         )
     for template in templates:
         print(f"| {template} | not an aircraft (a template with no aerodynamics) | - | |")
@@ -98,6 +137,8 @@ def main() -> int:
         "worst_error": max(r["worst_error"] for r in imported),
         "below_1e-9": sum(r["worst_error"] < 1e-9 for r in imported),
         "seconds": sum(r["seconds"] for r in imported),
+        "flies": sum(bool(r["flies"]["flies"]) for r in imported),
+        "flown": sum("why" not in r["flies"] for r in imported),
     }
     print(json.dumps(summary))
     return 0

@@ -76,3 +76,44 @@ def test_command_errors(tmp_path) -> None:
         sim_command("pitch-doublet", tmp_path / "x.csv", rate=0.0)
     with pytest.raises(InputError, match="no such input file"):
         sim_command(str(tmp_path / "missing.csv"), tmp_path / "x.csv")
+
+
+def test_trim_takes_another_aircraft_file_and_database_folder(tmp_path) -> None:
+    """--aircraft FILE and --db FOLDER reach the vehicle.
+
+    References: the same F-16 data through the library (a heavier aircraft's weight set with
+    ``with_mass``; the bundled database by name) and level-flight physics (at the same speed and
+    height a heavier aircraft trims at higher alpha; level flight has ``nz = cos(theta)``).
+    """
+    import json
+    import shutil
+    from importlib import resources
+
+    from typer.testing import CliRunner
+
+    from highalpha.cli import app
+    from highalpha.sim import f16, trim
+
+    source = resources.files("highalpha") / "data"
+    text = (source / "aircraft" / "f16.yaml").read_text()
+    assert "weight: {value: 20500.0," in text
+    heavy = tmp_path / "heavy.yaml"
+    heavy.write_text(text.replace("weight: {value: 20500.0,", "weight: {value: 24600.0,"))
+    folder = tmp_path / "f16_copy"
+    shutil.copytree(str(source / "databases" / "f16"), folder)
+    runner = CliRunner()
+    result = runner.invoke(
+        app, ["trim", "--aircraft", str(heavy), "--db", str(folder), "--airspeed", "350", "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output)
+    assert summary["weight_lbf"] == 24600.0
+    library = trim(f16(weight=24600.0), 10_000.0, 350.0 * 6076.115485564304 / 3600.0)
+    assert abs(summary["alpha_deg"] - library.alpha_deg) < 1e-6
+    # level, wings level: the body-axis load factor is cos(theta) (gravity's body z part)
+    assert abs(summary["nz_g"] - np.cos(np.radians(summary["theta_deg"]))) < 1e-6
+    light = trim(f16(), 10_000.0, 350.0 * 6076.115485564304 / 3600.0)
+    assert summary["alpha_deg"] > light.alpha_deg + 0.3
+    missing = runner.invoke(app, ["trim", "--aircraft", str(tmp_path / "none.yaml")])
+    assert missing.exit_code == 1 and "none.yaml" in missing.output
+    assert len(missing.output.strip().splitlines()) == 1

@@ -13,6 +13,7 @@ import typer
 
 __all__ = [
     "PREFIX",
+    "AircraftOption",
     "DatabaseOption",
     "JsonOption",
     "echo_json",
@@ -30,6 +31,13 @@ R = TypeVar("R")
 
 DatabaseOption = Annotated[
     str, typer.Option("--db", help="Bundled database name or a database folder.")
+]
+AircraftOption = Annotated[
+    str,
+    typer.Option(
+        "--aircraft",
+        help="Bundled aircraft data name or an aircraft data file (highalpha-aircraft/1).",
+    ),
 ]
 JsonOption = Annotated[
     bool,

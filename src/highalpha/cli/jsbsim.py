@@ -1,4 +1,4 @@
-"""``highalpha jsbsim fly``: fly JSBSim (trimmed, its FCS on) into a highalpha flight record."""
+"""``highalpha jsbsim fly | resimulate``: JSBSim flights as records, flown again in highalpha."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from highalpha.jsbsim import JSBSimImportError, JSBSimUnavailableError, convert_
 from highalpha.jsbsim.flight import FlightCase, fly, read_aero_functions
 from highalpha.jsbsim.manoeuvres import MANOEUVRES, manoeuvre
 from highalpha.jsbsim.record import RecordOptions, SurfaceMap, output_paths, write_flight
+from highalpha.jsbsim.resimulate import TRIM_CONDITIONS, fly_and_resimulate
 
 app = typer.Typer(help="Fly JSBSim and record it.", no_args_is_help=True)
 
@@ -86,3 +87,70 @@ def fly_command(
     )
     if note:
         typer.echo(note)
+
+
+@app.command("resimulate")
+@guarded
+def resimulate_command(
+    aircraft: Annotated[str, typer.Argument(help="JSBSim aircraft name or folder.")],
+    manoeuvre_name: Annotated[
+        str, typer.Option("--manoeuvre", help=f"One of {', '.join(MANOEUVRES)}.")
+    ] = "doublets",
+    altitude: Annotated[
+        float | None, typer.Option(help="Trim altitude (ft); default: the first that trims.")
+    ] = None,
+    speed: Annotated[float | None, typer.Option(help="Trim true airspeed (kt).")] = None,
+    duration: Annotated[float, typer.Option(help="Length of both flights (s).")] = 10.0,
+    out: Annotated[Path | None, typer.Option(help="Also write highalpha's history.")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Fly JSBSim, then fly the same aircraft in highalpha (imported aerodynamics, FCS none,
+    JSBSim's surfaces and propulsion) from JSBSim's first state, and compare the motion.
+
+    Exit status: 0 when every channel is within the qualification tolerances, 1 otherwise.
+    """
+    if (altitude is None) != (speed is None):
+        fail("give both --altitude and --speed, or neither")
+    if out is not None and out.exists():
+        fail(f"{out}: already exists; not overwritten")
+    conditions = TRIM_CONDITIONS if altitude is None else ((altitude, speed),)
+    result = fly_and_resimulate(
+        aircraft, conditions=conditions, manoeuvre_name=manoeuvre_name, duration_s=duration
+    )
+    if out is not None:
+        result.history.write(out)
+    table = result.comparison
+    case = result.flight.case
+    outside = [str(c) for c, ok in table["passed"].items() if ok is False]
+    if as_json:
+        echo_json(
+            {
+                "aircraft": aircraft,
+                "altitude_ft": case.altitude_ft,
+                "true_airspeed_kt": case.true_airspeed_kts,
+                "manoeuvre": manoeuvre_name,
+                "passed": result.passed,
+                "outside": outside,
+                "channels": {
+                    str(c): {
+                        "unit": row["unit"],
+                        "max_abs_difference": float(row["max_abs_difference"]),
+                        "rms_difference": float(row["rms_difference"]),
+                        "tolerance": row["tolerance"],
+                        "passed": row["passed"],
+                    }
+                    for c, row in table.iterrows()
+                },
+            }
+        )
+    else:
+        typer.echo(f"{case.description}; highalpha from JSBSim's first state, FCS none")
+        shown = table[["unit", "rms_difference", "max_abs_difference", "tolerance", "passed"]]
+        typer.echo(shown.to_string(float_format=lambda v: f"{v:.4g}"))
+        typer.echo(
+            "PASS: every channel within tolerance"
+            if result.passed
+            else f"FAIL: outside tolerance: {', '.join(outside)}"
+        )
+    if not result.passed:
+        raise typer.Exit(code=1)

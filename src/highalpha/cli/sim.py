@@ -18,7 +18,14 @@ from typing import Annotated, Any
 
 import typer
 
-from highalpha.cli.common import JsonOption, echo_json, fail, guarded
+from highalpha.cli.common import (
+    AircraftOption,
+    DatabaseOption,
+    JsonOption,
+    echo_json,
+    fail,
+    guarded,
+)
 from highalpha.sim.history import read_history
 from highalpha.sim.inputs import InputError, RecordedInput, ScriptedInput
 from highalpha.sim.manoeuvres import MANOEUVRES, default_duration, manoeuvre
@@ -33,13 +40,15 @@ __all__ = ["KNOTS_TO_FT_S", "compare_command", "sim_command", "trim_command"]
 KNOTS_TO_FT_S = 6076.115485564304 / 3600.0
 
 
-def _vehicle(fcs: bool, xcg: float | None, weight: float | None) -> Vehicle:
+def _vehicle(
+    fcs: bool, xcg: float | None, weight: float | None, db: str = "f16", aircraft: str = "f16"
+) -> Vehicle:
     changes = {}
     if xcg is not None:
         changes["xcg"] = float(xcg)
     if weight is not None:
         changes["weight"] = float(weight)
-    vehicle = f16(**changes)
+    vehicle = f16(aero=db, aircraft=aircraft, **changes)
     return vehicle if fcs else vehicle.with_fcs(fcs_on=False)
 
 
@@ -58,6 +67,8 @@ def sim_command(
     scale: float = 1.0,
     input_kind: str | None = None,
     components: bool = True,
+    db: str = "f16",
+    aircraft: str = "f16",
 ) -> dict[str, Any]:
     """Fly a named manoeuvre or an input file from a trimmed start and write the history.
 
@@ -110,7 +121,7 @@ def sim_command(
     if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
         raise SimulationError(f"{out}: the history file must end in .csv or .parquet")
     dt = 1.0 / float(rate)
-    vehicle = _vehicle(fcs, xcg, weight)
+    vehicle = _vehicle(fcs, xcg, weight, db, aircraft)
     source_name = str(manoeuvre_or_input_file)
     if source_name in MANOEUVRES:
         inputs: ScriptedInput | RecordedInput = manoeuvre(source_name, scale)
@@ -170,12 +181,14 @@ def trim_command(
     fcs: bool = True,
     xcg: float | None = None,
     weight: float | None = None,
+    db: str = "f16",
+    aircraft: str = "f16",
 ) -> dict[str, Any]:
     """Trim the F-16 (altitude ft, airspeed KTAS, gamma deg, turn rate deg/s, beta deg).
 
     Returns the trim summary with a ``text`` entry (the printable table).
     """
-    vehicle = _vehicle(fcs, xcg, weight)
+    vehicle = _vehicle(fcs, xcg, weight, db, aircraft)
     result = trim(
         vehicle,
         float(altitude),
@@ -228,11 +241,15 @@ def sim(
     rate: Annotated[float, typer.Option(help="Simulation rate, Hz.")] = 120.0,
     plot: Annotated[bool, typer.Option("--plot", help="Also write a strip chart PNG.")] = False,
     fcs: Annotated[bool, typer.Option(help="Flight control system on.")] = True,
+    db: DatabaseOption = "f16",
+    aircraft: AircraftOption = "f16",
 ) -> None:
     """Fly a scripted manoeuvre or an input file from a trimmed start; write the history."""
     if out.exists():
         fail(f"{out}: already exists")
-    result = sim_command(manoeuvre, out, altitude, airspeed, duration, rate, plot, fcs=fcs)
+    result = sim_command(
+        manoeuvre, out, altitude, airspeed, duration, rate, plot, fcs=fcs, db=db, aircraft=aircraft
+    )
     typer.echo(
         f"wrote {result['history']} ({result['rows']} rows, {result['duration_s']:g} s, "
         f"{result['real_time_factor']:.0f}x real time)"
@@ -249,13 +266,17 @@ def trim_cli(
     gamma: Annotated[float, typer.Option(help="Flight-path angle, deg.")] = 0.0,
     turn_rate: Annotated[float, typer.Option(help="Turn rate, deg/s.")] = 0.0,
     beta: Annotated[float | None, typer.Option(help="Steady sideslip, deg.")] = None,
+    db: DatabaseOption = "f16",
+    aircraft: AircraftOption = "f16",
     as_json: JsonOption = False,
 ) -> None:
     """Trim the F-16 and print the trim state and residual accelerations."""
     for name, value in (("altitude", altitude), ("airspeed", airspeed), ("gamma", gamma)):
         if not math.isfinite(value):
             fail(f"--{name} must be a finite number, got {value!r}")
-    summary = trim_command(altitude, airspeed, gamma=gamma, turn_rate=turn_rate, beta=beta)
+    summary = trim_command(
+        altitude, airspeed, gamma=gamma, turn_rate=turn_rate, beta=beta, db=db, aircraft=aircraft
+    )
     text = summary.pop("text")
     if as_json:
         echo_json(summary)

@@ -27,7 +27,8 @@ how surfaces and channels are held between samples (highalpha: linear over a ste
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -37,16 +38,23 @@ from highalpha.aircraft import AircraftData, ReferenceGeometry
 from highalpha.dynamics.earth import flat_earth
 from highalpha.fcs import F16FcsParameters
 from highalpha.fcs import layout as fcs_layout
-from highalpha.jsbsim.flight import JSBSimFlight
+from highalpha.jsbsim.flight import FlightCase, FlightError, JSBSimFlight, fly
 from highalpha.jsbsim.functions import InputUse
+from highalpha.jsbsim.importer import convert_aircraft
+from highalpha.jsbsim.manoeuvres import manoeuvre
 from highalpha.jsbsim.record import MOMENT_REFERENCE_XCG, mass_properties_at, truth_frame
 from highalpha.sim import History, RecordedInput, Vehicle, simulate
 from highalpha.sim import layout as sim_layout
 from highalpha.sim.runner import InitialCondition
 from highalpha.sim.vehicle import initial_state_from_flight
+from highalpha.validation.compare import QUALIFICATION_TOLERANCES, Tolerance, compare_histories
 
 __all__ = [
     "PROPULSION_PROPERTIES",
+    "RESIMULATION_TOLERANCES",
+    "TRIM_CONDITIONS",
+    "Resimulation",
+    "fly_and_resimulate",
     "imported_vehicle",
     "initial_condition",
     "model_channel_inputs",
@@ -62,6 +70,24 @@ PROPULSION_PROPERTIES = (
     "moments/l-prop-lbsft",
     "moments/m-prop-lbsft",
     "moments/n-prop-lbsft",
+)
+
+
+#: Qualification tolerances plus the same kind of band on the other motion channels.
+RESIMULATION_TOLERANCES: dict[str, Tolerance] = QUALIFICATION_TOLERANCES | {
+    "beta": Tolerance(absolute=1.5, label="+-1.5 deg"),
+    "phi": Tolerance(absolute=1.5, label="+-1.5 deg"),
+    "q": Tolerance(absolute=math.radians(2.0), label="+-2 deg/s"),
+    "r": Tolerance(absolute=math.radians(2.0), label="+-2 deg/s"),
+}
+#: (altitude ft, true airspeed kt) tried in turn until JSBSim trims the aircraft.
+TRIM_CONDITIONS: tuple[tuple[float, float], ...] = (
+    (10_000.0, 300.0),
+    (20_000.0, 400.0),
+    (5_000.0, 150.0),
+    (4_000.0, 100.0),
+    (2_000.0, 60.0),
+    (1_000.0, 35.0),
 )
 
 
@@ -192,3 +218,78 @@ def resimulate(
         dt=dt,
         method=method,
     )
+
+
+@dataclass(frozen=True)
+class Resimulation:
+    """A JSBSim flight, highalpha's flight of it, and their comparison.
+
+    Attributes
+    ----------
+    flight
+        JSBSim's flight.
+    history
+        highalpha's.
+    comparison
+        :func:`~highalpha.validation.compare.compare_histories` table (JSBSim the reference)
+        with :data:`RESIMULATION_TOLERANCES`.
+    """
+
+    flight: JSBSimFlight
+    history: History
+    comparison: pd.DataFrame
+
+    @property
+    def passed(self) -> bool:
+        """Every judged channel within its tolerance."""
+        return bool(self.comparison["passed"].dropna().astype(bool).all())
+
+
+def fly_and_resimulate(
+    aircraft: str,
+    *,
+    conditions: Sequence[tuple[float, float]] = TRIM_CONDITIONS,
+    manoeuvre_name: str = "doublets",
+    duration_s: float = 10.0,
+    scale: float = 1.0,
+) -> Resimulation:
+    """Fly ``manoeuvre_name`` in JSBSim at the first condition it trims at, then in highalpha.
+
+    Raises
+    ------
+    FlightError
+        JSBSim trims at none of ``conditions``.
+    JSBSimImportError
+        The aircraft's aerodynamics do not import.
+    """
+    converted = convert_aircraft(aircraft)
+    properties = [
+        *(alias for use in converted.inputs.values() for alias in use.aliases),
+        *(use.spec.readback for use in converted.inputs.values()),
+    ]
+    signals = manoeuvre(manoeuvre_name, scale)
+    failures = []
+    for altitude, speed in conditions:
+        case = FlightCase(
+            aircraft,
+            manoeuvre_name,
+            f"JSBSim {aircraft}: {manoeuvre_name} at {altitude:g} ft, {speed:g} kt true",
+            altitude,
+            speed,
+            duration_s,
+            signals,
+        )
+        try:
+            flight = fly(case, properties)
+        except FlightError as error:
+            failures.append(f"{altitude:g} ft {speed:g} kt: {error}")
+            continue
+        history = resimulate(AeroModel(converted.database), flight, converted.inputs)
+        table = compare_histories(
+            reference_history(flight),
+            history,
+            channels=list(RESIMULATION_TOLERANCES),
+            tolerances=RESIMULATION_TOLERANCES,
+        )
+        return Resimulation(flight, history, table)
+    raise FlightError(f"JSBSim {aircraft}: trims at none of the conditions ({'; '.join(failures)})")
