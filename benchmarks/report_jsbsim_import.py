@@ -65,15 +65,20 @@ def _flies(name: str) -> dict:
     try:
         result = fly_and_resimulate(name)
     except Exception as error:  # a report row, whatever JSBSim or highalpha says
-        return {"flies": False, "why": str(error).split(" (")[0][:160]}
+        why = " ".join(str(error).split()).split(" (")[0]
+        if "FGPropertyValue" in why:
+            why = "JSBSim cannot run it outside FlightGear: " + why.split(") ", 1)[-1]
+        return {"flies": False, "why": why[:160]}
     table = result.comparison
     worst, ratio = "", 0.0
     for channel, row in table.iterrows():
         tolerance = RESIMULATION_TOLERANCES.get(str(channel))
         if tolerance is None or row["passed"] is None:
             continue
-        allowed = float(row["max_abs_difference"]) - float(row["worst_margin"])
-        share = float(row["max_abs_difference"]) / allowed if allowed > 0 else float("inf")
+        # worst_margin = allowed - |difference| at the worst sample
+        difference = float(row["max_abs_difference"])
+        allowed = difference + float(row["worst_margin"])
+        share = difference / allowed if allowed > 0 else float("inf")
         if share > ratio:
             worst, ratio = str(channel), share
     case = result.flight.case

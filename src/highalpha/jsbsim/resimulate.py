@@ -84,9 +84,14 @@ RESIMULATION_TOLERANCES: dict[str, Tolerance] = QUALIFICATION_TOLERANCES | {
 TRIM_CONDITIONS: tuple[tuple[float, float], ...] = (
     (10_000.0, 300.0),
     (20_000.0, 400.0),
+    (30_000.0, 450.0),
+    (15_000.0, 250.0),
+    (8_000.0, 200.0),
     (5_000.0, 150.0),
     (4_000.0, 100.0),
+    (3_000.0, 80.0),
     (2_000.0, 60.0),
+    (1_000.0, 45.0),
     (1_000.0, 35.0),
 )
 
