@@ -7,9 +7,11 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 
+from highalpha.aero import load_model
 from highalpha.aircraft import (
     STANDARD_GRAVITY_FT_S2,
     AircraftDataError,
@@ -19,6 +21,10 @@ from highalpha.aircraft import (
     field_units,
     load_aircraft,
 )
+from highalpha.fcs import layout as fcs_layout
+from highalpha.sim import RecordedInput, Vehicle, simulate
+from highalpha.sim.runner import InitialCondition
+from highalpha.sim.vehicle import SimulationError, initial_state_from_flight
 
 LB_PER_N = 1.0 / 4.4482216152605
 SLUGFT2_PER_KGM2 = 1.0 / 1.3558179483314
@@ -189,3 +195,52 @@ def test_data_file_errors_name_the_field(tmp_path: Path) -> None:
     assert changed.mass.xcg == 0.32
     with pytest.raises(AircraftDataError, match="no such aircraft data file or bundled name"):
         load_aircraft("f15")
+
+
+def test_an_aircraft_without_engine_tables_flies_with_recorded_propulsion(tmp_path: Path) -> None:
+    """No engine or nozzle section: the data loads, thrust tables are refused by name, and a
+    vehicle with recorded propulsion takes the thrust from its inputs.
+
+    Reference: Newton's second law. Aerodynamics off, a constant recorded body-x force F along a
+    level flight path gives du/dt = F / m (plus gravity's body-x part, zero at theta = 0).
+    """
+
+    def glider(d):
+        del d["engine"], d["nozzle"]
+
+    data = load_aircraft(_write_variant(tmp_path, glider))
+    assert data.engine is None and data.nozzle is None
+    with pytest.raises(AircraftDataError, match="has no engine thrust tables"):
+        data.make_engine()
+    model = load_model("f16")
+    with pytest.raises(SimulationError, match="needs an engine"):
+        Vehicle(model=model, aircraft=data, engine=None)
+    vehicle = Vehicle(
+        model=model, aircraft=data, engine=None, propulsion="recorded", aerodynamics=False
+    )
+    assert vehicle.model_channels()[:6] == (
+        "thrust_fx", "thrust_fy", "thrust_fz", "thrust_l", "thrust_m", "thrust_n",
+    )  # fmt: skip
+    force = 2000.0  # lbf
+    state = initial_state_from_flight(
+        vehicle,
+        altitude_ft=10_000.0,
+        velocity_body_ft_s=(500.0, 0.0, 0.0),
+        euler_rad=(0.0, 0.0, 0.0),
+        body_rates_rad_s=(0.0, 0.0, 0.0),
+        power_percent=0.0,
+    )
+    frame = pd.DataFrame({"time": [0.0, 2.0]} | {n: [0.0, 0.0] for n in vehicle.model_channels()})
+    frame["thrust_fx"] = force
+    frame["dh"] = frame["da"] = frame["dr"] = frame["dlef"] = 0.0
+    inputs = RecordedInput.from_frame(
+        frame, kind="surfaces", channels=(), model_channels=vehicle.model_channel_units()
+    )
+    start = InitialCondition(
+        state, np.zeros(fcs_layout.N_PILOT_INPUTS), np.zeros(fcs_layout.N_ACTUATORS)
+    )
+    history = simulate(vehicle, start, inputs, duration=2.0, dt=0.01)
+    expected = 500.0 + force / data.mass.mass * 2.0
+    assert abs(history["u"][-1] - expected) < 1e-6 * expected
+    assert np.allclose(history["X_thrust"], force)
+    assert np.allclose(history["input.thrust_fx"], force)

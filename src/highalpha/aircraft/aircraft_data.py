@@ -1,7 +1,9 @@
 """Aircraft data files: geometry, mass, engine installation and nozzle, each value with provenance.
 
 A data file (``src/highalpha/data/aircraft/<name>.yaml``, format ``highalpha-aircraft/1``) has the
-sections ``reference_geometry``, ``mass_properties``, ``engine`` and ``nozzle``; every entry is
+sections ``reference_geometry``, ``mass_properties`` and, for an aircraft whose thrust comes from
+engine tables, ``engine`` and ``nozzle`` (an aircraft flown with recorded propulsion needs
+neither: ``AircraftData.engine`` and ``.nozzle`` are then None); every entry is
 ``{value, unit, source, location, status, note}``. The loader checks that each unit is exactly
 the one the field declares (no silent conversion), that every source is a listed reference and
 that the values are physical, and keeps the provenance next to the values.
@@ -222,28 +224,39 @@ def load_aircraft(name_or_path: str | os.PathLike[str] = "f16") -> AircraftData:
     mass_values, provenance["mass_properties"] = _section(
         document, "mass_properties", field_units(MassProperties), references, path
     )
-    engine_values, provenance["engine"] = _section(
-        document, "engine", field_units(EngineInstallation), references, path
-    )
-    nozzle_units = {"position": "ft", **field_units(NozzleLimits)}
-    nozzle_values, provenance["nozzle"] = _section(
-        document, "nozzle", nozzle_units, references, path
-    )
+    # An aircraft flown with recorded propulsion needs no engine or nozzle section.
+    engine_values: dict[str, Any] | None = None
+    nozzle_values: dict[str, Any] | None = None
+    if "engine" in document:
+        engine_values, provenance["engine"] = _section(
+            document, "engine", field_units(EngineInstallation), references, path
+        )
+    if "nozzle" in document:
+        nozzle_units = {"position": "ft", **field_units(NozzleLimits)}
+        nozzle_values, provenance["nozzle"] = _section(
+            document, "nozzle", nozzle_units, references, path
+        )
     try:
         geometry = ReferenceGeometry(**{k: float(v) for k, v in geometry_values.items()})
         mass = MassProperties(**{k: float(v) for k, v in mass_values.items()})
-        engine = EngineInstallation(
-            thrust_database=str(engine_values["thrust_database"]),
-            thrust_variant=str(engine_values["thrust_variant"]),
-            angular_momentum=float(engine_values["angular_momentum"]),
-        )
-        position = nozzle_values.pop("position")
-        if not isinstance(position, list | tuple):
-            raise AircraftDataError(f"nozzle.position must be a list [x, y, z], got {position!r}")
-        nozzle = ThrustVectoringNozzle(
-            position=tuple(float(v) for v in position),  # type: ignore[arg-type]
-            limits=NozzleLimits(**{k: float(v) for k, v in nozzle_values.items()}),
-        )
+        engine = None
+        if engine_values is not None:
+            engine = EngineInstallation(
+                thrust_database=str(engine_values["thrust_database"]),
+                thrust_variant=str(engine_values["thrust_variant"]),
+                angular_momentum=float(engine_values["angular_momentum"]),
+            )
+        nozzle = None
+        if nozzle_values is not None:
+            position = nozzle_values.pop("position")
+            if not isinstance(position, list | tuple):
+                raise AircraftDataError(
+                    f"nozzle.position must be a list [x, y, z], got {position!r}"
+                )
+            nozzle = ThrustVectoringNozzle(
+                position=tuple(float(v) for v in position),  # type: ignore[arg-type]
+                limits=NozzleLimits(**{k: float(v) for k, v in nozzle_values.items()}),
+            )
     except (TypeError, ValueError) as error:
         raise AircraftDataError(f"{path}: {error}") from None
     return AircraftData(
