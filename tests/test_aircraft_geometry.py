@@ -4,6 +4,8 @@ the shared notes (US and SI values), per-run variation, validation, and data-fil
 from __future__ import annotations
 
 import re
+import shutil
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +23,7 @@ from highalpha.aircraft import (
     field_units,
     load_aircraft,
 )
+from highalpha.database import load_database
 from highalpha.fcs import layout as fcs_layout
 from highalpha.sim import RecordedInput, Vehicle, simulate
 from highalpha.sim.runner import InitialCondition
@@ -244,3 +247,26 @@ def test_an_aircraft_without_engine_tables_flies_with_recorded_propulsion(tmp_pa
     assert abs(history["u"][-1] - expected) < 1e-6 * expected
     assert np.allclose(history["X_thrust"], force)
     assert np.allclose(history["input.thrust_fx"], force)
+
+
+def test_a_relative_thrust_database_is_found_beside_the_aircraft_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The folder named in engine.thrust_database is read relative to the aircraft file; the
+    tables are the bundled engine's (reference: the bundled database loaded by name)."""
+    bundled = resources.files("highalpha") / "data" / "databases" / "f100_engine"
+    shutil.copytree(str(bundled), tmp_path / "engines" / "mine")
+
+    def relative(d):
+        d["engine"]["thrust_database"]["value"] = "engines/mine"
+
+    path = _write_variant(tmp_path, relative)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    data = load_aircraft(path)
+    assert Path(data.engine.thrust_database) == tmp_path / "engines" / "mine"
+    engine = data.make_engine()
+    reference = load_database("f100_engine")
+    for name, table in reference.tables.items():
+        np.testing.assert_array_equal(engine.database.tables[name].values, table.values)

@@ -241,8 +241,13 @@ def load_aircraft(name_or_path: str | os.PathLike[str] = "f16") -> AircraftData:
         mass = MassProperties(**{k: float(v) for k, v in mass_values.items()})
         engine = None
         if engine_values is not None:
+            # a relative folder is the aircraft file's neighbour, not the working directory's
+            thrust_database = str(engine_values["thrust_database"])
+            beside = path.parent / thrust_database
+            if not Path(thrust_database).is_absolute() and beside.is_dir():
+                thrust_database = str(beside)
             engine = EngineInstallation(
-                thrust_database=str(engine_values["thrust_database"]),
+                thrust_database=thrust_database,
                 thrust_variant=str(engine_values["thrust_variant"]),
                 angular_momentum=float(engine_values["angular_momentum"]),
             )

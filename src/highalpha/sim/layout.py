@@ -36,7 +36,6 @@ from __future__ import annotations
 from highalpha.fcs import layout as fcs_layout
 
 # --------------------------------------------------------------------------- state
-N_EARTH_STATES = 13
 X_POWER = 13  # engine power level, percent
 N_SIM_STATES = 14
 
