@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import json
+import shutil
+from importlib import resources
+
 import numpy as np
 import pandas as pd
 import pytest
+from typer.testing import CliRunner
 
+from highalpha.cli import app
 from highalpha.cli.sim import compare_command, sim_command, trim_command
-from highalpha.sim import InputError, SimulationError, read_history
+from highalpha.sim import InputError, SimulationError, f16, read_history, trim
 from highalpha.sim.manoeuvres import MANOEUVRES, manoeuvre
 
 
@@ -85,15 +91,6 @@ def test_trim_takes_another_aircraft_file_and_database_folder(tmp_path) -> None:
     ``with_mass``; the bundled database by name) and level-flight physics (at the same speed and
     height a heavier aircraft trims at higher alpha; level flight has ``nz = cos(theta)``).
     """
-    import json
-    import shutil
-    from importlib import resources
-
-    from typer.testing import CliRunner
-
-    from highalpha.cli import app
-    from highalpha.sim import f16, trim
-
     source = resources.files("highalpha") / "data"
     text = (source / "aircraft" / "f16.yaml").read_text()
     assert "weight: {value: 20500.0," in text
