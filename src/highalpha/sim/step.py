@@ -21,7 +21,11 @@ One time step of ``dt`` (the simulation and FCS rate) for one vehicle:
    the 14th RK4 state; throttle is held over the step.
 
 With the FCS bypassed (``MODE_SURFACES``) the surface positions come from the input table at
-``t_k`` and ``t_(k+1)`` (linear in between) and the FCS does not run.
+``t_k`` and ``t_(k+1)`` (linear in between) and the FCS does not run. Model channels (a
+vehicle's own surfaces and other model inputs, :data:`~highalpha.sim.layout.IN_CHANNEL_BASE`) are
+read the same way in either mode: their rows ``k`` and ``k+1``, linear in between. With recorded
+propulsion the first six channels are the propulsive force and its moment about the c.g., which
+replace the engine tables, power lag and nozzle.
 
 The derivative: air-relative motion and altitude from the Earth model, US 1976 atmosphere, flow
 angles (:func:`_air_data`), every aerodynamic component through
