@@ -65,17 +65,31 @@ def test_fitted_update_reduces_the_normal_force_residual(f16_model, baseline) ->
 
 
 @pytest.mark.slow
-def test_demo_runs_end_to_end(tmp_path: Path) -> None:
-    from rich.console import Console
+def test_demo_runs_end_to_end(f16_model, tmp_path: Path) -> None:
+    import json
 
-    from highalpha.cli.demo import run_demo
+    from typer.testing import CliRunner
 
-    page = run_demo(tmp_path / "demo", console=Console(quiet=True))
-    text = page.read_text()
+    from highalpha.cli import app
+    from highalpha.database import load_database
+
+    out = tmp_path / "demo"
+    result = CliRunner().invoke(app, ["demo", "--out", str(out)])
+    assert result.exit_code == 0, result.stderr[-2000:]
+    text = (out / "index.html").read_text()
     assert "Overdrive of the baseline model" in text and "Replays against the flight" in text
-    assert (tmp_path / "demo" / "f16-updated" / "manifest.json").is_file()
     _, points = load_campaign(bundled_campaign())
-    assert len(list((tmp_path / "demo" / "replays").glob("*.png"))) == len(points) == 24
+    assert len(list((out / "replays").glob("*.png"))) == len(points) == 24
+    # the reference: Overdrive of one test point run here with the model the demo wrote
+    summary = json.loads((out / "summary.json").read_text())
+    updated = AeroModel(load_database(out / "f16-updated"))
+    point = next(p for p in points if p.label == "F02/TP01")  # 25 deg: the fitted CZ region
+    for key, model in (("baseline", f16_model), ("updated", updated)):
+        (record,) = overdrive([(point.label, point.record())], model, progress=False).records
+        stated = next(r for r in summary[key]["records"] if r["id"] == point.label)
+        for name, finding in record.findings.items():
+            # the same slices and model: only the order of a sum differs
+            assert stated["coefficients"][name]["rms"] == pytest.approx(finding.rms, rel=1e-12)
 
 
 def _flown(truth_db, tmp_path: Path, name: str):

@@ -19,6 +19,7 @@ from highalpha.dynamics.rigid_body import specific_force_at_point
 from highalpha.sim import (
     Doublet,
     History,
+    HistoryError,
     SimulationError,
     SimulationWarning,
     f16,
@@ -258,3 +259,16 @@ def test_history_errors(tmp_path, flight) -> None:
     (tmp_path / "bad.csv").write_text("a,b\n1,2\n")
     with pytest.raises(ValueError, match="no 'time' column"):
         read_history(tmp_path / "bad.csv")
+
+
+def test_a_bad_cell_is_named_by_file_column_and_place(tmp_path) -> None:
+    frame = pd.DataFrame({"time": [0.0, 0.1, 0.2], "alpha": ["1.0", "1.1", "high"]})
+    parquet = tmp_path / "h.parquet"
+    frame.to_parquet(parquet)
+    with pytest.raises(HistoryError, match=r"h\.parquet: column 'alpha', row 2: 'high' is not"):
+        read_history(parquet)
+    # an empty cell is a missing value (NaN), not an error
+    csv = tmp_path / "h.csv"
+    csv.write_text("time,alpha,q\n0,1.0,\n0.1,1.1,0.2\n")
+    history = read_history(csv)
+    assert history.channels["q"].dtype == np.float64 and np.isnan(history.channels["q"][0])

@@ -127,7 +127,10 @@ def one_line(error: Exception) -> str:
             "channel 'pitch_force' is NaN or infinite at row 7",
         ),
         (lambda f: f.assign(throttle=1.4), "throttle 1.4 at row 0 is outside 0..1"),
-        (lambda f: f.assign(pitch_force="hard"), "column 'pitch_force' is not numeric"),
+        (
+            lambda f: f.assign(pitch_force="hard"),
+            "column 'pitch_force', line 2: 'hard' is not a number",
+        ),
         (
             lambda f: f.drop(columns=["pitch_force", "throttle"]).assign(foo=1.0),
             "no pilot input channel",

@@ -57,6 +57,8 @@ __all__ = [
     "Rows",
     "TimeHistory",
     "TimeHistoryError",
+    "cell_location",
+    "first_bad_cell",
     "read_table",
     "read_time_history",
     "to_json",
@@ -394,6 +396,38 @@ def read_table(
         first = str(problem).splitlines()[0] if str(problem) else type(problem).__name__
         raise error(f"{path}: cannot read ({first})") from None
     raise error(f"{path}: unknown {what} type {suffix!r} (use .csv or .parquet)")
+
+
+def first_bad_cell(values: NDArray[np.generic]) -> tuple[int, str] | None:
+    """The first cell of a column that is not a number: its 0-based row and its text.
+
+    ``None`` when every cell is a number or empty (an empty cell reads as NaN).
+    """
+    column = pd.Series(np.asarray(values, dtype=object))
+    numbers = pd.to_numeric(column, errors="coerce")
+    bad = np.flatnonzero(numbers.isna().to_numpy() & column.notna().to_numpy())
+    if bad.size == 0:
+        return None
+    row = int(bad[0])
+    return row, str(column.iloc[row])
+
+
+def cell_location(path: str | os.PathLike[str], row: int) -> str:
+    """Where data row ``row`` (0-based) of a table file is, for an error message.
+
+    ``line N`` (the file's line, counted from 1) for a CSV file, where comment and blank lines
+    are skipped as :func:`read_table` skips them; ``row N`` (0-based) for anything else.
+    """
+    path = Path(path)
+    if path.suffix.lower() in (".csv", ".txt") and path.is_file():
+        seen = -1  # the header is the first line with content
+        with path.open(encoding="utf-8", errors="replace", newline="") as lines:
+            for number, line in enumerate(lines, start=1):
+                if line.split("#", 1)[0].strip():
+                    if seen == row:
+                        return f"line {number}"
+                    seen += 1
+    return f"row {row}"
 
 
 def _read_document(

@@ -115,6 +115,35 @@ def test_compare_refuses_an_existing_table(hostile):
     hostile.refused(["compare", "a.csv", "b.csv", "--out", "table.csv"], "already exists")
 
 
+GOOD_HISTORY = "time,alpha,q\n0,1.0,0.1\n0.1,1.1,0.2\n0.2,1.2,0.3\n"
+GOOD_INPUT = "time,dh,da,dr,dlef,throttle\n0,1,0,0,0,0.5\n0.5,1.1,0,0,0,0.5\n1,1.2,0,0,0,0.5\n"
+BAD_CELL_CASES: dict[str, tuple[str, str, str, str]] = {
+    # name: (file content, the bad cell's line in the file, column, text)
+    "history text cell": (GOOD_HISTORY.replace("1.1,", "abc,"), "3", "alpha", "abc"),
+    "history time cell": (GOOD_HISTORY.replace("0.2,", "0.2s,"), "4", "time", "0.2s"),
+    "history last cell": (GOOD_HISTORY.replace(",0.3", ",--"), "4", "q", "--"),
+    "history after comments": (
+        "# a comment\n\n" + GOOD_HISTORY.replace("1.1,", "abc,"),
+        "5",
+        "alpha",
+        "abc",
+    ),
+    "input text cell": (GOOD_INPUT.replace("1.1,", "x1,"), "3", "dh", "x1"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_CELL_CASES))
+def test_a_bad_cell_is_named_by_file_row_and_column(hostile, case):
+    content, line, column, text = BAD_CELL_CASES[case]
+    bad = hostile.write("bad.csv", content)
+    if case.startswith("history"):
+        hostile.write("good.csv", GOOD_HISTORY)
+        args = ["compare", "good.csv", bad]
+    else:
+        args = ["sim", bad, "--no-fcs", "--out", "h.csv"]
+    hostile.refused(args, "bad.csv", f"column {column!r}, line {line}: {text!r} is not a number")
+
+
 def test_export_daveml_refuses_an_existing_file(hostile):
     hostile.write("x.dml", "keep me")
     hostile.refused(["db", "export-daveml", "f16", "x.dml"], "x.dml")

@@ -38,7 +38,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from highalpha.sim import layout as sim_layout
 from highalpha.state import AeroState
-from highalpha.timehistory import JsonValue, TimeHistory, TimeHistoryError
+from highalpha.timehistory import (
+    TIME,
+    JsonValue,
+    TimeHistory,
+    TimeHistoryError,
+    cell_location,
+    first_bad_cell,
+)
 
 __all__ = ["History", "HistoryError", "history_from_arrays", "read_history"]
 
@@ -154,6 +161,30 @@ class History(TimeHistory):
         )
 
     # ------------------------------------------------------------------ files
+    @classmethod
+    def read(cls, path: str | os.PathLike[str], time_column: str = TIME) -> History:
+        """Read a history file (see :meth:`TimeHistory.read`); every cell must be a number.
+
+        Raises
+        ------
+        HistoryError
+            The file cannot be read, or a cell is not a number: one line naming the file, the
+            column and the line (of a CSV file; the 0-based row of a Parquet file).
+        """
+        history = super().read(path, time_column)
+        for name, values in history.channels.items():
+            if values.dtype.kind in "biuf":
+                continue
+            bad = first_bad_cell(values)
+            if bad is not None:
+                row, text = bad
+                raise HistoryError(
+                    f"{path}: column {name!r}, {cell_location(path, row)}: {text[:40]!r} "
+                    "is not a number"
+                )
+            history.channels[name] = values.astype(np.float64)  # empty cells only: NaN
+        return history
+
     def _document(self) -> dict[str, JsonValue]:
         return super()._document() | {"state_names": list(self.state_names)}
 

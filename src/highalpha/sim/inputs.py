@@ -42,7 +42,15 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from highalpha.sim import layout as sim_layout
-from highalpha.timehistory import TIME, JsonValue, TimeHistory, TimeHistoryError, read_table
+from highalpha.timehistory import (
+    TIME,
+    JsonValue,
+    TimeHistory,
+    TimeHistoryError,
+    cell_location,
+    first_bad_cell,
+    read_table,
+)
 
 __all__ = [
     "REQUIRED_SURFACE_CHANNELS",
@@ -525,10 +533,14 @@ def _numeric_column(frame: pd.DataFrame, name: str, source: str) -> NDArray[np.f
     column = frame[name]
     if isinstance(column, pd.DataFrame):
         raise InputError(f"{source}: column {name!r} appears more than once")
-    try:
-        return np.asarray(pd.to_numeric(column, errors="raise"), dtype=np.float64)
-    except (ValueError, TypeError):
-        raise InputError(f"{source}: column {name!r} is not numeric") from None
+    bad = first_bad_cell(column.to_numpy())
+    if bad is not None:
+        row, text = bad
+        raise InputError(
+            f"{source}: column {name!r}, {cell_location(source, row)}: {text[:40]!r} "
+            "is not a number"
+        )
+    return np.asarray(pd.to_numeric(column), dtype=np.float64)
 
 
 InputSource = (
