@@ -158,6 +158,12 @@ def test_conditionals_run_only_the_selected_piece_and_have_no_block_form() -> No
         ("min(beta)", r"min\(\) takes 2"),
         ("eta(beta, q)", "table 'eta' takes 1 argument"),
         ("beta +", "cannot parse"),
+        ("beta * 9**9**9**9", r"'9 \*\* 9 \*\* 9' in .* is not a finite number \(inf\)"),
+        ("q / (1/0)", "'1 / 0' in 'q / \\(1/0\\)' is not a finite number"),
+        ("q + sqrt(-1)", r"'sqrt\(-1\)' .* is not a finite number \(nan\)"),
+        ("(" * 300 + "q" + ")" * 300, r"cannot parse '\(\(\(.*\.\.\.' \(too many nested"),
+        ("-" * 2000 + "q", "nested too deeply"),
+        ("+".join(["q"] * 20_000), r"'q\+q\+q.*\.\.\.' is nested too deeply"),
     ],
 )
 def test_text_errors_name_the_problem(text: str, message: str) -> None:
@@ -169,6 +175,22 @@ def test_text_errors_name_the_problem(text: str, message: str) -> None:
         compiler.compile(text, "where")
     # The builder is left clean: the next expression compiles.
     assert compiler.compile("q", "where") == builder.n_expressions - 1
+
+
+def test_finite_constant_parts_compile_to_their_value() -> None:
+    # the check of constant parts evaluates them but does not change what is compiled
+    builder = ProgramBuilder()
+    compiler = TextCompiler(builder, {"x": 0}, {})
+    text = "x * 2**10 - cosd(180) + 1e300 * x"
+    expression = compiler.compile(text, "where")
+    program = builder.pack()
+    sf, si = make_evaluator_scratch(builder.max_depth)
+    value, _ = evaluate_expression(
+        program.ints, program.floats, expression, np.array([0.5]), sf, si
+    )
+    # the same operations in the same order in float64: equal to rounding
+    assert value == pytest.approx(0.5 * 1024 + 1 + 1e300 * 0.5, rel=1e-15)
+    assert value == pytest.approx(evaluate_numpy(text, {"x": np.array([0.5])}, {})[0], rel=1e-15)
 
 
 def test_too_deep_a_text_expression_is_refused() -> None:

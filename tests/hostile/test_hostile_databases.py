@@ -222,6 +222,83 @@ DATABASE_CASES: dict[str, tuple[Callable[[Path], None], str]] = {
 }
 
 
+SPEED_BRAKE = "factor: dsb/60"  # the factor of CX.speed_brake in the f16 build-up
+BUILDUP_CASES: dict[str, tuple[str, str, tuple[str, ...]]] = {
+    # name: (text replaced, its replacement, fragments of the error line)
+    "factor syntax error": (SPEED_BRAKE, "factor: dsb/*60", ("CX.speed_brake", "cannot parse")),
+    "factor 5000 nested parentheses": (
+        SPEED_BRAKE,
+        "factor: " + "(" * 5000 + "dsb" + ")" * 5000,
+        ("CX.speed_brake", "too many nested parentheses"),
+    ),
+    "factor 1000 unary minus": (
+        SPEED_BRAKE,
+        "factor: '" + "-" * 1000 + "dsb'",  # quoted, as the database writes it
+        ("CX.speed_brake", "nested too deeply"),
+    ),
+    "factor sum of 30000 terms": (
+        SPEED_BRAKE,
+        "factor: " + "+".join(["dsb"] * 30_000),
+        ("CX.speed_brake", "nested too deeply"),
+    ),
+    "factor 9**9**9**9": (
+        SPEED_BRAKE,
+        "factor: 9**9**9**9",
+        ("CX.speed_brake", "'9 ** 9 ** 9' in '9**9**9**9' is not a finite number"),
+    ),
+    "factor times an overflow": (
+        SPEED_BRAKE,
+        "factor: dsb*9**9**9**9",
+        ("CX.speed_brake", "is not a finite number"),
+    ),
+    "factor dividing by zero": (SPEED_BRAKE, "factor: 1/0", ("CX.speed_brake", "'1 / 0'")),
+    "factor square root of -1": (
+        SPEED_BRAKE,
+        "factor: dsb*sqrt(-1)",
+        ("CX.speed_brake", "not a finite number"),
+    ),
+    "factor unknown name": (SPEED_BRAKE, "factor: dsb/sixty", ("CX.speed_brake", "'sixty'")),
+    "factor unknown function": (
+        SPEED_BRAKE,
+        "factor: exp(dsb)",
+        ("CX.speed_brake", "unknown function or table 'exp'"),
+    ),
+    "factor calling code": (
+        SPEED_BRAKE,
+        "factor: __import__('os').getcwd()",
+        ("CX.speed_brake", "not allowed"),
+    ),
+    "factor overflowing in flight": (
+        SPEED_BRAKE,
+        "factor: dsb**1000",
+        ("non-finite CX (CX.speed_brake)",),
+    ),
+    "table argument syntax error": (
+        "args: [alpha, beta, dh]",
+        "args: [alpha, beta, dh+]",
+        ("CX.basic", "cannot parse"),
+    ),
+    "variable syntax error": (
+        "expression: 1 - dlef/25",
+        "expression: 1 - dlef/",
+        ("variable 'lef_factor'", "cannot parse"),
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(BUILDUP_CASES))
+def test_a_bad_buildup_expression_is_named(hostile, case):
+    old, new, fragments = BUILDUP_CASES[case]
+    folder = _copy(hostile)
+    text = (folder / "buildup.yaml").read_text(encoding="utf-8")
+    assert old in text
+    _edit_file("buildup.yaml", lambda t: t.replace(old, new, 1))(folder)
+    # dsb = 30: the speed-brake factor is evaluated where it is not zero
+    hostile.refused(
+        ["model", "eval", "alpha=10", "V=300", "dlef=0", "dsb=30", "--db", folder], *fragments
+    )
+
+
 @pytest.mark.parametrize("case", list(DATABASE_CASES))
 def test_a_damaged_database_is_refused(hostile, case):
     damage, fragment = DATABASE_CASES[case]

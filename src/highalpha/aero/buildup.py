@@ -168,6 +168,13 @@ def parse_components(definition: Mapping[str, Any]) -> dict[str, list[Component]
     return parsed
 
 
+def _names(text: str, where: str) -> set[str]:
+    try:
+        return names_in(text, where)
+    except ExpressionError as error:
+        raise BuildUpError(str(error)) from None
+
+
 def _coefficient_order(components: Mapping[str, list[Component]]) -> tuple[str, ...]:
     """Coefficients ordered so that one whose factors read another's total comes after it."""
     needs = {
@@ -176,7 +183,7 @@ def _coefficient_order(components: Mapping[str, list[Component]]) -> tuple[str, 
             for comp in comps
             for text in (comp.factor, *comp.args)
             if text is not None
-            for n in names_in(text)
+            for n in _names(text, f"build-up {comp.key}")
             if n in COEFFICIENTS
         }
         for c, comps in components.items()

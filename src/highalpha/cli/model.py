@@ -96,8 +96,15 @@ def model_eval(
     numbers = [*result.total.values(), *(v for c in result.components.values() for v in c.values())]
     if not all(math.isfinite(v) for v in numbers):
         bad = [c for c, v in result.total.items() if not math.isfinite(v)]
+        parts = [
+            f"{c}.{k}"
+            for c, terms in result.components.items()
+            for k, v in terms.items()
+            if not math.isfinite(v)
+        ]
+        named = f" ({', '.join(parts[:4])})" if parts else ""
         where = ", ".join(f"{k}={v:g}" for k, v in values.items())
-        fail(f"the model gives a non-finite {', '.join(bad) or 'component'} at {where}")
+        fail(f"the model gives a non-finite {', '.join(bad) or 'component'}{named} at {where}")
     inputs = {
         name: {"value": values[name], "unit": model.inputs[name].unit, "source": sources[name]}
         for name in values

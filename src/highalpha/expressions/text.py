@@ -55,17 +55,68 @@ class ExpressionError(ValueError):
     """An expression cannot be compiled; the message names it and the problem."""
 
 
+#: Characters of an expression an error message quotes (the rest is elided).
+SHOWN_CHARS = 60
+
+
+def _shown(text: str) -> str:
+    """The expression as an error message quotes it: at most :data:`SHOWN_CHARS` characters."""
+    return text if len(text) <= SHOWN_CHARS else f"{text[: SHOWN_CHARS - 3]}..."
+
+
 def _parse(source: str | float | int, where: str) -> tuple[str, ast.Expression]:
     text = str(source).strip()
     try:
         return text, ast.parse(text, mode="eval")
     except SyntaxError as error:
-        raise ExpressionError(f"{where}: cannot parse {text!r} ({error.msg})") from None
+        raise ExpressionError(f"{where}: cannot parse {_shown(text)!r} ({error.msg})") from None
+    except (RecursionError, MemoryError):
+        raise ExpressionError(f"{where}: {_shown(text)!r} is nested too deeply") from None
 
 
-def names_in(source: str | float | int) -> set[str]:
-    """Variable names an expression reads (functions and tables called in it are not)."""
-    _, tree = _parse(source, "expression")
+def _constant(node: ast.AST, text: str, where: str) -> float | None:
+    """The value of a subtree made of numbers only (None if it reads a name or a table).
+
+    A constant part that is not a finite number (``9**9**9**9``, ``1/0``, ``sqrt(-1)``) is
+    refused: it would make every value of the expression infinite or NaN.
+    """
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+        return float(node.value)
+    parts: list[ast.AST]
+    if isinstance(node, ast.UnaryOp):
+        parts = [node.operand]
+    elif isinstance(node, ast.BinOp):
+        parts = [node.left, node.right]
+    elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+        parts = list(node.args)
+    else:
+        return None
+    values = [_constant(part, text, where) for part in parts]
+    if any(v is None for v in values) or (
+        isinstance(node, ast.Call) and node.func.id not in _NUMPY_FUNCTIONS  # a table
+    ):
+        return None
+    with np.errstate(all="ignore"):
+        if isinstance(node, ast.UnaryOp):
+            value = -values[0] if isinstance(node.op, ast.USub) else values[0]
+        elif isinstance(node, ast.BinOp):
+            value = float(_NUMPY_OPERATORS[type(node.op)](np.float64(values[0]), values[1]))
+        else:
+            value = float(_NUMPY_FUNCTIONS[node.func.id](*map(np.float64, values)))
+    if not np.isfinite(value):
+        part = _shown(ast.unparse(node))
+        raise ExpressionError(
+            f"{where}: {part!r} in {_shown(text)!r} is not a finite number ({value})"
+        )
+    return value
+
+
+def names_in(source: str | float | int, where: str = "expression") -> set[str]:
+    """Variable names an expression reads (functions and tables called in it are not).
+
+    ``where`` names the expression in the error if it cannot be parsed.
+    """
+    _, tree = _parse(source, where)
     called = {
         n.func.id
         for n in ast.walk(tree)
@@ -99,14 +150,22 @@ class TextCompiler:
     def compile(self, source: str | float | int, where: str) -> int:
         """Compile one expression; returns its index (identical texts share one index)."""
         text, tree = _parse(source, where)
-        key = ast.dump(tree)
+        shown = _shown(text)  # messages quote a long expression's start only
+        try:
+            key = ast.dump(tree)
+        except RecursionError:
+            raise ExpressionError(f"{where}: {shown!r} is nested too deeply") from None
         if key in self._index:
             return self._index[key]
         self.builder.begin()
         try:
-            depth = self._emit(tree.body, text, where, 0)
+            depth = self._emit(tree.body, shown, where, 0)
             if depth > MAX_STACK:
-                raise ExpressionError(f"{where}: {text!r} is nested too deeply")
+                raise ExpressionError(f"{where}: {shown!r} is nested too deeply")
+            _constant(tree.body, text, where)
+        except RecursionError:
+            self.builder.abort()
+            raise ExpressionError(f"{where}: {shown!r} is nested too deeply") from None
         except ExpressionError:
             self.builder.abort()
             raise
@@ -142,9 +201,9 @@ class TextCompiler:
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
             return self._emit_call(node, text, where, depth)
         raise ExpressionError(
-            f"{where}: {ast.unparse(node)!r} in {text!r} is not allowed (use numbers, names, "
-            f"+ - * / **, and the functions abs sgn min max sqrt sin cos tan sind cosd clip or a "
-            f"table)"
+            f"{where}: {_shown(ast.unparse(node))!r} in {text!r} is not allowed (use numbers, "
+            f"names, + - * / **, and the functions abs sgn min max sqrt sin cos tan sind cosd clip "
+            f"or a table)"
         )
 
     def _emit_call(self, node: ast.Call, text: str, where: str, depth: int) -> int:
