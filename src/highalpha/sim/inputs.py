@@ -533,6 +533,8 @@ def _numeric_column(frame: pd.DataFrame, name: str, source: str) -> NDArray[np.f
     column = frame[name]
     if isinstance(column, pd.DataFrame):
         raise InputError(f"{source}: column {name!r} appears more than once")
+    if column.dtype.kind in "biuf":
+        return np.asarray(column, dtype=np.float64)
     bad = first_bad_cell(column.to_numpy())
     if bad is not None:
         row, text = bad
