@@ -325,7 +325,7 @@ def f16(
 
 
 def initial_state_from_flight(
-    vehicle: Vehicle,
+    vehicle: Vehicle | EarthModel,
     *,
     altitude_ft: float,
     velocity_body_ft_s: tuple[float, float, float],
@@ -340,18 +340,20 @@ def initial_state_from_flight(
     Body rates are relative to the local NED axes (the flat Earth's inertial rates); for the
     rotating WGS-84 Earth the Earth rate and the transport rate of the local-level frame are
     added, so the state holds inertial rates, and the velocity is Earth-relative.
-    ``latitude_deg``/``longitude_deg`` are used by WGS-84 only.
+    ``latitude_deg``/``longitude_deg`` are used by WGS-84 only. Only the vehicle's Earth model
+    is used (it may be given alone).
     """
+    earth = vehicle if isinstance(vehicle, EarthModel) else vehicle.earth
     state = np.empty(sim_layout.N_SIM_STATES)
-    if vehicle.earth.name == "flat":
+    if earth.name == "flat":
         state[:13] = flat_earth_initial_state(
             altitude_ft=altitude_ft,
             velocity_body_ft_s=velocity_body_ft_s,
             euler_rad=euler_rad,
             body_rates_rad_s=body_rates_rad_s,
         )
-    elif vehicle.earth.name == "wgs84":
-        params = vehicle.earth.params
+    elif earth.name == "wgs84":
+        params = earth.params
         c_bn = dcm_body_from_ned(quaternion_from_euler(*map(float, euler_rad)))
         velocity_ned = c_bn.T @ np.asarray(velocity_body_ft_s, dtype=float)
         latitude = np.radians(latitude_deg)
@@ -384,6 +386,6 @@ def initial_state_from_flight(
             params=params,
         )
     else:  # pragma: no cover - guarded by Vehicle.__post_init__
-        raise SimulationError(f"no initial-state conversion for Earth model {vehicle.earth.name!r}")
+        raise SimulationError(f"no initial-state conversion for Earth model {earth.name!r}")
     state[sim_layout.X_POWER] = power_percent
     return state

@@ -18,6 +18,14 @@ FCS and actuators bypassed); the differential tail, which a record rarely holds,
 (stick and pedal forces, throttle, nozzle and speed-brake commands) go through the FCS in a
 pilot replay.
 
+**Any aircraft.** A record that carries the propulsive force and moment
+(``thrust_fx`` .. ``thrust_n``, as a JSBSim flight's does) is flown with *recorded propulsion*:
+no engine model, power level or throttle. Its channels outside the quantity vocabulary (an
+aircraft's own surfaces such as ``elevator``, a flap, a recorded ``alpha_dot``) are inputs too:
+every one a model reads is one of the vehicle's model channels
+(:class:`~highalpha.sim.Vehicle`), so the replay flies whatever aerodynamic model the record's
+aircraft has, on its declared inputs.
+
 **The FCS state at a pilot segment's start.** A record holds no FCS state, so it is initialised
 consistently with what is recorded there: every filter at its steady state for the recorded
 sensors (alpha, rates, load factors, dynamic and static pressure), the actuators at the recorded
@@ -39,9 +47,11 @@ from numpy.typing import NDArray
 from highalpha.aero import AeroModel
 from highalpha.aircraft import AircraftData, F16Engine, throttle_for_power
 from highalpha.dynamics.atmosphere import us1976
+from highalpha.dynamics.earth import flat_earth
 from highalpha.fcs import F16ControlSystem, F16FcsParameters
 from highalpha.fcs import layout as fcs_layout
 from highalpha.flight import FlightRecord
+from highalpha.flight.channels import QUANTITIES
 from highalpha.flight.checks import bridge_dropouts
 from highalpha.identification import extract_coefficients
 from highalpha.sim import History, InitialCondition, Vehicle, f16
@@ -63,6 +73,7 @@ PILOT_QUANTITIES = {
 }
 
 _SURFACES = ("dh", "da", "dr", "dlef", "dsb", "nozzle_pitch", "nozzle_yaw")
+_PROPULSION = tuple(name for name, _ in sim_layout.PROPULSION_CHANNELS)
 
 
 class RecordReplayError(ValueError):
@@ -220,19 +231,28 @@ def flight_from_record(
     ]
     air = us1976(altitude, units="US")
     mach = speed / np.asarray(air.speed_of_sound)
-    engine = data.make_engine()
-    power = np.clip(_power(record, engine, mach), 0.0, 100.0)
-    throttle = _throttle(power, dt)
+    recorded_propulsion = all(record.has(name) for name in _PROPULSION)
+    if recorded_propulsion:
+        power = np.zeros(n)
+        throttle = np.zeros(n)
+    else:
+        engine = data.make_engine()
+        power = np.clip(_power(record, engine, mach), 0.0, 100.0)
+        throttle = _throttle(power, dt)
     surfaces = {name: _bridged(record.get(name), name, label) for name in _SURFACES}
     surfaces["dd"] = fcs.dd_per_da * surfaces["da"]
+    # propulsion and the channels outside the vocabulary: model channels of any aircraft
+    own = [c for c in record.channels if c != "time" and c not in QUANTITIES]
+    own = [*(_PROPULSION if recorded_propulsion else ()), *own]
+    model_inputs = {name: _bridged(record.get(name), name, label) for name in own}
 
-    reference = f16(aero="f16", aircraft=data, fcs=fcs, sensor_position_ft=sensor)
+    earth = flat_earth()
     a, b = np.radians(alpha), np.radians(beta)
     u, v, w = speed * np.cos(a) * np.cos(b), speed * np.sin(b), speed * np.sin(a) * np.cos(b)
     states = np.empty((n, sim_layout.N_SIM_STATES))
     for k in range(n):
         states[k] = initial_state_from_flight(
-            reference,
+            earth,
             altitude_ft=float(altitude[k]),
             velocity_body_ft_s=(float(u[k]), float(v[k]), float(w[k])),
             euler_rad=tuple(math.radians(float(x[k])) for x in attitude),
@@ -240,7 +260,7 @@ def flight_from_record(
             power_percent=float(power[k]),
         )
     channels: dict[str, NDArray[np.float64]] = {"time": time}
-    names = reference.state_names()
+    names = (*earth.state_names, "power_percent")
     channels |= {f"state.{name}": states[:, i] for i, name in enumerate(names)}
     channels |= {
         "alpha": alpha, "beta": beta, "V": speed, "p": rates[0], "q": rates[1], "r": rates[2],
@@ -260,6 +280,8 @@ def flight_from_record(
     inputs = pd.DataFrame({"time": time, "throttle": throttle})
     for name in fcs_layout.ACTUATOR_NAMES:
         inputs[name] = surfaces[name]
+    for name, values in model_inputs.items():
+        inputs[name] = values
     pilot_names = [q for q in PILOT_QUANTITIES if q in record.channels]
     for quantity in pilot_names:
         inputs[PILOT_QUANTITIES[quantity]] = _bridged(record.get(quantity), quantity, label)
@@ -315,7 +337,23 @@ def flight_from_record(
         )
 
     def vehicle(model: AeroModel) -> Vehicle:
-        return f16(aero=model, aircraft=data, fcs=fcs, sensor_position_ft=sensor)
+        declared = {item.name for item in model.compiled.inputs}
+        channels = tuple(
+            c
+            for c in own
+            if c in declared and c not in sim_layout.SIM_VARIABLES and c not in _PROPULSION
+        )
+        if not recorded_propulsion and not channels:
+            return f16(aero=model, aircraft=data, fcs=fcs, sensor_position_ft=sensor)
+        return Vehicle(
+            model=model,
+            aircraft=data,
+            engine=None if recorded_propulsion else data.make_engine(),
+            fcs=fcs,
+            sensor_position_ft=sensor,
+            channels=channels,
+            propulsion="recorded" if recorded_propulsion else "tables",
+        )
 
     return Flight(
         label=label,

@@ -254,7 +254,7 @@ def replay_flight(
                     start = flight.restarts[first]
                 else:
                     start = initial_condition_from_history(flight.history, first)
-                record = _inputs_from(flight.inputs, time[first], kind, flight.source)
+                record = _inputs_from(flight.inputs, time[first], kind, flight.source, vehicle)
                 if flight.fit_start and not isinstance(start, TrimResult):
                     start = fit_initial_condition(
                         vehicle, start, record, flight.history, first, steps, dt
@@ -349,7 +349,7 @@ def continue_flight(
         run = simulate(
             vehicle,
             start,
-            _inputs_from(inputs, (first - per) * dt, "pilot", source),
+            _inputs_from(inputs, (first - per) * dt, "pilot", source, vehicle),
             duration=per * dt,
             dt=dt,
             components=False,
@@ -485,11 +485,15 @@ def fit_initial_condition(
     )
 
 
-def _inputs_from(inputs: pd.DataFrame, t0: float, kind: str, source: str) -> RecordedInput:
-    """The recorded inputs from ``t0`` (s) on, on a clock starting there."""
+def _inputs_from(
+    inputs: pd.DataFrame, t0: float, kind: str, source: str, vehicle: Vehicle | None = None
+) -> RecordedInput:
+    """The recorded inputs from ``t0`` (s) on, on a clock starting there; the vehicle's model
+    channels (its own surfaces, recorded propulsion) among them."""
     window = inputs[inputs["time"] >= t0 - 1e-9].copy()
     window["time"] -= t0
-    return RecordedInput.from_frame(window, kind=kind, source=source)
+    own = vehicle.model_channel_units() if vehicle is not None else None
+    return RecordedInput.from_frame(window, kind=kind, source=source, model_channels=own or None)
 
 
 def _judged(
