@@ -16,11 +16,13 @@ from highalpha.flight import (
     QUANTITIES,
     REQUIRED,
     ChannelMapError,
+    FlightRecord,
     UnitError,
     convert,
     load_channel_map,
     parse_channel_map,
     quantity_table,
+    read_record,
 )
 from highalpha.state import UNITS
 
@@ -170,7 +172,11 @@ def test_a_channel_map_parses_and_writes_back():
         ({"format": "something/2"}, "format is 'something/2'"),
         ({"colour": "red"}, "unknown key 'colour'"),
         ({"channels": None}, "needs a 'channels' mapping"),
-        ({"channels": {"aoa": {"column": "a", "unit": "deg"}}}, "channels.aoa: unknown quantity"),
+        (
+            {"channels": {"angle of attack": {"column": "a", "unit": "deg"}}},
+            "channels.angle of attack: not a quantity of the vocabulary",
+        ),
+        ({"channels": {"canard": {"column": "c", "unit": "zorkmid"}}}, "unknown unit 'zorkmid'"),
         ({"channels": {"time": {"column": "t"}}}, "channels.time: needs a 'unit'"),
         ({"channels": {"time": {"unit": "s"}}}, "channels.time: needs a 'column'"),
         ({"channels": {"time": {"column": "t", "unit": "s", "gain": 2}}}, "unknown key 'gain'"),
@@ -233,6 +239,31 @@ def test_bad_channel_maps_are_named(changes, message):
     assert message in text
     assert text.startswith("flight.yaml")
     assert "\n" not in text
+
+
+def test_a_channel_outside_the_vocabulary_passes_through_in_its_unit(tmp_path):
+    # a canard the F-16 vocabulary does not know: kept as recorded (no conversion, no range)
+    time = np.arange(50) * 0.02
+    canard = np.linspace(-40.0, 40.0, 50)  # beyond any vocabulary surface range: not flagged
+    channels = {
+        "time": time, "alpha_vane": np.full(50, 5.0), "beta_vane": np.zeros(50),
+        "V": np.full(50, 500.0), "p": np.zeros(50), "q": np.zeros(50), "r": np.zeros(50),
+        "ax": np.zeros(50), "ay": np.zeros(50), "az": np.full(50, -32.174), "dh": np.zeros(50),
+        "da": np.zeros(50), "dr": np.zeros(50), "altitude": np.full(50, 10_000.0),
+        "canard": canard,
+    }  # fmt: skip
+    sensors = {"accelerometer": [0, 0, 0], "alpha_vane": [0, 0, 0], "beta_vane": [0, 0, 0]}
+    constants = {"weight": 20_000.0, "xcg": 0.35, "Ixx": 1e4, "Iyy": 5e4, "Izz": 6e4, "Ixz": 0.0}
+    with pytest.raises(ChannelMapError, match=r"canard.*give its unit"):
+        FlightRecord.from_arrays(channels, sensors, constants)
+    record = FlightRecord.from_arrays(channels, sensors, constants, units={"canard": "deg"})
+    assert record.passthrough == {"canard": "deg"}
+    np.testing.assert_array_equal(record.get("canard"), canard)
+    assert not record.report.range_flags
+    path = record.write(tmp_path / "canard.parquet")
+    again = read_record(path)
+    assert again.passthrough == {"canard": "deg"}
+    np.testing.assert_array_equal(again.get("canard"), canard)
 
 
 def test_channel_map_file_errors(tmp_path):

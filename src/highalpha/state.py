@@ -62,26 +62,68 @@ class AeroState:
     time: NDArray[np.float64] | None = None
     valid: bool | NDArray[np.bool_] = True
     extra: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+    extra_units: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         lengths = {
             f.name: np.size(getattr(self, f.name))
             for f in fields(self)
-            if f.name not in ("extra", "time") and np.ndim(getattr(self, f.name)) > 0
+            if f.name not in _NOT_CHANNELS and np.ndim(getattr(self, f.name)) > 0
         }
         if len(set(lengths.values())) > 1:
             raise StateError(f"aerodynamic state channels differ in length: {lengths}")
 
     def __len__(self) -> int:
-        sizes = [np.size(getattr(self, f.name)) for f in fields(self) if f.name != "extra"]
+        sizes = [
+            np.size(getattr(self, f.name))
+            for f in fields(self)
+            if f.name not in ("extra", "extra_units")
+        ]
         return max(sizes)
 
     def model_inputs(self, model_inputs: Mapping[str, object]) -> dict[str, Channel]:
-        """The subset of channels a model takes (by the model's input names)."""
-        return {name: getattr(self, name) for name in model_inputs if hasattr(self, name)}
+        """The channels a model takes, by the model's input names.
+
+        A state channel of the name; else an extra channel of the name, converted from its unit
+        (``extra_units``) to the input's (``unit`` of the mapping's value, when it has one); else
+        a quantity the state determines (:data:`DERIVED_INPUTS`: the air density from qbar and
+        V). Inputs none of these give are left out (the model takes its default, or says the
+        input is required).
+        """
+        out: dict[str, Channel] = {}
+        for name, item in model_inputs.items():
+            if name in CHANNELS:
+                out[name] = getattr(self, name)
+            elif name in self.extra:
+                target = getattr(item, "unit", None)
+                given = self.extra_units.get(name)
+                value = self.extra[name]
+                if target is not None and given is not None and given != target:
+                    value = units.conversion(given, str(target), name)(value)
+                out[name] = value
+            elif name in DERIVED_INPUTS:
+                out[name] = DERIVED_INPUTS[name](self)
+        return out
 
     def to_dict(self) -> dict[str, Channel | NDArray[np.bool_] | bool | None]:
         """Every channel by name (extra channels included)."""
-        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "extra"}
+        out = {
+            f.name: getattr(self, f.name)
+            for f in fields(self)
+            if f.name not in ("extra", "extra_units")
+        }
         out.update(self.extra)
         return out
+
+
+_NOT_CHANNELS = ("extra", "extra_units", "time")
+
+
+def _density(state: AeroState) -> Channel:
+    """Air density (slug/ft^3) from the state's dynamic pressure and airspeed, 2 qbar / V^2."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return 2.0 * np.asarray(state.qbar, float) / np.asarray(state.V, float) ** 2
+
+
+#: Model inputs an aerodynamic state determines without holding them (name -> function).
+DERIVED_INPUTS = {"rho": _density}

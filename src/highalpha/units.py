@@ -195,6 +195,12 @@ UNITS: dict[str, str] = {
     "LT": "ft*lbf",
     "MT": "ft*lbf",
     "NT": "ft*lbf",
+    "thrust_fx": "lbf",
+    "thrust_fy": "lbf",
+    "thrust_fz": "lbf",
+    "thrust_l": "ft*lbf",
+    "thrust_m": "ft*lbf",
+    "thrust_n": "ft*lbf",
     # mass properties
     "weight": "lbf",
     "xcg": "cbar",

@@ -155,12 +155,12 @@ MAP_CASES = {
     "a list": ("- 1\n- 2\n", "not a mapping"),
     "wrong format": (_map("highalpha-channel-map/1", "highalpha-channel-map/9"), "format is"),
     "unknown top key": (BASE_MAP + "colour: red\n", "unknown key 'colour'"),
-    "unknown quantity": (
+    "channel neither a quantity nor a pass-through name": (
         _map(
             "  dh: {column: DH_DEG, unit: deg}",
-            "  dh: {column: DH_DEG, unit: deg}\n  gamma: {column: DA_DEG, unit: deg}",
+            "  dh: {column: DH_DEG, unit: deg}\n  gamma-1: {column: GAMMA, unit: deg}",
         ),
-        "gamma",
+        "gamma-1",
     ),
     "unknown channel key": (
         _map("{column: DH_DEG, unit: deg}", "{column: DH_DEG, unit: deg, gain: 2}"),

@@ -34,6 +34,8 @@ from highalpha.safeyaml import load_yaml_text
 
 __all__ = [
     "AIRCRAFT_FORMAT",
+    "JSBSIM_AIRCRAFT_FORMAT",
+    "JSBSIM_MOMENT_REFERENCE_XCG",
     "AircraftData",
     "EngineInstallation",
     "bundled_aircraft",
@@ -41,6 +43,13 @@ __all__ = [
 ]
 
 AIRCRAFT_FORMAT = "highalpha-aircraft/1"
+#: The ``aircraft.yaml`` of an imported JSBSim aircraft (:mod:`highalpha.jsbsim.importer`).
+JSBSIM_AIRCRAFT_FORMAT = "highalpha-jsbsim-aircraft/1"
+#: Where an imported JSBSim aircraft's moment reference point (its AERORP) is placed on the chord
+#: (fraction of cbar): JSBSim does not place the mean aerodynamic chord; records flown in JSBSim
+#: (:mod:`highalpha.jsbsim.record`) give the c.g. as a fraction of cbar with the same placing.
+JSBSIM_MOMENT_REFERENCE_XCG = 0.25
+_INCH_FT = 1.0 / 12.0
 _STATUSES = {"source", "assumed", "estimated", "public"}
 _ENTRY_KEYS = {"value", "unit", "source", "location", "status", "note"}
 
@@ -201,16 +210,102 @@ def _section(
     return values, provenance
 
 
+def _entry(section: dict[str, Any], name: str, unit: str, where: str) -> Any:
+    """The value of ``section[name]`` (an entry ``{value, unit, ...}`` in ``unit``)."""
+    entry = section.get(name)
+    if not isinstance(entry, dict) or "value" not in entry:
+        raise AircraftDataError(f"{where}.{name} is missing (need a mapping with 'value')")
+    if str(entry.get("unit", "")) != unit:
+        raise AircraftDataError(f"{where}.{name}: unit {entry.get('unit')!r}, expected {unit!r}")
+    return entry["value"]
+
+
+def _point(section: dict[str, Any], name: str, where: str) -> NDArray[np.float64]:
+    value = _entry(section, name, "in", where)
+    if not isinstance(value, list | tuple) or len(value) != 3:
+        raise AircraftDataError(f"{where}.{name} must be [x, y, z] in, got {value!r}")
+    return np.asarray([float(v) for v in value])
+
+
+def _jsbsim_aircraft(document: dict[str, Any], path: Path) -> AircraftData:
+    """Aircraft data of an imported JSBSim aircraft (``aircraft.yaml`` of the import).
+
+    Geometry: JSBSim's metrics (S, b, cbar), the moment reference point its AERORP placed at
+    :data:`JSBSIM_MOMENT_REFERENCE_XCG` of the chord. Mass: the empty weight plus the point
+    masses (no fuel), their c.g., and the empty aircraft's inertias (JSBSim adds the point masses'
+    and the fuel's; a record flown in JSBSim carries its mass properties per slice). No engine
+    thrust tables and no nozzle: the propulsion of such an aircraft is recorded.
+    """
+    where = str(path)
+    try:
+        metrics, balance = document["metrics"], document["mass_balance"]
+        if not isinstance(metrics, dict) or not isinstance(balance, dict):
+            raise TypeError("metrics and mass_balance must be mappings")
+        chord = float(_entry(metrics, "chord", "ft", f"{where}: metrics"))
+        geometry = ReferenceGeometry(
+            wing_area=float(_entry(metrics, "wing_area", "ft^2", f"{where}: metrics")),
+            span=float(_entry(metrics, "span", "ft", f"{where}: metrics")),
+            mean_aerodynamic_chord=chord,
+            moment_reference_xcg=JSBSIM_MOMENT_REFERENCE_XCG,
+        )
+        reference = _point(metrics, "aero_rp", f"{where}: metrics")
+        weights = [float(_entry(balance, "empty_weight", "lbf", f"{where}: mass_balance"))]
+        points = [_point(balance, "cg", f"{where}: mass_balance")]
+        for k, item in enumerate(balance.get("point_masses") or []):
+            label = f"{where}: mass_balance.point_masses[{k}]"
+            weights.append(float(_entry(item, "weight", "lbf", label)))
+            points.append(_point(item, "location", label))
+        weight = float(np.sum(weights))
+        cg = np.average(np.stack(points), axis=0, weights=weights)
+        inertia = {
+            name: float(_entry(balance, name, "slug*ft^2", f"{where}: mass_balance"))
+            for name in ("ixx", "iyy", "izz", "ixz")
+        }
+        mass = MassProperties(
+            weight=weight,
+            **inertia,
+            # structural frame (in; x aft, y right, z up) to body axes from the AERORP
+            xcg=float(JSBSIM_MOMENT_REFERENCE_XCG + (cg[0] - reference[0]) * _INCH_FT / chord),
+            ycg=float((cg[1] - reference[1]) * _INCH_FT),
+            zcg=float(-(cg[2] - reference[2]) * _INCH_FT),
+        )
+    except (KeyError, TypeError, ValueError) as error:
+        if isinstance(error, AircraftDataError):
+            raise
+        raise AircraftDataError(f"{where}: not a complete imported aircraft ({error})") from None
+    source = document.get("source") or {}
+    return AircraftData(
+        name=f"jsbsim-{document.get('name', path.parent.name)}",
+        description=f"JSBSim aircraft {document.get('name', '')} as imported "
+        f"({source.get('file', '') if isinstance(source, dict) else ''})",
+        geometry=geometry,
+        mass=mass,
+        engine=None,
+        nozzle=None,
+        source=path,
+    )
+
+
 def load_aircraft(name_or_path: str | os.PathLike[str] = "f16") -> AircraftData:
-    """Load an aircraft data file by bundled name (``"f16"``) or path, validated."""
+    """Load an aircraft data file by bundled name (``"f16"``) or path, validated.
+
+    Also reads the ``aircraft.yaml`` of an imported JSBSim aircraft
+    (:data:`JSBSIM_AIRCRAFT_FORMAT`): JSBSim's S, b and cbar, its AERORP as the moment reference
+    point at :data:`JSBSIM_MOMENT_REFERENCE_XCG` of the chord, the empty weight plus point masses
+    (no fuel) with the empty aircraft's inertias, no engine tables and no nozzle.
+    """
     path = _resolve(name_or_path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
         raise AircraftDataError(f"{path}: cannot read ({str(error)[:120]})") from None
     document = load_yaml_text(text, str(path), AircraftDataError)
+    if isinstance(document, dict) and document.get("format") == JSBSIM_AIRCRAFT_FORMAT:
+        return _jsbsim_aircraft(document, path)
     if not isinstance(document, dict) or document.get("format") != AIRCRAFT_FORMAT:
-        raise AircraftDataError(f"{path}: not a {AIRCRAFT_FORMAT} file")
+        raise AircraftDataError(
+            f"{path}: not a {AIRCRAFT_FORMAT} (or {JSBSIM_AIRCRAFT_FORMAT}) file"
+        )
     references = document.get("references") or {}
     if not isinstance(references, dict) or not references:
         raise AircraftDataError(f"{path}: needs a 'references' mapping")

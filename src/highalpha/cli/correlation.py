@@ -10,6 +10,7 @@ from typing import Annotated
 import typer
 
 from highalpha.aero import load_model
+from highalpha.aircraft import AircraftData, load_aircraft
 from highalpha.cli.common import PREFIX, DatabaseOption, JsonOption, echo_json, fail, guarded
 from highalpha.correlation import overdrive
 from highalpha.correlation.reports import write_report
@@ -62,8 +63,22 @@ def extract_command(
     return extraction
 
 
+#: ``--aircraft`` of extract and overdrive: default the record's own aircraft.
+RecordAircraftOption = Annotated[
+    str | None,
+    typer.Option(
+        "--aircraft",
+        help="Aircraft data: bundled name, a highalpha-aircraft/1 file or an imported JSBSim "
+        "aircraft's aircraft.yaml (default: the record's aircraft).",
+    ),
+]
+
+
 def read_records(
-    paths: list[Path], channel_map: Path | None, reconstruct_first: bool = False
+    paths: list[Path],
+    channel_map: Path | None,
+    reconstruct_first: bool = False,
+    aircraft: AircraftData | str | None = None,
 ) -> list[tuple[str, FlightRecord | Exception]]:
     """Records as (id, record) pairs; an unreadable one is kept as its error (reported later).
 
@@ -77,7 +92,7 @@ def read_records(
         try:
             record = read_record(path, channel_map)
             if reconstruct_first:
-                record = corrected_record(record, reconstruct(record))
+                record = corrected_record(record, reconstruct(record, aircraft))
             loaded.append(record)
         except (ValueError, OSError) as error:
             loaded.append(error)
@@ -98,10 +113,13 @@ def extract(
             "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
         ),
     ] = False,
+    aircraft: RecordAircraftOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Extract the six aerodynamic coefficients per slice from a flight record."""
-    result = extract_command(record, channel_map, out, reconstruct_first=reconstruct_first)
+    result = extract_command(
+        record, channel_map, out, aircraft=aircraft, reconstruct_first=reconstruct_first
+    )
     valid = int(result.valid.sum())
     implausible = result.settings.get("implausible", {})
     if as_json:
@@ -140,13 +158,15 @@ def overdrive_command(
             "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
         ),
     ] = False,
+    aircraft: RecordAircraftOption = None,
 ) -> None:
     """Model against flight-extracted coefficients at every slice, with attribution."""
     if out.exists() and any(out.iterdir()):
         fail(f"{out}: exists and is not empty; not overwritten")
     model = load_model(db)
-    loaded = read_records(records, channel_map, reconstruct_first)
-    result = overdrive(loaded, model, progress=not as_json)
+    data = None if aircraft is None else load_aircraft(aircraft)
+    loaded = read_records(records, channel_map, reconstruct_first, data)
+    result = overdrive(loaded, model, aircraft=data, progress=not as_json)
     failed = [r for r in result.records if not r.ok]
     if len(failed) == len(result.records):
         # No report of residuals computed from nothing.

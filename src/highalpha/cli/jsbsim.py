@@ -61,7 +61,7 @@ def fly_command(
         inputs, note = {}, f"no build-up inputs in the truth ({error})"
     surfaces = SurfaceMap.for_inputs(inputs)
     properties = [*surfaces.properties()]
-    properties += [a for use in inputs.values() for a in use.aliases]
+    properties += [a for use in inputs.values() for a in (*use.aliases, use.spec.readback)]
     try:
         properties += read_aero_functions(aircraft)
         flight = fly(case, properties)

@@ -4,6 +4,14 @@ No integration: each slice is evaluated at its recorded (extracted) state, so ev
 between the flight-extracted coefficients and the model is a local model error, and the
 per-component breakdown and the attribution (:mod:`highalpha.correlation.attribution`) point to
 the component that causes it.
+
+The model takes every input the state gives by name (:meth:`~highalpha.state.AeroState.
+model_inputs`: the state's channels, the record's pass-through channels such as an aircraft's own
+surfaces, the density from qbar and V); an input without a default that none of these gives is
+an error naming it. The extracted moments are about the flight c.g.; the model's are moved there
+from its moment reference point by the c.g.'s lateral and vertical offsets, and by its
+longitudinal one too when the model has no ``xcg`` input (its moments are then about the
+reference point itself), as the simulator does (component ``reference_to_cg``).
 """
 
 from __future__ import annotations
@@ -22,6 +30,9 @@ from numpy.typing import NDArray
 from rich.progress import Progress
 
 from highalpha.aero import COEFFICIENTS, AeroModel
+from highalpha.aero.axes import transfer_moments
+from highalpha.aero.model import ModelInputError
+from highalpha.aircraft import AircraftData
 from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
 from highalpha.flight import FlightRecord
 from highalpha.identification import extract_coefficients
@@ -136,12 +147,23 @@ def compare_extraction(
     the record's slices are also added to those pooled accumulators (under ``lock``).
     """
     state = extraction.state
-    inputs = {}
     n = len(extraction.time)
-    for name in model.inputs:
-        if hasattr(state, name):
-            inputs[name] = np.broadcast_to(np.asarray(getattr(state, name), float), (n,))
+    inputs = {
+        name: np.broadcast_to(np.asarray(value, float), (n,))
+        for name, value in state.model_inputs(model.inputs).items()
+    }
+    missing = [
+        f"{name} ({item.unit})"
+        for name, item in model.inputs.items()
+        if name not in inputs and item.default is None
+    ]
+    if missing:
+        raise ModelInputError(
+            f"{record_id}: the model's input {', '.join(missing)} has no default and the record "
+            "has no channel of that name"
+        )
     result = model.evaluate(**inputs)
+    moved = _moments_to_cg(extraction, model, result.total)
     sensitivity = sensitivity_model(model)
     stacked = sensitivity.stack_inputs(**inputs)
     matrix = np.empty((len(sensitivity.component_keys), n))
@@ -156,7 +178,7 @@ def compare_extraction(
     for c in COEFFICIENTS:
         flight = np.asarray(extraction.coefficients[c], float)
         sigma = np.asarray(extraction.uncertainty[c], float)
-        model_total = np.asarray(result.total[c], float)
+        model_total = np.asarray(moved[c], float)
         residual = np.where(valid, flight - model_total, np.nan)
         columns[f"flight.{c}"] = flight
         columns[f"sigma.{c}"] = sigma
@@ -164,6 +186,8 @@ def compare_extraction(
         columns[f"residual.{c}"] = residual
         for name, value in result.components[c].items():
             columns[f"model.{c}.{name}"] = np.asarray(value, float)
+        if c in ("Cl", "Cm", "Cn"):
+            columns[f"model.{c}.reference_to_cg"] = model_total - np.asarray(result.total[c])
         chunk = (residual, sigma, inputs["alpha"], inputs["beta"], matrix)
         accumulator = Attribution(c, model)
         accumulator.add_matrix(*chunk)
@@ -174,11 +198,44 @@ def compare_extraction(
     return RecordResult(record_id, pd.DataFrame(columns), findings)
 
 
+def _moments_to_cg(
+    extraction: ExtractedSlices, model: AeroModel, total: Mapping[str, NDArray[np.float64]]
+) -> dict[str, NDArray[np.float64]]:
+    """The model's totals with the moments about the extraction's flight c.g. (module docstring).
+
+    The c.g. offsets come from the extraction (terms ``ycg``, ``zcg``; settings ``reference``);
+    without them (a stand-in holding only the slices) a model with an ``xcg`` input is taken as
+    it is.
+    """
+    n = len(extraction.time)
+    terms = getattr(extraction, "terms", None) or {}
+    settings = getattr(extraction, "settings", None) or {}
+    reference = settings.get("reference") if isinstance(settings, Mapping) else None
+    offset = np.zeros((n, 3))
+    for k, name in ((1, "ycg"), (2, "zcg")):
+        if name in terms:
+            offset[:, k] = -np.asarray(terms[name], float)
+    if "xcg" not in model.inputs:
+        if not isinstance(reference, Mapping):
+            raise ValueError(
+                "the model has no xcg input (moments about its reference point) and the "
+                "extraction does not say where its c.g. is"
+            )
+        xcg = np.asarray(extraction.state.xcg, float)
+        offset[:, 0] = (xcg - float(reference["xcg_ref"])) * float(reference["cbar_ft"])
+    if not offset.any():
+        return {c: np.asarray(total[c], float) for c in COEFFICIENTS}
+    if not isinstance(reference, Mapping):
+        raise ValueError("the extraction gives c.g. offsets but not its reference geometry")
+    return transfer_moments(total, offset, float(reference["b_ft"]), float(reference["cbar_ft"]))
+
+
 def overdrive(
     records: Iterable[OverdriveItem | tuple[str, OverdriveItem]],
     model: AeroModel,
     *,
     extract: Callable[[OverdriveItem], ExtractedSlices] | None = None,
+    aircraft: AircraftData | str | os.PathLike[str] | None = None,
     workers: int | None = None,
     progress: bool = False,
 ) -> OverdriveResult:
@@ -193,7 +250,9 @@ def overdrive(
         The aerodynamic model under test.
     extract
         Turns a record into an extraction (default: :func:`extract_coefficients` with its
-        defaults; extractions pass through).
+        defaults and ``aircraft``; extractions pass through).
+    aircraft
+        Aircraft data for the default extraction (None: each record's own aircraft).
     workers
         Threads (default: the number of cores). The compiled model kernels run without the
         interpreter lock, and threads share one compiled model, where processes would each
@@ -218,7 +277,9 @@ def overdrive(
         def extract(item: OverdriveItem) -> ExtractedSlices:
             if isinstance(item, Exception):  # a record that could not be read: report it
                 raise item
-            return item if hasattr(item, "coefficients") else extract_coefficients(item)
+            if hasattr(item, "coefficients"):
+                return item
+            return extract_coefficients(item, aircraft=aircraft)
 
     sensitivity_model(model)  # build once before the threads share it
     campaign = {c: Attribution(c, model) for c in COEFFICIENTS}

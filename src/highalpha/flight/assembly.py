@@ -21,6 +21,7 @@ from highalpha.flight.channels import (
     QUANTITIES,
     REQUIRED,
     ChannelMap,
+    channel_conversion,
     conversion,
 )
 from highalpha.flight.derivations import DERIVATIONS, Sigma
@@ -74,7 +75,7 @@ def assemble(
     for name, spec in mapping.channels.items():
         if spec.lag is not None:
             lag[name] = float(spec.lag)
-        convert = conversion(spec.unit, name)
+        convert = channel_conversion(spec.unit, name)
         scaled = (
             raw_columns[name] * spec.scale + spec.offset
             if (spec.scale != 1.0 or spec.offset != 0.0)
@@ -195,6 +196,8 @@ def assemble(
     for name, values in channels.items():
         valid[name] = np.isfinite(values)
         report.dropouts += checks.find_dropouts(name, values)
+        if name not in QUANTITIES:  # a pass-through channel: no range known
+            continue
         q = QUANTITIES[name]
         inside, flag = checks.flag_range(name, values, q.low, q.high, q.unit)
         in_range[name] = inside
@@ -221,7 +224,10 @@ def assemble(
     _check_inertia_constants(constants, label)
     return dict(
         channels=channels,
-        units={name: QUANTITIES[name].unit for name in channels},
+        units={
+            name: QUANTITIES[name].unit if name in QUANTITIES else mapping.channels[name].unit
+            for name in channels
+        },
         metadata=metadata,
         constants=constants,
         sensors=mapping.sensors,

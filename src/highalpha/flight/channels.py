@@ -42,6 +42,11 @@ A small YAML file says which column of a data file is which quantity and in whic
       airspeed_probe: [x, y, z]        # optional; without it V is the c.g. airspeed
       beta_vane_kind: sideslip         # sideslip: asin(v/V) (default) | flank: atan(v/u)
 
+A channel whose name is not a quantity of the vocabulary is a *pass-through* channel: it is
+kept as recorded, in its declared unit, with no range check, and reaches the aerodynamic model
+when the model has an input of that name (an aircraft's own surfaces such as ``elevator`` or
+``canard``, a flap, a recorded state such as ``alpha_dot``); its name must be an identifier.
+
 Units are the unit strings of :mod:`highalpha.units` (pint expressions with the flight-test
 spellings: ``g`` is standard gravity, ``cbar`` / ``%cbar`` / ``%MAC`` fractions / percent of the
 mean aerodynamic chord, ``psf`` lbf/ft^2, ``kts`` knots). A mass unit given for ``weight`` is read
@@ -82,8 +87,10 @@ __all__ = [
     "ConstantSpec",
     "Quantity",
     "SensorLayout",
+    "channel_conversion",
     "conversion",
     "convert",
+    "is_passthrough",
     "length_factor",
     "load_channel_map",
     "parse_channel_map",
@@ -196,14 +203,24 @@ _VOCABULARY = (
        0.0),
     _q("engine_momentum", OPTIONAL,
        "engine angular momentum along +x body (default: the aircraft data)", -2_000, 2_000),
-    _q("weight", REQUIRED, "gross weight at standard gravity", 5_000, 80_000),
+    _q("thrust_fx", OPTIONAL, "propulsive force along body x (all engines, recorded)",
+       -200_000, 400_000),
+    _q("thrust_fy", OPTIONAL, "propulsive force along body y", -100_000, 100_000),
+    _q("thrust_fz", OPTIONAL, "propulsive force along body z", -200_000, 200_000),
+    _q("thrust_l", OPTIONAL,
+       "propulsive rolling moment about the c.g. (propeller torque, gyroscopic, offset thrust)",
+       -1e7, 1e7),
+    _q("thrust_m", OPTIONAL, "propulsive pitching moment about the c.g.", -1e7, 1e7),
+    _q("thrust_n", OPTIONAL,
+       "propulsive yawing moment about the c.g. (p-factor, engine out)", -1e7, 1e7),
+    _q("weight", REQUIRED, "gross weight at standard gravity", 100, 2_000_000),
     _q("xcg", REQUIRED, "c.g., fraction of cbar aft of the MAC leading edge", 0, 1),
     _q("ycg", OPTIONAL, "c.g. lateral offset from the reference point, right", -5, 5, 0.0),
     _q("zcg", OPTIONAL, "c.g. vertical offset from the reference point, down", -5, 5, 0.0),
-    _q("Ixx", REQUIRED, "roll moment of inertia about the c.g.", 1e3, 1e6),
-    _q("Iyy", REQUIRED, "pitch moment of inertia about the c.g.", 1e3, 1e6),
-    _q("Izz", REQUIRED, "yaw moment of inertia about the c.g.", 1e3, 1e6),
-    _q("Ixz", REQUIRED, "product of inertia, integral of x z dm", -1e5, 1e5),
+    _q("Ixx", REQUIRED, "roll moment of inertia about the c.g.", 10, 1e8),
+    _q("Iyy", REQUIRED, "pitch moment of inertia about the c.g.", 10, 1e8),
+    _q("Izz", REQUIRED, "yaw moment of inertia about the c.g.", 10, 1e8),
+    _q("Ixz", REQUIRED, "product of inertia, integral of x z dm", -1e7, 1e7),
 )  # fmt: skip
 
 #: Every quantity by name, in a stable order.
@@ -257,6 +274,28 @@ def conversion(unit: str, quantity: str) -> Conversion:
     if quantity not in QUANTITIES:
         raise ChannelMapError(f"unknown quantity {brief(quantity)}")
     return _conversion(str(unit), QUANTITIES[quantity].unit, quantity)
+
+
+def is_passthrough(name: str) -> bool:
+    """True for a channel name outside the vocabulary (kept as recorded, in its own unit)."""
+    return name not in QUANTITIES
+
+
+def channel_conversion(unit: str, name: str) -> Conversion:
+    """The map a channel's values go through: to the project unit for a quantity of the
+    vocabulary, none for a pass-through channel (kept in its declared ``unit``)."""
+    if name in QUANTITIES:
+        return conversion(unit, name)
+    if not str(name).isidentifier():
+        raise ChannelMapError(
+            f"channel {brief(name)}: not a quantity of the vocabulary, nor a name a model input "
+            "can have (letters, digits, underscores)"
+        )
+    try:
+        units.parse(str(unit))
+    except units.UnitError as error:
+        raise UnitError(str(error)) from None
+    return Conversion(1.0, 0.0)
 
 
 def length_factor(unit: str) -> float:
@@ -408,7 +447,7 @@ def _check_unit(where: str, unit: object, quantity: str) -> str:
     if not isinstance(unit, str | int | float):
         raise ChannelMapError(f"{where}: unit must be a string, got {brief(unit)}")
     try:
-        conversion(str(unit), quantity)
+        channel_conversion(str(unit), quantity)
     except UnitError as error:
         raise UnitError(f"{where}: {error}") from None
     return str(unit)
@@ -434,8 +473,11 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
     columns: dict[str, str] = {}
     for name, entry in raw_channels.items():
         where = f"{label}: channels.{name}"
-        if name not in QUANTITIES:
-            raise ChannelMapError(f"{where}: unknown quantity (see highalpha.flight.QUANTITIES)")
+        if not isinstance(name, str) or not (name in QUANTITIES or name.isidentifier()):
+            raise ChannelMapError(
+                f"{where}: not a quantity of the vocabulary (highalpha.flight.QUANTITIES), nor a "
+                "pass-through name (letters, digits, underscores)"
+            )
         if not isinstance(entry, dict):
             raise ChannelMapError(f"{where}: must be a mapping with 'column' and 'unit'")
         extra = sorted(set(entry) - _CHANNEL_KEYS)
@@ -445,7 +487,8 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
         if not isinstance(column, str | int) or str(column) == "":
             raise ChannelMapError(f"{where}: needs a 'column' name")
         if "unit" not in entry:
-            raise ChannelMapError(f"{where}: needs a 'unit' (e.g. {QUANTITIES[name].unit!r})")
+            example = f" (e.g. {QUANTITIES[name].unit!r})" if name in QUANTITIES else ""
+            raise ChannelMapError(f"{where}: needs a 'unit'{example}")
         if str(column) in columns:
             raise ChannelMapError(
                 f"{where}: column {brief(column)} is already mapped to {columns[str(column)]}"

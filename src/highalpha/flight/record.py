@@ -183,10 +183,16 @@ class FlightRecord(TimeHistory):
         units = dict(units or {})
         noise = dict(noise or {})
         lag = dict(lag or {})
-        given = set(channels) | set(constants or {}) | set(units) | set(noise) | set(lag)
+        given = set(constants or {}) | (set(units) | set(noise) | set(lag)) - set(channels)
         unknown = sorted(given - set(QUANTITIES))
         if unknown:
             raise ChannelMapError(f"unknown quantity {unknown[0]!r} (see highalpha.flight)")
+        passthrough = sorted(set(channels) - set(QUANTITIES) - set(units))
+        if passthrough:
+            raise ChannelMapError(
+                f"channel {passthrough[0]!r} is not a quantity of the vocabulary: give its unit "
+                "(a pass-through channel is kept in its own unit)"
+            )
         for name, tau in lag.items():
             if name not in channels:
                 raise ChannelMapError(f"lag of {name!r}: only a recorded channel has a sensor lag")
@@ -196,7 +202,7 @@ class FlightRecord(TimeHistory):
             name: ChannelSpec(
                 quantity=name,
                 column=name,
-                unit=units.get(name, QUANTITIES[name].unit),
+                unit=units[name] if name in units else QUANTITIES[name].unit,
                 noise=None if noise.get(name) is None else float(np.max(noise[name])),
                 lag=None if lag.get(name) is None else float(lag[name]),
             )
@@ -283,10 +289,16 @@ class FlightRecord(TimeHistory):
     __getitem__ = get
 
     def unit(self, name: str) -> str:
-        """The project unit of a quantity the record has (channel, constant or default)."""
+        """The project unit of a quantity the record has (channel, constant or default); a
+        pass-through channel's own unit."""
         if not self.has(name):
             self.get(name)  # says why it is not available
-        return QUANTITIES[name].unit
+        return QUANTITIES[name].unit if name in QUANTITIES else self.units[name]
+
+    @property
+    def passthrough(self) -> dict[str, str]:
+        """Channels outside the vocabulary (name -> unit), kept as recorded for the model."""
+        return {name: self.units[name] for name in self.channels if name not in QUANTITIES}
 
     def compact(self, name: str) -> NDArray[np.float64]:
         """The quantity as (n,) for a channel, or (1,) for a constant or default (to broadcast)."""
@@ -424,7 +436,7 @@ class FlightRecord(TimeHistory):
         ]
         for name, where in self.origin.items():
             sigma = self.noise.get(name)
-            noise = "" if sigma is None else f", noise {np.max(sigma):.3g} {QUANTITIES[name].unit}"
+            noise = "" if sigma is None else f", noise {np.max(sigma):.3g} {self.unit(name)}"
             if self.lag.get(name):
                 noise += f", lag {self.lag[name]:g} s"
             lines.append(f"  {name:16s} {where}{noise}")
@@ -454,6 +466,8 @@ class FlightRecord(TimeHistory):
         )
         for name, values in self.channels.items():
             report.dropouts += checks.find_dropouts(name, values[rows])
+            if name not in QUANTITIES:  # pass-through: no range known
+                continue
             q = QUANTITIES[name]
             flag = checks.flag_range(name, values[rows], q.low, q.high, q.unit)[1]
             if flag is not None:
@@ -482,7 +496,7 @@ class FlightRecord(TimeHistory):
             name: ChannelSpec(
                 quantity=name,
                 column=name,
-                unit=QUANTITIES[name].unit,
+                unit=self.unit(name),
                 noise=_scalar_noise(self.noise.get(name)),
                 lag=self.lag.get(name),
             )

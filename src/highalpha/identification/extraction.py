@@ -24,7 +24,11 @@ Klein, "Aircraft System Identification", ch. 3; NASA SIDPAC):
    Mach scale with ``V_cg / V_probe``. (A pitot-static lag of 0.05 s at a speed change of
    10 ft/s^2 is 0.5 ft/s, 0.5 % of qbar at 200 ft/s: more than the noise, and one-signed.)
 4. **Thrust** (recorded, or the engine model from power or throttle at the recorded altitude and
-   Mach) and **thrust vectoring**, the convention of
+   Mach) and **thrust vectoring**; or, when the record has them, the **recorded propulsive force
+   and moment** about the c.g. (``thrust_fx, thrust_fy, thrust_fz, thrust_l, thrust_m,
+   thrust_n``, body axes: a propeller's torque, p-factor and gyroscopic moments included),
+   subtracted as they are instead of the thrust-line model below. The thrust line follows the
+   convention of
    :func:`highalpha.aircraft.thrust_forces_moments_array` (computed in the compiled loop; a test
    holds the two equal)::
 
@@ -49,7 +53,9 @@ Klein, "Aircraft System Identification", ch. 3; NASA SIDPAC):
 
 The state of each slice (an :class:`~highalpha.state.AeroState`) holds the c.g. flow angles and
 airspeed, the rates used (smoothed; the recorded ones where no centred window exists, so that the
-ends of a record still have states), surfaces, thrust, c.g. and qbar.
+ends of a record still have states), surfaces, thrust, c.g. and qbar, and, as its ``extra``
+channels, the record's pass-through channels (an aircraft's own surfaces and recorded model
+inputs, in their recorded units) for the model.
 
 Uncertainty: first-order propagation of white sensor noise (1-sigma figures from the channel map,
 the record, or the ``noise`` argument) through these formulas, per slice and coefficient. Sources:
@@ -131,7 +137,27 @@ _POINT_INPUTS = (
     "Ixz",
     "ram_drag",
     "engine_momentum",
+    "thrust_fx",
+    "thrust_fy",
+    "thrust_fz",
+    "thrust_l",
+    "thrust_m",
+    "thrust_n",
 )
+#: The recorded propulsive force (lbf) and moment about the c.g. (ft lbf), body axes.
+PROPULSION = ("thrust_fx", "thrust_fy", "thrust_fz", "thrust_l", "thrust_m", "thrust_n")
+
+
+def _recorded_propulsion(record: FlightRecord) -> bool:
+    """True when the record has the six propulsion channels (an error when it has only some)."""
+    present = [name for name in PROPULSION if record.has(name)]
+    if present and len(present) < len(PROPULSION):
+        missing = ", ".join(name for name in PROPULSION if name not in present)
+        raise ExtractionError(
+            f"record {record.label}: has {', '.join(present)} but not {missing}: the recorded "
+            "propulsion needs all six force and moment channels"
+        )
+    return bool(present)
 
 
 def _dilate(mask: np.ndarray, half: int) -> np.ndarray:
@@ -234,9 +260,18 @@ def extract_coefficients(
     weight, ixx, iyy, izz, ixz, xcg, ycg, zcg = (
         record.compact(name) for name in ("weight", "Ixx", "Iyy", "Izz", "Ixz", "xcg", "ycg", "zcg")
     )
+    propulsion_recorded = _recorded_propulsion(record)
     if record.has("engine_momentum"):
         he = record.compact("engine_momentum")
         he_source = "recorded"
+    elif propulsion_recorded:
+        he = np.zeros(1)
+        he_source = "0 (gyroscopic moments are in the recorded propulsive moments)"
+    elif engine is None and aircraft.engine is None:
+        raise ExtractionError(
+            f"record {record.label}: aircraft {aircraft.name} has no engine data; record "
+            "engine_momentum or the propulsive force and moment (thrust_fx ... thrust_n)"
+        )
     else:
         he_value = (
             engine.angular_momentum if engine is not None else aircraft.engine.angular_momentum
@@ -244,8 +279,23 @@ def extract_coefficients(
         he = np.array([float(he_value)])
         he_source = f"{he_value:g} slug ft^2/s ({'engine' if engine is not None else 'aircraft'})"
 
-    # 3. thrust and vectoring.
-    thrust, thrust_sigma, flags, thrust_source = thrust_per_slice(record, engine, aircraft, figures)
+    # 3. thrust and vectoring (the thrust line is not used when the propulsion is recorded).
+    if propulsion_recorded:
+        thrust = record.get("thrust") if record.has("thrust") else record.get("thrust_fx")
+        thrust_sigma = np.zeros(n)
+        flags = np.zeros(n, dtype=np.int64)
+        thrust_source = "recorded propulsive force and moment (thrust_fx ... thrust_n)"
+        nozzle_position = np.zeros(3)
+    else:
+        if aircraft.nozzle is None:
+            raise ExtractionError(
+                f"record {record.label}: aircraft {aircraft.name} has no thrust line (nozzle "
+                "position); record the propulsive force and moment (thrust_fx ... thrust_n)"
+            )
+        thrust, thrust_sigma, flags, thrust_source = thrust_per_slice(
+            record, engine, aircraft, figures
+        )
+        nozzle_position = aircraft.nozzle.position_ft
     # Unit thrust direction u = (cos dy cos dp, sin dy, -cos dy sin dp): once when the nozzle
     # angles are constants, per slice when they are channels.
     dp = np.radians(record.compact("nozzle_pitch"))
@@ -284,8 +334,8 @@ def extract_coefficients(
         weight, ixx, iyy, izz, ixz, he, xcg, ycg, zcg,
         record.sensors.position("accelerometer"), record.sensors.reference == "cg",
         float(geometry.moment_reference_xcg), S, b, cbar,
-        np.ascontiguousarray(thrust, dtype=float), record.compact("ram_drag"), direction,
-        aircraft.nozzle.position_ft, qbar,
+        np.zeros(n) if propulsion_recorded else np.ascontiguousarray(thrust, dtype=float),
+        record.compact("ram_drag"), direction, nozzle_position, qbar,
         sigma("ax"), sigma("ay"), sigma("az"),
         sigma("p", rate_gain), sigma("q", rate_gain), sigma("r", rate_gain),
         sigma("p", fit.derivative_gain), sigma("q", fit.derivative_gain),
@@ -294,6 +344,15 @@ def extract_coefficients(
         np.ascontiguousarray(thrust_sigma, dtype=float),
         results, acceleration_cg, thrust_terms,
     )  # fmt: skip
+    if propulsion_recorded:
+        # C -= F_P / (qbar S) (moments also / b or cbar); the channels' noise adds in quadrature.
+        for k, name in enumerate(PROPULSION):
+            scale = qbar * S * (1.0 if k < 3 else cbar if k == 4 else b)
+            values = record.get(name)
+            thrust_terms[k] = values
+            results[k] -= values / scale
+            spread = np.asarray(figures.get(name, record.sigma(name)), dtype=float) / scale
+            results[6 + k] = np.hypot(results[6 + k], spread)
     coefficients = {c: results[k] for k, c in enumerate(COEFFICIENTS)}
     sigmas = {c: results[6 + k] for k, c in enumerate(COEFFICIENTS)}
     terms = {name: acceleration_cg[k] for k, name in enumerate(("ax_cg", "ay_cg", "az_cg"))}
@@ -351,8 +410,11 @@ def extract_coefficients(
         mach=mach,
         time=time,
         valid=valid,
+        extra={name: record.get(name) for name in record.passthrough},
+        extra_units=record.passthrough,
     )
     terms |= {"pdot": p_dot, "qdot": q_dot, "rdot": r_dot}
+    terms |= {"ycg": record.get("ycg"), "zcg": record.get("zcg")}
     terms |= {
         name: thrust_terms[i] for i, name in enumerate(("FTx", "FTy", "FTz", "LT", "MT", "NT"))
     }
@@ -379,7 +441,9 @@ def extract_coefficients(
         "thrust": thrust_source,
         "sensor_lags": lag_notes,
         "engine_momentum": he_source,
-        "nozzle_position_ft": [float(v) for v in aircraft.nozzle.position_ft],
+        "nozzle_position_ft": None
+        if propulsion_recorded
+        else [float(v) for v in aircraft.nozzle.position_ft],
         # per-slice figures (propagated to derived channels) by their largest value
         "noise": {name: float(np.max(value)) for name, value in figures.items()},
         "min_qbar_psf": min_qbar,

@@ -6,9 +6,12 @@ An :class:`Extraction` is a :class:`~highalpha.timehistory.TimeHistory` whose ch
   ``sigma_CX ... sigma_Cn``;
 - the :class:`~highalpha.state.AeroState` used for the slices (``alpha, beta, V, qbar, mach, p, q,
   r``, surfaces, nozzle, thrust, ``xcg``) and ``sigma_alpha``, ``sigma_beta``;
+- the state's extra channels (the record's pass-through channels: an aircraft's own surfaces,
+  recorded model inputs), in their recorded units, named in the settings' ``model_channels``;
 - ``valid`` (True where the slice is usable) and ``flags`` (bits ``FLAG_*``);
-- the intermediate terms ``pdot, qdot, rdot``, ``ax_cg, ay_cg, az_cg`` and the thrust force and
-  moment ``FTx, FTy, FTz, LT, MT, NT``,
+- the intermediate terms ``pdot, qdot, rdot``, ``ax_cg, ay_cg, az_cg``, the thrust force and
+  moment ``FTx, FTy, FTz, LT, MT, NT`` and the c.g. offsets ``ycg, zcg`` from the moment
+  reference point (the moments are about the c.g. they place),
 
 in the units of :data:`EXTRACTION_UNITS`; its metadata is the extraction's settings (aircraft,
 smoothing, thrust source, noise figures used).
@@ -49,7 +52,10 @@ __all__ = [
 
 COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
 #: Intermediate arrays of an extraction: rate derivatives, c.g. specific force, thrust terms.
-TERMS = ("pdot", "qdot", "rdot", "ax_cg", "ay_cg", "az_cg", "FTx", "FTy", "FTz", "LT", "MT", "NT")
+TERMS = (
+    "pdot", "qdot", "rdot", "ax_cg", "ay_cg", "az_cg", "FTx", "FTy", "FTz", "LT", "MT", "NT",
+    "ycg", "zcg",
+)  # fmt: skip
 # Channels of the state an extraction keeps (time is the history's own).
 _STATE = tuple(name for name in aero_state.CHANNELS if name != TIME)
 
@@ -128,11 +134,17 @@ class Extraction(TimeHistory):
         channels |= {"sigma_alpha": uncertainty["alpha"], "sigma_beta": uncertainty["beta"]}
         channels |= {"valid": valid, "flags": flags}
         channels |= {name: terms[name] for name in TERMS if name in terms}
-        return cls(
-            channels=channels,
-            units={name: EXTRACTION_UNITS[name] for name in channels},
-            metadata=dict(settings),
-        )
+        clash = sorted(set(state.extra) & set(channels))
+        if clash:
+            raise ExtractionError(
+                f"record channel {clash[0]!r} has the name of an extraction channel; rename it"
+            )
+        units_of = {name: EXTRACTION_UNITS[name] for name in channels}
+        channels |= dict(state.extra)
+        units_of |= {name: state.extra_units.get(name, "1") for name in state.extra}
+        metadata = dict(settings)
+        metadata["model_channels"] = {name: units_of[name] for name in state.extra}
+        return cls(channels=channels, units=units_of, metadata=metadata)
 
     def __repr__(self) -> str:
         return (
@@ -175,8 +187,14 @@ class Extraction(TimeHistory):
     def state(self) -> AeroState:
         """The :class:`~highalpha.state.AeroState` at the c.g. used for the slices (flow angles
         corrected, rates smoothed when the smoothing says so, thrust used, qbar used)."""
+        extra = self.settings.get("model_channels")
+        extra = extra if isinstance(extra, Mapping) else {}
         return AeroState(
-            **{name: self.channels[name] for name in _STATE}, time=self.time, valid=self.valid
+            **{name: self.channels[name] for name in _STATE},
+            time=self.time,
+            valid=self.valid,
+            extra={str(name): self.channels[str(name)] for name in extra},
+            extra_units={str(name): str(unit) for name, unit in extra.items()},
         )
 
     @staticmethod

@@ -27,6 +27,7 @@ from typing import Any
 import pandas as pd
 import yaml
 
+from highalpha.aircraft.aircraft_data import JSBSIM_AIRCRAFT_FORMAT
 from highalpha.database import Database, load_database
 from highalpha.jsbsim import aircraft as parts
 from highalpha.jsbsim.aerodynamics import convert_aerodynamics
@@ -47,7 +48,7 @@ __all__ = [
     "verify_import",
 ]
 
-AIRCRAFT_FORMAT = "highalpha-jsbsim-aircraft/1"
+AIRCRAFT_FORMAT = JSBSIM_AIRCRAFT_FORMAT
 CHECK_FILE = "check_data.csv"
 DATABASE_FOLDER = "database"
 AIRCRAFT_FILE = "aircraft.yaml"

@@ -11,7 +11,14 @@
 - surfaces as the aerodynamic tables read them (:class:`SurfaceMap`): ``dh`` the elevator,
   ``da`` minus the aileron (JSBSim's positive aileron rolls right, highalpha's left), ``dr`` the
   rudder, ``dlef`` and ``dsb`` where the aircraft has them, in degrees;
-- thrust ``forces/fbx-prop-lbs`` (the propulsive force along body x), throttle position;
+- thrust ``forces/fbx-prop-lbs`` (the propulsive force along body x) and the whole propulsive
+  force and moment about the c.g. in body axes (``thrust_fx`` ... ``thrust_n``, from
+  ``forces/fb*-prop-lbs`` and ``moments/*-prop-lbsft``: propeller torque, p-factor and
+  gyroscopic moments included), throttle position;
+- every input of the imported build-up that an extraction's state does not give (surfaces and
+  flaps under the build-up's names, ``alpha_dot``, a stall-hysteresis state, the
+  propeller-induced velocity, the height over the span ...), in build-up units, as pass-through
+  channels (:func:`model_input_channels`);
 - weight (``inertia/mass-slugs`` g0), c.g. and inertias every step, ``Ixz = -inertia/ixz``
   (JSBSim's property is the tensor element, the negative of the product of inertia).
 
@@ -41,17 +48,22 @@ import pandas as pd
 
 from highalpha.aero.axes import transfer_moments
 from highalpha.aircraft import STANDARD_GRAVITY_FT_S2, MassProperties
-from highalpha.flight import FlightRecord, sidecar_path
+from highalpha.aircraft.aircraft_data import JSBSIM_MOMENT_REFERENCE_XCG
+from highalpha.flight import QUANTITIES, FlightRecord, sidecar_path
 from highalpha.jsbsim.flight import FlightError, JSBSimFlight
 from highalpha.jsbsim.functions import InputUse
+from highalpha.state import CHANNELS as STATE_CHANNELS
+from highalpha.state import DERIVED_INPUTS
 
 __all__ = [
+    "PROPULSION_CHANNELS",
     "RecordOptions",
     "SurfaceMap",
     "eyepoint_specific_force",
     "flight_record",
     "local_flow",
     "mass_properties_at",
+    "model_input_channels",
     "output_paths",
     "reference_coefficients",
     "truth_frame",
@@ -59,8 +71,21 @@ __all__ = [
 ]
 
 #: Position given to JSBSim's AERORP on the mean aerodynamic chord (fraction of cbar aft of its
-#: leading edge) when nothing better is known; JSBSim models put it near the quarter chord.
-MOMENT_REFERENCE_XCG = 0.25
+#: leading edge) when nothing better is known; JSBSim models put it near the quarter chord. The
+#: imported aircraft's data (:func:`highalpha.aircraft.load_aircraft`) place it there too.
+MOMENT_REFERENCE_XCG = JSBSIM_MOMENT_REFERENCE_XCG
+
+
+#: Record channel -> JSBSim property of the propulsive force (body axes) and its moment about
+#: the c.g. (the simulator's recorded-propulsion channels have the same names and units).
+PROPULSION_CHANNELS: dict[str, str] = {
+    "thrust_fx": "forces/fbx-prop-lbs",
+    "thrust_fy": "forces/fby-prop-lbs",
+    "thrust_fz": "forces/fbz-prop-lbs",
+    "thrust_l": "moments/l-prop-lbsft",
+    "thrust_m": "moments/m-prop-lbsft",
+    "thrust_n": "moments/n-prop-lbsft",
+}
 
 
 @dataclass(frozen=True)
@@ -221,13 +246,60 @@ def mass_properties_at(
     )
 
 
+def _input_values(flight: JSBSimFlight, inputs: Mapping[str, InputUse]) -> dict[str, np.ndarray]:
+    """Each build-up input along the flight in build-up units, where JSBSim recorded it."""
+    d = flight.data
+    out = {}
+    for use_name, use in inputs.items():
+        readback = use.spec.readback
+        if readback in d:
+            out[use_name] = d[readback] * use.spec.readback_scale
+            continue
+        alias = next((a for a in use.aliases.values() if a.property in d and not a.absolute), None)
+        if alias is not None:
+            out[use_name] = d[alias.property] / alias.factor
+    return out
+
+
+def model_input_channels(
+    flight: JSBSimFlight, inputs: Mapping[str, InputUse]
+) -> tuple[dict[str, np.ndarray], dict[str, str]]:
+    """The build-up inputs a record carries as channels, and their units.
+
+    Every input except those an extraction's aerodynamic state gives (flow angles, rates,
+    airspeed, qbar, Mach; the density from qbar and V) and those that are quantities of the
+    record vocabulary.
+
+    Raises
+    ------
+    FlightError
+        JSBSim did not record an input (fly with the import's input properties).
+    """
+    values = _input_values(flight, inputs)
+    channels: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {}
+    for name, use in inputs.items():
+        if name in STATE_CHANNELS or name in DERIVED_INPUTS or name in QUANTITIES:
+            continue
+        if name not in values:
+            raise FlightError(
+                f"flight {flight.case.name}: JSBSim recorded none of {use.spec.readback!r}, "
+                f"{sorted(use.aliases)} for model input {name!r}"
+            )
+        channels[name] = values[name]
+        units[name] = use.spec.unit
+    return channels, units
+
+
 def flight_record(
     flight: JSBSimFlight,
     options: RecordOptions | None = None,
     surfaces: SurfaceMap | None = None,
     aircraft: str | None = None,
+    inputs: Mapping[str, InputUse] | None = None,
 ) -> FlightRecord:
-    """The JSBSim flight as a :class:`~highalpha.flight.FlightRecord` (module docstring)."""
+    """The JSBSim flight as a :class:`~highalpha.flight.FlightRecord` (module docstring);
+    ``inputs``: the imported build-up's, recorded as pass-through channels."""
     options = options or RecordOptions()
     surfaces = surfaces or SurfaceMap(
         {
@@ -290,8 +362,11 @@ def flight_record(
     constants: dict[str, float] = {"engine_momentum": 0.0}
     if options.thrust == "recorded":
         channels["thrust"] = d["forces/fbx-prop-lbs"]
+        channels |= {name: d[prop] for name, prop in PROPULSION_CHANNELS.items()}
     else:
         constants["thrust"] = 0.0
+    model_channels, units = model_input_channels(flight, inputs or {})
+    channels |= model_channels
     if options.cg_in is None:
         cg = flight.cg_ft
         xcg = layout.xcg_fraction(d["inertia/cg-x-in"], options.moment_reference_xcg)
@@ -316,6 +391,7 @@ def flight_record(
         channels,
         sensors=sensors,
         constants=constants,
+        units=units,
         aircraft=aircraft or f"jsbsim-{Path(flight.case.aircraft).name}",
         flight=f"JSBSim {flight.case.aircraft}",
         test_point=flight.case.name,
@@ -364,14 +440,7 @@ def truth_frame(flight: JSBSimFlight, inputs: Mapping[str, InputUse] | None = No
     columns |= reference_coefficients(flight, "aero_rp_transfer")
     about_cg = reference_coefficients(flight, "cg")
     columns |= {f"{k}_cg": about_cg[k] for k in ("Cl", "Cm", "Cn")}
-    for use_name, use in (inputs or {}).items():
-        readback = use.spec.readback
-        if readback in d:
-            columns[f"input:{use_name}"] = d[readback] * use.spec.readback_scale
-            continue
-        alias = next((a for a in use.aliases.values() if a.property in d and not a.absolute), None)
-        if alias is not None:
-            columns[f"input:{use_name}"] = d[alias.property] / alias.factor
+    columns |= {f"input:{k}": v for k, v in _input_values(flight, inputs or {}).items()}
     columns |= {name: values for name, values in d.items() if name != "time"}
     return pd.DataFrame(columns)
 
@@ -405,7 +474,7 @@ def write_flight(
     """
     paths = output_paths(out)
     target = paths["record"]
-    record = flight_record(flight, options, surfaces)
+    record = flight_record(flight, options, surfaces, inputs=inputs)
     truth = truth_frame(flight, inputs)
     commands = sorted({s.command for s in flight.case.signals})
     pilot = pd.DataFrame(
