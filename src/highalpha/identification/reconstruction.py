@@ -344,7 +344,8 @@ class _Problem:
         speed = np.linalg.norm(vp, axis=-1)
 
         def sensor(values: NDArray, channel: str) -> NDArray:
-            return _lagged(values, self.lag[channel], dt)
+            # a channel the record lacks (psi) has no declared lag; its output is not compared
+            return _lagged(values, self.lag.get(channel, 0.0), dt)
 
         out = {
             "alpha_vane": (1.0 + self._value(params, "alpha_vane", "scale"))[:, None]
@@ -637,6 +638,7 @@ def corrected_record(record: FlightRecord, reconstruction: Reconstruction) -> Fl
         channels,
         record.sensors,
         constants=constants,
+        units=record.passthrough,
         noise=noise,
         lag=record.lag,
         aircraft=record.info.aircraft,

@@ -322,6 +322,7 @@ def flight_record(
         "altitude": d["position/h-sl-ft"],
         "phi": np.degrees(d["attitude/phi-rad"]),
         "theta": np.degrees(d["attitude/theta-rad"]),
+        "psi": np.degrees(d["attitude/psi-rad"]),
         **surfaces.values(d),
     }
     if "fcs/throttle-pos-norm" in d:
