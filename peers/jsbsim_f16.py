@@ -187,7 +187,11 @@ MOMENT_REFERENCE_XCG = 0.35
 F16_BOOM_IN = (-486.6, 0.0, -8.7)
 
 #: How the F-16 peer records are written: vanes at the radome tip, AERORP at 0.35 cbar.
-DEFAULT_OPTIONS = RecordOptions(air_data_in=F16_BOOM_IN, moment_reference_xcg=MOMENT_REFERENCE_XCG)
+#: The thrust is recorded as the body-x force only, so that the extraction's thrust line (the
+#: thruster in :func:`jsbsim_f16_aircraft`) is what is checked against JSBSim's propulsive moment.
+DEFAULT_OPTIONS = RecordOptions(
+    air_data_in=F16_BOOM_IN, moment_reference_xcg=MOMENT_REFERENCE_XCG, thrust="x_force"
+)
 
 #: The surfaces as f16.xml's tables read them: the aileron before its actuator, the discrete
 #: leading-edge flap, the speed brake (da = -aileron: JSBSim's positive aileron rolls right).

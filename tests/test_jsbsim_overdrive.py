@@ -25,12 +25,12 @@ from highalpha.aero import AeroModel
 from highalpha.aircraft import load_aircraft
 from highalpha.cli import app
 from highalpha.correlation import overdrive
-from highalpha.flight import read_record
-from highalpha.identification import extract_coefficients
+from highalpha.flight import FlightRecord, read_record
+from highalpha.identification import ExtractionError, extract_coefficients
 from highalpha.jsbsim import convert_aircraft
 from highalpha.jsbsim.flight import FlightCase, fly
 from highalpha.jsbsim.manoeuvres import manoeuvre
-from highalpha.jsbsim.record import SurfaceMap, flight_record, write_flight
+from highalpha.jsbsim.record import RecordOptions, SurfaceMap, flight_record, write_flight
 
 pytestmark = pytest.mark.peer
 runner = CliRunner()
@@ -166,3 +166,17 @@ def test_extract_without_aircraft_data_names_the_option(flown, tmp_path):
     )
     assert done.exit_code == 0, done.output
     assert out.is_file()
+
+
+def test_propulsion_needs_all_six_channels_or_a_thrust_line(flown):
+    converted, flight, _, aircraft_file = flown
+    surfaces = SurfaceMap.for_inputs(converted.inputs)
+    # the body-x force alone: the imported aircraft has no thrust line to put it on
+    x_only = flight_record(flight, RecordOptions(thrust="x_force"), surfaces)
+    with pytest.raises(ExtractionError, match="no thrust line"):
+        extract_coefficients(x_only, aircraft=aircraft_file)
+    full = flight_record(flight, RecordOptions(), surfaces)
+    channels = {n: v for n, v in full.channels.items() if n in full.recorded and n != "thrust_l"}
+    partial = FlightRecord.from_arrays(channels, full.sensors, full.constants)
+    with pytest.raises(ExtractionError, match="but not thrust_l"):
+        extract_coefficients(partial, aircraft=aircraft_file)

@@ -159,8 +159,8 @@ def compare_extraction(
     ]
     if missing:
         raise ModelInputError(
-            f"{record_id}: the model's input {', '.join(missing)} has no default and the record "
-            "has no channel of that name"
+            f"the model's input {', '.join(missing)} has no default and the record has no "
+            "channel of that name"
         )
     result = model.evaluate(**inputs)
     moved = _moments_to_cg(extraction, model, result.total)

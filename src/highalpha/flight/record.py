@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from highalpha.aircraft import AircraftData, ReferenceGeometry, load_aircraft
+from highalpha.aircraft import AircraftData, AircraftDataError, ReferenceGeometry, load_aircraft
 from highalpha.flight import checks
 from highalpha.flight.airdata import flow_at_cg
 from highalpha.flight.assembly import assemble
@@ -362,7 +362,13 @@ class FlightRecord(TimeHistory):
         """The aircraft data: ``aircraft`` itself, loaded from a name or path, or when None the
         record's own (``info.aircraft``)."""
         if aircraft is None:
-            return load_aircraft(self.info.aircraft)
+            try:
+                return load_aircraft(self.info.aircraft)
+            except AircraftDataError as error:
+                raise AircraftDataError(
+                    f"record {self.label}: {error}; give the aircraft data (an aircraft file, or "
+                    "an imported JSBSim aircraft's aircraft.yaml)"
+                ) from None
         if isinstance(aircraft, str | os.PathLike):
             return load_aircraft(aircraft)
         return aircraft

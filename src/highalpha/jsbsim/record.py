@@ -159,7 +159,9 @@ class RecordOptions:
     ixz_sign
         +1: ``Ixz = -inertia/ixz-slugs_ft2``; -1 takes the property as Ixz.
     thrust
-        ``"recorded"`` (JSBSim's) or ``"none"`` (left out).
+        ``"recorded"``: JSBSim's propulsive force and moment (``thrust_fx`` ... ``thrust_n``)
+        and the body-x force ``thrust``; ``"x_force"``: ``thrust`` only (the extraction puts it
+        on the aircraft data's thrust line); ``"none"``: left out.
     cg_in
         A fixed c.g. (structural in) recorded instead of JSBSim's ``inertia/cg-*-in``.
     moment_reference_xcg
@@ -178,7 +180,7 @@ class RecordOptions:
         choices = {
             "accelerometer": ("eyepoint", "a_pilot", "cg"),
             "mass_properties": ("per_step", "initial"),
-            "thrust": ("recorded", "none"),
+            "thrust": ("recorded", "x_force", "none"),
         }
         for name, allowed in choices.items():
             if getattr(self, name) not in allowed:
@@ -361,10 +363,11 @@ def flight_record(
         boom = [float(v) for v in layout.body_from_rp(point)]
         sensors |= {"alpha_vane": boom, "beta_vane": boom, "airspeed_probe": boom}
     constants: dict[str, float] = {"engine_momentum": 0.0}
-    if options.thrust == "recorded":
+    if options.thrust in ("recorded", "x_force"):
         channels["thrust"] = d["forces/fbx-prop-lbs"]
+    if options.thrust == "recorded":
         channels |= {name: d[prop] for name, prop in PROPULSION_CHANNELS.items()}
-    else:
+    elif options.thrust == "none":
         constants["thrust"] = 0.0
     model_channels, units = model_input_channels(flight, inputs or {})
     channels |= model_channels
