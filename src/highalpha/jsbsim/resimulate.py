@@ -42,7 +42,12 @@ from highalpha.jsbsim.flight import FlightCase, FlightError, JSBSimFlight, fly
 from highalpha.jsbsim.functions import InputUse
 from highalpha.jsbsim.importer import convert_aircraft
 from highalpha.jsbsim.manoeuvres import manoeuvre
-from highalpha.jsbsim.record import MOMENT_REFERENCE_XCG, mass_properties_at, truth_frame
+from highalpha.jsbsim.record import (
+    MOMENT_REFERENCE_XCG,
+    PROPULSION_CHANNELS,
+    mass_properties_at,
+    truth_frame,
+)
 from highalpha.sim import History, RecordedInput, Vehicle, simulate
 from highalpha.sim import layout as sim_layout
 from highalpha.sim.runner import InitialCondition
@@ -50,7 +55,6 @@ from highalpha.sim.vehicle import initial_state_from_flight
 from highalpha.validation.compare import QUALIFICATION_TOLERANCES, Tolerance, compare_histories
 
 __all__ = [
-    "PROPULSION_PROPERTIES",
     "RESIMULATION_TOLERANCES",
     "TRIM_CONDITIONS",
     "Resimulation",
@@ -61,17 +65,6 @@ __all__ = [
     "reference_history",
     "resimulate",
 ]
-
-#: JSBSim properties of the six recorded propulsion channels, in their order.
-PROPULSION_PROPERTIES = (
-    "forces/fbx-prop-lbs",
-    "forces/fby-prop-lbs",
-    "forces/fbz-prop-lbs",
-    "moments/l-prop-lbsft",
-    "moments/m-prop-lbsft",
-    "moments/n-prop-lbsft",
-)
-
 
 #: Qualification tolerances plus the same kind of band on the other motion channels.
 RESIMULATION_TOLERANCES: dict[str, Tolerance] = QUALIFICATION_TOLERANCES | {
@@ -137,8 +130,8 @@ def model_channel_inputs(
     """The vehicle's model channels along the flight (JSBSim's propulsion and input values)."""
     truth = truth_frame(flight, inputs)
     columns: dict[str, np.ndarray] = {"time": flight.data["time"]}
-    for name, prop in zip(vehicle.model_channels()[:6], PROPULSION_PROPERTIES, strict=True):
-        columns[name] = flight.data[prop]
+    for name in vehicle.model_channels()[:6]:
+        columns[name] = flight.data[PROPULSION_CHANNELS[name]]
     for name in vehicle.channels:
         column = f"input:{name}"
         if column not in truth.columns:
