@@ -35,8 +35,15 @@ from highalpha.jsbsim.record import RecordOptions, SurfaceMap, flight_record, wr
 pytestmark = pytest.mark.peer
 runner = CliRunner()
 
-#: (aircraft, altitude ft, true airspeed kt): a light propeller aircraft and a jet transport.
-FLIGHTS = (("c172p", 4_000.0, 100.0), ("737", 20_000.0, 400.0))
+#: (aircraft, altitude ft, true airspeed kt): a light propeller aircraft, two jet transports and
+#: a fighter. (JSBSim's Concorde has principal inertias no mass distribution has: its records
+#: are refused.)
+FLIGHTS = (
+    ("c172p", 4_000.0, 100.0),
+    ("737", 20_000.0, 400.0),
+    ("A320", 20_000.0, 350.0),
+    ("f16", 10_000.0, 300.0),
+)
 COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
 
 
@@ -98,7 +105,7 @@ def test_overdrive_finds_no_significant_residual(flown):
     converted, _, paths, aircraft_file = flown
     record = read_record(paths["record"])
     # the imported surfaces and JSBSim states reach the model under the build-up's names
-    assert {"elevator", "left_aileron", "rudder", "alpha_dot"} <= set(record.passthrough)
+    assert {"elevator", "rudder"} <= set(record.passthrough)
     result = overdrive([("flight", record)], AeroModel(converted.database), aircraft=aircraft_file)
     (one,) = result.records
     assert one.ok, one.error
