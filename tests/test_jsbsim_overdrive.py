@@ -13,6 +13,8 @@ that. Skipped without the ``jsbsim`` package.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -25,6 +27,7 @@ from highalpha.aero import AeroModel
 from highalpha.aircraft import load_aircraft
 from highalpha.cli import app
 from highalpha.correlation import overdrive
+from highalpha.database import Edit, apply_edits, load_database
 from highalpha.flight import FlightRecord, read_record
 from highalpha.identification import ExtractionError, extract_coefficients
 from highalpha.jsbsim import convert_aircraft
@@ -187,3 +190,36 @@ def test_propulsion_needs_all_six_channels_or_a_thrust_line(flown):
     partial = FlightRecord.from_arrays(channels, full.sensors, full.constants)
     with pytest.raises(ExtractionError, match="but not thrust_l"):
         extract_coefficients(partial, aircraft=aircraft_file)
+
+
+def test_update_fit_recovers_jsbsims_table_from_a_wrong_model(tmp_path_factory, tmp_path):
+    """The dihedral effect of the c172p's import made 20 % too large (``Clb`` times 1.2) is
+    fitted back from JSBSim's flight through ``update fit --aircraft``: the correction at the
+    cells the flight determines recovers JSBSim's own values to 5 % of the error (noise-free
+    record; the acceptance campaigns of the correlation hold 15 % with sensor noise)."""
+    converted, _, paths, aircraft_file = _flown(tmp_path_factory, "c172p", 4_000.0, 100.0)
+    wrong = apply_edits(
+        converted.database,
+        [Edit("scale", "Clb", value=1.2, reason="test: dihedral effect 20 % too large")],
+        "wrong by 20 % in Clb",
+    )
+    wrong.save(tmp_path / "wrong")
+    result = runner.invoke(
+        app,
+        [
+            "update", "fit", str(paths["record"]), "--db", str(tmp_path / "wrong"),
+            "--aircraft", str(aircraft_file), "--table", "Clb", "--out", str(tmp_path / "fit"),
+            "--json",
+        ],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.output)["tables"]["Clb"]
+    assert report["changed_cells"] == report["determined_cells"] >= 2
+    truth = converted.database.tables["Clb"].values
+    before = wrong.tables["Clb"].values
+    after = load_database(tmp_path / "fit").tables["Clb"].values
+    changed = before != truth
+    assert changed.sum() == report["changed_cells"]
+    np.testing.assert_array_less(
+        np.abs(after - truth)[changed], 0.05 * np.abs(before - truth)[changed]
+    )

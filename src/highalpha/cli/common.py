@@ -16,6 +16,7 @@ __all__ = [
     "AircraftOption",
     "DatabaseOption",
     "JsonOption",
+    "RecordAircraftOption",
     "echo_json",
     "fail",
     "guarded",
@@ -37,6 +38,15 @@ AircraftOption = Annotated[
     typer.Option(
         "--aircraft",
         help="Bundled aircraft data name or an aircraft data file (highalpha-aircraft/1).",
+    ),
+]
+#: ``--aircraft`` of the commands that read records: default each record's own aircraft.
+RecordAircraftOption = Annotated[
+    str | None,
+    typer.Option(
+        "--aircraft",
+        help="Aircraft data: bundled name, a highalpha-aircraft/1 file or an imported JSBSim "
+        "aircraft's aircraft.yaml (default: each record's own).",
     ),
 ]
 JsonOption = Annotated[

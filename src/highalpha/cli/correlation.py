@@ -11,7 +11,15 @@ import typer
 
 from highalpha.aero import load_model
 from highalpha.aircraft import AircraftData, load_aircraft
-from highalpha.cli.common import PREFIX, DatabaseOption, JsonOption, echo_json, fail, guarded
+from highalpha.cli.common import (
+    PREFIX,
+    DatabaseOption,
+    JsonOption,
+    RecordAircraftOption,
+    echo_json,
+    fail,
+    guarded,
+)
 from highalpha.correlation import overdrive
 from highalpha.correlation.reports import write_report
 from highalpha.flight import FlightRecord, batch_ids, read_record
@@ -61,17 +69,6 @@ def extract_command(
     extraction = extract_coefficients(record, aircraft=aircraft, smoothing=smoothing, noise=noise)
     extraction.write(out, overwrite=overwrite)
     return extraction
-
-
-#: ``--aircraft`` of extract and overdrive: default the record's own aircraft.
-RecordAircraftOption = Annotated[
-    str | None,
-    typer.Option(
-        "--aircraft",
-        help="Aircraft data: bundled name, a highalpha-aircraft/1 file or an imported JSBSim "
-        "aircraft's aircraft.yaml (default: the record's aircraft).",
-    ),
-]
 
 
 def read_records(

@@ -8,7 +8,7 @@ from typing import Annotated, Any
 import typer
 
 from highalpha.aero import load_model
-from highalpha.cli.common import JsonOption, fail, guarded, strict_json
+from highalpha.cli.common import JsonOption, RecordAircraftOption, fail, guarded, strict_json
 from highalpha.cli.correlation import read_records
 from highalpha.flight import FlightRecord
 from highalpha.validation.records import PILOT_QUANTITIES, RecordReplayError, flight_from_record
@@ -53,9 +53,7 @@ def replay(
     channel_map: Annotated[
         Path | None, typer.Option(help="Channel map (default: each record's sidecar).")
     ] = None,
-    aircraft: Annotated[
-        str | None, typer.Option(help="Aircraft data name or file (default: each record's).")
-    ] = None,
+    aircraft: RecordAircraftOption = None,
     as_json: JsonOption = False,
     reconstruct_first: Annotated[
         bool,

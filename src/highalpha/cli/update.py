@@ -8,7 +8,16 @@ from typing import Annotated
 import typer
 
 from highalpha.aero import load_model
-from highalpha.cli.common import PREFIX, DatabaseOption, JsonOption, echo_json, fail, guarded
+from highalpha.aircraft import load_aircraft
+from highalpha.cli.common import (
+    PREFIX,
+    DatabaseOption,
+    JsonOption,
+    RecordAircraftOption,
+    echo_json,
+    fail,
+    guarded,
+)
 from highalpha.cli.correlation import read_records
 from highalpha.correlation import overdrive
 from highalpha.database import apply_edits, load_database, load_edits, save_edits
@@ -47,6 +56,7 @@ def update_fit(
         "updated"
     ),
     channel_map: Annotated[Path | None, typer.Option(help="Channel map for all records.")] = None,
+    aircraft: RecordAircraftOption = None,
     edit_out: Annotated[
         Path | None, typer.Option(help="Where to write the fitted edit (default OUT.edit.json).")
     ] = None,
@@ -76,8 +86,9 @@ def update_fit(
     for target in (out, edit_target):
         if target.exists():
             fail(f"{target}: already exists; not overwritten")
-    loaded = read_records(records, channel_map, reconstruct_first)
-    result = overdrive(loaded, model, progress=not as_json)
+    data = None if aircraft is None else load_aircraft(aircraft)
+    loaded = read_records(records, channel_map, reconstruct_first, data)
+    result = overdrive(loaded, model, aircraft=data, progress=not as_json)
     failed = [r for r in result.records if not r.ok]
     for record in failed:
         typer.echo(f"{PREFIX}{record.id}: {record.error}", err=True)
