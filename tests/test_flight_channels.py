@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
+from highalpha.aircraft import bundled_aircraft, load_aircraft
 from highalpha.flight import (
     QUANTITIES,
     REQUIRED,
@@ -286,3 +287,22 @@ def test_a_declared_sensor_lag_is_read_and_written_back():
     assert mapping.channels["V"].lag == 0.05 and mapping.channels["alpha_vane"].lag is None
     again = parse_channel_map(yaml.safe_load(mapping.to_yaml()), "again")
     assert again.channels["V"].lag == 0.05 and again.channels == mapping.channels
+
+
+def test_a_relative_aircraft_file_is_read_from_the_maps_folder(tmp_path, monkeypatch):
+    """``aircraft: data/heavy.yaml`` names the file beside the map whatever the working folder;
+    a bundled name stays a name. Reference: the file's own weight."""
+    text = bundled_aircraft()["f16"].read_text(encoding="utf-8")
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "heavy.yaml").write_text(
+        text.replace("weight: {value: 20500.0,", "weight: {value: 24600.0,"), encoding="utf-8"
+    )
+    path = tmp_path / "map.yaml"
+    path.write_text(yaml.safe_dump(minimal_map(aircraft="data/heavy.yaml")), encoding="utf-8")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    mapping = load_channel_map(path)
+    assert mapping.aircraft == str(tmp_path / "data" / "heavy.yaml")
+    assert load_aircraft(mapping.aircraft).mass.weight == 24600.0
+    assert parse_channel_map(minimal_map(aircraft="f16"), path).aircraft == "f16"

@@ -16,6 +16,7 @@ A small YAML file says which column of a data file is which quantity and in whic
 
     format: highalpha-channel-map/1
     aircraft: f16                      # name or path for highalpha.aircraft.load_aircraft
+                                       #   (a relative path: from the map's folder)
     flight: FT-0421                    # identifiers (free text)
     test_point: TP-07 wind-up turn
     description: ...
@@ -575,11 +576,17 @@ def parse_channel_map(document: object, source: str | os.PathLike[str] | None = 
         value = document.get(key, "")
         return "" if value is None else str(value)
 
+    aircraft = text("aircraft") or "f16"
+    if source is not None and not Path(aircraft).is_absolute():
+        # a relative aircraft file is the map's neighbour, not the working directory's
+        beside = Path(source).parent / aircraft
+        if beside.is_file():
+            aircraft = str(beside)
     return ChannelMap(
         channels=channels,
         constants=constants,
         sensors=sensors,
-        aircraft=text("aircraft") or "f16",
+        aircraft=aircraft,
         flight=text("flight"),
         test_point=text("test_point"),
         description=text("description"),
