@@ -19,6 +19,7 @@ from highalpha.aircraft.aircraft_data import (
 )
 from highalpha.aircraft.engine import (
     MILITARY_POWER,
+    PROPULSION_CHANNELS,
     VARIANTS,
     EngineError,
     F16Engine,
@@ -49,6 +50,7 @@ from highalpha.aircraft.thrust_vectoring import (
 
 __all__ = [
     "MILITARY_POWER",
+    "PROPULSION_CHANNELS",
     "STANDARD_GRAVITY_FT_S2",
     "VARIANTS",
     "AircraftData",

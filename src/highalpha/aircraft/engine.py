@@ -67,6 +67,7 @@ __all__ = [
     "MAXIMUM_POWER",
     "MILITARY",
     "MILITARY_POWER",
+    "PROPULSION_CHANNELS",
     "THRUST_LEVELS",
     "VARIANTS",
     "EngineError",
@@ -81,6 +82,16 @@ __all__ = [
 
 #: Name of the bundled thrust database.
 DATABASE_NAME = "f100_engine"
+#: Recorded propulsion (name, unit), where no engine model is used: the propulsive force in body
+#: axes and its moment about the c.g. (thrust, propeller torque, p-factor, gyroscopic moments).
+PROPULSION_CHANNELS: tuple[tuple[str, str], ...] = (
+    ("thrust_fx", "lbf"),
+    ("thrust_fy", "lbf"),
+    ("thrust_fz", "lbf"),
+    ("thrust_l", "ft*lbf"),
+    ("thrust_m", "ft*lbf"),
+    ("thrust_n", "ft*lbf"),
+)
 #: Thrust-table variants of the database and what they are.
 VARIANTS = {
     "tp1538": "NASA TP-1538 Table VI as printed; Mach clamped below 0.2",

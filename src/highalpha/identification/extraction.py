@@ -83,7 +83,7 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import ArrayLike
 
-from highalpha.aircraft import AircraftData, F16Engine
+from highalpha.aircraft import PROPULSION_CHANNELS, AircraftData, F16Engine
 from highalpha.flight.airdata import flow_at_cg
 from highalpha.flight.plausibility import implausible
 from highalpha.flight.record import FlightRecord
@@ -111,6 +111,8 @@ from highalpha.state import AeroState
 
 __all__ = ["extract_coefficients"]
 
+#: The recorded propulsive force (lbf) and moment about the c.g. (ft lbf), body axes.
+PROPULSION = tuple(name for name, _ in PROPULSION_CHANNELS)
 # Channels an extraction reads at its own slice (a NaN there invalidates that slice only).
 _POINT_INPUTS = (
     "alpha_vane",
@@ -137,15 +139,8 @@ _POINT_INPUTS = (
     "Ixz",
     "ram_drag",
     "engine_momentum",
-    "thrust_fx",
-    "thrust_fy",
-    "thrust_fz",
-    "thrust_l",
-    "thrust_m",
-    "thrust_n",
+    *PROPULSION,
 )
-#: The recorded propulsive force (lbf) and moment about the c.g. (ft lbf), body axes.
-PROPULSION = ("thrust_fx", "thrust_fy", "thrust_fz", "thrust_l", "thrust_m", "thrust_n")
 
 
 def _recorded_propulsion(record: FlightRecord) -> bool:

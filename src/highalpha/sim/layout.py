@@ -33,6 +33,7 @@ record channels (:data:`CHANNELS`, ``R_*``)
 
 from __future__ import annotations
 
+from highalpha.aircraft import engine
 from highalpha.fcs import layout as fcs_layout
 
 # --------------------------------------------------------------------------- state
@@ -114,15 +115,8 @@ SV_V, SV_XCG, SV_MACH, SV_QBAR, SV_ALTITUDE, SV_RHO = 13, 14, 15, 16, 17, 18
 N_SIM_VARIABLES = len(SIM_VARIABLES)  # model channels follow (SV index N_SIM_VARIABLES + i)
 
 #: With recorded propulsion, the first six model channels (name, unit): the propulsive force in
-#: body axes and its moment about the c.g. (thrust, propeller torque and gyroscopic moments).
-PROPULSION_CHANNELS: tuple[tuple[str, str], ...] = (
-    ("thrust_fx", "lbf"),
-    ("thrust_fy", "lbf"),
-    ("thrust_fz", "lbf"),
-    ("thrust_l", "ft*lbf"),
-    ("thrust_m", "ft*lbf"),
-    ("thrust_n", "ft*lbf"),
-)
+#: body axes and its moment about the c.g.
+PROPULSION_CHANNELS = engine.PROPULSION_CHANNELS
 
 # --------------------------------------------------------------------------- aux
 AX_ALTITUDE = 0  # ft
