@@ -57,8 +57,7 @@ __all__ = [
     "Rows",
     "TimeHistory",
     "TimeHistoryError",
-    "cell_location",
-    "first_bad_cell",
+    "numeric_values",
     "read_table",
     "read_time_history",
     "to_json",
@@ -398,10 +397,31 @@ def read_table(
     raise error(f"{path}: unknown {what} type {suffix!r} (use .csv or .parquet)")
 
 
-def first_bad_cell(values: NDArray[np.generic]) -> tuple[int, str] | None:
+def numeric_values(
+    values: NDArray[np.generic] | pd.Series,
+    name: str,
+    source: str | os.PathLike[str],
+    error: type[TimeHistoryError],
+) -> NDArray[np.float64]:
+    """A column of a table file as float64; ``error`` names the file, column and place of the
+    first cell that is not a number (an empty cell reads as NaN)."""
+    values = np.asarray(values)
+    if values.dtype.kind in "biuf":
+        return values.astype(np.float64, copy=False)
+    bad = _first_bad_cell(values)
+    if bad is not None:
+        row, text = bad
+        raise error(
+            f"{source}: column {name!r}, {_cell_location(source, row)}: {text[:40]!r} "
+            "is not a number"
+        )
+    return np.asarray(pd.to_numeric(pd.Series(values, dtype=object)), dtype=np.float64)
+
+
+def _first_bad_cell(values: NDArray[np.generic]) -> tuple[int, str] | None:
     """The first cell of a column that is not a number: its 0-based row and its text.
 
-    ``None`` when every cell is a number or empty (an empty cell reads as NaN).
+    ``None`` when every cell is a number or empty.
     """
     column = pd.Series(np.asarray(values, dtype=object))
     numbers = pd.to_numeric(column, errors="coerce")
@@ -412,7 +432,7 @@ def first_bad_cell(values: NDArray[np.generic]) -> tuple[int, str] | None:
     return row, str(column.iloc[row])
 
 
-def cell_location(path: str | os.PathLike[str], row: int) -> str:
+def _cell_location(path: str | os.PathLike[str], row: int) -> str:
     """Where data row ``row`` (0-based) of a table file is, for an error message.
 
     ``line N`` (the file's line, counted from 1) for a CSV file, where comment and blank lines

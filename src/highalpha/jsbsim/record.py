@@ -61,6 +61,7 @@ __all__ = [
     "SurfaceMap",
     "eyepoint_specific_force",
     "flight_record",
+    "input_values",
     "local_flow",
     "mass_properties_at",
     "model_input_channels",
@@ -248,7 +249,7 @@ def mass_properties_at(
     )
 
 
-def _input_values(flight: JSBSimFlight, inputs: Mapping[str, InputUse]) -> dict[str, np.ndarray]:
+def input_values(flight: JSBSimFlight, inputs: Mapping[str, InputUse]) -> dict[str, np.ndarray]:
     """Each build-up input along the flight in build-up units, where JSBSim recorded it."""
     d = flight.data
     out = {}
@@ -277,7 +278,7 @@ def model_input_channels(
     FlightError
         JSBSim did not record an input (fly with the import's input properties).
     """
-    values = _input_values(flight, inputs)
+    values = input_values(flight, inputs)
     channels: dict[str, np.ndarray] = {}
     units: dict[str, str] = {}
     for name, use in inputs.items():
@@ -444,7 +445,7 @@ def truth_frame(flight: JSBSimFlight, inputs: Mapping[str, InputUse] | None = No
     columns |= reference_coefficients(flight, "aero_rp_transfer")
     about_cg = reference_coefficients(flight, "cg")
     columns |= {f"{k}_cg": about_cg[k] for k in ("Cl", "Cm", "Cn")}
-    columns |= {f"input:{k}": v for k, v in _input_values(flight, inputs or {}).items()}
+    columns |= {f"input:{k}": v for k, v in input_values(flight, inputs or {}).items()}
     columns |= {name: values for name, values in d.items() if name != "time"}
     return pd.DataFrame(columns)
 

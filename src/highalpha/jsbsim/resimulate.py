@@ -14,7 +14,7 @@ aerodynamics; the aerodynamic forces and the motion are highalpha's own.
 - **Model channels**: every build-up input that is not one of highalpha's simulation variables
   (surfaces, flaps, and quantities such as ``alpha_dot``, a stall-hysteresis state or the
   propeller-induced velocity) is fed from JSBSim's values along the flight
-  (:func:`~highalpha.jsbsim.record.truth_frame`). Inputs that are simulation variables (alpha,
+  (:func:`~highalpha.jsbsim.record.input_values`). Inputs that are simulation variables (alpha,
   beta, body rates, airspeed, dynamic pressure, density, Mach, altitude) are highalpha's own.
 - **Start** (:func:`initial_condition`): JSBSim's first sample: altitude, body velocity relative
   to the air, Euler angles and air-relative body rates, on a flat Earth by default.
@@ -45,13 +45,12 @@ from highalpha.jsbsim.manoeuvres import manoeuvre
 from highalpha.jsbsim.record import (
     MOMENT_REFERENCE_XCG,
     PROPULSION_CHANNELS,
+    input_values,
     mass_properties_at,
-    truth_frame,
 )
 from highalpha.sim import History, RecordedInput, Vehicle, simulate
-from highalpha.sim import layout as sim_layout
 from highalpha.sim.runner import InitialCondition
-from highalpha.sim.vehicle import initial_state_from_flight
+from highalpha.sim.vehicle import channel_inputs, initial_state_from_flight
 from highalpha.validation.compare import QUALIFICATION_TOLERANCES, Tolerance, compare_histories
 
 __all__ = [
@@ -110,16 +109,13 @@ def imported_vehicle(model: AeroModel, flight: JSBSimFlight, index: int = 0) -> 
         engine=None,
         nozzle=None,
     )
-    channels = tuple(
-        item.name for item in model.compiled.inputs if item.name not in sim_layout.SIM_VARIABLES
-    )
     return Vehicle(
         model=model,
         aircraft=aircraft,
         engine=None,
         fcs=F16FcsParameters(fcs_on=False),
         earth=flat_earth(),
-        channels=channels,
+        channels=channel_inputs(model),
         propulsion="recorded",
     )
 
@@ -128,18 +124,17 @@ def model_channel_inputs(
     vehicle: Vehicle, flight: JSBSimFlight, inputs: Mapping[str, InputUse]
 ) -> RecordedInput:
     """The vehicle's model channels along the flight (JSBSim's propulsion and input values)."""
-    truth = truth_frame(flight, inputs)
+    values = input_values(flight, inputs)
     columns: dict[str, np.ndarray] = {"time": flight.data["time"]}
     for name in vehicle.model_channels()[:6]:
         columns[name] = flight.data[PROPULSION_CHANNELS[name]]
     for name in vehicle.channels:
-        column = f"input:{name}"
-        if column not in truth.columns:
+        if name not in values:
             raise ValueError(
                 f"JSBSim flight {flight.case.name}: no recorded value for model input {name!r} "
                 "(fly with the import's input properties recorded)"
             )
-        columns[name] = truth[column].to_numpy()
+        columns[name] = values[name]
     return RecordedInput.from_frame(
         pd.DataFrame(columns),
         kind="surfaces",

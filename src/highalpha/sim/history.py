@@ -43,8 +43,7 @@ from highalpha.timehistory import (
     JsonValue,
     TimeHistory,
     TimeHistoryError,
-    cell_location,
-    first_bad_cell,
+    numeric_values,
 )
 
 __all__ = ["History", "HistoryError", "history_from_arrays", "read_history"]
@@ -173,16 +172,8 @@ class History(TimeHistory):
         """
         history = super().read(path, time_column)
         for name, values in history.channels.items():
-            if values.dtype.kind in "biuf":
-                continue
-            bad = first_bad_cell(values)
-            if bad is not None:
-                row, text = bad
-                raise HistoryError(
-                    f"{path}: column {name!r}, {cell_location(path, row)}: {text[:40]!r} "
-                    "is not a number"
-                )
-            history.channels[name] = values.astype(np.float64)  # empty cells only: NaN
+            if values.dtype.kind not in "biuf":
+                history.channels[name] = numeric_values(values, name, path, HistoryError)
         return history
 
     def _document(self) -> dict[str, JsonValue]:

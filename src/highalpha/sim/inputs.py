@@ -47,8 +47,7 @@ from highalpha.timehistory import (
     JsonValue,
     TimeHistory,
     TimeHistoryError,
-    cell_location,
-    first_bad_cell,
+    numeric_values,
     read_table,
 )
 
@@ -560,16 +559,7 @@ def _numeric_column(frame: pd.DataFrame, name: str, source: str) -> NDArray[np.f
     column = frame[name]
     if isinstance(column, pd.DataFrame):
         raise InputError(f"{source}: column {name!r} appears more than once")
-    if column.dtype.kind in "biuf":
-        return np.asarray(column, dtype=np.float64)
-    bad = first_bad_cell(column.to_numpy())
-    if bad is not None:
-        row, text = bad
-        raise InputError(
-            f"{source}: column {name!r}, {cell_location(source, row)}: {text[:40]!r} "
-            "is not a number"
-        )
-    return np.asarray(pd.to_numeric(column), dtype=np.float64)
+    return numeric_values(column.to_numpy(), name, source, InputError)
 
 
 InputSource = (

@@ -758,6 +758,8 @@ def simulate_kernel(
         record = 0
         for j in range(m):
             status[first + j] = -1
+            if n_chan > 0:
+                _channel_row(first + j, 0, table, base_channels, channels[2, j])
         for k in range(n_steps + 1):
             recording = k % record_every == 0 and record < n_records
             for j in range(m):
@@ -770,12 +772,12 @@ def simulate_kernel(
                         fs[j, fcs_layout.S_ACTUATOR_BASE + i] if run_fcs else surface_in[j, i]
                     )
                 if n_chan > 0:
-                    _channel_row(first + j, k, table, base_channels, channels[0, j])
+                    # row k is the end of the step before (row 0 read before the loop)
+                    for i in range(n_chan):
+                        channels[0, j, i] = channels[2, j, i]
                     if k < n_steps:
                         _channel_row(first + j, k + 1, table, base_channels, channels[2, j])
                     for i in range(n_chan):
-                        if k == n_steps:
-                            channels[2, j, i] = channels[0, j, i]
                         channels[1, j, i] = 0.5 * (channels[0, j, i] + channels[2, j, i])
             for stage in range(n_stages):
                 # surfaces of the stage: at t_k, mid-step (stages 2 and 3), at t_(k+1)

@@ -38,7 +38,14 @@ from highalpha.dynamics.rotations import dcm_body_from_ned, quaternion_from_eule
 from highalpha.fcs import F16FcsParameters
 from highalpha.sim import layout as sim_layout
 
-__all__ = ["EARTH_KINDS", "SimulationError", "Vehicle", "f16", "initial_state_from_flight"]
+__all__ = [
+    "EARTH_KINDS",
+    "SimulationError",
+    "Vehicle",
+    "channel_inputs",
+    "f16",
+    "initial_state_from_flight",
+]
 
 #: Earth-model names the compiled step knows, and their codes.
 EARTH_KINDS = {"flat": sim_layout.EARTH_FLAT, "wgs84": sim_layout.EARTH_WGS84}
@@ -284,6 +291,13 @@ class Vehicle:
         units |= {f"input.{n}": u for n, u in self.model_channel_units().items()}
         units |= {key: "1" for key in self.component_keys}
         return units
+
+
+def channel_inputs(model: AeroModel) -> tuple[str, ...]:
+    """The model's inputs the simulation does not compute: what its model channels may feed."""
+    reserved = {*sim_layout.SIM_VARIABLES, *sim_layout.INPUT_CHANNELS}
+    reserved |= {name for name, _ in sim_layout.PROPULSION_CHANNELS}
+    return tuple(item.name for item in model.compiled.inputs if item.name not in reserved)
 
 
 def f16(

@@ -56,7 +56,7 @@ from highalpha.flight.checks import bridge_dropouts
 from highalpha.identification import extract_coefficients
 from highalpha.sim import History, InitialCondition, Vehicle, f16
 from highalpha.sim import layout as sim_layout
-from highalpha.sim.vehicle import initial_state_from_flight
+from highalpha.sim.vehicle import channel_inputs, initial_state_from_flight
 from highalpha.units import STANDARD_GRAVITY_FT_S2
 from highalpha.validation.replay import Flight
 
@@ -337,12 +337,8 @@ def flight_from_record(
         )
 
     def vehicle(model: AeroModel) -> Vehicle:
-        declared = {item.name for item in model.compiled.inputs}
-        channels = tuple(
-            c
-            for c in own
-            if c in declared and c not in sim_layout.SIM_VARIABLES and c not in _PROPULSION
-        )
+        wanted = channel_inputs(model)
+        channels = tuple(c for c in own if c in wanted)
         if not recorded_propulsion and not channels:
             return f16(aero=model, aircraft=data, fcs=fcs, sensor_position_ft=sensor)
         return Vehicle(
