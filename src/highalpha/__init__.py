@@ -14,7 +14,10 @@ Heavy parts load on first use, so ``import highalpha`` stays quick.
 from importlib import import_module
 from typing import Any
 
+from highalpha import compilation
 from highalpha.tables import Breakpoints, OutOfRange, Table, TableError
+
+compilation.install()  # one line on stderr while a kernel compiles (first run after an install)
 
 __version__ = "0.1.0"
 

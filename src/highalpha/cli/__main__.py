@@ -1,0 +1,5 @@
+"""``python -m highalpha.cli``: the ``highalpha`` command."""
+
+from highalpha.cli import main
+
+main()
