@@ -6,10 +6,13 @@ import functools
 import json
 import math
 from collections.abc import Callable, Mapping
+from concurrent.futures import Executor
 from typing import Annotated, ParamSpec, TypeVar
 
 import numpy as np
 import typer
+
+from highalpha.parallel import resolve_executor
 
 __all__ = [
     "PREFIX",
@@ -17,7 +20,10 @@ __all__ = [
     "DatabaseOption",
     "JsonOption",
     "RecordAircraftOption",
+    "SchedulerOption",
+    "WorkersOption",
     "echo_json",
+    "executor_of",
     "fail",
     "guarded",
     "parse_assignments",
@@ -57,6 +63,30 @@ JsonOption = Annotated[
         "'null_reasons' says why).",
     ),
 ]
+
+#: ``--workers N``: the local processes of a batch command (1: in the command's own process).
+WorkersOption = Annotated[
+    int | None,
+    typer.Option(
+        "--workers",
+        help="Worker processes on this computer (1: no pool; default: one per core).",
+    ),
+]
+#: ``--scheduler ADDRESS``: a running dask distributed scheduler does the batch instead.
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        help="Address of a running dask distributed scheduler (tcp://host:8786) whose workers "
+        "do the work (needs highalpha[distributed]).",
+    ),
+]
+
+
+def executor_of(workers: int | None, scheduler: str | None) -> Executor:
+    """The executor of ``--workers`` / ``--scheduler`` (a bad one is a one-line error)."""
+    return resolve_executor(workers, scheduler)
+
 
 #: The errors a command reports as one line: the project's ValueError subclasses name the
 #: problem; file-system errors name the path.

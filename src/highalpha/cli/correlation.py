@@ -16,7 +16,10 @@ from highalpha.cli.common import (
     DatabaseOption,
     JsonOption,
     RecordAircraftOption,
+    SchedulerOption,
+    WorkersOption,
     echo_json,
+    executor_of,
     fail,
     guarded,
 )
@@ -156,14 +159,17 @@ def overdrive_command(
         ),
     ] = False,
     aircraft: RecordAircraftOption = None,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Model against flight-extracted coefficients at every slice, with attribution."""
     if out.exists() and any(out.iterdir()):
         fail(f"{out}: exists and is not empty; not overwritten")
-    model = load_model(db)
-    data = None if aircraft is None else load_aircraft(aircraft)
-    loaded = read_records(records, channel_map, reconstruct_first, data)
-    result = overdrive(loaded, model, aircraft=data, progress=not as_json)
+    with executor_of(workers, scheduler) as pool:  # a bad --scheduler fails before any work
+        model = load_model(db)
+        data = None if aircraft is None else load_aircraft(aircraft)
+        loaded = read_records(records, channel_map, reconstruct_first, data)
+        result = overdrive(loaded, model, aircraft=data, executor=pool, progress=not as_json)
     failed = [r for r in result.records if not r.ok]
     if len(failed) == len(result.records):
         # No report of residuals computed from nothing.

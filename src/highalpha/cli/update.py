@@ -14,7 +14,10 @@ from highalpha.cli.common import (
     DatabaseOption,
     JsonOption,
     RecordAircraftOption,
+    SchedulerOption,
+    WorkersOption,
     echo_json,
+    executor_of,
     fail,
     guarded,
 )
@@ -71,6 +74,8 @@ def update_fit(
             "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
         ),
     ] = False,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Fit corrections of tables to the flights' residuals; write the edit and the new version.
 
@@ -88,7 +93,8 @@ def update_fit(
             fail(f"{target}: already exists; not overwritten")
     data = None if aircraft is None else load_aircraft(aircraft)
     loaded = read_records(records, channel_map, reconstruct_first, data)
-    result = overdrive(loaded, model, aircraft=data, progress=not as_json)
+    with executor_of(workers, scheduler) as pool:  # the records' Overdrive: the long work
+        result = overdrive(loaded, model, aircraft=data, executor=pool, progress=not as_json)
     failed = [r for r in result.records if not r.ok]
     for record in failed:
         typer.echo(f"{PREFIX}{record.id}: {record.error}", err=True)

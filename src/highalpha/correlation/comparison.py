@@ -20,7 +20,7 @@ import os
 import threading
 import traceback
 from collections.abc import Callable, Iterable, Mapping
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -36,6 +36,7 @@ from highalpha.aircraft import AircraftData
 from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
 from highalpha.flight import FlightRecord
 from highalpha.identification import extract_coefficients
+from highalpha.parallel import executor_scope, map_batches
 from highalpha.state import AeroState
 
 
@@ -146,6 +147,20 @@ def compare_extraction(
     ``time``, ``coefficients``, ``uncertainty``, ``state`` and ``valid``). With ``campaign``,
     the record's slices are also added to those pooled accumulators (under ``lock``).
     """
+    result, matrix = _compared(extraction, model, record_id)
+    if campaign is not None:
+        assert result.slices is not None
+        with lock or threading.Lock():
+            for c in COEFFICIENTS:
+                campaign[c].add_matrix(*_campaign_chunk(result.slices, c), matrix)
+    return result
+
+
+def _compared(
+    extraction: ExtractedSlices, model: AeroModel, record_id: str
+) -> tuple[RecordResult, NDArray[np.float64]]:
+    """:func:`compare_extraction` without the campaign: the result and the sensitivity
+    matrix (components x slices) the campaign accumulators take with its slices."""
     state = extraction.state
     n = len(extraction.time)
     inputs = {
@@ -192,10 +207,7 @@ def compare_extraction(
         accumulator = Attribution(c, model)
         accumulator.add_matrix(*chunk)
         findings[c] = accumulator.finding()
-        if campaign is not None:
-            with lock or threading.Lock():
-                campaign[c].add_matrix(*chunk)
-    return RecordResult(record_id, pd.DataFrame(columns), findings)
+    return RecordResult(record_id, pd.DataFrame(columns), findings), matrix
 
 
 def _moments_to_cg(
@@ -230,12 +242,47 @@ def _moments_to_cg(
     return transfer_moments(total, offset, float(reference["b_ft"]), float(reference["cbar_ft"]))
 
 
+def extract_default(aircraft: AircraftData | str | None, item: OverdriveItem) -> ExtractedSlices:
+    """The default extraction of :func:`overdrive`: extractions pass through, records are
+    extracted with :func:`extract_coefficients`'s defaults, a read error is raised."""
+    if isinstance(item, Exception):  # a record that could not be read: report it
+        raise item
+    if hasattr(item, "coefficients"):
+        return item
+    return extract_coefficients(item, aircraft=aircraft)
+
+
+def _overdrive_one(
+    shared: tuple[AeroModel, Callable[[OverdriveItem], ExtractedSlices] | None, Any],
+    entry: tuple[str, OverdriveItem],
+) -> tuple[RecordResult, tuple[NDArray[np.float64], ...] | None]:
+    """One record in a worker: its result, and what the campaign accumulators take of it (the
+    state and the sensitivity matrix; the parent adds them in record order)."""
+    model, extract, aircraft = shared
+    identifier, item = entry
+    try:
+        extraction = extract(item) if extract is not None else extract_default(aircraft, item)
+        return _compared(extraction, model, identifier)
+    except Exception as error:
+        line = str(error).splitlines()[0] if str(error) else type(error).__name__
+        return (
+            RecordResult(
+                identifier,
+                None,
+                error=f"{type(error).__name__}: {line}",
+                metadata={"traceback": traceback.format_exc(limit=3)},
+            ),
+            None,
+        )
+
+
 def overdrive(
     records: Iterable[OverdriveItem | tuple[str, OverdriveItem]],
     model: AeroModel,
     *,
     extract: Callable[[OverdriveItem], ExtractedSlices] | None = None,
     aircraft: AircraftData | str | os.PathLike[str] | None = None,
+    executor: Executor | None = None,
     workers: int | None = None,
     progress: bool = False,
 ) -> OverdriveResult:
@@ -250,13 +297,16 @@ def overdrive(
         The aerodynamic model under test.
     extract
         Turns a record into an extraction (default: :func:`extract_coefficients` with its
-        defaults and ``aircraft``; extractions pass through).
+        defaults and ``aircraft``; extractions pass through). A process pool or a cluster
+        needs a module-level function (it is sent by name).
     aircraft
         Aircraft data for the default extraction (None: each record's own aircraft).
+    executor
+        Where the records are processed (:func:`highalpha.parallel.resolve_executor`); the
+        results are the same, bit for bit, on any executor.
     workers
-        Threads (default: the number of cores). The compiled model kernels run without the
-        interpreter lock, and threads share one compiled model, where processes would each
-        compile it again.
+        Without ``executor``: 1 runs in this process, N a local pool of N processes, None one
+        process per core.
     progress
         Show a progress bar (rich).
     """
@@ -272,41 +322,40 @@ def overdrive(
         if identifier in seen:  # reports, figures and fits would name two flights as one
             raise ValueError(f"record id {identifier!r} is given twice; ids must be unique")
         seen.add(identifier)
-    if extract is None:
-
-        def extract(item: OverdriveItem) -> ExtractedSlices:
-            if isinstance(item, Exception):  # a record that could not be read: report it
-                raise item
-            if hasattr(item, "coefficients"):
-                return item
-            return extract_coefficients(item, aircraft=aircraft)
-
-    sensitivity_model(model)  # build once before the threads share it
+    if isinstance(aircraft, os.PathLike):
+        aircraft = os.fspath(aircraft)
+    sensitivity_model(model)  # built once here; a worker builds its own from the pickle
+    shared = (model, extract, aircraft)
+    names = [identifier for identifier, _ in items]
+    with executor_scope(executor, workers) as pool:
+        if progress:
+            with Progress(transient=True) as bar:
+                task = bar.add_task("overdrive", total=len(items))
+                outputs = map_batches(
+                    _overdrive_one,
+                    items,
+                    pool,
+                    shared=shared,
+                    names=names,
+                    progress=lambda done: bar.update(task, completed=done),
+                )
+        else:
+            outputs = map_batches(_overdrive_one, items, pool, shared=shared, names=names)
+    # the campaign's accumulators take the records in order, whatever finished first, so the
+    # pooled attribution is the same bit for bit on every executor
     campaign = {c: Attribution(c, model) for c in COEFFICIENTS}
-    lock = threading.Lock()
-
-    def one(entry: tuple[str, OverdriveItem]) -> RecordResult:
-        identifier, item = entry
-        try:
-            return compare_extraction(extract(item), model, identifier, campaign, lock)
-        except Exception as error:
-            line = str(error).splitlines()[0] if str(error) else type(error).__name__
-            return RecordResult(
-                identifier,
-                None,
-                error=f"{type(error).__name__}: {line}",
-                metadata={"traceback": traceback.format_exc(limit=3)},
-            )
-
-    results: list[RecordResult] = []
-    workers = workers or os.cpu_count() or 1
-    if progress:
-        with Progress(transient=True) as bar, ThreadPoolExecutor(workers) as pool:
-            task = bar.add_task("overdrive", total=len(items))
-            for result in pool.map(one, items):
-                results.append(result)
-                bar.advance(task)
-    else:
-        with ThreadPoolExecutor(workers) as pool:
-            results = list(pool.map(one, items))
+    results = []
+    for result, matrix in outputs:
+        results.append(result)
+        if matrix is not None and result.slices is not None:
+            for c in COEFFICIENTS:
+                campaign[c].add_matrix(*_campaign_chunk(result.slices, c), matrix)
     return OverdriveResult(model, results, {c: a.finding() for c, a in campaign.items()})
+
+
+def _campaign_chunk(slices: pd.DataFrame, coefficient: str) -> tuple[NDArray[np.float64], ...]:
+    """Residual, sigma, alpha and beta of one record's slices, as compare_extraction adds them."""
+    return tuple(
+        slices[name].to_numpy(float)
+        for name in (f"residual.{coefficient}", f"sigma.{coefficient}", "alpha", "beta")
+    )

@@ -1,0 +1,373 @@
+"""Executors for every batch operation: serial, a local process pool, or a dask cluster.
+
+:func:`resolve_executor` turns the command line's ``--workers N`` / ``--scheduler ADDRESS`` into
+a :class:`concurrent.futures.Executor`; :func:`map_batches` submits a function over many items
+in batches (one task per batch, not per item), keeps the items' order and names the item whose
+work failed.
+
+Items and the ``shared`` object travel by pickle, so they are plain data (paths, arrays,
+records, models), never open files or closures. ``shared`` (a model, settings) is pickled once
+per call and unpickled once per worker process: each worker keeps it, keyed by its digest, for
+every batch of that call.
+
+Workers run compiled kernels from numba's file cache (``cache=True``, beside the sources): a
+worker loads them on its first batch and never compiles again unless the cache misses. Every
+batch counts the compilations that happened while it ran (numba's ``numba:compile`` event,
+which fires only when a kernel is compiled, not when it is loaded from the cache), so a warmed
+worker can be shown to compile nothing (:class:`BatchStats`).
+
+Local pools start their workers with ``forkserver`` (``spawn`` where that does not exist):
+``fork`` would copy a parent whose numba threading layer (workqueue or OpenMP) may already run
+threads, and a forked child inherits their locks held, which can deadlock it. Inside a worker
+process numba runs one thread: the workers already occupy the cores.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import multiprocessing
+import os
+import pickle
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from typing import Any, Generic, TypeVar
+
+import numba
+from numba.core import event
+
+__all__ = [
+    "BatchError",
+    "BatchStats",
+    "ExecutorError",
+    "LocalPool",
+    "SerialExecutor",
+    "default_workers",
+    "executor_scope",
+    "executor_workers",
+    "map_batches",
+    "resolve_executor",
+]
+
+T = TypeVar("T")
+R = TypeVar("R")
+S = TypeVar("S")
+
+#: Seconds to wait for a dask scheduler to answer before giving up.
+CONNECT_TIMEOUT_S = 10.0
+
+
+class ExecutorError(ValueError):
+    """An executor that cannot be made (bad worker count, missing package, no scheduler)."""
+
+
+class BatchError(ValueError):
+    """An item whose work failed in a worker; the message names the item, ``detail`` has the
+    worker's traceback."""
+
+    def __init__(self, message: str, detail: str = "") -> None:
+        super().__init__(message)
+        self.detail = detail
+
+
+def default_workers() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except AttributeError:  # not every platform has affinity
+        return os.cpu_count() or 1
+
+
+class SerialExecutor(Executor):
+    """Runs every task at once in the calling process (``--workers 1``): no pickling, no pool."""
+
+    workers = 1
+
+    def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future[R]:
+        """Run ``fn(*args, **kwargs)`` now; the future holds its result or its exception."""
+        future: Future[R] = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as error:  # the future carries it, as a pool's would
+            future.set_exception(error)
+        return future
+
+
+class LocalPool(ProcessPoolExecutor):
+    """A process pool of ``workers`` processes started with forkserver (or spawn)."""
+
+    def __init__(self, workers: int) -> None:
+        methods = multiprocessing.get_all_start_methods()
+        method = "forkserver" if "forkserver" in methods else "spawn"
+        super().__init__(max_workers=workers, mp_context=multiprocessing.get_context(method))
+        self.workers = workers
+        self.start_method = method
+
+
+class _ClientExecutor(Executor):
+    """A dask ``distributed`` client's executor that closes the client when shut down."""
+
+    def __init__(self, client: Any) -> None:
+        self.client = client
+        self._executor = client.get_executor()
+        self.workers = max(sum(client.nthreads().values()), 1)
+
+    def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future[R]:
+        """Submit to the cluster."""
+        return self._executor.submit(fn, *args, **kwargs)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        """Stop using the cluster and close the connection (the cluster keeps running)."""
+        self._executor.shutdown(wait=wait)
+        self.client.close()
+
+
+def resolve_executor(workers: int | None = None, scheduler: str | None = None) -> Executor:
+    """The executor of ``--workers N`` / ``--scheduler ADDRESS``.
+
+    Parameters
+    ----------
+    workers
+        None: a local process pool with one worker per core; 1: run in this process, item by
+        item; N > 1: a local process pool of N workers.
+    scheduler
+        Address of a running dask ``distributed`` scheduler (``tcp://host:8786``); its workers
+        do the work. Needs the optional ``distributed`` package.
+
+    Raises
+    ------
+    ExecutorError
+        Both given, a worker count below 1, ``distributed`` not installed, or a scheduler that
+        does not answer.
+    """
+    if scheduler is not None:
+        if workers is not None:
+            raise ExecutorError("give --workers or --scheduler, not both")
+        try:
+            import distributed  # optional: only a cluster run needs it
+        except ImportError:
+            raise ExecutorError(
+                "--scheduler needs the dask distributed package "
+                "(pip install 'highalpha[distributed]')"
+            ) from None
+        try:
+            client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as error:
+            line = str(error).splitlines()[0] if str(error) else type(error).__name__
+            raise ExecutorError(f"cannot reach the dask scheduler at {scheduler}: {line}") from None
+        return _ClientExecutor(client)
+    if workers is None:
+        workers = default_workers()
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ExecutorError(f"--workers must be a whole number >= 1, got {workers!r}")
+    return SerialExecutor() if workers == 1 else LocalPool(workers)
+
+
+@contextlib.contextmanager
+def executor_scope(executor: Executor | None, workers: int | None = None) -> Iterator[Executor]:
+    """``with executor_scope(executor, workers) as pool``: the given executor (left running),
+    or one made by :func:`resolve_executor` for the block and shut down after it."""
+    if executor is not None:
+        yield executor
+        return
+    made = resolve_executor(workers)
+    try:
+        yield made
+    finally:
+        made.shutdown(wait=True)
+
+
+def executor_workers(executor: Executor) -> int:
+    """How many tasks ``executor`` runs at once (the machine's cores when it does not say)."""
+    workers = getattr(executor, "workers", None)
+    if isinstance(workers, int) and workers >= 1:
+        return workers
+    client = getattr(executor, "_client", None)  # distributed's own ClientExecutor
+    if client is not None:
+        return max(sum(client.nthreads().values()), 1)
+    return default_workers()
+
+
+@dataclass
+class BatchStats:
+    """What a :func:`map_batches` call measured (filled in place when passed)."""
+
+    items: int = 0
+    batches: int = 0
+    wall_s: float = 0.0
+    #: Seconds the workers spent in the function, summed over batches.
+    task_s: float = 0.0
+    #: Kernel compilations in the workers while the batches ran (0 on warmed workers).
+    compilations: int = 0
+    #: Seconds each batch spent in its worker, in batch order.
+    batch_s: list[float] = field(default_factory=list)
+
+
+class _CompileCounter(event.Listener):
+    """Counts numba compilations in this process (cache loads do not fire the event)."""
+
+    def __init__(self) -> None:
+        self.count = 0
+
+    def on_start(self, event: event.Event) -> None:
+        self.count += 1
+
+    def on_end(self, event: event.Event) -> None:
+        pass
+
+
+_COUNTER: _CompileCounter | None = None
+_SHARED: dict[str, object] = {}
+
+
+def _compilations() -> int:
+    global _COUNTER
+    if _COUNTER is None:
+        _COUNTER = _CompileCounter()
+        event.install_listener("numba:compile", _COUNTER)
+    return _COUNTER.count
+
+
+def _shared_object(key: str, payload: bytes | None) -> object:
+    if payload is None:
+        return None
+    if key not in _SHARED:
+        _SHARED.clear()  # one call's shared object at a time: a model is megabytes
+        _SHARED[key] = pickle.loads(payload)
+    return _SHARED[key]
+
+
+@dataclass
+class _Outcome(Generic[R]):
+    results: list[R]
+    failed: tuple[int, str, str] | None  # position in the batch, one line, traceback
+    seconds: float
+    compilations: int
+
+
+def _run_batch(
+    fn: Callable[..., R],
+    items: Sequence[object],
+    key: str,
+    payload: bytes | None,
+    in_process: bool,
+) -> _Outcome[R]:
+    """One batch in a worker: ``fn`` over its items until one fails."""
+    compiled_before = _compilations()
+    if not in_process:
+        numba.set_num_threads(1)  # per thread in numba; the pool's workers fill the cores
+    started = time.perf_counter()
+    shared = payload if in_process else _shared_object(key, payload)
+    results: list[R] = []
+    failed = None
+    for k, item in enumerate(items):
+        try:
+            results.append(fn(item) if shared is None else fn(shared, item))
+        except Exception as error:
+            line = str(error).splitlines()[0] if str(error) else ""
+            failed = (k, f"{type(error).__name__}: {line}".rstrip(": "), traceback.format_exc())
+            break
+    seconds = time.perf_counter() - started
+    return _Outcome(results, failed, seconds, _compilations() - compiled_before)
+
+
+def map_batches(
+    fn: Callable[..., R],
+    items: Iterable[T],
+    executor: Executor,
+    batch_size: int | None = None,
+    *,
+    shared: object = None,
+    names: Sequence[str] | None = None,
+    progress: Callable[[int], None] | None = None,
+    stats: BatchStats | None = None,
+) -> list[R]:
+    """``[fn(item) for item in items]`` (``fn(shared, item)`` with ``shared``) on ``executor``.
+
+    Parameters
+    ----------
+    fn
+        A module-level function (workers import it by name).
+    items
+        Picklable work items (paths, plain data).
+    executor
+        Where the batches run (:func:`resolve_executor`).
+    batch_size
+        Items per task (default: about four tasks per worker, so a slow batch does not hold
+        up the end).
+    shared
+        One picklable object every call gets first (a model): sent with each batch, unpickled
+        once per worker.
+    names
+        Names of the items for error messages (default: ``item K``).
+    progress
+        Called with the number of items done each time a batch finishes.
+    stats
+        Filled with the call's measurements.
+
+    Returns
+    -------
+    list
+        The results in the items' order.
+
+    Raises
+    ------
+    BatchError
+        The first item (in order) whose work raised: ``"NAME: ErrorType: first line"``.
+    """
+    work = list(items)
+    if names is not None and len(names) != len(work):
+        raise ValueError(f"{len(names)} names for {len(work)} items")
+    label = list(names) if names is not None else [f"item {k}" for k in range(len(work))]
+    started = time.perf_counter()
+    if batch_size is None:
+        batch_size = max(1, -(-len(work) // (4 * executor_workers(executor))))
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    in_process = isinstance(executor, SerialExecutor)
+    if shared is None or in_process:
+        key, payload = "", shared
+    else:
+        payload = pickle.dumps(shared, protocol=pickle.HIGHEST_PROTOCOL)
+        key = hashlib.sha256(payload).hexdigest()
+    starts = list(range(0, len(work), batch_size))
+    futures = {
+        executor.submit(_run_batch, fn, work[s : s + batch_size], key, payload, in_process): s
+        for s in starts
+    }
+    outcomes: dict[int, _Outcome[R]] = {}
+    done = 0
+    try:
+        for future in as_completed(futures):
+            start = futures[future]
+            outcome = future.result()
+            outcomes[start] = outcome
+            done += len(outcome.results)
+            if outcome.failed is not None:
+                break
+            if progress is not None:
+                progress(done)
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        raise
+    failures = [(s, o.failed) for s, o in sorted(outcomes.items()) if o.failed is not None]
+    if failures:
+        for future in futures:
+            future.cancel()
+        start, (position, line, detail) = failures[0]
+        raise BatchError(f"{label[start + position]}: {line}", detail)
+    results: list[R] = []
+    for s in starts:
+        results += outcomes[s].results
+    if stats is not None:
+        stats.items = len(work)
+        stats.batches = len(starts)
+        stats.wall_s = time.perf_counter() - started
+        stats.batch_s = [outcomes[s].seconds for s in starts]
+        stats.task_s = sum(stats.batch_s)
+        stats.compilations = sum(outcomes[s].compilations for s in starts)
+    return results

@@ -1,0 +1,184 @@
+"""Executors: the same results, bit for bit, serially, on a local pool and on a dask cluster.
+
+Every batch operation computes each item with the same deterministic code in whichever process
+runs it, and gathers the items in order, so the reference for a pool or a cluster is the serial
+run itself and the tolerance is zero (the bytes of every float array). The cluster is a
+``distributed.LocalCluster`` started and stopped here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from concurrent.futures import Executor
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from highalpha.cli import app
+from highalpha.correlation.comparison import OverdriveResult, overdrive
+from highalpha.parallel import (
+    BatchError,
+    BatchStats,
+    ExecutorError,
+    SerialExecutor,
+    map_batches,
+    resolve_executor,
+)
+from highalpha.synthetic import bundled_campaign, load_campaign
+from highalpha.validation.batch import ReplayTask, replay_records
+
+distributed = pytest.importorskip("distributed")
+
+#: Records of different manoeuvres and flights (a doublet, a sweep, a roll, a departure).
+POINTS = ("F01/TP01", "F03/TP02", "F05/TP01", "F06/TP03")
+
+
+def same_bits(a: object, b: object) -> bool:
+    """Equal arrays, byte for byte (not allclose: -0.0 and 0.0, or NaN payloads, differ)."""
+    x, y = np.ascontiguousarray(a), np.ascontiguousarray(b)
+    if x.dtype != y.dtype or x.shape != y.shape:
+        return False
+    if x.dtype == object:
+        return bool(np.array_equal(x, y))
+    return bool(np.array_equal(x.view(np.uint8), y.view(np.uint8)))
+
+
+def same_frames(a: pd.DataFrame, b: pd.DataFrame) -> bool:
+    return list(a.columns) == list(b.columns) and all(
+        same_bits(a[c].to_numpy(), b[c].to_numpy()) for c in a.columns
+    )
+
+
+@pytest.fixture(scope="module")
+def records() -> list[tuple[str, object]]:
+    _, points = load_campaign(bundled_campaign())
+    chosen = {p.label: p for p in points if p.label in POINTS}
+    return [(label, chosen[label].record()) for label in POINTS]
+
+
+@pytest.fixture(scope="module")
+def pool() -> Iterator[Executor]:
+    with resolve_executor(2) as executor:
+        yield executor
+
+
+@pytest.fixture(scope="module")
+def cluster() -> Iterator[Executor]:
+    with (
+        distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            host="127.0.0.1",
+        ) as local,
+        distributed.Client(local) as client,
+    ):
+        yield client.get_executor()
+
+
+def assert_same_overdrive(a: OverdriveResult, b: OverdriveResult) -> None:
+    assert [r.id for r in a.records] == [r.id for r in b.records]
+    for x, y in zip(a.records, b.records, strict=True):
+        assert x.ok and y.ok, (x.error, y.error)
+        assert same_frames(x.slices, y.slices), x.id
+        # repr of a float is its exact value: equal text is equal bits
+        assert repr({c: f.to_dict() for c, f in x.findings.items()}) == repr(
+            {c: f.to_dict() for c, f in y.findings.items()}
+        )
+    assert repr({c: f.to_dict() for c, f in a.campaign.items()}) == repr(
+        {c: f.to_dict() for c, f in b.campaign.items()}
+    )
+
+
+@pytest.fixture(scope="module")
+def serial_overdrive(records, f16_model) -> OverdriveResult:
+    return overdrive(records, f16_model, executor=SerialExecutor())
+
+
+def test_overdrive_identical_on_a_local_pool(records, f16_model, serial_overdrive, pool) -> None:
+    assert_same_overdrive(serial_overdrive, overdrive(records, f16_model, executor=pool))
+
+
+def test_overdrive_identical_on_a_cluster(records, f16_model, serial_overdrive, cluster) -> None:
+    assert_same_overdrive(serial_overdrive, overdrive(records, f16_model, executor=cluster))
+
+
+@pytest.fixture(scope="module")
+def tasks(records) -> list[ReplayTask]:
+    return [ReplayTask(label, record, surface_segment_s=5.0) for label, record in records[:3]]
+
+
+@pytest.fixture(scope="module")
+def serial_replays(tasks, f16_model) -> list:
+    return replay_records(tasks, {"f16": f16_model}, executor=SerialExecutor())
+
+
+def assert_same_replays(a: list, b: list) -> None:
+    assert len(a) == len(b)
+    for xs, ys in zip(a, b, strict=True):
+        for x, y in zip(xs, ys, strict=True):
+            assert (x.test_point, x.kind, x.diverged_at) == (y.test_point, y.kind, y.diverged_at)
+            assert same_frames(x.frame, y.frame), x.test_point
+            assert same_frames(x.comparison, y.comparison), x.test_point
+
+
+@pytest.mark.parametrize("batch_size", [1, 2])
+def test_replays_identical_on_a_local_pool(
+    tasks, f16_model, serial_replays, pool, batch_size
+) -> None:
+    replays = replay_records(tasks, {"f16": f16_model}, executor=pool, batch_size=batch_size)
+    assert_same_replays(serial_replays, replays)
+
+
+def test_replays_identical_on_a_cluster(tasks, f16_model, serial_replays, cluster) -> None:
+    assert_same_replays(serial_replays, replay_records(tasks, {"f16": f16_model}, executor=cluster))
+
+
+def test_a_failing_replay_is_one_line_naming_its_record(tasks, f16_model, pool, cluster) -> None:
+    bad = [tasks[0], ReplayTask("F03/TP02", tasks[1].record, kinds=("stick",)), tasks[2]]
+    for executor in (SerialExecutor(), pool, cluster):
+        with pytest.raises(BatchError) as caught:
+            replay_records(bad, {"f16": f16_model}, executor=executor)
+        message = str(caught.value)
+        assert "\n" not in message
+        assert message.startswith("F03/TP02: ValueError: unknown replay kind 'stick'")
+
+
+def _spread(seed: int) -> np.ndarray:
+    """A work item: a seeded draw, the same wherever it runs."""
+    return np.random.default_rng(seed).standard_normal(17).cumsum()
+
+
+def test_map_batches_keeps_order_whatever_the_batch_size(pool) -> None:
+    reference = [_spread(k) for k in range(11)]
+    stats = BatchStats()
+    for size in (1, 3, 11):
+        got = map_batches(_spread, range(11), pool, size, stats=stats)
+        assert all(same_bits(x, y) for x, y in zip(reference, got, strict=True))
+        assert stats.batches == -(-11 // size) and stats.items == 11
+
+
+def test_executor_choices_are_checked() -> None:
+    assert isinstance(resolve_executor(1), SerialExecutor)
+    for bad in (0, -2):
+        with pytest.raises(ExecutorError, match="--workers must be a whole number >= 1"):
+            resolve_executor(bad)
+    with pytest.raises(ExecutorError, match="not both"):
+        resolve_executor(2, "tcp://127.0.0.1:1")
+
+
+def test_an_unreachable_scheduler_is_one_line(monkeypatch, tmp_path) -> None:
+    monkeypatch.setattr("highalpha.parallel.CONNECT_TIMEOUT_S", 2.0)
+    record = bundled_campaign() / "F01" / "TP01" / "record.parquet"
+    out = tmp_path / "report"
+    result = CliRunner().invoke(
+        app, ["overdrive", str(record), "--out", str(out), "--scheduler", "tcp://127.0.0.1:1"]
+    )
+    assert result.exit_code == 1
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0].startswith("highalpha: error: cannot reach the dask scheduler at tcp://")
+    assert not out.exists()
