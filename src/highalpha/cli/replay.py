@@ -8,11 +8,21 @@ from typing import Annotated, Any
 import typer
 
 from highalpha.aero import load_model
-from highalpha.cli.common import JsonOption, RecordAircraftOption, fail, guarded, strict_json
+from highalpha.cli.common import (
+    JsonOption,
+    RecordAircraftOption,
+    SchedulerOption,
+    WorkersOption,
+    executor_of,
+    fail,
+    guarded,
+    strict_json,
+)
 from highalpha.cli.correlation import read_records
 from highalpha.flight import FlightRecord
-from highalpha.validation.records import PILOT_QUANTITIES, RecordReplayError, flight_from_record
-from highalpha.validation.replay import ReplayResult, replay_flight
+from highalpha.validation.batch import ReplayTask, replay_records
+from highalpha.validation.records import PILOT_QUANTITIES, RecordReplayError
+from highalpha.validation.replay import ReplayResult
 
 __all__ = ["replay"]
 
@@ -61,6 +71,8 @@ def replay(
             "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
         ),
     ] = False,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Replay records from their recorded states, judged with simulator-qualification tolerances.
 
@@ -74,6 +86,7 @@ def replay(
         fail(f"--segment must be >= 0 s, got {segment!r}")
     if out.exists():
         fail(f"{out}: exists; replays go to a new folder")
+    pool = executor_of(workers, scheduler)  # a bad --scheduler fails before any work
     models = {}
     for name in db:
         model = load_model(name)
@@ -85,7 +98,8 @@ def replay(
             fail(f"{identifier}: {str(record).splitlines()[0]}")
         assert isinstance(record, FlightRecord)
         loaded.append((identifier, record))
-    flights = []
+    length = segment or None
+    tasks = []
     for identifier, record in loaded:
         duration = float(record.time[-1] - record.time[0])
         if segment and duration < segment:
@@ -97,19 +111,19 @@ def replay(
                 f"record {identifier}: no pilot-input channel for a pilot replay (one of "
                 f"{', '.join(PILOT_QUANTITIES)}); replay its surfaces with --inputs surfaces"
             )
-        flights.append(
-            flight_from_record(record, label=identifier, aircraft=aircraft, models=models)
+        tasks.append(
+            ReplayTask(
+                identifier,
+                record,
+                aircraft=aircraft,
+                kinds=(inputs,),
+                surface_segment_s=length,
+                pilot_segment_s=length,
+            )
         )
-    length = segment or None
-    results: list[ReplayResult] = []
-    for flight in flights:
-        results += replay_flight(
-            flight,
-            models,
-            surface_segment_s=length,
-            pilot_segment_s=length,
-            kinds=(inputs,),
-        )
+    with pool:
+        batches = replay_records(tasks, models, executor=pool)
+    results: list[ReplayResult] = [result for batch in batches for result in batch]
     out.mkdir(parents=True)
     summary = {
         "inputs": inputs,
