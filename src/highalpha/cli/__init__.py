@@ -22,6 +22,7 @@ from highalpha.cli import (
     flighttest,
     jsbsim,
     model,
+    montecarlo,
     nesc,
     replay,
     sim,
@@ -72,6 +73,7 @@ app.command("compare")(sim.compare)
 app.command("nesc")(nesc.nesc)
 app.command("demo")(demo.demo)
 app.command("replay")(replay.replay)
+app.command("montecarlo")(montecarlo.montecarlo)
 app.command("check")(check.check)
 
 
