@@ -26,6 +26,7 @@ from highalpha.parallel import (
     map_batches,
     resolve_executor,
 )
+from highalpha.sim import Doublet, f16, simulate_batch, trim
 from highalpha.synthetic import bundled_campaign, load_campaign
 from highalpha.validation.batch import ReplayTask, replay_records
 
@@ -108,7 +109,11 @@ def test_overdrive_identical_on_a_cluster(records, f16_model, serial_overdrive, 
 
 @pytest.fixture(scope="module")
 def tasks(records) -> list[ReplayTask]:
-    return [ReplayTask(label, record, surface_segment_s=5.0) for label, record in records[:3]]
+    # the first 10 s of each record: two segments, enough to test the gathering of results
+    return [
+        ReplayTask(label, record.window(None, record.time[0] + 10.0), surface_segment_s=5.0)
+        for label, record in records[:3]
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -182,3 +187,23 @@ def test_an_unreachable_scheduler_is_one_line(monkeypatch, tmp_path) -> None:
     assert len(lines) == 1
     assert lines[0].startswith("highalpha: error: cannot reach the dask scheduler at tcp://")
     assert not out.exists()
+
+
+def test_batch_simulation_identical_on_a_pool_and_a_cluster(f16_model, pool, cluster) -> None:
+    vehicle = f16(aero=f16_model)
+    start = trim(vehicle, 10_000.0, 650.0)
+    vehicles = [vehicle, vehicle.with_mass(weight=24_000.0), vehicle.with_fcs(roll_on=False)]
+    vehicles = vehicles * 2 + [vehicle]
+    inputs = [
+        Doublet("pitch_force", 0.5, width=0.5, amplitude=20.0),
+        Doublet("roll_force", 1.0, width=0.4, amplitude=25.0),
+    ]
+    reference = simulate_batch(vehicles, start, inputs, duration=2.0, components=True)
+    for executor in (pool, cluster):
+        batch = simulate_batch(
+            vehicles, start, inputs, duration=2.0, components=True, executor=executor
+        )
+        assert len(batch) == len(reference)
+        for k, (a, b) in enumerate(zip(reference, batch, strict=True)):
+            assert same_frames(a.frame, b.frame), k
+            assert b.metadata["batch_index"] == k and b.metadata["batch_size"] == len(vehicles)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+from concurrent.futures import Executor
 from dataclasses import replace
 from pathlib import Path
 from typing import Annotated, Any
@@ -11,7 +12,16 @@ from typing import Annotated, Any
 import typer
 
 from highalpha.aero import load_model
-from highalpha.cli.common import DatabaseOption, JsonOption, echo_json, fail, guarded
+from highalpha.cli.common import (
+    DatabaseOption,
+    JsonOption,
+    SchedulerOption,
+    WorkersOption,
+    echo_json,
+    executor_of,
+    fail,
+    guarded,
+)
 from highalpha.synthetic import (
     MANOEUVRES,
     VISTA_DEMO_PLAN,
@@ -64,11 +74,13 @@ def campaign_command(
     seed: int | None = None,
     noise: bool | None = None,
     overwrite: bool = False,
+    executor: Executor | None = None,
 ) -> list[TestPoint]:
     """Every test point of a campaign plan (``highalpha flighttest campaign``).
 
     ``plan`` is ``vista-demo`` or a JSON/YAML plan file (:meth:`CampaignPlan.to_dict` layout);
-    ``rate_hz``, ``seed`` and ``noise`` override the plan's.
+    ``rate_hz``, ``seed`` and ``noise`` override the plan's; the points are flown on
+    ``executor`` (default: a local pool, one process per core).
     """
     if str(plan) in ("vista-demo", "vista_demo"):
         loaded = VISTA_DEMO_PLAN
@@ -83,7 +95,9 @@ def campaign_command(
         changes["noise"] = bool(noise)
     if changes:
         loaded = replace(loaded, **changes)
-    return generate_campaign(truth_database(truth_db), loaded, out_dir, overwrite=overwrite)
+    return generate_campaign(
+        truth_database(truth_db), loaded, out_dir, overwrite=overwrite, executor=executor
+    )
 
 
 @app.command("generate")
@@ -126,9 +140,12 @@ def flighttest_campaign(
     plan: Annotated[str, typer.Option(help="vista-demo or a plan file.")] = "vista-demo",
     truth: Annotated[str, typer.Option(help="Truth database.")] = "vista-truth",
     as_json: JsonOption = False,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Fly and record every test point of a campaign plan."""
-    points = campaign_command(truth, plan, out)
+    with executor_of(workers, scheduler) as pool:
+        points = campaign_command(truth, plan, out, executor=pool)
     if as_json:
         echo_json(
             {

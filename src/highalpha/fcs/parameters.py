@@ -268,6 +268,14 @@ class F16FcsParameters:
                 object.__setattr__(self, name, MappingProxyType(dict(value)))
         self.validate()
 
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]:
+        # a mapping proxy does not pickle: the fields travel as plain dicts and are frozen
+        # again on arrival (what a process pool or a cluster sends with a vehicle)
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values["filters"] = dict(self.filters)
+        values["actuators"] = dict(self.actuators)
+        return (_parameters_from, (values,))
+
     # ------------------------------------------------------------------ validation
     def validate(self) -> None:
         """Raise :class:`FcsParameterError` naming the first inconsistent parameter."""
@@ -480,3 +488,8 @@ class F16FcsParameters:
 
         refresh_coefficients(v)
         return v
+
+
+def _parameters_from(values: dict[str, Any]) -> F16FcsParameters:
+    """:class:`F16FcsParameters` from its fields (unpickling)."""
+    return F16FcsParameters(**values)

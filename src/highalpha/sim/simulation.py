@@ -16,15 +16,18 @@ RecordedInput` (absolute values; ``kind="surfaces"`` bypasses the FCS), a DataFr
 
 from __future__ import annotations
 
+import itertools
 import math
 import time as _time
 import warnings
 from collections.abc import Sequence
+from concurrent.futures import Executor
 from typing import Any
 
 import numpy as np
 
 from highalpha.fcs import layout as fcs_layout
+from highalpha.parallel import SerialExecutor, executor_workers, map_batches
 from highalpha.sim.history import History, history_from_arrays
 from highalpha.sim.inputs import (
     InputTable,
@@ -250,6 +253,7 @@ def simulate_batch(
     stage_rule: str = "linear",
     method: str = "rk4",
     group_size: int | None = None,
+    executor: Executor | None = None,
 ) -> list[History]:
     """Simulate many independent vehicles in parallel (``numba.prange`` over vehicles).
 
@@ -262,6 +266,12 @@ def simulate_batch(
     The vehicles run in lockstep groups of ``group_size`` (default: the batch split evenly over
     the threads), one column-wise aerodynamic evaluation per group and RK stage; results equal
     single runs exactly whatever the grouping.
+
+    With ``executor`` (:func:`highalpha.parallel.resolve_executor`) the batch is split into
+    contiguous shares, one task each, run as batches in the executor's workers (a pool's or a
+    cluster's); the histories are the same, bit for bit, as in one process (each vehicle's run
+    does not depend on its group), and each history's metadata names its place in the whole
+    batch. Without, the batch runs in this process on numba's threads.
     """
 
     def as_list(item: Any, kinds: tuple[type, ...]) -> list[Any] | None:
@@ -296,6 +306,17 @@ def simulate_batch(
     vehicle_list = vehicle_list * size if len(vehicle_list) == 1 else vehicle_list
     start_list = start_list or [starts] * size
     input_list = input_list or [inputs] * size
+    if executor is not None and not isinstance(executor, SerialExecutor):
+        options = {
+            "duration": duration,
+            "dt": dt,
+            "record_every": record_every,
+            "components": components,
+            "stage_rule": stage_rule,
+            "method": method,
+            "group_size": group_size,
+        }
+        return _batch_on(executor, vehicle_list, start_list, input_list, options)
     n_steps = _steps(duration, dt)
     sources = [as_input_source(item) for item in input_list]
     tables = []
@@ -348,6 +369,36 @@ def simulate_batch(
                 vehicle, result, i, _metadata(vehicle, initial, source, options), dt, record_every
             )
         )
+    return histories
+
+
+def _share(options: dict[str, Any], share: tuple[list, list, list]) -> list[History]:
+    """One share of a batch, in a worker: the three lists as one batch."""
+    vehicles, starts, inputs = share
+    if all(x is None for x in inputs):
+        return simulate_batch(vehicles, starts, None, n=len(vehicles), **options)
+    return simulate_batch(vehicles, starts, inputs, n=len(vehicles), **options)
+
+
+def _batch_on(
+    executor: Executor,
+    vehicles: list[Vehicle],
+    starts: list[Any],
+    inputs: list[Any],
+    options: dict[str, Any],
+) -> list[History]:
+    """:func:`simulate_batch` split over an executor's workers, gathered in order."""
+    size = len(vehicles)
+    parts = min(size, executor_workers(executor))
+    bounds = [round(k * size / parts) for k in range(parts + 1)]
+    sources = [as_input_source(item) for item in inputs]  # lists of signals made one input
+    shares = [(vehicles[a:b], starts[a:b], sources[a:b]) for a, b in itertools.pairwise(bounds)]
+    names = [f"vehicles {a}..{b - 1}" for a, b in itertools.pairwise(bounds)]
+    pieces = map_batches(_share, shares, executor, 1, shared=options, names=names)
+    histories = [history for piece in pieces for history in piece]
+    for i, history in enumerate(histories):
+        history.metadata["batch_index"] = i
+        history.metadata["batch_size"] = size
     return histories
 
 

@@ -18,11 +18,14 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from dataclasses import replace
+from concurrent.futures import Executor
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from highalpha.aero import AeroModel
+from highalpha.parallel import executor_scope, map_batches
 from highalpha.sim.vehicle import Vehicle
 from highalpha.synthetic.errors import GenerationError
 from highalpha.synthetic.flight_test_point import TestPoint, load_test_point
@@ -56,6 +59,48 @@ def _prepare_campaign_folder(folder: Path, overwrite: bool) -> None:
         shutil.rmtree(folder)
 
 
+@dataclass(frozen=True)
+class _CampaignShared:
+    model: AeroModel
+    sensors: SensorSuite
+    rate_hz: float
+    dt: float
+
+
+@dataclass(frozen=True)
+class _PointWork:
+    manoeuvre: str
+    folder: str
+    seed: int
+    flight: str
+    test_point: str
+
+
+#: A worker's vehicles, one per FCS setting of the manoeuvres it flew (made once, reused).
+_VEHICLES: dict[tuple[str, tuple], Vehicle] = {}
+
+
+def _fly_point(shared: _CampaignShared, work: _PointWork) -> TestPoint:
+    """One test point, in whichever process flies it."""
+    item = manoeuvre(work.manoeuvre)
+    key = (shared.model.database.digest, tuple(sorted(dict(item.fcs).items())))
+    if key not in _VEHICLES:
+        _VEHICLES.clear()  # vehicles of another model (an earlier campaign) are not reused
+        _VEHICLES[key] = vehicle_for(item, shared.model)
+    return generate(
+        shared.model,
+        item,
+        work.folder,
+        sensors=shared.sensors,
+        rate_hz=shared.rate_hz,
+        seed=work.seed,
+        flight=work.flight,
+        test_point=work.test_point,
+        dt=shared.dt,
+        vehicle=_VEHICLES[key],
+    )
+
+
 def generate_campaign(
     truth: Truth,
     plan: CampaignPlan | str | os.PathLike[str],
@@ -64,12 +109,16 @@ def generate_campaign(
     sensors: SensorSuite | None = None,
     overwrite: bool = False,
     dt: float = DEFAULT_DT,
+    executor: Executor | None = None,
+    workers: int | None = None,
 ) -> list[TestPoint]:
     """Fly and record every test point of a plan; write the index and the truth database.
 
     ``plan`` is a :class:`CampaignPlan`, a plan file, or ``"vista-demo"``. ``sensors`` (default:
     the standard suite, or ideal sensors when the plan says ``noise: false``) gets the plan's
-    rate and each point's seed.
+    rate and each point's seed. The points are flown on ``executor`` (default: ``workers``
+    local processes, one per core when None; :func:`highalpha.parallel.resolve_executor`),
+    each writing its own folder; the files are the same on every executor.
     """
     if isinstance(plan, str) and plan in ("vista-demo", "vista_demo"):
         plan = VISTA_DEMO_PLAN
@@ -81,27 +130,26 @@ def generate_campaign(
     if sensors is None:
         sensors = SensorSuite() if plan.noise else SensorSuite.ideal()
     folder.mkdir(parents=True, exist_ok=True)
-    vehicles: dict[tuple, Vehicle] = {}
-    points = []
+    work = []
     for index, point in enumerate(plan.points):
-        item = manoeuvre(point.manoeuvre)
-        key = tuple(sorted(dict(item.fcs).items()))
-        if key not in vehicles:
-            vehicles[key] = vehicle_for(item, model)
         seed = point.seed if point.seed is not None else plan.seed + index
-        points.append(
-            generate(
-                model,
-                item,
-                folder / point.flight / point.test_point,
-                sensors=sensors,
-                rate_hz=plan.rate_hz,
-                seed=seed,
-                flight=point.flight,
-                test_point=point.test_point,
-                dt=dt,
-                vehicle=vehicles[key],
+        work.append(
+            _PointWork(
+                point.manoeuvre,
+                str(folder / point.flight / point.test_point),
+                seed,
+                point.flight,
+                point.test_point,
             )
+        )
+    shared = _CampaignShared(model, sensors, plan.rate_hz, dt)
+    with executor_scope(executor, workers) as pool:
+        points = map_batches(
+            _fly_point,
+            work,
+            pool,
+            shared=shared,
+            names=[f"{w.flight}/{w.test_point}" for w in work],
         )
     database = model.database
     database.save(folder / TRUTH_DATABASE_FOLDER)
