@@ -16,10 +16,14 @@ batch counts the compilations that happened while it ran (numba's ``numba:compil
 which fires only when a kernel is compiled, not when it is loaded from the cache), so a warmed
 worker can be shown to compile nothing (:class:`BatchStats`).
 
-Local pools start their workers with ``forkserver`` (``spawn`` where that does not exist):
-``fork`` would copy a parent whose numba threading layer (workqueue or OpenMP) may already run
-threads, and a forked child inherits their locks held, which can deadlock it. Inside a worker
-process numba runs one thread: the workers already occupy the cores.
+Local pools start their workers with ``spawn``: ``fork`` would copy a parent whose numba
+threading layer (workqueue or OpenMP) may already run threads, and a forked child inherits
+their locks held, which can deadlock it; ``forkserver`` children inherit the environment of
+whenever its server first started, and a worker needs its own (below). Inside a worker numba
+runs one thread, and OpenBLAS, MKL and OpenMP are started with one (their thread counts are
+read from the environment when they load): the workers already occupy the cores, and two
+workers' BLAS threads spinning against each other made the replays' least squares 2.5 times
+slower (docs/validation/scale.md).
 """
 
 from __future__ import annotations
@@ -96,15 +100,42 @@ class SerialExecutor(Executor):
         return future
 
 
+#: The numerical libraries' thread counts in a worker process: read when they load, so set in
+#: the environment a worker starts with (as dask's workers do).
+WORKER_ENVIRONMENT = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+
+@contextlib.contextmanager
+def _environment(values: dict[str, str]) -> Iterator[None]:
+    saved = {name: os.environ.get(name) for name in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
 class LocalPool(ProcessPoolExecutor):
-    """A process pool of ``workers`` processes started with forkserver (or spawn)."""
+    """A pool of ``workers`` processes, spawned with single-threaded numerical libraries.
+
+    The workers start at once (one empty task each), so that they take
+    :data:`WORKER_ENVIRONMENT`; this process's environment is restored after.
+    """
 
     def __init__(self, workers: int) -> None:
-        methods = multiprocessing.get_all_start_methods()
-        method = "forkserver" if "forkserver" in methods else "spawn"
-        super().__init__(max_workers=workers, mp_context=multiprocessing.get_context(method))
+        super().__init__(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
         self.workers = workers
-        self.start_method = method
+        self.start_method = "spawn"
+        # a spawn pool starts a worker per task submitted while none is idle: one empty task
+        # per worker starts them all now, inside the environment
+        with _environment(WORKER_ENVIRONMENT):
+            started = [self.submit(int) for _ in range(workers)]
+        for future in started:
+            future.result()
 
 
 class _ClientExecutor(Executor):

@@ -34,9 +34,9 @@ from highalpha.aero.axes import transfer_moments
 from highalpha.aero.model import ModelInputError
 from highalpha.aircraft import AircraftData
 from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
-from highalpha.flight import FlightRecord
+from highalpha.flight import FlightRecord, read_record
 from highalpha.identification import extract_coefficients
-from highalpha.parallel import executor_scope, map_batches
+from highalpha.parallel import BatchStats, executor_scope, map_batches
 from highalpha.state import AeroState
 
 
@@ -60,8 +60,9 @@ class ExtractedSlices(Protocol):
     def valid(self) -> NDArray[np.bool_]: ...
 
 
-#: What :func:`overdrive` takes per record.
-OverdriveItem = FlightRecord | ExtractedSlices | Exception
+#: What :func:`overdrive` takes per record: a record, its file (read where it is processed,
+#: with its sidecar channel map), an extraction, or the error that kept it from being read.
+OverdriveItem = FlightRecord | ExtractedSlices | str | os.PathLike[str] | Exception
 
 
 @dataclass
@@ -249,15 +250,17 @@ def extract_default(aircraft: AircraftData | str | None, item: OverdriveItem) ->
         raise item
     if hasattr(item, "coefficients"):
         return item
+    if isinstance(item, str | os.PathLike):  # a file: a few numbers travel instead of arrays
+        item = read_record(item)
     return extract_coefficients(item, aircraft=aircraft)
 
 
 def _overdrive_one(
     shared: tuple[AeroModel, Callable[[OverdriveItem], ExtractedSlices] | None, Any],
     entry: tuple[str, OverdriveItem],
-) -> tuple[RecordResult, tuple[NDArray[np.float64], ...] | None]:
-    """One record in a worker: its result, and what the campaign accumulators take of it (the
-    state and the sensitivity matrix; the parent adds them in record order)."""
+) -> tuple[RecordResult, NDArray[np.float64] | None]:
+    """One record in a worker: its result, and the sensitivity matrix the campaign
+    accumulators take with its slices (the caller adds them in record order)."""
     model, extract, aircraft = shared
     identifier, item = entry
     try:
@@ -285,14 +288,16 @@ def overdrive(
     executor: Executor | None = None,
     workers: int | None = None,
     progress: bool = False,
+    stats: BatchStats | None = None,
 ) -> OverdriveResult:
     """Overdrive many records: extract, evaluate, compare, attribute; failures stay local.
 
     Parameters
     ----------
     records
-        Flight records (:class:`~highalpha.flight.FlightRecord`), ready extractions, or
-        ``(id, record)`` pairs.
+        Flight records (:class:`~highalpha.flight.FlightRecord`), record files, ready
+        extractions, or ``(id, record)`` pairs. Files are read where they are processed (on a
+        pool or a cluster they need not travel as arrays).
     model
         The aerodynamic model under test.
     extract
@@ -309,6 +314,8 @@ def overdrive(
         process per core.
     progress
         Show a progress bar (rich).
+    stats
+        Filled with the batches' measurements (:class:`highalpha.parallel.BatchStats`).
     """
     items = []
     for k, item in enumerate(records):
@@ -338,9 +345,12 @@ def overdrive(
                     shared=shared,
                     names=names,
                     progress=lambda done: bar.update(task, completed=done),
+                    stats=stats,
                 )
         else:
-            outputs = map_batches(_overdrive_one, items, pool, shared=shared, names=names)
+            outputs = map_batches(
+                _overdrive_one, items, pool, shared=shared, names=names, stats=stats
+            )
     # the campaign's accumulators take the records in order, whatever finished first, so the
     # pooled attribution is the same bit for bit on every executor
     campaign = {c: Attribution(c, model) for c in COEFFICIENTS}
