@@ -41,7 +41,8 @@ from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
 import numba
-from numba.core import event
+
+from highalpha import compilation
 
 __all__ = [
     "BatchError",
@@ -237,29 +238,12 @@ class BatchStats:
     batch_s: list[float] = field(default_factory=list)
 
 
-class _CompileCounter(event.Listener):
-    """Counts numba compilations in this process (cache loads do not fire the event)."""
-
-    def __init__(self) -> None:
-        self.count = 0
-
-    def on_start(self, event: event.Event) -> None:
-        self.count += 1
-
-    def on_end(self, event: event.Event) -> None:
-        pass
-
-
-_COUNTER: _CompileCounter | None = None
 _SHARED: dict[str, object] = {}
 
 
 def _compilations() -> int:
-    global _COUNTER
-    if _COUNTER is None:
-        _COUNTER = _CompileCounter()
-        event.install_listener("numba:compile", _COUNTER)
-    return _COUNTER.count
+    """Kernels compiled in this process so far (a kernel loaded from the cache is none)."""
+    return len(compilation.compilations())
 
 
 def _shared_object(key: str, payload: bytes | None) -> object:
