@@ -28,17 +28,20 @@ slower (docs/validation/scale.md).
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import hashlib
 import multiprocessing
 import os
 import pickle
+import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from typing import Any, Generic, TypeVar
+from typing import Any, Generic, TextIO, TypeVar
 
 import numba
 
@@ -50,10 +53,12 @@ __all__ = [
     "ExecutorError",
     "LocalPool",
     "SerialExecutor",
+    "default_executor",
     "default_workers",
     "executor_scope",
     "executor_workers",
     "map_batches",
+    "progress_lines",
     "resolve_executor",
 ]
 
@@ -198,12 +203,35 @@ def resolve_executor(workers: int | None = None, scheduler: str | None = None) -
     return SerialExecutor() if workers == 1 else LocalPool(workers)
 
 
+_DEFAULT_POOL: LocalPool | None = None
+_IN_WORKER = False  # set in a pool's worker: work it starts runs in that worker, never nested
+_POOL_LOCK = threading.Lock()
+
+
+def default_executor() -> Executor:
+    """The process-wide default: one local pool of a worker per core, started on first use and
+    kept (its workers stay warm: compiled kernels and shared models loaded once) until exit; in
+    a worker, or on a one-core machine, the calling process itself."""
+    global _DEFAULT_POOL
+    if _IN_WORKER or default_workers() == 1:
+        return SerialExecutor()
+    with _POOL_LOCK:
+        if _DEFAULT_POOL is None or getattr(_DEFAULT_POOL, "_broken", False):
+            _DEFAULT_POOL = LocalPool(default_workers())
+            atexit.register(_DEFAULT_POOL.shutdown, wait=False, cancel_futures=True)
+        return _DEFAULT_POOL
+
+
 @contextlib.contextmanager
 def executor_scope(executor: Executor | None, workers: int | None = None) -> Iterator[Executor]:
     """``with executor_scope(executor, workers) as pool``: the given executor (left running),
-    or one made by :func:`resolve_executor` for the block and shut down after it."""
+    the process-wide :func:`default_executor` when neither is given, or one made by
+    :func:`resolve_executor` for the block and shut down after it."""
     if executor is not None:
         yield executor
+        return
+    if workers is None:
+        yield default_executor()
         return
     made = resolve_executor(workers)
     try:
@@ -221,6 +249,16 @@ def executor_workers(executor: Executor) -> int:
     if client is not None:
         return max(sum(client.nthreads().values()), 1)
     return default_workers()
+
+
+def progress_lines(label: str, total: int, stream: TextIO | None = None) -> Callable[[int], None]:
+    """A ``progress`` callback for :func:`map_batches` that prints ``label: k of total done``
+    (one line per finished batch, on stderr unless told), for logs and CI as for terminals."""
+
+    def line(done: int) -> None:
+        print(f"{label}: {done} of {total} done", file=stream or sys.stderr, flush=True)
+
+    return line
 
 
 @dataclass
@@ -271,8 +309,10 @@ def _run_batch(
     in_process: bool,
 ) -> _Outcome[R]:
     """One batch in a worker: ``fn`` over its items until one fails."""
+    global _IN_WORKER
     compiled_before = _compilations()
     if not in_process:
+        _IN_WORKER = True
         numba.set_num_threads(1)  # per thread in numba; the pool's workers fill the cores
     started = time.perf_counter()
     shared = payload if in_process else _shared_object(key, payload)

@@ -22,6 +22,7 @@ from highalpha.cli.common import (
     fail,
     guarded,
 )
+from highalpha.parallel import progress_lines
 from highalpha.synthetic import (
     MANOEUVRES,
     VISTA_DEMO_PLAN,
@@ -96,7 +97,12 @@ def campaign_command(
     if changes:
         loaded = replace(loaded, **changes)
     return generate_campaign(
-        truth_database(truth_db), loaded, out_dir, overwrite=overwrite, executor=executor
+        truth_database(truth_db),
+        loaded,
+        out_dir,
+        overwrite=overwrite,
+        executor=executor,
+        progress=progress_lines("flighttest campaign", len(loaded.points)),
     )
 
 

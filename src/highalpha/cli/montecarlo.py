@@ -20,6 +20,7 @@ from highalpha.cli.common import (
     strict_json,
 )
 from highalpha.flight import read_record
+from highalpha.parallel import progress_lines
 from highalpha.validation.montecarlo import (
     dispersion_from,
     load_dispersion,
@@ -87,6 +88,7 @@ def montecarlo(
             kind=inputs,
             segment_s=segment or None,
             executor=pool,
+            progress=progress_lines("montecarlo", runs),
         )
     out.mkdir(parents=True)
     result.frame().to_csv(out / "envelopes.csv", index=False)

@@ -20,6 +20,7 @@ from highalpha.cli.common import (
 )
 from highalpha.cli.correlation import read_records
 from highalpha.flight import FlightRecord
+from highalpha.parallel import progress_lines
 from highalpha.validation.batch import ReplayTask, replay_records
 from highalpha.validation.records import PILOT_QUANTITIES, RecordReplayError
 from highalpha.validation.replay import ReplayResult
@@ -122,7 +123,9 @@ def replay(
             )
         )
     with pool:
-        batches = replay_records(tasks, models, executor=pool)
+        batches = replay_records(
+            tasks, models, executor=pool, progress=progress_lines("replay", len(tasks))
+        )
     results: list[ReplayResult] = [result for batch in batches for result in batch]
     out.mkdir(parents=True)
     summary = {

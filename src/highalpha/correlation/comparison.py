@@ -27,6 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
+from rich.console import Console
 from rich.progress import Progress
 
 from highalpha.aero import COEFFICIENTS, AeroModel
@@ -36,7 +37,7 @@ from highalpha.aircraft import AircraftData
 from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
 from highalpha.flight import FlightRecord, read_record
 from highalpha.identification import extract_coefficients
-from highalpha.parallel import BatchStats, executor_scope, map_batches
+from highalpha.parallel import BatchStats, executor_scope, map_batches, progress_lines
 from highalpha.state import AeroState
 
 
@@ -335,8 +336,9 @@ def overdrive(
     shared = (model, extract, aircraft)
     names = [identifier for identifier, _ in items]
     with executor_scope(executor, workers) as pool:
-        if progress:
-            with Progress(transient=True) as bar:
+        console = Console(stderr=True)
+        if progress and console.is_terminal:
+            with Progress(transient=True, console=console) as bar:
                 task = bar.add_task("overdrive", total=len(items))
                 outputs = map_batches(
                     _overdrive_one,
@@ -348,8 +350,15 @@ def overdrive(
                     stats=stats,
                 )
         else:
+            # not a terminal (a log, CI): one plain line per finished batch instead of a bar
             outputs = map_batches(
-                _overdrive_one, items, pool, shared=shared, names=names, stats=stats
+                _overdrive_one,
+                items,
+                pool,
+                shared=shared,
+                names=names,
+                progress=progress_lines("overdrive", len(items)) if progress else None,
+                stats=stats,
             )
     # the campaign's accumulators take the records in order, whatever finished first, so the
     # pooled attribution is the same bit for bit on every executor

@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass, replace
 from importlib import resources
@@ -111,6 +112,7 @@ def generate_campaign(
     dt: float = DEFAULT_DT,
     executor: Executor | None = None,
     workers: int | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> list[TestPoint]:
     """Fly and record every test point of a plan; write the index and the truth database.
 
@@ -118,7 +120,8 @@ def generate_campaign(
     the standard suite, or ideal sensors when the plan says ``noise: false``) gets the plan's
     rate and each point's seed. The points are flown on ``executor`` (default: ``workers``
     local processes, one per core when None; :func:`highalpha.parallel.resolve_executor`),
-    each writing its own folder; the files are the same on every executor.
+    each writing its own folder; the files are the same on every executor. ``progress`` is
+    called with the number of points flown (:func:`highalpha.parallel.progress_lines`).
     """
     if isinstance(plan, str) and plan in ("vista-demo", "vista_demo"):
         plan = VISTA_DEMO_PLAN
@@ -150,6 +153,7 @@ def generate_campaign(
             pool,
             shared=shared,
             names=[f"{w.flight}/{w.test_point}" for w in work],
+            progress=progress,
         )
     database = model.database
     database.save(folder / TRUTH_DATABASE_FOLDER)
