@@ -9,6 +9,7 @@ tests are skipped, and the end of the run says how many.
 
 from __future__ import annotations
 
+import os
 import zlib
 from collections.abc import Callable
 from pathlib import Path
@@ -16,8 +17,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from highalpha import compilation
 from highalpha.aero import AeroModel, load_model
 from highalpha.builders.tp1538 import VotedTable, build_voted_tables
+
+# Commands' outputs are checked line by line, and a cold cache (a fresh clone) compiles: the
+# compile notice is off in the suite and in the commands it starts (it has its own tests).
+os.environ["HIGHALPHA_COMPILE_NOTICE"] = "0"
+compilation.set_notices(False)
 
 #: The public source data, beside the repository.
 SHARED = Path(__file__).resolve().parents[2] / "shared"

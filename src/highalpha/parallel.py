@@ -251,12 +251,19 @@ def executor_workers(executor: Executor) -> int:
     return default_workers()
 
 
-def progress_lines(label: str, total: int, stream: TextIO | None = None) -> Callable[[int], None]:
+def progress_lines(
+    label: str, total: int, stream: TextIO | None = None, after_s: float = 2.0
+) -> Callable[[int], None]:
     """A ``progress`` callback for :func:`map_batches` that prints ``label: k of total done``
-    (one line per finished batch, on stderr unless told), for logs and CI as for terminals."""
+    (one line per finished batch, on stderr unless told), for logs and CI as for terminals.
+
+    Lines start once the work has run ``after_s`` seconds: a quick run (or one refused at
+    once) prints nothing but its result."""
+    started = time.perf_counter()
 
     def line(done: int) -> None:
-        print(f"{label}: {done} of {total} done", file=stream or sys.stderr, flush=True)
+        if time.perf_counter() - started >= after_s:
+            print(f"{label}: {done} of {total} done", file=stream or sys.stderr, flush=True)
 
     return line
 

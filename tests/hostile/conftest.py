@@ -13,6 +13,7 @@ each outcome.
 
 from __future__ import annotations
 
+import re
 import shutil
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
@@ -24,6 +25,8 @@ from typer.testing import CliRunner
 
 from highalpha.cli import app
 from highalpha.cli.common import PREFIX
+
+_INFORMATION = re.compile(r"^(highalpha: compiling .*|[\w ]+: \d+ of \d+ done)$")
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 _OUTCOMES: Counter[str] = Counter()
@@ -101,7 +104,8 @@ class Hostile:
         stderr = result.stderr.strip()
         if result.exit_code == 0:
             raise SilentWrong(f"exit 0: {result.stdout[-300:]!r}")
-        lines = stderr.splitlines()
+        # a compile notice (first run after an install) and progress lines are not errors
+        lines = [line for line in stderr.splitlines() if not _INFORMATION.match(line)]
         if len(lines) != 1 or not lines[0].startswith(PREFIX):
             raise SilentWrong(f"not one error line: {stderr[:400]!r}")
         if len(lines[0]) > max_chars:

@@ -76,6 +76,7 @@ def campaign_command(
     noise: bool | None = None,
     overwrite: bool = False,
     executor: Executor | None = None,
+    progress: bool = True,
 ) -> list[TestPoint]:
     """Every test point of a campaign plan (``highalpha flighttest campaign``).
 
@@ -102,7 +103,7 @@ def campaign_command(
         out_dir,
         overwrite=overwrite,
         executor=executor,
-        progress=progress_lines("flighttest campaign", len(loaded.points)),
+        progress=progress_lines("flighttest campaign", len(loaded.points)) if progress else None,
     )
 
 
@@ -151,7 +152,7 @@ def flighttest_campaign(
 ) -> None:
     """Fly and record every test point of a campaign plan."""
     with executor_of(workers, scheduler) as pool:
-        points = campaign_command(truth, plan, out, executor=pool)
+        points = campaign_command(truth, plan, out, executor=pool, progress=not as_json)
     if as_json:
         echo_json(
             {

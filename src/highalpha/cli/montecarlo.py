@@ -88,7 +88,7 @@ def montecarlo(
             kind=inputs,
             segment_s=segment or None,
             executor=pool,
-            progress=progress_lines("montecarlo", runs),
+            progress=None if as_json else progress_lines("montecarlo", runs),
         )
     out.mkdir(parents=True)
     result.frame().to_csv(out / "envelopes.csv", index=False)

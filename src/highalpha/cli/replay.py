@@ -124,7 +124,10 @@ def replay(
         )
     with pool:
         batches = replay_records(
-            tasks, models, executor=pool, progress=progress_lines("replay", len(tasks))
+            tasks,
+            models,
+            executor=pool,
+            progress=None if as_json else progress_lines("replay", len(tasks)),
         )
     results: list[ReplayResult] = [result for batch in batches for result in batch]
     out.mkdir(parents=True)
