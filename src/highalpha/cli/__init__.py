@@ -24,6 +24,7 @@ from highalpha.cli import (
     model,
     nesc,
     replay,
+    serve,
     sim,
     sources,
     update,
@@ -73,6 +74,7 @@ app.command("nesc")(nesc.nesc)
 app.command("demo")(demo.demo)
 app.command("replay")(replay.replay)
 app.command("check")(check.check)
+app.command("serve")(serve.serve)
 
 
 def main() -> None:  # pragma: no cover - console entry
