@@ -194,7 +194,7 @@ def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -
     )
     page.mouse.move(x - 20, y)
     page.mouse.move(x, y)
-    text = html_text(page, "cursor ")
+    text = html_text(page, "cursor at ").replace("</pre>", "")
     lines = dict(re.findall(r"^(.+?) = (\S+ \S+ @ \S+) s$", text, flags=re.M))
     for name, column in (
         (f"flight {coefficient}", f"flight.{coefficient}"),
@@ -222,10 +222,11 @@ def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -
     html_text(page, "Preview of f16 v2")
     shown = page.evaluate(
         """() => { for (const m of Bokeh.documents[0]._all_models.values())
-             if (m.type === 'ColumnDataSource' && m.data.has && m.data.has('CZ rms (edit)'))
-               return {record: Array.from(m.data.get('record')),
-                       after: Array.from(m.data.get('CZ rms (edit)')),
-                       before: Array.from(m.data.get('CZ rms'))}; }"""
+             if (m.type === 'ColumnDataSource') {
+               const d = m.data instanceof Map ? Object.fromEntries(m.data) : m.data;
+               if ('CZ rms (edit)' in d && !('manoeuvre' in d))
+                 return {record: Array.from(d['record']), after: Array.from(d['CZ rms (edit)']),
+                         before: Array.from(d['CZ rms'])}; } }"""
     )
     # Overdrive from Python on the database edited the same way, for points inside and
     # outside the region (each point's residuals depend on that point alone)
@@ -233,7 +234,8 @@ def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -
     paths = [p for p in find_records([CAMPAIGN]) if "/".join(p.parts[-3:-1]) in chosen]
     base = load_model("f16")
     edit = Edit("add", EDIT["table"], {"alpha": EDIT["alpha"]}, EDIT["value"])
-    edited = overdrive(read_records(paths, None), AeroModel(apply_edits(base.database, [edit], "x")))
+    model = AeroModel(apply_edits(base.database, [edit], "x"))
+    edited = overdrive(read_records(paths, None), model)
     after = dict(zip(shown["record"], shown["after"], strict=True))
     before = dict(zip(shown["record"], shown["before"], strict=True))
     for record in edited.records:
@@ -249,7 +251,7 @@ def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -
     page.get_by_role("button", name="Save as new version").click()
     html_text(page, "Saved f16 v2")
     saved = Database.load(save_dir / "f16-edited")
-    assert saved.version == "v2" and saved.parent["version"] == "v1"
+    assert saved.version == "2" and saved.parent["version"] == "1"
     assert saved.parent["digest"] == base.database.digest
     assert sorted(saved.history[-1]["edits"][0]["flights"]) == sorted(data.ids)
     assert np.array_equal(

@@ -169,6 +169,8 @@ class BrowserApp:
 
     def _draw(self) -> None:
         identifier, c = self.current, self.coefficient.value
+        if self.figures is not None:
+            self.figures.retire()
         self.figures = TestPointFigures.build(self.data, identifier, c, self.preview)
         self.plots.object = self.figures.layout
         record = self.data.result(identifier)

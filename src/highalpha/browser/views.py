@@ -59,7 +59,7 @@ for (let k = 0; k < sources.length; k++) {
   const text = Number.isFinite(v) ? v.toPrecision(6) : "n/a";
   lines.push(names[k] + " = " + text + " " + units[k] + " @ " + xs[i].toFixed(3) + " s");
 }
-div.text = "<pre style='font-size:11px'>cursor " + x.toFixed(3) + " s\\n" + lines.join("\\n")
+div.text = "<pre style='font-size:11px'>cursor at " + x.toFixed(3) + " s\\n" + lines.join("\\n")
   + "</pre>";
 """
 
@@ -103,8 +103,10 @@ class TestPointFigures:
     layout: LayoutDOM
     traces: list[_Trace]
     zoom_status: Div
+    readout: Div
+    x_range: Range1d
     redraws: int = 0
-    figures: dict[str, object] = field(default_factory=dict)
+    figures: dict[str, figure] = field(default_factory=dict)
 
     @classmethod
     def build(
@@ -192,7 +194,9 @@ class TestPointFigures:
             if name in slices and np.nanmax(np.abs(slices[name].to_numpy(float))) > 0:
                 line(surfaces, name, "deg", slices[name], Category10_10[k])
 
-        readout = Div(name="readout", width=330, text="<pre>move the cursor over a panel</pre>")
+        readout = Div(
+            name="readout", width=330, text="<pre>readout: move the mouse over a panel</pre>"
+        )
         readout_js = CustomJS(
             args={
                 "sources": [tr.source for tr in traces],
@@ -208,10 +212,17 @@ class TestPointFigures:
         for fig in figures.values():
             fig.js_on_event(MouseMove, readout_js)
         layout = row(column(*figures.values(), zoom_status), readout)
-        self = cls(identifier, c, layout, [band, *traces], zoom_status, figures=figures)
+        self = cls(identifier, c, layout, [band, *traces], zoom_status, readout, x_range,
+                   figures=figures)  # fmt: skip
         for fig in figures.values():
             fig.on_event(RangesUpdate, self._on_range)
         return self
+
+    def retire(self) -> None:
+        """Drop the names of the models replaced by a newer view (the browser's document may
+        keep them a while; a name finds the current one only)."""
+        for model in [*self.figures.values(), self.zoom_status, self.readout, self.x_range]:
+            model.name = None
 
     def _on_range(self, event: RangesUpdate) -> None:
         if event.x0 is None or event.x1 is None:
