@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from bokeh.events import MouseMove, RangesUpdate
+from bokeh.events import MouseMove
 from bokeh.layouts import column, row
 from bokeh.models import (
     BoxSelectTool,
@@ -106,6 +106,7 @@ class TestPointFigures:
     readout: Div
     x_range: Range1d
     redraws: int = 0
+    pending: bool = False
     figures: dict[str, figure] = field(default_factory=dict)
 
     @classmethod
@@ -214,8 +215,9 @@ class TestPointFigures:
         layout = row(column(*figures.values(), zoom_status), readout)
         self = cls(identifier, c, layout, [band, *traces], zoom_status, readout, x_range,
                    figures=figures)  # fmt: skip
-        for fig in figures.values():
-            fig.on_event(RangesUpdate, self._on_range)
+        # the range's own changes (a zoom or pan sets start and end): one redraw per change
+        x_range.on_change("start", self._on_range)
+        x_range.on_change("end", self._on_range)
         return self
 
     def retire(self) -> None:
@@ -224,10 +226,17 @@ class TestPointFigures:
         for model in [*self.figures.values(), self.zoom_status, self.readout, self.x_range]:
             model.name = None
 
-    def _on_range(self, event: RangesUpdate) -> None:
-        if event.x0 is None or event.x1 is None:
+    def _on_range(self, attr: str, old: object, new: object) -> None:
+        document = self.x_range.document
+        if self.pending or document is None:
             return
-        self.redraw((float(event.x0), float(event.x1)))
+        self.pending = True  # start and end arrive together: redraw once, after both
+
+        def later() -> None:
+            self.pending = False
+            self.redraw((float(self.x_range.start), float(self.x_range.end)))
+
+        document.add_next_tick_callback(later)
 
     def redraw(self, window: tuple[float, float] | None) -> None:
         """Re-decimate every trace for the visible ``window`` (None: the whole record)."""
