@@ -45,14 +45,6 @@ def wait_text(page: Page, start: str, timeout: float = 60_000) -> None:
     page.wait_for_function(f"({TEXT_OF})({json.dumps(start)}) !== null", timeout=timeout)
 
 
-def clear_text(page: Page, start: str) -> None:
-    page.evaluate(
-        """(start) => { for (const m of Bokeh.documents[0]._all_models.values())
-             if (typeof m.text === 'string' && m.text.includes(start)) m.text = ''; }""",
-        start,
-    )
-
-
 def set_widget(page: Page, title: str, value: object) -> None:
     page.evaluate(
         """([title, value]) => { for (const m of Bokeh.documents[0]._all_models.values())
@@ -107,14 +99,16 @@ def main() -> None:
             page.locator(".bk-tab", has_text="Edit preview").click()
             set_widget(page, "table", "CZ_basic")
             set_widget(page, "edit", "offset")
-            set_widget(page, "value (offset, -; scale factor)", 0.25)
             set_widget(page, "alpha, deg", [22.5, 50.0])
             previews = []
-            for _ in range(ROUNDS):
-                clear_text(page, "Preview of")
+            for k in range(ROUNDS):
+                # A new offset each round: a status text equal to the last one would not be
+                # sent again, so each round waits for its own edit's description.
+                value = round(0.25 + 0.01 * k, 2)
+                set_widget(page, "value (offset, -; scale factor)", value)
                 t = time.perf_counter()
                 page.get_by_role("button", name="Preview", exact=True).click()
-                wait_text(page, "Preview of")
+                wait_text(page, f"add {value:g} to CZ_basic")
                 previews.append(time.perf_counter() - t)
             print(f"edit preview of {len(data.ids)} points: {[round(x, 3) for x in previews]} s")
             browser.close()
