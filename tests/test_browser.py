@@ -164,7 +164,7 @@ def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -
         """() => { const out = {}; const d = Bokeh.documents[0];
            for (const n of ['tp_total', 'tp_components', 'tp_angles', 'tp_surfaces']) {
              const f = d.get_model_by_name(n);
-             out[n] = {renderers: f.renderers.map(r => r.name),
+             out[n] = {renderers: f.renderers.filter(r => r.visible).map(r => r.name),
                        y: f.left[0].axis_label, x: f.below[0].axis_label}; }
            return out; }"""
     )

@@ -32,7 +32,6 @@ class BrowserApp:
     def __init__(self, data: CampaignData) -> None:
         self.data = data
         self.preview: Preview | None = None
-        self.figures: TestPointFigures | None = None
         self.current = data.ids[0]
         table = data.campaign_table()
         self.campaign = pn.widgets.Tabulator(
@@ -59,7 +58,8 @@ class BrowserApp:
         self.back = pn.widgets.Button(name="campaign", button_type="light")
         self.back.on_click(lambda _: setattr(self.tabs, "active", 0))
         self.heading = pn.pane.Markdown("", sizing_mode="stretch_width")
-        self.plots = pn.pane.Bokeh(None)
+        self.figures = TestPointFigures.build(data)
+        self.plots = pn.pane.Bokeh(self.figures.layout)
         # across flights
         self.across_coefficient = pn.widgets.Select(name="coefficient", options=list(COEFFICIENTS))
         self.against = pn.widgets.RadioButtonGroup(name="against", options=["alpha", "beta"])
@@ -168,11 +168,10 @@ class BrowserApp:
         self.open(order[k])
 
     def _draw(self) -> None:
-        identifier, c = self.current, self.coefficient.value
-        if self.figures is not None:
-            self.figures.retire()
-        self.figures = TestPointFigures.build(self.data, identifier, c, self.preview)
-        self.plots.object = self.figures.layout
+        identifier, c, preview = self.current, self.coefficient.value, self.preview
+        # The figures are Bokeh models changed directly: under the document's lock (next tick)
+        # when called from a widget's callback.
+        pn.state.execute(lambda: self.figures.show(self.data, identifier, c, preview))
         record = self.data.result(identifier)
         finding = record.findings.get(c)
         lines = [f"### {identifier}: {c}", finding.sentence() if finding else ""]

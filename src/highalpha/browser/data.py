@@ -3,12 +3,14 @@ test point, edit previews and their saving as a new database version.
 
 Every record is extracted once (:func:`~highalpha.identification.extract_coefficients`) when
 the browser starts; the baseline model, the second one and every edit preview are then
-Overdrive runs (:func:`~highalpha.correlation.overdrive`) on those extractions, so a preview
-recomputes every test point's residuals and findings without extracting again.
+Overdrive runs (:func:`~highalpha.correlation.overdrive`) on those extractions, and a preview
+recomputes every test point's residuals and findings without extracting again, only what the
+edit changes (:func:`~highalpha.correlation.overdrive_edited`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import threading
@@ -22,7 +24,7 @@ from numpy.typing import NDArray
 from tsdownsample import MinMaxLTTBDownsampler, NaNMinMaxLTTBDownsampler
 
 from highalpha.aero import COEFFICIENTS, AeroModel
-from highalpha.correlation import OverdriveResult, RecordResult, overdrive
+from highalpha.correlation import OverdriveResult, RecordResult, overdrive, overdrive_edited
 from highalpha.correlation.attribution import ACCURACY_FLOOR
 from highalpha.correlation.comparison import ExtractedSlices
 from highalpha.database import Database, Edit, EditError, apply_edits
@@ -149,6 +151,7 @@ class CampaignData:
     results: list[OverdriveResult]
     save_dir: Path
     failed: dict[str, str] = field(default_factory=dict)
+    _baseline: Database | None = field(default=None, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     @classmethod
@@ -189,7 +192,9 @@ class CampaignData:
         for model in models[1:]:
             results.append(overdrive([(i, extractions[i]) for i in ok], model))
         read = {i: r for i, r in records if isinstance(r, FlightRecord) and i in ok}
-        return cls(ok, read, extractions, list(models), results, Path(save_dir), failed)
+        baseline = _KnownDigest.of(models[0].database)
+        return cls(ok, read, extractions, list(models), results, Path(save_dir), failed,
+                   baseline)  # fmt: skip
 
     # -- the campaign view -------------------------------------------------------------------
     def campaign_table(self, preview: Preview | None = None) -> pd.DataFrame:
@@ -271,10 +276,12 @@ class CampaignData:
 
     def preview(self, edits: Sequence[Edit]) -> Preview:
         """Every test point's residuals and findings with ``edits`` applied to the baseline."""
-        base = self.models[0].database
-        database = apply_edits(base, edits, _description(edits, self.ids))
+        if self._baseline is None:
+            self._baseline = _KnownDigest.of(self.models[0].database)
+        database = apply_edits(self._baseline, edits, _description(edits, self.ids))
         model = AeroModel(database)
-        result = overdrive([(i, self.extractions[i]) for i in self.ids], model)
+        tables = {e.table for e in edits}
+        result = overdrive_edited(self.results[0], self.extractions, model, tables)
         return Preview(list(edits), database, result)
 
     def save(self, preview: Preview, name: str) -> Path:
@@ -284,6 +291,24 @@ class CampaignData:
             raise ValueError(f"{name!r}: give a folder name without a path")
         with self._lock:  # two sessions saving the same name: one wins, the other is refused
             return preview.database.save(self.save_dir / name)
+
+
+class _KnownDigest(Database):
+    """The baseline database with its digest computed once: a preview derives from it every
+    time (the parent's digest is recorded), and the baseline is never modified."""
+
+    known: str = ""
+
+    @classmethod
+    def of(cls, database: Database) -> _KnownDigest:
+        fields = {f.name: getattr(database, f.name) for f in dataclasses.fields(Database)}
+        pinned = cls(**fields)
+        pinned.known = database.digest
+        return pinned
+
+    @property
+    def digest(self) -> str:
+        return self.known
 
 
 def _key(record: FlightRecord | ExtractedSlices) -> int:

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+from bokeh.core.property.vectorization import value
 from bokeh.events import MouseMove
 from bokeh.layouts import column, row
 from bokeh.models import (
@@ -24,7 +25,9 @@ from bokeh.models import (
     CrosshairTool,
     CustomJS,
     Div,
+    GlyphRenderer,
     Legend,
+    LegendItem,
     Range1d,
     Span,
     WheelZoomTool,
@@ -49,15 +52,17 @@ COMPONENTS_SHOWN = 6
 _READOUT_JS = """
 const x = cb_obj.x;
 const lines = [];
-for (let k = 0; k < sources.length; k++) {
-  const xs = sources[k].data.x, ys = sources[k].data.y;
+for (let k = 0; k < renderers.length; k++) {
+  const r = renderers[k];
+  if (!r.visible) continue;
+  const xs = r.data_source.data.x, ys = r.data_source.data.y;
   if (!xs || xs.length == 0) continue;
   let lo = 0, hi = xs.length - 1;
   while (hi - lo > 1) { const mid = (lo + hi) >> 1; if (xs[mid] < x) lo = mid; else hi = mid; }
   const i = Math.abs(xs[lo] - x) <= Math.abs(xs[hi] - x) ? lo : hi;
   const v = ys[i];
   const text = Number.isFinite(v) ? v.toPrecision(6) : "n/a";
-  lines.push(names[k] + " = " + text + " " + units[k] + " @ " + xs[i].toFixed(3) + " s");
+  lines.push(r.name + " = " + text + " " + units[k] + " @ " + xs[i].toFixed(3) + " s");
 }
 div.text = "<pre style='font-size:11px'>cursor at " + x.toFixed(3) + " s\\n" + lines.join("\\n")
   + "</pre>";
@@ -79,55 +84,84 @@ def component_colours(model: AeroModel) -> dict[str, str]:
 
 @dataclass
 class _Trace:
-    name: str
-    unit: str
-    x: NDArray[np.float64]
-    y: NDArray[np.float64]
-    source: ColumnDataSource
-    band: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+    """One line of a panel (a slot filled by each test point shown, hidden when unused)."""
 
-    def data(self, window: tuple[float, float] | None) -> dict[str, NDArray[np.float64]]:
+    unit: str
+    source: ColumnDataSource
+    renderer: GlyphRenderer
+    item: LegendItem
+    x: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    y: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    band: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+    #: The span (s) every sample of which the source holds; None when it holds a decimation.
+    held: tuple[float, float] | None = None
+
+    def fill(self, name: str, x: NDArray, y: NDArray | None, colour: str | None = None) -> None:
+        """Show ``y(x)`` under ``name`` (None: hide the slot); the data are sent by
+        :meth:`send`."""
+        shown = y is not None
+        self.x = np.asarray(x, float) if shown else np.zeros(0)
+        self.y = np.asarray(y, float) if shown else np.zeros(0)
+        self.held = None
+        self.renderer.name = name if shown else None
+        self.renderer.visible = shown
+        self.item.label = value(name if shown else "")
+        self.item.visible = shown
+        if colour is not None and hasattr(self.renderer.glyph, "line_color"):
+            self.renderer.glyph.line_color = colour
+
+    def send(self, window: tuple[float, float] | None) -> bool:
+        """Re-decimate for ``window`` (None: the whole record); False when the source already
+        holds every sample of the window (nothing sent)."""
+        if not len(self.x):
+            if len(self.source.data.get("x", ())):
+                self.source.data = {k: np.zeros(0) for k in self.source.data}
+            return False
+        span = window or (float(self.x[0]), float(self.x[-1]))
+        if self.held is not None and self.held[0] <= span[0] and span[1] <= self.held[1]:
+            return False
         keep = decimate(self.x, self.y, window)
         out = {"x": self.x[keep], "y": self.y[keep]}
         if self.band is not None:
             out |= {"lower": self.band[0][keep], "upper": self.band[1][keep]}
-        return out
+        full = len(keep) > 0 and int(keep[-1]) - int(keep[0]) + 1 == len(keep)
+        self.held = (float(self.x[keep[0]]), float(self.x[keep[-1]])) if full else None
+        self.source.data = out
+        return True
 
 
 @dataclass
 class TestPointFigures:
-    """The four linked panels of one test point and one coefficient, with the readout."""
+    """The four linked panels of a test point and one coefficient, with the readout.
 
-    identifier: str
-    coefficient: str
+    Built once per page (:meth:`build`); :meth:`show` puts a test point in the same figures by
+    replacing the data of their sources, names and labels, so the browser keeps its views.
+    """
+
     layout: LayoutDOM
-    traces: list[_Trace]
+    traces: dict[str, list[_Trace]]
+    figures: dict[str, figure]
     zoom_status: Div
     readout: Div
     x_range: Range1d
+    models: list[str]
+    identifier: str = ""
+    coefficient: str = ""
     redraws: int = 0
     pending: bool = False
-    figures: dict[str, figure] = field(default_factory=dict)
+    quiet: bool = False
 
     @classmethod
-    def build(
-        cls,
-        data: CampaignData,
-        identifier: str,
-        coefficient: str,
-        preview: Preview | None = None,
-    ) -> TestPointFigures:
-        """The panels: total against flight with its +-2 sigma band (every model overlaid),
-        the baseline's largest components, alpha and beta, the surfaces that moved."""
-        c = coefficient
-        slices = data.slices(identifier)
-        t = slices["time"].to_numpy(float)
-        x_range = Range1d(float(t[0]), float(t[-1]), bounds=(float(t[0]), float(t[-1])))
-        x_range.name = "x_range"
+    def build(cls, data: CampaignData) -> TestPointFigures:
+        """The panels with a slot per trace: total against flight with its +-2 sigma band and
+        every model (and an edit preview); the largest components; alpha and beta; the
+        surfaces."""
+        x_range = Range1d(0.0, 1.0, name="x_range")
         vspan = Span(dimension="height", line_dash="dashed", line_color="#555555")
-        traces: list[_Trace] = []
+        traces: dict[str, list[_Trace]] = {}
+        legends: dict[str, Legend] = {}
 
-        def panel(name: str, y_label: str, x_label: bool = False) -> figure:
+        def panel(name: str, x_label: bool = False) -> figure:
             fig = figure(
                 name=name,
                 x_range=x_range,
@@ -135,100 +169,137 @@ class TestPointFigures:
                 frame_height=PANEL_HEIGHT,
                 tools="xpan,xbox_zoom,reset,save",
                 toolbar_location="right",
-                y_axis_label=y_label,
                 x_axis_label="time, s" if x_label else None,
             )
             wheel = WheelZoomTool(dimensions="width")
             fig.add_tools(wheel, CrosshairTool(overlay=vspan, dimensions="height"))
             fig.toolbar.active_scroll = wheel
-            fig.add_layout(Legend(label_text_font_size="8pt", click_policy="hide"), "right")
+            legends[name] = Legend(label_text_font_size="8pt", click_policy="hide")
+            fig.add_layout(legends[name], "right")
+            traces[name] = []
             return fig
 
-        def line(fig: figure, name: str, unit: str, y: NDArray, colour: str, dash: str = "solid",
+        def slot(fig: figure, unit: str, colour: str = "#777777", dash: str = "solid",
                  width: float = 1.2) -> _Trace:  # fmt: skip
-            trace = _Trace(name, unit, t, np.asarray(y, float), ColumnDataSource())
-            trace.source.data = trace.data(None)
-            fig.line("x", "y", source=trace.source, color=colour, line_dash=dash,
-                     line_width=width, legend_label=name, name=name)  # fmt: skip
-            traces.append(trace)
+            source = ColumnDataSource({"x": np.zeros(0), "y": np.zeros(0)})
+            renderer = fig.line("x", "y", source=source, color=colour, line_dash=dash,
+                                line_width=width, visible=False)  # fmt: skip
+            item = LegendItem(label="", renderers=[renderer], visible=False)
+            legends[str(fig.name)].items.append(item)
+            trace = _Trace(unit, source, renderer, item)
+            traces[str(fig.name)].append(trace)
             return trace
 
-        total = panel("tp_total", f"{c}, -")
-        valid = slices["valid"].to_numpy(bool)
-        flight = np.where(valid, slices[f"flight.{c}"].to_numpy(float), np.nan)
-        sigma = slices[f"sigma.{c}"].to_numpy(float)
-        band = _Trace(f"flight {c} +-2 sigma", "-", t, flight, ColumnDataSource(),
-                      band=(flight - 2 * sigma, flight + 2 * sigma))  # fmt: skip
-        band.source.data = band.data(None)
-        total.varea("x", "lower", "upper", source=band.source, fill_color="#bbbbbb",
-                    fill_alpha=0.5, legend_label="flight +-2 sigma",
-                    name="flight band")  # fmt: skip
-        line(total, f"flight {c}", "-", flight, "black", width=1.0)
+        total = panel("tp_total")
+        source = ColumnDataSource({k: np.zeros(0) for k in ("x", "y", "lower", "upper")})
+        area = total.varea("x", "lower", "upper", source=source, fill_color="#bbbbbb",
+                           fill_alpha=0.5, name="flight band")  # fmt: skip
+        band_item = LegendItem(label="flight +-2 sigma", renderers=[area])
+        legends["tp_total"].items.append(band_item)
+        band = _Trace("-", source, area, band_item)
+        slot(total, "-", "black", width=1.0)
         models = [m.name for m in data.models]  # "f16 v1"
-        for k, name in enumerate(models):
-            colour, dash = MODEL_STYLES[k]
-            line(total, f"model {c} {name}", "-", data.slices(identifier, k)[f"model.{c}"],
-                 colour, dash)  # fmt: skip
-        if preview is not None:
-            edited = next(r for r in preview.result.records if r.id == identifier)
-            assert edited.slices is not None
-            colour, dash = MODEL_STYLES[2]
-            line(total, f"model {c} edited", "-", edited.slices[f"model.{c}"], colour, dash)
+        for k in range(len(models)):
+            slot(total, "-", *MODEL_STYLES[k])
+        slot(total, "-", *MODEL_STYLES[2])  # the edit preview
+        parts = panel("tp_components")
+        for _ in range(COMPONENTS_SHOWN):
+            slot(parts, "-")
+        angles = panel("tp_angles")
+        for name in ANGLE_COLOURS:
+            slot(angles, "deg", ANGLE_COLOURS[name])
+        angles.yaxis.axis_label = "angle, deg"
+        surfaces = panel("tp_surfaces", x_label=True)
+        for k in range(len(SURFACES)):
+            slot(surfaces, "deg", Category10_10[k])
+        surfaces.yaxis.axis_label = "deflection, deg"
 
-        parts = panel("tp_components", f"{c} components, -")
-        palette = component_colours(data.models[0])
-        prefix = f"model.{c}."
-        names = [n for n in slices.columns if n.startswith(prefix)]
-        size = {n: float(np.sqrt(np.nanmean(slices[n].to_numpy(float) ** 2))) for n in names}
-        for n in sorted((n for n in names if size[n] > 0), key=size.get, reverse=True)[
-            :COMPONENTS_SHOWN
-        ]:
-            component = n[len(prefix) :]
-            line(parts, f"{c}.{component}", "-", slices[n], palette.get(component, "#777777"))
-
-        angles = panel("tp_angles", "angle, deg")
-        for name, colour in ANGLE_COLOURS.items():
-            line(angles, name, "deg", slices[name], colour)
-
-        surfaces = panel("tp_surfaces", "deflection, deg", x_label=True)
-        for k, name in enumerate(SURFACES):
-            if name in slices and np.nanmax(np.abs(slices[name].to_numpy(float))) > 0:
-                line(surfaces, name, "deg", slices[name], Category10_10[k])
-
+        lines = [t for name in traces for t in traces[name]]
         readout = Div(
             name="readout", width=330, text="<pre>readout: move the mouse over a panel</pre>"
         )
         readout_js = CustomJS(
-            args={
-                "sources": [tr.source for tr in traces],
-                "names": [tr.name for tr in traces],
-                "units": [tr.unit for tr in traces],
-                "div": readout,
-            },
+            args={"renderers": [t.renderer for t in lines], "units": [t.unit for t in lines],
+                  "div": readout},
             code=_READOUT_JS,
-        )
-        zoom_status = Div(name="zoom_status", text=_status(traces, None, 0))
+        )  # fmt: skip
+        zoom_status = Div(name="zoom_status", text="")
         figures = {"tp_total": total, "tp_components": parts, "tp_angles": angles,
                    "tp_surfaces": surfaces}  # fmt: skip
         for fig in figures.values():
             fig.js_on_event(MouseMove, readout_js)
         layout = row(column(*figures.values(), zoom_status), readout)
-        self = cls(identifier, c, layout, [band, *traces], zoom_status, readout, x_range,
-                   figures=figures)  # fmt: skip
+        traces["band"] = [band]
+        self = cls(layout, traces, figures, zoom_status, readout, x_range, models)
         # the range's own changes (a zoom or pan sets start and end): one redraw per change
         x_range.on_change("start", self._on_range)
         x_range.on_change("end", self._on_range)
+        for trace in lines:  # a trace shown again from the legend gets the current window
+            trace.renderer.on_change("visible", self._on_range)
         return self
 
-    def retire(self) -> None:
-        """Drop the names of the models replaced by a newer view (the browser's document may
-        keep them a while; a name finds the current one only)."""
-        for model in [*self.figures.values(), self.zoom_status, self.readout, self.x_range]:
-            model.name = None
+    def show(
+        self,
+        data: CampaignData,
+        identifier: str,
+        coefficient: str,
+        preview: Preview | None = None,
+    ) -> None:
+        """Put one test point and coefficient in the panels, the whole record in view."""
+        c = coefficient
+        slices = data.slices(identifier)
+        t = slices["time"].to_numpy(float)
+        valid = slices["valid"].to_numpy(bool)
+        flight = np.where(valid, slices[f"flight.{c}"].to_numpy(float), np.nan)
+        sigma = slices[f"sigma.{c}"].to_numpy(float)
+        self.quiet = True  # the range set here is no zoom
+        try:
+            self.x_range.bounds = None
+            self.x_range.update(start=float(t[0]), end=float(t[-1]), reset_start=float(t[0]),
+                                reset_end=float(t[-1]))  # fmt: skip
+            self.x_range.bounds = (float(t[0]), float(t[-1]))
+            band = self.traces["band"][0]
+            band.x, band.y, band.held = t, flight, None
+            band.band = (flight - 2 * sigma, flight + 2 * sigma)
+            total = self.traces["tp_total"]
+            total[0].fill(f"flight {c}", t, flight)
+            for k, name in enumerate(self.models):
+                total[1 + k].fill(f"model {c} {name}", t, data.slices(identifier, k)[f"model.{c}"])
+            edited = None
+            if preview is not None:
+                record = next(r for r in preview.result.records if r.id == identifier)
+                assert record.slices is not None
+                edited = record.slices[f"model.{c}"]
+            total[-1].fill(f"model {c} edited", t, edited)
+
+            palette = component_colours(data.models[0])
+            prefix = f"model.{c}."
+            names = [n for n in slices.columns if n.startswith(prefix)]
+            size = {n: float(np.sqrt(np.nanmean(slices[n].to_numpy(float) ** 2))) for n in names}
+            shown = sorted((n for n in names if size[n] > 0), key=size.get, reverse=True)
+            for k, trace in enumerate(self.traces["tp_components"]):
+                if k < len(shown):
+                    component = shown[k][len(prefix) :]
+                    trace.fill(f"{c}.{component}", t, slices[shown[k]],
+                               palette.get(component, "#777777"))  # fmt: skip
+                else:
+                    trace.fill("", t, None)
+            for trace, name in zip(self.traces["tp_angles"], ANGLE_COLOURS, strict=True):
+                trace.fill(name, t, slices[name])
+            for trace, name in zip(self.traces["tp_surfaces"], SURFACES, strict=True):
+                moved = name in slices and np.nanmax(np.abs(slices[name].to_numpy(float))) > 0
+                trace.fill(name, t, slices[name] if moved else None)
+            self.figures["tp_total"].yaxis.axis_label = f"{c}, -"
+            self.figures["tp_components"].yaxis.axis_label = f"{c} components, -"
+            self.identifier, self.coefficient = identifier, c
+            self.redraws = 0
+            self.redraw(None)
+        finally:
+            self.quiet = False
 
     def _on_range(self, attr: str, old: object, new: object) -> None:
         document = self.x_range.document
-        if self.pending or document is None:
+        if self.quiet or self.pending or document is None:
             return
         self.pending = True  # start and end arrive together: redraw once, after both
 
@@ -239,17 +310,19 @@ class TestPointFigures:
         document.add_next_tick_callback(later)
 
     def redraw(self, window: tuple[float, float] | None) -> None:
-        """Re-decimate every trace for the visible ``window`` (None: the whole record)."""
-        for trace in self.traces:
-            trace.source.data = trace.data(window)
+        """Send each visible trace re-decimated for ``window`` (None: the whole record),
+        unless its source holds every sample of the window already."""
+        sent = 0
+        for trace in (t for name in self.traces for t in self.traces[name]):
+            if trace.renderer.visible or not len(trace.x):
+                sent += trace.send(window)
         self.redraws += 1
-        self.zoom_status.text = _status(self.traces, window, self.redraws)
-
-
-def _status(traces: Sequence[_Trace], window: tuple[float, float] | None, count: int) -> str:
-    drawn = max(len(tr.source.data.get("x", ())) for tr in traces) if traces else 0
-    where = "whole record" if window is None else f"{window[0]:.3f}..{window[1]:.3f} s"
-    return f"redraw {count}: at most {drawn} points per trace, {where}"
+        drawn = max(len(t.source.data.get("x", ())) for ts in self.traces.values() for t in ts)
+        where = "whole record" if window is None else f"{window[0]:.3f}..{window[1]:.3f} s"
+        self.zoom_status.text = (
+            f"redraw {self.redraws}: at most {drawn} points per trace, {where} "
+            f"({sent} trace(s) sent)"
+        )
 
 
 def across_flights(

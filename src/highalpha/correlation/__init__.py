@@ -4,7 +4,8 @@ No integration: each slice is evaluated at its recorded (extracted) state, so ev
 between the flight-extracted coefficients and the model is a local model error.
 
 - :mod:`~highalpha.correlation.comparison`: :func:`overdrive` (the model at every slice of many
-  records, every component kept, residuals, attribution).
+  records, every component kept, residuals, attribution); :func:`overdrive_edited` (the same
+  after a table edit, recomputing only what the edit changes).
 - :mod:`~highalpha.correlation.attribution`: which component and which alpha/beta region explain
   a residual.
 - :mod:`~highalpha.correlation.stream`: long records in fixed-size chunks.
@@ -13,7 +14,12 @@ between the flight-extracted coefficients and the model is a local model error.
 """
 
 from highalpha.correlation.attribution import Attribution, ComponentFit, Finding
-from highalpha.correlation.comparison import OverdriveResult, RecordResult, overdrive
+from highalpha.correlation.comparison import (
+    OverdriveResult,
+    RecordResult,
+    overdrive,
+    overdrive_edited,
+)
 from highalpha.correlation.stream import StreamedOverdrive, overdrive_streaming
 
 __all__ = [
@@ -24,5 +30,6 @@ __all__ = [
     "RecordResult",
     "StreamedOverdrive",
     "overdrive",
+    "overdrive_edited",
     "overdrive_streaming",
 ]

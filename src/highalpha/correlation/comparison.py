@@ -33,7 +33,12 @@ from highalpha.aero import COEFFICIENTS, AeroModel
 from highalpha.aero.axes import transfer_moments
 from highalpha.aero.model import ModelInputError
 from highalpha.aircraft import AircraftData
-from highalpha.correlation.attribution import Attribution, Finding, sensitivity_model
+from highalpha.correlation.attribution import (
+    Attribution,
+    Finding,
+    sensitivity_model,
+    structural_mask,
+)
 from highalpha.flight import FlightRecord
 from highalpha.identification import extract_coefficients
 from highalpha.state import AeroState
@@ -146,6 +151,19 @@ def compare_extraction(
     ``time``, ``coefficients``, ``uncertainty``, ``state`` and ``valid``). With ``campaign``,
     the record's slices are also added to those pooled accumulators (under ``lock``).
     """
+    inputs, columns = _model_columns(extraction, model)
+    matrix = _sensitivities(model, inputs, len(columns["time"]))
+    findings = {
+        c: _attribute(c, model, columns, inputs, matrix, campaign, lock) for c in COEFFICIENTS
+    }
+    return RecordResult(record_id, pd.DataFrame(columns), findings)
+
+
+def _model_columns(
+    extraction: ExtractedSlices, model: AeroModel
+) -> tuple[dict[str, NDArray[np.float64]], dict[str, Any]]:
+    """The model's inputs at the extraction's slices, and the slices' columns (time, inputs,
+    validity, flags; flight, sigma, model, residual and components per coefficient)."""
     state = extraction.state
     n = len(extraction.time)
     inputs = {
@@ -164,38 +182,62 @@ def compare_extraction(
         )
     result = model.evaluate(**inputs)
     moved = _moments_to_cg(extraction, model, result.total)
-    sensitivity = sensitivity_model(model)
-    stacked = sensitivity.stack_inputs(**inputs)
-    matrix = np.empty((len(sensitivity.component_keys), n))
-    sensitivity.evaluate_into(stacked, matrix, np.empty((6, n)), np.empty(n, np.int64))
     valid = np.asarray(extraction.valid, bool) & ~np.asarray(result.invalid, bool)
     columns: dict[str, Any] = {"time": np.asarray(extraction.time, float)}
     columns |= {k: np.asarray(v, float) for k, v in inputs.items()}
     columns["valid"] = valid
     columns["model_flags"] = np.asarray(result.flags)
     columns["outside_envelope"] = np.asarray(result.outside_envelope)
-    findings = {}
     for c in COEFFICIENTS:
         flight = np.asarray(extraction.coefficients[c], float)
-        sigma = np.asarray(extraction.uncertainty[c], float)
         model_total = np.asarray(moved[c], float)
-        residual = np.where(valid, flight - model_total, np.nan)
         columns[f"flight.{c}"] = flight
-        columns[f"sigma.{c}"] = sigma
+        columns[f"sigma.{c}"] = np.asarray(extraction.uncertainty[c], float)
         columns[f"model.{c}"] = model_total
-        columns[f"residual.{c}"] = residual
+        columns[f"residual.{c}"] = np.where(valid, flight - model_total, np.nan)
         for name, value in result.components[c].items():
             columns[f"model.{c}.{name}"] = np.asarray(value, float)
         if c in ("Cl", "Cm", "Cn"):
             columns[f"model.{c}.reference_to_cg"] = model_total - np.asarray(result.total[c])
-        chunk = (residual, sigma, inputs["alpha"], inputs["beta"], matrix)
-        accumulator = Attribution(c, model)
-        accumulator.add_matrix(*chunk)
-        findings[c] = accumulator.finding()
-        if campaign is not None:
-            with lock or threading.Lock():
-                campaign[c].add_matrix(*chunk)
-    return RecordResult(record_id, pd.DataFrame(columns), findings)
+    return inputs, columns
+
+
+def _sensitivities(
+    model: AeroModel, inputs: Mapping[str, NDArray[np.float64]], n: int
+) -> NDArray[np.float64]:
+    """Every component's sensitivity at the slices (rows in the model's component order)."""
+    sensitivity = sensitivity_model(model)
+    stacked = sensitivity.stack_inputs(**inputs)
+    matrix = np.empty((len(sensitivity.component_keys), n))
+    sensitivity.evaluate_into(stacked, matrix, np.empty((6, n)), np.empty(n, np.int64))
+    return matrix
+
+
+def _attribute(
+    coefficient: str,
+    model: AeroModel,
+    columns: Mapping[str, Any],
+    inputs: Mapping[str, NDArray[np.float64]],
+    matrix: NDArray[np.float64],
+    campaign: dict[str, Attribution] | None = None,
+    lock: threading.Lock | None = None,
+) -> Finding:
+    """One record's finding for one coefficient (its slices added to ``campaign`` too)."""
+    c = coefficient
+    chunk = (columns[f"residual.{c}"], columns[f"sigma.{c}"], inputs["alpha"], inputs["beta"],
+             matrix)  # fmt: skip
+    accumulator = Attribution(c, model)
+    accumulator.add_matrix(*chunk)
+    if campaign is not None and c in campaign:
+        with lock or threading.Lock():
+            campaign[c].add_matrix(*chunk)
+    return accumulator.finding()
+
+
+def _coefficient_columns(columns: Iterable[str], coefficient: str) -> list[str]:
+    c = coefficient
+    own = (f"flight.{c}", f"sigma.{c}", f"model.{c}", f"residual.{c}")
+    return [k for k in columns if k in own or k.startswith(f"model.{c}.")]
 
 
 def _moments_to_cg(
@@ -310,3 +352,94 @@ def overdrive(
         with ThreadPoolExecutor(workers) as pool:
             results = list(pool.map(one, items))
     return OverdriveResult(model, results, {c: a.finding() for c, a in campaign.items()})
+
+
+def overdrive_edited(
+    previous: OverdriveResult,
+    extractions: Mapping[str, ExtractedSlices],
+    model: AeroModel,
+    tables: Iterable[str],
+    *,
+    workers: int | None = None,
+) -> OverdriveResult:
+    """Overdrive of ``model``, ``previous.model`` with only ``tables`` edited, on the
+    extractions (by record id) ``previous`` was run on, recomputing only what the edit changes.
+
+    The model is evaluated again at every slice (one kernel pass); a coefficient is attributed
+    again when one of its components reads an edited table (its attribution depends on the
+    table's values) or when one of its columns changed at any slice (a force moved to the c.g.
+    changes a moment). The other coefficients keep ``previous``'s columns and findings, which
+    are the ones :func:`overdrive` would give again: same residuals, sensitivities and tables.
+    The sensitivities are those of ``previous.model`` as long as the edited tables keep their
+    free cells (:func:`~highalpha.correlation.attribution.structural_mask`); when they do not,
+    when the build-up or a slice's validity changes, or a record of ``previous`` failed, this
+    is :func:`overdrive` itself. Campaign findings of the recomputed coefficients are pooled
+    again over every record.
+    """
+    tables = set(tables)
+    base = previous.model
+    before, after = base.database.tables, model.database.tables
+    records = [r for r in previous.records if r.ok and r.id in extractions]
+    pairs = [(r.id, extractions[r.id]) for r in previous.records if r.id in extractions]
+    full = (
+        len(records) != len(previous.records)
+        or model.database.buildup != base.database.buildup
+        or model.component_keys != base.component_keys
+        or set(before) != set(after)
+        or any(
+            not np.array_equal(structural_mask(before[t]), structural_mask(after[t]))
+            for t in tables
+            if t in before
+        )
+        or any(after[t] is not before[t] for t in set(before) - tables)
+    )
+    if full:
+        return overdrive(pairs, model, workers=workers)
+    reading = {spec.coefficient for spec in model.compiled.components if spec.table in tables}
+    workers = workers or os.cpu_count() or 1
+
+    def evaluated(record: RecordResult) -> tuple[dict, dict] | None:
+        inputs, columns = _model_columns(extractions[record.id], model)
+        old = record.slices
+        assert old is not None
+        if not np.array_equal(columns["valid"], old["valid"].to_numpy(bool)):
+            return None
+        return inputs, columns
+
+    with ThreadPoolExecutor(workers) as pool:
+        evaluations = list(pool.map(evaluated, records))
+    if any(e is None for e in evaluations):
+        return overdrive(pairs, model, workers=workers)
+    changed = set(reading)
+    for record, (_, columns) in zip(records, evaluations, strict=True):
+        old = record.slices
+        assert old is not None
+        for c in set(COEFFICIENTS) - changed:
+            names = _coefficient_columns(columns, c)
+            if names != _coefficient_columns(old.columns, c) or any(
+                not np.array_equal(columns[k], old[k].to_numpy(float), equal_nan=True)
+                for k in names
+            ):
+                changed.add(c)
+    ordered = [c for c in COEFFICIENTS if c in changed]
+    campaign = {c: Attribution(c, model) for c in ordered}
+    lock = threading.Lock()
+    sensitivity_model(base)  # built once before the threads share it
+
+    def one(item: tuple[RecordResult, tuple[dict, dict]]) -> RecordResult:
+        record, (inputs, columns) = item
+        old = record.slices
+        assert old is not None
+        matrix = _sensitivities(base, inputs, len(old))
+        findings = dict(record.findings)
+        replaced: dict[str, Any] = {k: columns[k] for k in ("model_flags", "outside_envelope")}
+        for c in ordered:
+            findings[c] = _attribute(c, model, columns, inputs, matrix, campaign, lock)
+            replaced |= {k: columns[k] for k in _coefficient_columns(columns, c)}
+        slices = old.assign(**replaced)
+        return RecordResult(record.id, slices, findings, metadata=dict(record.metadata))
+
+    with ThreadPoolExecutor(workers) as pool:
+        results = list(pool.map(one, zip(records, evaluations, strict=True)))
+    pooled = dict(previous.campaign) | {c: a.finding() for c, a in campaign.items()}
+    return OverdriveResult(model, results, pooled)
