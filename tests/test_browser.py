@@ -28,6 +28,9 @@ from highalpha.cli.correlation import read_records
 from highalpha.cli.serve import find_records, serve
 from highalpha.correlation import overdrive
 from highalpha.database import Database, Edit, apply_edits, resolve_database
+from highalpha.synthetic import load_test_point, vista_truth_database
+from highalpha.synthetic.replays import replay_source
+from highalpha.validation.replay import replay_flight
 
 CHROMIUM = Path("/usr/bin/chromium")
 try:
@@ -262,6 +265,55 @@ def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -
     # the same name again is refused, nothing overwritten
     page.get_by_role("button", name="Save as new version").click()
     html_text(page, "Not saved")
+
+
+@browser_missing
+def test_replays_tab_draws_the_tolerances_as_bands(page: Page, data: CampaignData) -> None:
+    page.locator(".bk-tab", has_text="Replays").click()
+    text = html_text(page, ": replays (recorded")
+    identifier = re.search(r"([A-Z0-9]+/[A-Z0-9]+): replays \(recorded", text).group(1)
+    page.wait_for_function(
+        "() => Bokeh.documents[0].get_model_by_name('tolerance p') != null", timeout=60_000
+    )
+    drawn = page.evaluate(
+        """() => { const d = Bokeh.documents[0]; const out = {};
+           for (const c of ['alpha', 'theta', 'V', 'p']) {
+             const get = (r) => { const m = d.get_model_by_name(r).data_source.data;
+               return m instanceof Map ? Object.fromEntries(m) : m; };
+             const band = get('tolerance ' + c), line = get('recorded ' + c);
+             out[c] = {lower: Array.from(band.lower), upper: Array.from(band.upper),
+                       recorded: Array.from(line.y),
+                       label: d.get_model_by_name('replay_' + c).left[0].axis_label}; }
+           return out; }"""
+    )
+    # the qualification table (validation.compare): alpha and theta +-1.5 deg, V +-3 kt,
+    # p +-10 % or +-2 deg/s (the larger), drawn in those units around the recorded channel
+    for channel, unit, half in (("alpha", "deg", 1.5), ("theta", "deg", 1.5), ("V", "kt", 3.0)):
+        lower, upper = np.array(drawn[channel]["lower"]), np.array(drawn[channel]["upper"])
+        assert drawn[channel]["label"] == f"{channel}, {unit}"
+        # (x + h) - (x - h) in floating point: rounding of values up to 600 kt
+        assert np.allclose((upper - lower) / 2, half, rtol=0, atol=1e-9)
+        assert np.allclose((upper + lower) / 2, drawn[channel]["recorded"], rtol=0, atol=1e-9)
+    p = np.array(drawn["p"]["recorded"])
+    lower, upper = np.array(drawn["p"]["lower"]), np.array(drawn["p"]["upper"])
+    assert drawn["p"]["label"] == "p, deg/s"
+    assert np.allclose((upper - lower) / 2, np.maximum(2.0, 0.10 * np.abs(p)), rtol=0, atol=1e-9)
+    # the verdicts, in the campaign table too, against the replays flown from Python
+    point = load_test_point(CAMPAIGN / identifier)
+    flight = replay_source(point, AeroModel(vista_truth_database()), pilot_segment_s=10.0)
+    flown = replay_flight(flight, {m.name: m for m in data.models}, pilot_segment_s=10.0,
+                          kinds=("pilot",))  # fmt: skip
+    for result in flown:
+        outcome = "inside" if result.passed else "outside (" + ", ".join(result.failing) + ")"
+        assert f"{result.model} pilot: {outcome}" in data.replays[identifier].verdict()
+    page.locator(".bk-tab", has_text="Campaign").click()
+    field = page.locator(".tabulator-col[tabulator-field='flight'] .tabulator-header-filter input")
+    field.fill("")
+    field.press_sequentially(identifier.split("/")[0])
+    cell = page.locator(
+        ".tabulator-row", has_text=identifier
+    ).locator(".tabulator-cell[tabulator-field='replay']")
+    expect(cell).to_have_text(data.replays[identifier].verdict(), timeout=10_000)
 
 
 def raw_get(port: int, target: str) -> tuple[int, bytes]:

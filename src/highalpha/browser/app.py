@@ -17,12 +17,28 @@ from bokeh.server.server import Server
 from panel.io.server import get_server
 
 from highalpha.aero import COEFFICIENTS
-from highalpha.browser.data import EDIT_KINDS, CampaignData, Preview, leading_coefficient
-from highalpha.browser.views import TestPointFigures, across_flights, residual_frame
+from highalpha.browser.data import (
+    EDIT_KINDS,
+    REPLAY_PILOT_SEGMENT_S,
+    CampaignData,
+    Preview,
+    Replays,
+    leading_coefficient,
+)
+from highalpha.browser.views import (
+    REPLAY_SHOWN,
+    TestPointFigures,
+    across_flights,
+    replay_figures,
+    residual_frame,
+)
 from highalpha.database import describe_edit
+from highalpha.validation.replay import ReplayResult
 
 __all__ = ["BrowserApp", "BrowserServer", "port_free"]
 
+#: Index of the replays tab.
+REPLAY_TAB = 4
 ROUND = 6  # digits of the numbers shown in tables (the data keep full precision)
 
 
@@ -90,6 +106,9 @@ class BrowserApp:
         self.save_button = pn.widgets.Button(name="Save as new version", button_type="success")
         self.save_button.on_click(lambda _: self._save())
         self.save_status = pn.pane.Markdown("")
+        # replays
+        self.replay_status = pn.pane.Markdown("Open a test point, then this tab re-flies it.")
+        self.replay_plots = pn.pane.Bokeh(None)
         self.tabs = pn.Tabs(
             ("Campaign", pn.Column(self._campaign_header(), self.campaign)),
             (
@@ -120,8 +139,10 @@ class BrowserApp:
                     self.save_status,
                 ),
             ),
+            ("Replays", pn.Column(self.replay_status, self.replay_plots)),
             dynamic=False,
         )
+        self.tabs.param.watch(lambda _: self._show_replay(), "active")
         self.campaign.param.watch(lambda _: self._draw_across(), "selection")
         self.open(self.current)
         self._draw_across()
@@ -184,6 +205,52 @@ class BrowserApp:
             if c in edited.findings:
                 lines.append(f"edited: {edited.findings[c].sentence()}")
         self.heading.object = "\n\n".join(lines)
+        self._show_replay()
+
+    # -- replays -------------------------------------------------------------------------------
+    def _show_replay(self) -> None:
+        """The current test point's replays when their tab is open: computed once, on a thread
+        (a replay takes seconds), then drawn."""
+        if self.tabs.active != REPLAY_TAB:
+            return
+        identifier = self.current
+        if identifier in self.data.replays:
+            self._draw_replay(identifier, self.data.replays[identifier])
+            return
+        models = ", ".join(m.name for m in self.data.models)
+        self.replay_status.object = (
+            f"### {identifier}: replays\n\nRe-flying the recorded pilot inputs through the FCS "
+            f"with {models} ({REPLAY_PILOT_SEGMENT_S:g} s segments)..."
+        )
+        self.replay_plots.object = None
+        document = pn.state.curdoc
+
+        def work() -> None:
+            replays = self.data.replay(identifier)
+            if document is None or document.session_context is None:
+                self._draw_replay(identifier, replays)
+            else:
+                document.add_next_tick_callback(lambda: self._draw_replay(identifier, replays))
+
+        if document is None or document.session_context is None:
+            work()
+        else:
+            threading.Thread(target=work, name=f"replay {identifier}", daemon=True).start()
+
+    def _draw_replay(self, identifier: str, replays: Replays) -> None:
+        records = list(self.campaign.value["record"])
+        if identifier in records and "replay" in self.campaign.value:
+            self.campaign.patch({"replay": [(records.index(identifier), replays.verdict())]})
+        if identifier != self.current:
+            return  # another point was opened meanwhile; this one stays computed
+        if replays.error is not None:
+            self.replay_status.object = f"### {identifier}: no replay\n\n{replays.error}"
+            return
+        lines = [f"### {identifier}: replays (recorded pilot inputs through the FCS)"]
+        for result in replays.results:
+            lines.append(f"- {result.model} {result.kind}: {replays_line(result)}")
+        self.replay_status.object = "\n".join(lines)
+        self.replay_plots.object = replay_figures(replays)
 
     # -- across flights ------------------------------------------------------------------------
     def _draw_across(self) -> None:
@@ -242,6 +309,24 @@ class BrowserApp:
             f"Saved {database.name} v{database.version} (parent v{database.parent['version']})"
             f" to {path.name}"
         )
+
+
+def replays_line(result: ReplayResult) -> str:
+    """Inside or outside, and the largest difference of each judged channel in its
+    tolerance's units."""
+    if result.diverged_at is not None:
+        return f"diverged at {result.diverged_at:.2f} s"
+    parts = []
+    for channel, (label, unit, factor) in REPLAY_SHOWN.items():
+        if channel in result.comparison.index:
+            row = result.comparison.loc[channel]
+            mark = "" if row["passed"] else " (outside)"
+            parts.append(
+                f"{label} max {row['max_abs_difference'] * factor:.3g} {unit}, tolerance "
+                f"{row['tolerance']}{mark}"
+            )
+    verdict = "inside the tolerances" if result.passed else "outside the tolerances"
+    return f"{verdict}: " + "; ".join(parts)
 
 
 def _number_formatters(table: pd.DataFrame) -> dict[str, dict[str, object]]:

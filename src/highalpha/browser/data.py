@@ -30,13 +30,18 @@ from highalpha.correlation.comparison import ExtractedSlices
 from highalpha.database import Database, Edit, EditError, apply_edits
 from highalpha.flight import FlightRecord
 from highalpha.identification import extract_coefficients
+from highalpha.synthetic import GenerationError, load_test_point, vista_truth_database
+from highalpha.synthetic.replays import replay_source
+from highalpha.validation.replay import ReplayResult, replay_flight
 
 __all__ = [
     "EDIT_KINDS",
     "MAX_POINTS",
+    "REPLAY_PILOT_SEGMENT_S",
     "SURFACES",
     "CampaignData",
     "Preview",
+    "Replays",
     "decimate",
     "leading_coefficient",
 ]
@@ -111,6 +116,32 @@ def _range(values: NDArray[np.float64] | None) -> tuple[float, float]:
     return (float(np.nanmin(values)), float(np.nanmax(values)))
 
 
+#: Pilot replays are flown in segments of this length (s), each from the flight's state and
+#: FCS state at its start, as the campaign's demonstration does: a pilot-stabilised point flown
+#: whole departs for any remaining model difference.
+REPLAY_PILOT_SEGMENT_S = 10.0
+
+
+@dataclass
+class Replays:
+    """A test point re-flown with every model: the flight at every simulation step and the
+    replays (:func:`~highalpha.validation.replay.replay_flight`), or why there are none."""
+
+    flight: pd.DataFrame | None
+    results: list[ReplayResult]
+    error: str | None = None
+
+    def verdict(self) -> str:
+        """One line: inside or outside the tolerances, per model and replay."""
+        if self.error is not None:
+            return "no replay"
+        parts = []
+        for r in self.results:
+            outcome = "inside" if r.passed else "outside (" + ", ".join(r.failing) + ")"
+            parts.append(f"{r.model} {r.kind}: {outcome}")
+        return "; ".join(parts)
+
+
 @dataclass
 class Preview:
     """An edit tried on every test point: the edits, the edited database and its Overdrive."""
@@ -152,7 +183,9 @@ class CampaignData:
     save_dir: Path
     failed: dict[str, str] = field(default_factory=dict)
     _baseline: Database | None = field(default=None, repr=False)
+    replays: dict[str, Replays] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    _replay_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     @classmethod
     def load(
@@ -220,6 +253,9 @@ class CampaignData:
                     "Mach min": mach[0],
                     "Mach max": mach[1],
                     "finding": leading_coefficient(self.result(identifier)),
+                    "replay": self.replays[identifier].verdict()
+                    if identifier in self.replays
+                    else "",
                 }
             )
         table = pd.DataFrame(rows)
@@ -242,6 +278,35 @@ class CampaignData:
         slices = self.result(identifier, model).slices
         assert slices is not None  # only processed records are kept
         return slices
+
+    # -- replays -----------------------------------------------------------------------------
+    def replay(self, identifier: str) -> Replays:
+        """The test point re-flown with every model, computed once (seconds per model).
+
+        Pilot inputs through the FCS, in :data:`REPLAY_PILOT_SEGMENT_S` segments. Only a
+        synthetic test point (``test_point.json`` beside its record) can be re-flown: it says
+        how it was flown and with which truth.
+        """
+        with self._replay_lock:  # one replay at a time: a second request waits for the first
+            if identifier not in self.replays:
+                self.replays[identifier] = self._replay(identifier)
+            return self.replays[identifier]
+
+    def _replay(self, identifier: str) -> Replays:
+        source = self.records[identifier].metadata.get("source")
+        folder = Path(str(source)).parent if source else None
+        if folder is None or not (folder / "test_point.json").is_file():
+            return Replays(None, [], "no test point description beside the record to re-fly")
+        try:
+            point = load_test_point(folder)
+            flight = replay_source(point, AeroModel(vista_truth_database()),
+                                   pilot_segment_s=REPLAY_PILOT_SEGMENT_S)  # fmt: skip
+        except (GenerationError, ValueError, OSError) as error:
+            return Replays(None, [], str(error).splitlines()[0])
+        models = {m.name: m for m in self.models}
+        results = replay_flight(flight, models, pilot_segment_s=REPLAY_PILOT_SEGMENT_S,
+                                kinds=("pilot",))  # fmt: skip
+        return Replays(flight.history.frame, results)
 
     # -- edit preview ------------------------------------------------------------------------
     def edit(

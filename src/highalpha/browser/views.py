@@ -38,9 +38,19 @@ from bokeh.plotting import figure
 from numpy.typing import NDArray
 
 from highalpha.aero import COEFFICIENTS, AeroModel
-from highalpha.browser.data import SURFACES, CampaignData, Preview, decimate
+from highalpha.browser.data import SURFACES, CampaignData, Preview, Replays, decimate
+from highalpha.units import DEG_PER_RAD, KT_PER_FT_S
+from highalpha.validation.compare import QUALIFICATION_TOLERANCES
 
-__all__ = ["ANGLE_COLOURS", "MODEL_STYLES", "TestPointFigures", "across_flights", "colours"]
+__all__ = [
+    "ANGLE_COLOURS",
+    "MODEL_STYLES",
+    "REPLAY_SHOWN",
+    "TestPointFigures",
+    "across_flights",
+    "colours",
+    "replay_figures",
+]
 
 #: Line colour and dash of the models overlaid on the flight: baseline, second, edit preview.
 MODEL_STYLES = (("#d62728", "solid"), ("#1f77b4", "dashed"), ("#2ca02c", "dotdash"))
@@ -323,6 +333,58 @@ class TestPointFigures:
             f"redraw {self.redraws}: at most {drawn} points per trace, {where} "
             f"({sent} trace(s) sent)"
         )
+
+
+#: The judged replay channels as drawn: label, unit, factor from the history's unit to it
+#: (the tolerances' own units: 3 kt, 2 deg/s).
+REPLAY_SHOWN = {
+    "alpha": ("alpha", "deg", 1.0),
+    "theta": ("theta", "deg", 1.0),
+    "V": ("V", "kt", KT_PER_FT_S),
+    "p": ("p", "deg/s", DEG_PER_RAD),
+}
+
+
+def replay_figures(replays: Replays) -> LayoutDOM:
+    """The judged channels of a test point's replays: recorded (black) with the qualification
+    tolerance as a band around it, and each model's flown replay, in the tolerance's units."""
+    assert replays.flight is not None
+    recorded = replays.flight
+    t = recorded["time"].to_numpy(float)
+    x_range = Range1d(float(t[0]), float(t[-1]), bounds=(float(t[0]), float(t[-1])))
+    figures = []
+    for k, (channel, (label, unit, factor)) in enumerate(REPLAY_SHOWN.items()):
+        tolerance = QUALIFICATION_TOLERANCES[channel]
+        reference = recorded[channel].to_numpy(float)
+        allowed = tolerance.allowed(reference)
+        fig = figure(
+            name=f"replay_{channel}", x_range=x_range, frame_width=FRAME_WIDTH,
+            frame_height=PANEL_HEIGHT, tools="xpan,xwheel_zoom,xbox_zoom,reset,save",
+            y_axis_label=f"{label}, {unit}",
+            x_axis_label="time, s" if k == len(REPLAY_SHOWN) - 1 else None,
+            title=f"{label}: tolerance {tolerance.describe()}",
+        )  # fmt: skip
+        fig.add_layout(Legend(label_text_font_size="8pt", click_policy="hide"), "right")
+        keep = decimate(t, reference)
+        band = ColumnDataSource({
+            "x": t[keep], "lower": (reference - allowed)[keep] * factor,
+            "upper": (reference + allowed)[keep] * factor,
+        })  # fmt: skip
+        fig.varea("x", "lower", "upper", source=band, fill_color="#bbbbbb", fill_alpha=0.5,
+                  legend_label=f"recorded {tolerance.describe()}",
+                  name=f"tolerance {channel}")  # fmt: skip
+        fig.line(t[keep], reference[keep] * factor, color="black", line_width=1.0,
+                 legend_label="recorded", name=f"recorded {channel}")  # fmt: skip
+        for m, result in enumerate(replays.results):
+            flown_t = result.frame["time"].to_numpy(float)
+            flown = result.frame[channel].to_numpy(float)
+            keep = decimate(flown_t, flown)
+            colour, dash = MODEL_STYLES[m % len(MODEL_STYLES)]
+            fig.line(flown_t[keep], flown[keep] * factor, color=colour, line_dash=dash,
+                     legend_label=f"{result.model} {result.kind}",
+                     name=f"flown {channel} {result.model}")  # fmt: skip
+        figures.append(fig)
+    return column(*figures, name="replays")
 
 
 def across_flights(
