@@ -69,7 +69,9 @@ def main() -> None:
             first_view = time.perf_counter() - t
             print(f"first campaign view: {first_view:.3f} s")
             opens = []
-            cells = page.locator(".tabulator-row .tabulator-cell[tabulator-field='record']")
+            cells = page.locator(
+                ".campaign-table .tabulator-row .tabulator-cell[tabulator-field='record']"
+            )
             for k in range(ROUNDS):
                 page.locator(".bk-tab", has_text="Campaign").click()
                 cell = cells.nth(2 * k + 1)

@@ -58,6 +58,8 @@ LAUNCH = [
 ]
 #: The edit tried in the page: the truth's normal force is 0.25 lower between 22.5 and 50 deg
 #: alpha (CZ positive down), so this offset removes most of the CZ residual there.
+#: The campaign table (the edit preview's results are another table).
+TABLE = ".campaign-table"
 EDIT = {"table": "CZ_basic", "kind": "add", "alpha": (22.5, 50.0), "value": 0.25}
 
 
@@ -101,7 +103,7 @@ def page(server: BrowserServer) -> Iterator[Page]:
 
 def rows(page: Page, field: str) -> list[str]:
     """The cells of one column of the campaign table, in the order shown."""
-    cells = page.locator(f".tabulator-row .tabulator-cell[tabulator-field='{field}']")
+    cells = page.locator(f"{TABLE} .tabulator-row .tabulator-cell[tabulator-field='{field}']")
     return [t.strip() for t in cells.all_inner_texts()]
 
 
@@ -144,13 +146,15 @@ def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -
     table = data.campaign_table()
     assert sorted(rows(page, "record")) == sorted(data.ids) and len(data.ids) == 24
     # filter: the flight column, in its header filter
-    field = page.locator(".tabulator-col[tabulator-field='flight'] .tabulator-header-filter input")
+    field = page.locator(
+        f"{TABLE} .tabulator-col[tabulator-field='flight'] .tabulator-header-filter input"
+    )
     field.press_sequentially("F04")  # the header filter acts on key presses
     f04 = table[table["flight"] == "F04"]
-    expect(page.locator(".tabulator-row")).to_have_count(len(f04), timeout=10_000)
+    expect(page.locator(f"{TABLE} .tabulator-row")).to_have_count(len(f04), timeout=10_000)
     assert sorted(rows(page, "record")) == sorted(f04["record"])
     # sort by the CZ residual RMS, ascending then descending
-    header = page.locator(".tabulator-col[tabulator-field='CZ rms'] .tabulator-col-title")
+    header = page.locator(f"{TABLE} .tabulator-col[tabulator-field='CZ rms'] .tabulator-col-title")
     header.click()
     page.wait_for_timeout(300)
     ascending = list(f04.sort_values("CZ rms")["record"])
@@ -160,7 +164,7 @@ def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -
     assert rows(page, "record") == ascending
     # a row opens its test point, on the coefficient its finding names
     chosen = ascending[-1]
-    page.locator(".tabulator-row .tabulator-cell[tabulator-field='record']").last.click()
+    page.locator(f"{TABLE} .tabulator-row .tabulator-cell[tabulator-field='record']").last.click()
     coefficient = str(table.set_index("record").loc[chosen, "finding"])
     html_text(page, f"{chosen}: {coefficient}")
     names = page.evaluate(
@@ -307,12 +311,14 @@ def test_replays_tab_draws_the_tolerances_as_bands(page: Page, data: CampaignDat
         outcome = "inside" if result.passed else "outside (" + ", ".join(result.failing) + ")"
         assert f"{result.model} pilot: {outcome}" in data.replays[identifier].verdict()
     page.locator(".bk-tab", has_text="Campaign").click()
-    field = page.locator(".tabulator-col[tabulator-field='flight'] .tabulator-header-filter input")
+    field = page.locator(
+        f"{TABLE} .tabulator-col[tabulator-field='flight'] .tabulator-header-filter input"
+    )
     field.fill("")
     field.press_sequentially(identifier.split("/")[0])
-    cell = page.locator(
-        ".tabulator-row", has_text=identifier
-    ).locator(".tabulator-cell[tabulator-field='replay']")
+    cell = page.locator(f"{TABLE} .tabulator-row", has_text=identifier).locator(
+        ".tabulator-cell[tabulator-field='replay']"
+    )
     expect(cell).to_have_text(data.replays[identifier].verdict(), timeout=10_000)
 
 

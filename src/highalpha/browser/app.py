@@ -50,9 +50,11 @@ class BrowserApp:
         self.preview: Preview | None = None
         self.current = data.ids[0]
         table = data.campaign_table()
+        self.baseline = table
         self.campaign = pn.widgets.Tabulator(
             table,
             name="campaign",
+            css_classes=["campaign-table"],
             show_index=False,
             disabled=True,
             header_filters=True,
@@ -98,9 +100,11 @@ class BrowserApp:
         self.edit_button = pn.widgets.Button(name="Preview", button_type="primary")
         self.edit_button.on_click(lambda _: self._preview())
         self.edit_status = pn.pane.Markdown("", name="edit_status")
+        results = residual_frame(self.baseline)
         self.edit_results = pn.widgets.Tabulator(
-            pd.DataFrame(), show_index=False, disabled=True, pagination=None, height=480,
-            sizing_mode="stretch_width",
+            results, show_index=False, disabled=True, pagination=None, height=480,
+            sizing_mode="stretch_width", header_filters=True,
+            formatters=_number_formatters(results),
         )  # fmt: skip
         self.save_name = pn.widgets.TextInput(name="new database folder", placeholder="f16-v2")
         self.save_button = pn.widgets.Button(name="Save as new version", button_type="success")
@@ -193,6 +197,10 @@ class BrowserApp:
         # The figures are Bokeh models changed directly: under the document's lock (next tick)
         # when called from a widget's callback.
         pn.state.execute(lambda: self.figures.show(self.data, identifier, c, preview))
+        self._heading()
+
+    def _heading(self) -> None:
+        identifier, c = self.current, self.coefficient.value
         record = self.data.result(identifier)
         finding = record.findings.get(c)
         lines = [f"### {identifier}: {c}", finding.sentence() if finding else ""]
@@ -205,7 +213,8 @@ class BrowserApp:
             if c in edited.findings:
                 lines.append(f"edited: {edited.findings[c].sentence()}")
         self.heading.object = "\n\n".join(lines)
-        self._show_replay()
+        if self.tabs.active == REPLAY_TAB:
+            self._show_replay()
 
     # -- replays -------------------------------------------------------------------------------
     def _show_replay(self) -> None:
@@ -282,18 +291,17 @@ class BrowserApp:
         except ValueError as error:
             self.edit_status.object = f"**Not applied:** {str(error).splitlines()[0]}"
             return
-        before = self.data.campaign_table()
-        frame = residual_frame(self.preview, before)
-        self.edit_results.value = frame
-        self.edit_results.formatters = _number_formatters(frame)
-        self.campaign.value = self.data.campaign_table(self.preview)
-        self.campaign.formatters = _number_formatters(self.campaign.value)
+        # The same columns every time: the browser's table takes the new rows without being
+        # rebuilt; the campaign table keeps the baseline's figures.
+        self.edit_results.value = residual_frame(self.baseline, self.preview)
         entry = self.preview.database.history[-1]["edits"][0]
         self.edit_status.object = (
             f"Preview of {self.preview.database.name} v{self.preview.database.version}: "
             f"{describe_edit(entry)}"
         )
-        self._draw()
+        identifier, c, preview = self.current, self.coefficient.value, self.preview
+        pn.state.execute(lambda: self.figures.show_edited(identifier, c, preview))
+        self._heading()
 
     def _save(self) -> None:
         if self.preview is None:

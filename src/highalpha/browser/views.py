@@ -226,14 +226,18 @@ class TestPointFigures:
 
         lines = [t for name in traces for t in traces[name]]
         readout = Div(
-            name="readout", width=330, text="<pre>readout: move the mouse over a panel</pre>"
+            name="readout",
+            width=330,
+            height=4 * PANEL_HEIGHT,
+            text="<pre>readout: move the mouse over a panel</pre>",
         )
         readout_js = CustomJS(
             args={"renderers": [t.renderer for t in lines], "units": [t.unit for t in lines],
                   "div": readout},
             code=_READOUT_JS,
         )  # fmt: skip
-        zoom_status = Div(name="zoom_status", text="")
+        # fixed sizes: a new text does not lay the page out again
+        zoom_status = Div(name="zoom_status", text="", width=FRAME_WIDTH, height=22)
         figures = {"tp_total": total, "tp_components": parts, "tp_angles": angles,
                    "tp_surfaces": surfaces}  # fmt: skip
         for fig in figures.values():
@@ -306,6 +310,21 @@ class TestPointFigures:
             self.redraw(None)
         finally:
             self.quiet = False
+
+    def show_edited(self, identifier: str, coefficient: str, preview: Preview | None) -> None:
+        """Replace only the edit preview's line of the test point shown."""
+        if (identifier, coefficient) != (self.identifier, self.coefficient):
+            return
+        slot = self.traces["tp_total"][-1]
+        edited = None
+        if preview is not None:
+            record = next(r for r in preview.result.records if r.id == identifier)
+            assert record.slices is not None
+            edited = record.slices[f"model.{coefficient}"]
+        t = self.traces["band"][0].x
+        slot.fill(f"model {coefficient} edited", t, edited)
+        start, end = float(self.x_range.start), float(self.x_range.end)
+        slot.send(None if (start, end) == (float(t[0]), float(t[-1])) else (start, end))
 
     def _on_range(self, attr: str, old: object, new: object) -> None:
         document = self.x_range.document
@@ -445,10 +464,16 @@ def _thin(n: int, limit: int = 2000) -> slice:
     return slice(None, None, max(1, math.ceil(n / limit)))
 
 
-def residual_frame(preview: Preview, before: pd.DataFrame) -> pd.DataFrame:
-    """Residual RMS before and with the edit, per test point and coefficient."""
-    after = preview.residuals()
-    table = before[["record", *[f"{c} rms" for c in COEFFICIENTS]]].merge(
-        after, on="record", suffixes=("", " (edit)")
-    )
-    return table
+def residual_frame(before: pd.DataFrame, preview: Preview | None = None) -> pd.DataFrame:
+    """Per test point and coefficient: residual RMS before (``before`` is the campaign
+    table) and with the edit, and the edit's significance; the same columns, no rows, without
+    a preview."""
+    rms = [f"{c} rms" for c in COEFFICIENTS]
+    if preview is None:
+        columns = {"record": pd.Series(dtype=object)} | {k: pd.Series(dtype=float) for k in rms}
+        for c in COEFFICIENTS:
+            columns[f"{c} rms (edit)"] = pd.Series(dtype=float)
+            columns[f"{c} sig (edit)"] = pd.Series(dtype=bool)
+        return pd.DataFrame(columns)
+    after = preview.residuals().rename(columns=lambda k: k if k == "record" else f"{k} (edit)")
+    return before[["record", *rms]].merge(after, on="record")
