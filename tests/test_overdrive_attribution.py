@@ -65,6 +65,14 @@ def test_two_errors_at_once_over_a_campaign(f16_model, tmp_path) -> None:
     page = write_report(result, tmp_path / "report")
     assert "TP1" in page.read_text() and (tmp_path / "report" / "records" / "TP1.html").is_file()
     assert (tmp_path / "report" / "png" / "TP0_CZ.png").read_bytes()[:4] == b"\x89PNG"
+    pages = {k: (tmp_path / "report" / "records" / f"TP{k}.html").read_text() for k in range(3)}
+    assert 'href="TP0.html" rel="prev"' in pages[1] and 'href="TP2.html" rel="next"' in pages[1]
+    assert 'rel="prev"' not in pages[0] and 'rel="next"' not in pages[2]
+    assert all('href="../index.html" rel="index"' in page for page in pages.values())
+    assert "<title>TP1: Overdrive</title>" in pages[1]
+    for text in ("CX, -", "CX components, -", "angle, deg", "deflection, deg", "time, s",
+                 "flight CX +-2 sigma"):  # fmt: skip
+        assert f'"{text}"' in pages[1], text
     json.loads((tmp_path / "report" / "summary.json").read_text())
     named = write_report(result, tmp_path / "named", png=["CZ", "Cl"])
     assert sorted(p.name for p in (named.parent / "png").glob("TP0_*.png")) == [

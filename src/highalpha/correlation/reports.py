@@ -6,7 +6,8 @@ four panels, as the 1997 report's overplots:
 model total against the flight-extracted total; the largest model components; alpha and beta;
 control surfaces and nozzle. The HTML report has a campaign page (one row per test point, RMS
 residual per coefficient and the top attributed component, sortable, linking to each point) and
-one interactive page per test point (pick the coefficient, toggle components, zoom in time).
+one interactive page per test point (pick the coefficient, toggle components, zoom in time; the
+total with its +-2 sigma band, units on every axis, links to the neighbouring points and back).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
 from matplotlib.figure import Figure
+from plotly.offline import get_plotlyjs
 from plotly.subplots import make_subplots
 
 from highalpha.aero import COEFFICIENTS
@@ -118,8 +120,19 @@ def _decimate(n: int) -> slice:
     return slice(None, None, max(1, n // MAX_POINTS))
 
 
-def record_page(record: RecordResult, path: str | Path) -> Path:
-    """Interactive page of one test point: coefficient dropdown, components, time zoom."""
+def record_page(
+    record: RecordResult,
+    path: str | Path,
+    previous: str | None = None,
+    following: str | None = None,
+    index: str | None = None,
+) -> Path:
+    """Interactive page of one test point: coefficient dropdown, components, time zoom.
+
+    The total is drawn against the flight with its +-2 sigma band, every axis has its unit,
+    and ``previous``, ``following`` and ``index`` (links relative to the page, None: none)
+    lead to the neighbouring test points and back to the campaign page.
+    """
 
     slices = record.slices
     assert slices is not None
@@ -136,6 +149,20 @@ def record_page(record: RecordResult, path: str | Path) -> Path:
     for coefficient in COEFFICIENTS:
         start = len(figure.data)
         flight = slices[f"flight.{coefficient}"].where(slices["valid"]).to_numpy()[step]
+        sigma = slices[f"sigma.{coefficient}"].to_numpy()[step]
+        figure.add_trace(
+            go.Scattergl(x=t, y=flight - 2 * sigma, name="flight -2 sigma", showlegend=False,
+                         line={"width": 0}, hoverinfo="skip"),
+            row=1,
+            col=1,
+        )  # fmt: skip
+        figure.add_trace(
+            go.Scattergl(x=t, y=flight + 2 * sigma, name=f"flight {coefficient} +-2 sigma",
+                         fill="tonexty", fillcolor="rgba(150,150,150,0.4)", line={"width": 0},
+                         hoverinfo="skip"),
+            row=1,
+            col=1,
+        )  # fmt: skip
         figure.add_trace(
             go.Scattergl(
                 x=t, y=flight, name=f"flight {coefficient}", line={"color": "black", "width": 1}
@@ -184,7 +211,14 @@ def record_page(record: RecordResult, path: str | Path) -> Path:
             {
                 "label": coefficient,
                 "method": "update",
-                "args": [{"visible": visible}, {"title.text": title}],
+                "args": [
+                    {"visible": visible},
+                    {
+                        "title.text": title,
+                        "yaxis.title.text": f"{coefficient}, -",
+                        "yaxis2.title.text": f"{coefficient} components, -",
+                    },
+                ],
             }
         )
     for k in range(n_traces):
@@ -196,10 +230,34 @@ def record_page(record: RecordResult, path: str | Path) -> Path:
         legend={"font": {"size": 9}},
     )
     figure.update_xaxes(title_text="time, s", row=4, col=1)
+    first = COEFFICIENTS[0]
+    figure.update_yaxes(title_text=f"{first}, -", row=1, col=1)
+    figure.update_yaxes(title_text=f"{first} components, -", row=2, col=1)
+    figure.update_yaxes(title_text="angle, deg", row=3, col=1)
+    figure.update_yaxes(title_text="deflection, deg", row=4, col=1)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     # plotly.min.js is written once beside the pages, so the report opens offline.
-    figure.write_html(path, include_plotlyjs="directory", full_html=True)
+    script = path.parent / "plotly.min.js"
+    if not script.exists():
+        script.write_text(get_plotlyjs(), encoding="utf-8")
+    links = [
+        f'<a href="{html.escape(href)}" rel="{rel}">{label}</a>'
+        for href, rel, label in (
+            (index, "index", "campaign"),
+            (previous, "prev", "&lt; previous"),
+            (following, "next", "next &gt;"),
+        )
+        if href is not None
+    ]
+    path.write_text(
+        f"<!doctype html><html><head><meta charset=utf-8><title>{html.escape(record.id)}: "
+        'Overdrive</title><script src="plotly.min.js"></script></head><body '
+        'style="font-family:sans-serif">'
+        f'<nav>{" | ".join(links)}</nav><h1 style="font-size:16px">{html.escape(record.id)}'
+        f"</h1>{figure.to_html(include_plotlyjs=False, full_html=False)}</body></html>",
+        encoding="utf-8",
+    )
     return path
 
 
@@ -240,15 +298,27 @@ def write_report(
         raise FileExistsError(f"{folder}: exists and is not empty")
     folder.mkdir(parents=True, exist_ok=True)
     rows = []
+
+    def safe_name(identifier: str) -> str:
+        return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in identifier)
+
+    pages = [f"{safe_name(r.id)}.html" for r in result.records if r.ok]
     for record in result.records:
-        safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in record.id)
+        safe = safe_name(record.id)
         if not record.ok:
             rows.append(
                 f"<tr><td>{html.escape(record.id)}</td><td colspan=13>failed: "
                 f"{html.escape(record.error or '')}</td></tr>"
             )
             continue
-        record_page(record, folder / "records" / f"{safe}.html")
+        k = pages.index(f"{safe}.html")
+        record_page(
+            record,
+            folder / "records" / f"{safe}.html",
+            previous=pages[k - 1] if k > 0 else None,
+            following=pages[k + 1] if k + 1 < len(pages) else None,
+            index="../index.html",
+        )
         for coefficient in drawn:
             four_panel_figure(record, coefficient, folder / "png" / f"{safe}_{coefficient}.png")
         cells = [f'<td><a href="records/{safe}.html">{html.escape(record.id)}</a></td>']
