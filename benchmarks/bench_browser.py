@@ -35,7 +35,7 @@ LAUNCH = [
     "--disable-component-update",
     "--disable-sync",
 ]
-ROUNDS = 3
+ROUNDS = 5
 
 TEXT_OF = """(start) => { for (const m of Bokeh.documents[0]._all_models.values())
   if (typeof m.text === 'string' && m.text.includes(start)) return m.text; return null; }"""

@@ -14,7 +14,11 @@
   box-selecting slices selects their test points in the campaign view;
 - the **edit preview**: a table, an alpha/beta region and an offset, a scale or a sideslip
   mirror; every test point's residuals and findings recomputed; saved as a new database
-  version (never in place) naming the flights.
+  version (never in place) naming the flights; only what the edit changes is recomputed;
+- **replays**: a test point's recorded pilot inputs re-flown through the FCS with every model
+  (computed when its tab is first opened), alpha, theta, V and p against the recorded ones
+  with the qualification tolerances as bands in their own units (deg, kt, deg/s); the
+  verdicts fill the campaign table's replay column.
 
 Why Panel with Bokeh: Bokeh links ranges and crosshairs across figures in the browser (no
 server round trip to move a cursor), its server runs Python callbacks on range changes (the
