@@ -43,7 +43,8 @@ browser_missing = pytest.mark.skipif(
 )
 pn = pytest.importorskip("panel", reason="the browser needs panel (serve extra)")
 
-from highalpha.browser import BrowserServer, CampaignData, decimate  # noqa: E402
+from highalpha.browser import MAX_POINTS, BrowserServer, CampaignData, decimate  # noqa: E402
+from highalpha.browser.views import TestPointFigures  # noqa: E402
 
 CAMPAIGN = Path(highalpha.__file__).parent / "data" / "campaigns" / "vista_demo"
 TRUTH = CAMPAIGN / "truth_database"
@@ -372,6 +373,24 @@ def test_decimation_keeps_extremes_and_full_resolution_zoomed_in() -> None:
     assert 123_457 in keep and int(np.argmin(y)) in keep
     window = decimate(x, y, (100.0, 105.0))  # 1,001 samples inside: every one, and the edges
     assert np.array_equal(window, np.arange(19_999, 21_002))
+
+
+def test_zoom_sends_nothing_the_sources_already_hold(data: CampaignData) -> None:
+    figures = TestPointFigures.build(data)
+    identifier = "F04/TP01"
+    figures.show(data, identifier, "CZ")
+    slices = data.slices(identifier)
+    t = slices["time"].to_numpy()
+    assert len(t) <= MAX_POINTS  # a bundled record fits whole: held at full resolution
+    shown = [tr for ts in figures.traces.values() for tr in ts if tr.renderer.visible]
+    assert f"({len(shown)} trace(s) sent)" in figures.zoom_status.text
+    flight = figures.traces["tp_total"][0]  # the flight's line
+    assert np.array_equal(flight.source.data["x"], t)
+    figures.redraw((float(t[300]), float(t[400])))
+    assert "(0 trace(s) sent)" in figures.zoom_status.text
+    # what the browser holds is still every sample of the window
+    assert np.array_equal(flight.source.data["y"], np.where(slices["valid"], slices["flight.CZ"],
+                                                           np.nan), equal_nan=True)  # fmt: skip
 
 
 def run_serve(arguments: list[str]) -> tuple[int, str]:
