@@ -184,6 +184,7 @@ class CampaignData:
     failed: dict[str, str] = field(default_factory=dict)
     _baseline: Database | None = field(default=None, repr=False)
     replays: dict[str, Replays] = field(default_factory=dict)
+    _truth: AeroModel | None = field(default=None, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
     _replay_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -299,8 +300,9 @@ class CampaignData:
             return Replays(None, [], "no test point description beside the record to re-fly")
         try:
             point = load_test_point(folder)
-            flight = replay_source(point, AeroModel(vista_truth_database()),
-                                   pilot_segment_s=REPLAY_PILOT_SEGMENT_S)  # fmt: skip
+            if self._truth is None:  # built once (seconds): every synthetic point's truth
+                self._truth = AeroModel(vista_truth_database())
+            flight = replay_source(point, self._truth, pilot_segment_s=REPLAY_PILOT_SEGMENT_S)
         except (GenerationError, ValueError, OSError) as error:
             return Replays(None, [], str(error).splitlines()[0])
         models = {m.name: m for m in self.models}

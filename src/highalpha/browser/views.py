@@ -148,6 +148,8 @@ class TestPointFigures:
     replacing the data of their sources, names and labels, so the browser keeps its views.
     """
 
+    __test__ = False  # not a pytest class
+
     layout: LayoutDOM
     traces: dict[str, list[_Trace]]
     figures: dict[str, figure]
