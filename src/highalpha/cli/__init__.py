@@ -25,6 +25,7 @@ from highalpha.cli import (
     montecarlo,
     nesc,
     replay,
+    serve,
     sim,
     sources,
     update,
@@ -75,6 +76,7 @@ app.command("demo")(demo.demo)
 app.command("replay")(replay.replay)
 app.command("montecarlo")(montecarlo.montecarlo)
 app.command("check")(check.check)
+app.command("serve")(serve.serve)
 
 
 def main() -> None:  # pragma: no cover - console entry
