@@ -30,6 +30,7 @@ from highalpha.aircraft.geometry import (
     _unit,
     field_units,
 )
+from highalpha.aircraft.surfaces import FcsDeclaration, Surface, parse_fcs, parse_surfaces
 from highalpha.aircraft.thrust_vectoring import NozzleLimits, ThrustVectoringNozzle
 from highalpha.database import load_database
 from highalpha.safeyaml import load_yaml_text
@@ -97,6 +98,13 @@ class AircraftData:
         Identity of the data set.
     geometry, mass, engine, nozzle
         The values, with units declared on their fields.
+    surfaces
+        Declared control surfaces (:class:`~highalpha.aircraft.surfaces.Surface`), may be empty.
+    fcs
+        The declared flight control system (``f16``, ``none`` or a callable).
+    thrust_point_ft, thrust_axis
+        Where the thrust acts (aircraft reference frame, ft) and its unit direction (body axes),
+        for a trim that solves for a thrust magnitude; None: through the c.g. along +x body.
     provenance
         ``{section: {field: {unit, source, location, status, note}}}`` from the data file.
     references
@@ -111,6 +119,10 @@ class AircraftData:
     mass: MassProperties
     engine: EngineInstallation | None
     nozzle: ThrustVectoringNozzle | None
+    surfaces: tuple[Surface, ...] = ()
+    fcs: FcsDeclaration = field(default_factory=lambda: FcsDeclaration("none", "none"))
+    thrust_point_ft: tuple[float, float, float] | None = None
+    thrust_axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
     provenance: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict, compare=False)
     references: dict[str, str] = field(default_factory=dict, compare=False)
     source: Path | None = field(default=None, compare=False)
@@ -141,6 +153,18 @@ class AircraftData:
             angular_momentum=self.engine.angular_momentum,
         )
 
+    def surface(self, name: str) -> Surface:
+        """The declared surface ``name``."""
+        for item in self.surfaces:
+            if item.name == name:
+                return item
+        known = ", ".join(s.name for s in self.surfaces) or "none"
+        raise AircraftDataError(f"aircraft {self.name}: no surface {name!r} (declared: {known})")
+
+    def surface_for_role(self, role: str) -> Surface | None:
+        """The surface declared with ``role`` (``pitch``, ``roll``, ``yaw``), or None."""
+        return next((s for s in self.surfaces if s.role == role), None)
+
     def estimated_values(self) -> list[str]:
         """``section.field`` of every value whose status is not ``source``."""
         return [
@@ -167,6 +191,8 @@ def _resolve(name_or_path: str | os.PathLike[str]) -> Path:
     path = Path(name_or_path)
     if path.is_file():
         return path
+    if path.is_dir() and (path / "aircraft.yaml").is_file():
+        return path / "aircraft.yaml"  # an imported aircraft's folder
     bundled = bundled_aircraft()
     if str(name_or_path) in bundled:
         return bundled[str(name_or_path)]
@@ -276,6 +302,9 @@ def _jsbsim_aircraft(document: dict[str, Any], path: Path) -> AircraftData:
             raise
         raise AircraftDataError(f"{where}: not a complete imported aircraft ({error})") from None
     source = document.get("source") or {}
+    surfaces = parse_surfaces(document.get("surfaces"), where)
+    fcs = parse_fcs(document.get("fcs"), where, path.parent, "none")
+    thrust_point, thrust_axis = _thrust_line(document.get("engines") or [], reference, where)
     return AircraftData(
         name=f"jsbsim-{document.get('name', path.parent.name)}",
         description=f"JSBSim aircraft {document.get('name', '')} as imported "
@@ -284,7 +313,50 @@ def _jsbsim_aircraft(document: dict[str, Any], path: Path) -> AircraftData:
         mass=mass,
         engine=None,
         nozzle=None,
+        surfaces=surfaces,
+        fcs=fcs,
+        thrust_point_ft=thrust_point,
+        thrust_axis=thrust_axis,
         source=path,
+    )
+
+
+def _thrust_line(
+    engines: list[Any], reference: NDArray[np.float64], where: str
+) -> tuple[tuple[float, float, float] | None, tuple[float, float, float]]:
+    """Mean thruster position (aircraft reference frame, ft) and mean thrust direction (body).
+
+    JSBSim's structural frame (in; x aft, y right, z up) from the AERORP to body axes; a
+    thruster's orientation (roll, pitch, yaw deg) turns +x body by pitch then yaw.
+    """
+    points, axes = [], []
+    for k, engine in enumerate(engines):
+        thruster = engine.get("thruster") if isinstance(engine, dict) else None
+        if not isinstance(thruster, dict) or "location" not in thruster:
+            continue
+        label = f"{where}: engines[{k}].thruster"
+        location = _point(thruster, "location", label)
+        points.append(
+            [
+                -(location[0] - reference[0]) * _INCH_FT,
+                (location[1] - reference[1]) * _INCH_FT,
+                -(location[2] - reference[2]) * _INCH_FT,
+            ]
+        )
+        pitch = yaw = 0.0
+        if "orient" in thruster:
+            _, pitch_deg, yaw_deg = (float(v) for v in _entry(thruster, "orient", "deg", label))
+            pitch, yaw = math.radians(pitch_deg), math.radians(yaw_deg)
+        axes.append([math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw),
+                     -math.sin(pitch)])  # fmt: skip
+    if not points:
+        return None, (1.0, 0.0, 0.0)
+    point = np.mean(points, axis=0)
+    axis = np.mean(axes, axis=0)
+    axis = axis / np.linalg.norm(axis)
+    return (
+        (float(point[0]), float(point[1]), float(point[2])),
+        (float(axis[0]), float(axis[1]), float(axis[2])),
     )
 
 
@@ -359,6 +431,8 @@ def load_aircraft(name_or_path: str | os.PathLike[str] = "f16") -> AircraftData:
             )
     except (TypeError, ValueError) as error:
         raise AircraftDataError(f"{path}: {error}") from None
+    surfaces = parse_surfaces(document.get("surfaces"), str(path), references)
+    fcs = parse_fcs(document.get("fcs"), str(path), path.parent, "f16")
     return AircraftData(
         name=str(document.get("name", path.stem)),
         description=str(document.get("description", "")),
@@ -366,6 +440,8 @@ def load_aircraft(name_or_path: str | os.PathLike[str] = "f16") -> AircraftData:
         mass=mass,
         engine=engine,
         nozzle=nozzle,
+        surfaces=surfaces,
+        fcs=fcs,
         provenance=provenance,
         references={str(k): str(v) for k, v in references.items()},
         source=path,

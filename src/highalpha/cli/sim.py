@@ -26,6 +26,14 @@ from highalpha.cli.common import (
     fail,
     guarded,
 )
+from highalpha.aero import load_model
+from highalpha.aircraft import load_aircraft
+from highalpha.sim.generic import (
+    aircraft_vehicle,
+    simulate_aircraft,
+    surface_doublet,
+    trim_aircraft,
+)
 from highalpha.sim.history import read_history
 from highalpha.sim.inputs import InputError, RecordedInput, ScriptedInput
 from highalpha.sim.manoeuvres import MANOEUVRES, default_duration, manoeuvre
@@ -50,6 +58,59 @@ def _vehicle(
         changes["weight"] = float(weight)
     vehicle = f16(aero=db, aircraft=aircraft, **changes)
     return vehicle if fcs else vehicle.with_fcs(fcs_on=False)
+
+
+#: Manoeuvres an aircraft flown with its declared surfaces takes: a doublet of the surface of that
+#: role, 2 deg (times ``scale``) for 1 s each way from t = 1 s.
+SURFACE_MANOEUVRES = {"trim": None, "pitch-doublet": "pitch", "roll-doublet": "roll",
+                      "rudder-doublet": "yaw"}  # fmt: skip
+SURFACE_DOUBLET_DEG = 2.0
+
+
+def _declared(aircraft: str) -> bool:
+    """The aircraft file declares an FCS other than the F-16's (flown by highalpha.sim.generic)."""
+    return load_aircraft(aircraft).fcs.kind != "f16"
+
+
+def _sim_declared(
+    manoeuvre_name: str, out: Path, altitude: float, airspeed: float, duration: float | None,
+    rate: float, scale: float, db: str, aircraft: str,
+) -> dict[str, Any]:  # fmt: skip
+    data = load_aircraft(aircraft)
+    if manoeuvre_name not in SURFACE_MANOEUVRES:
+        raise InputError(
+            f"aircraft {data.name} (fcs {data.fcs.text}) flies the surface manoeuvres "
+            f"{', '.join(SURFACE_MANOEUVRES)}, not {manoeuvre_name!r}"
+        )
+    vehicle = aircraft_vehicle(load_model(db), data)
+    start = trim_aircraft(vehicle, float(altitude), float(airspeed) * KNOTS_TO_FT_S)
+    role = SURFACE_MANOEUVRES[manoeuvre_name]
+    inputs = []
+    if role is not None:
+        surface = data.surface_for_role(role)
+        amplitude = SURFACE_DOUBLET_DEG * scale
+        if surface is not None and surface.unit == "rad":
+            amplitude = math.radians(amplitude)
+        inputs.append(surface_doublet(data, role, amplitude))
+    dt = 1.0 / float(rate)
+    length = 10.0 if duration is None else float(duration)
+    steps = int(length / dt + 1e-9)
+    history = simulate_aircraft(vehicle, start, inputs, duration=steps * dt, dt=dt)
+    history.metadata["source"] = manoeuvre_name
+    history.metadata["trim"] = start.summary()
+    path = history.write(out, overwrite=True)
+    wall = float(history.metadata.get("wall_time_s", float("nan")))
+    return {
+        "history": str(path),
+        "plot": None,
+        "trim": start.summary(),
+        "rows": len(history),
+        "duration_s": steps * dt,
+        "rate_hz": float(rate),
+        "wall_time_s": wall,
+        "completed": history.completed,
+        "status": history.metadata.get("status"),
+    }
 
 
 def sim_command(
@@ -120,6 +181,16 @@ def sim_command(
     out = Path(out)
     if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
         raise SimulationError(f"{out}: the history file must end in .csv or .parquet")
+    if _declared(aircraft):
+        if xcg is not None or weight is not None or plot or not fcs:
+            raise SimulationError(
+                "--xcg, --weight, --plot and --no-fcs are for the F-16 structure; the aircraft "
+                "file declares its own FCS"
+            )
+        return _sim_declared(
+            str(manoeuvre_or_input_file), out, altitude, airspeed, duration, rate, scale, db,
+            aircraft,
+        )  # fmt: skip
     dt = 1.0 / float(rate)
     vehicle = _vehicle(fcs, xcg, weight, db, aircraft)
     source_name = str(manoeuvre_or_input_file)
@@ -186,8 +257,26 @@ def trim_command(
 ) -> dict[str, Any]:
     """Trim the F-16 (altitude ft, airspeed KTAS, gamma deg, turn rate deg/s, beta deg).
 
-    Returns the trim summary with a ``text`` entry (the printable table).
+    Returns the trim summary with a ``text`` entry (the printable table). An aircraft file whose
+    FCS is not ``f16`` is trimmed with its declared pitch surface and a thrust along its thrust
+    axis (:func:`highalpha.sim.generic.trim_aircraft`; wings level only).
     """
+    if _declared(aircraft):
+        if turn_rate or load_factor is not None or beta is not None:
+            raise SimulationError(
+                "this aircraft is trimmed wings level only (no --turn-rate, --load-factor, --beta)"
+            )
+        data = load_aircraft(aircraft)
+        if xcg is not None or weight is not None:
+            data = data.with_mass(**{k: float(v) for k, v in (("xcg", xcg), ("weight", weight))
+                                     if v is not None})  # fmt: skip
+        start = trim_aircraft(
+            aircraft_vehicle(load_model(db), data), float(altitude),
+            float(airspeed) * KNOTS_TO_FT_S, gamma_deg=float(gamma),
+        )  # fmt: skip
+        summary = start.summary()
+        summary["text"] = str(start)
+        return summary
     vehicle = _vehicle(fcs, xcg, weight, db, aircraft)
     result = trim(
         vehicle,

@@ -24,13 +24,20 @@ from highalpha.jsbsim.xmltree import JSBSimXMLError, XmlNode, read_xml, resolve_
 from highalpha.units import DEG_PER_RAD, KG_PER_LB, RAD_PER_DEG
 
 __all__ = [
+    "DEFAULT_SURFACE_LIMIT_DEG",
     "convert",
     "engines",
     "mass_balance",
     "metrics",
     "reference_properties",
+    "surface_section",
     "surfaces",
 ]
+
+#: Position limit (+-, deg) of a surface whose JSBSim FCS gives no fixed range.
+DEFAULT_SURFACE_LIMIT_DEG = 30.0
+_ROLE_WORDS = (("pitch", ("elevator", "stabilator", "stab")), ("roll", ("aileron", "elevon")),
+               ("yaw", ("rudder",)))  # fmt: skip
 
 _M_FT = 3.2808399
 _FACTORS: dict[str, dict[str, float]] = {
@@ -239,6 +246,21 @@ def surfaces(root: XmlNode, folder: Path, aero_inputs: Sequence[str]) -> list[di
                     ]
                 except (ValueError, AttributeError):
                     pass  # a range given by a property: JSBSim's, not a number to report
+            traverse = node.find("traverse")
+            if "range" not in entry and traverse is not None:
+                try:
+                    positions = [float(p.find("position").data)  # type: ignore[union-attr]
+                                 for p in traverse.findall("setting")]  # fmt: skip
+                    entry["range"] = [min(positions), max(positions)]
+                except (ValueError, AttributeError):
+                    pass  # a traverse without plain positions: no fixed range
+            for tag in ("gain", "rate_limit", "lag"):
+                child = node.find(tag)
+                if child is not None:
+                    try:
+                        entry[tag] = float(child.data)
+                    except ValueError:
+                        pass  # given by a property or per direction: no fixed number
             found.setdefault(output.data, entry)
     for prop in aero_inputs:
         found.setdefault(prop, {"property": prop, "component": None, "type": "read by the aero"})
@@ -313,4 +335,82 @@ def engines(root: XmlNode, folder: Path, jsbsim_root: Path) -> list[dict[str, An
                 data["orient"] = _entry([a * DEG_PER_RAD for a in angles], "deg", orient)
             entry["thruster"] = data
         out.append(entry)
+    return out
+
+
+def _base(prop: str) -> str:
+    for suffix in _SURFACE_OUTPUTS:
+        if prop.endswith(suffix):
+            return prop[: -len(suffix)]
+    return prop
+
+
+def surface_section(
+    control_surfaces: Sequence[dict[str, Any]], inputs: dict[str, tuple[str, Sequence[str]]]
+) -> dict[str, Any]:
+    """The ``surfaces:`` of an imported aircraft: one per build-up input read from ``fcs/*-pos-*``.
+
+    ``inputs`` maps a build-up input to (its unit, the JSBSim properties that carry it). Limits:
+    the ``<range>`` (times ``<gain>``) or ``<clipto>`` of the FCS component writing the
+    ``-pos-rad``/``-pos-deg`` property; without one, +-:data:`DEFAULT_SURFACE_LIMIT_DEG` deg.
+    Rate limit: an ``<actuator>``'s ``<rate_limit>``, else none. Actuator: an ``<actuator>``'s
+    ``<lag>`` (JSBSim's ``C/(s+C)``: time constant 1/C), else none. Sign +1 (the build-up input
+    is the JSBSim position). Role: from the name (elevator, aileron, rudder), first one only.
+    """
+    by_property = {entry["property"]: entry for entry in control_surfaces}
+    out: dict[str, Any] = {}
+    taken: set[str] = set()
+    for name, (unit, properties) in inputs.items():
+        fcs = [p for p in properties if p.startswith("fcs/") and p.endswith(_SURFACE_OUTPUTS[:2])]
+        if not fcs or unit not in ("deg", "rad"):
+            continue
+        prop = fcs[0]
+        entry = by_property.get(prop) or by_property.get(_base(prop) + "-pos-rad") or {}
+        to_unit = 1.0 if unit == "rad" else DEG_PER_RAD
+        location = entry.get("source", "")
+        limits = entry.get("range")
+        if limits is not None:
+            in_deg = entry["property"].endswith("-deg")
+            convert_unit = 1.0 if in_deg == (unit == "deg") else (RAD_PER_DEG if in_deg else to_unit)
+            scale = entry.get("gain", 1.0) * convert_unit
+            low, high = sorted(v * scale for v in limits)
+            note = f"range of FCS component {entry.get('component')!r} ({entry.get('type')})"
+        else:
+            low, high = -DEFAULT_SURFACE_LIMIT_DEG, DEFAULT_SURFACE_LIMIT_DEG
+            if unit == "rad":
+                low, high = low * RAD_PER_DEG, high * RAD_PER_DEG
+            note = (
+                f"no fixed range in the JSBSim FCS for {prop}: +-{DEFAULT_SURFACE_LIMIT_DEG:g} deg "
+                "assumed"
+            )
+        limit = {"unit": unit, "source": location or "default", "note": note}
+        surface: dict[str, Any] = {
+            "unit": unit,
+            "feeds": [name],
+            "sign": 1,
+            "min": {"value": float(low), **limit},
+            "max": {"value": float(high), **limit},
+        }
+        rate = entry.get("rate_limit")
+        surface["rate"] = (
+            {"value": float(rate) * to_unit, "unit": f"{unit}/s", "source": location,
+             "note": "rate_limit of the JSBSim actuator"}
+            if rate
+            else {"value": "inf", "unit": f"{unit}/s", "source": "default",
+                  "note": "no rate limit in the JSBSim FCS"}
+        )  # fmt: skip
+        lag = entry.get("lag")
+        surface["actuator"] = (
+            {"value": 1.0 / float(lag), "unit": "s", "source": location,
+             "note": "lag C of the JSBSim actuator, time constant 1/C"}
+            if lag
+            else "none"
+        )  # fmt: skip
+        lowered = name.lower()
+        for role, words in _ROLE_WORDS:
+            if role not in taken and any(word in lowered for word in words):
+                surface["role"] = role
+                taken.add(role)
+                break
+        out[name] = surface
     return out

@@ -176,6 +176,7 @@ def convert_aircraft(name_or_path: str | os.PathLike[str]) -> ConvertedAircraft:
         for alias in use.aliases
         if alias.startswith("fcs/")
     )
+    control_surfaces = parts.surfaces(root, source.folder, surface_properties)
     description: dict[str, Any] = {
         "format": AIRCRAFT_FORMAT,
         "name": source.name,
@@ -183,7 +184,12 @@ def convert_aircraft(name_or_path: str | os.PathLike[str]) -> ConvertedAircraft:
         "frame": "JSBSim structural frame for locations: inches, x aft, y right, z up",
         "metrics": metrics,
         "mass_balance": parts.mass_balance(root, source.folder),
-        "control_surfaces": parts.surfaces(root, source.folder, surface_properties),
+        "control_surfaces": control_surfaces,
+        "fcs": "none",
+        "surfaces": parts.surface_section(
+            control_surfaces,
+            {n: (u.spec.unit, sorted(u.aliases)) for n, u in context.inputs.items()},
+        ),
         "engines": (
             parts.engines(root, source.folder, source.jsbsim_root) if source.jsbsim_root else []
         ),

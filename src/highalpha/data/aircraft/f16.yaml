@@ -38,7 +38,8 @@ references:
     with the Axisymmetric Vectoring Exhaust Nozzle (AVEN), commonly published as able to vector
     the thrust 17 deg in any direction.
   tp1538_appendix_a: >-
-    NASA TP-1538 Appendix A (flight control system): stabilator actuator 60 deg/s.
+    NASA TP-1538 Appendix A (flight control system): surface actuators (first-order lags,
+    rate and position limits).
 
 reference_geometry:
   wing_area: {value: 300.0, unit: ft^2, source: tp1538, location: Table I (report p. 43), status: source}
@@ -144,3 +145,60 @@ nozzle:
     source: tp1538_appendix_a
     location: no public AVEN slew rate found; the F-16 stabilator actuator rate is used
     status: assumed
+
+# Control surfaces (TP-1538 Appendix A actuators; the F-16 FCS code's highalpha.fcs.parameters.
+# default_actuators holds the same numbers, and tests/test_aircraft_surfaces.py keeps them equal).
+# Sign +1: each feeds the build-up input of its name as it is.
+fcs: f16
+surfaces:
+  dh:
+    unit: deg
+    feeds: [dh]
+    sign: 1
+    role: pitch
+    min: {value: -25.0, unit: deg, source: tp1538_appendix_a, location: 'stabilator: 0.0495 s lag, 60 deg/s, +-25 deg', status: source}
+    max: {value: 25.0, unit: deg, source: tp1538_appendix_a, location: 'stabilator: 0.0495 s lag, 60 deg/s, +-25 deg', status: source}
+    rate: {value: 60.0, unit: deg/s, source: tp1538_appendix_a, location: 'stabilator: 0.0495 s lag, 60 deg/s, +-25 deg', status: source}
+    actuator: {value: 0.0495, unit: s, source: tp1538_appendix_a, location: 'stabilator: 0.0495 s lag, 60 deg/s, +-25 deg', status: source}
+  da:
+    unit: deg
+    feeds: [da]
+    sign: 1
+    role: roll
+    min: {value: -21.5, unit: deg, source: tp1538_appendix_a, location: 'ailerons (flaperons): 0.0495 s lag, 80 deg/s, +-21.5 deg', status: source}
+    max: {value: 21.5, unit: deg, source: tp1538_appendix_a, location: 'ailerons (flaperons): 0.0495 s lag, 80 deg/s, +-21.5 deg', status: source}
+    rate: {value: 80.0, unit: deg/s, source: tp1538_appendix_a, location: 'ailerons (flaperons): 0.0495 s lag, 80 deg/s, +-21.5 deg', status: source}
+    actuator: {value: 0.0495, unit: s, source: tp1538_appendix_a, location: 'ailerons (flaperons): 0.0495 s lag, 80 deg/s, +-21.5 deg', status: source}
+  dd:
+    unit: deg
+    feeds: [dd]
+    sign: 1
+    min: {value: -5.375, unit: deg, source: tp1538_appendix_a, location: 'differential tail: 0.0495 s lag, 60 deg/s; Table I +-5.375 deg (21.5/4)', status: source}
+    max: {value: 5.375, unit: deg, source: tp1538_appendix_a, location: 'differential tail: 0.0495 s lag, 60 deg/s; Table I +-5.375 deg (21.5/4)', status: source}
+    rate: {value: 60.0, unit: deg/s, source: tp1538_appendix_a, location: 'differential tail: 0.0495 s lag, 60 deg/s; Table I +-5.375 deg (21.5/4)', status: source}
+    actuator: {value: 0.0495, unit: s, source: tp1538_appendix_a, location: 'differential tail: 0.0495 s lag, 60 deg/s; Table I +-5.375 deg (21.5/4)', status: source}
+  dr:
+    unit: deg
+    feeds: [dr]
+    sign: 1
+    role: yaw
+    min: {value: -30.0, unit: deg, source: tp1538_appendix_a, location: 'rudder: 0.0495 s lag, 120 deg/s, +-30 deg', status: source}
+    max: {value: 30.0, unit: deg, source: tp1538_appendix_a, location: 'rudder: 0.0495 s lag, 120 deg/s, +-30 deg', status: source}
+    rate: {value: 120.0, unit: deg/s, source: tp1538_appendix_a, location: 'rudder: 0.0495 s lag, 120 deg/s, +-30 deg', status: source}
+    actuator: {value: 0.0495, unit: s, source: tp1538_appendix_a, location: 'rudder: 0.0495 s lag, 120 deg/s, +-30 deg', status: source}
+  dlef:
+    unit: deg
+    feeds: [dlef]
+    sign: 1
+    min: {value: 0.0, unit: deg, source: tp1538_appendix_a, location: 'leading-edge flap: 0.136 s lag, 25 deg/s, 0..25 deg', status: source}
+    max: {value: 25.0, unit: deg, source: tp1538_appendix_a, location: 'leading-edge flap: 0.136 s lag, 25 deg/s, 0..25 deg', status: source}
+    rate: {value: 25.0, unit: deg/s, source: tp1538_appendix_a, location: 'leading-edge flap: 0.136 s lag, 25 deg/s, 0..25 deg', status: source}
+    actuator: {value: 0.136, unit: s, source: tp1538_appendix_a, location: 'leading-edge flap: 0.136 s lag, 25 deg/s, 0..25 deg', status: source}
+  dsb:
+    unit: deg
+    feeds: [dsb]
+    sign: 1
+    min: {value: 0.0, unit: deg, source: tp1538, location: Table I speed-brake travel 0..60 deg, status: source}
+    max: {value: 60.0, unit: deg, source: tp1538, location: Table I speed-brake travel 0..60 deg, status: source}
+    rate: {value: 30.0, unit: deg/s, source: tp1538, location: no rate in the report, status: assumed, note: 2 s to full travel}
+    actuator: none
