@@ -31,9 +31,17 @@ def test_f16_file_surfaces_are_the_fcs_actuators():
     for name in F16_SURFACES:
         surface, spec = aircraft.surface(name), actuators[name]
         assert (surface.tau_s, surface.rate, surface.min, surface.max) == (
-            spec.tau_s, spec.rate_deg_s, spec.min_deg, spec.max_deg)  # fmt: skip
+            spec.tau_s,
+            spec.rate_deg_s,
+            spec.min_deg,
+            spec.max_deg,
+        )
         assert surface.feeds == (name,) and surface.sign == 1.0
-    assert [aircraft.surface_for_role(r).name for r in ("pitch", "roll", "yaw")] == ["dh", "da", "dr"]
+    assert [aircraft.surface_for_role(r).name for r in ("pitch", "roll", "yaw")] == [
+        "dh",
+        "da",
+        "dr",
+    ]
 
 
 def _surface(tau: float, rate: float, low: float = -20.0, high: float = 20.0) -> Surface:
@@ -67,8 +75,12 @@ def test_rate_limiter_and_position_limit():
 
 
 def test_surface_and_fcs_errors_are_one_line(tmp_path: Path):
-    good = {"unit": "deg", "min": {"value": -1.0, "unit": "deg"},
-            "max": {"value": 1.0, "unit": "deg"}, "rate": {"value": 10.0, "unit": "deg/s"}}  # fmt: skip
+    good = {
+        "unit": "deg",
+        "min": {"value": -1.0, "unit": "deg"},
+        "max": {"value": 1.0, "unit": "deg"},
+        "rate": {"value": 10.0, "unit": "deg/s"},
+    }
     assert parse_surfaces({"e": good}, "f")[0].tau_s == 0.0
     cases = [
         ({"e": {**good, "unit": "furlong"}}, "unit 'furlong'"),

@@ -190,6 +190,7 @@ def test_the_aircraft_example_loads_as_written_and_is_the_bundled_f16(tmp_path: 
     bundled = load_aircraft("f16")
     assert loaded.geometry == bundled.geometry and loaded.mass == bundled.mass
     assert loaded.engine == bundled.engine and loaded.nozzle == bundled.nozzle
+    assert loaded.fcs == bundled.fcs and loaded.surfaces == bundled.surfaces
 
 
 def test_the_aircraft_field_table_is_the_loaders() -> None:

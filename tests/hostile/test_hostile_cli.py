@@ -182,3 +182,64 @@ def test_a_bad_campaign_plan_is_refused(hostile, case):
     name, content, fragment = PLAN_CASES[case]
     plan = hostile.write(name, content)
     hostile.refused(["flighttest", "campaign", "--out", "campaign", "--plan", plan], fragment)
+
+
+def test_aircraft_files_the_simulator_refuses(hostile):
+    # a surface feeding an input the build-up lacks, an unknown fcs, a module that does not import
+    base = "format: highalpha-aircraft/1\nreferences: {r: ref}\n" + "".join(
+        f"{section}:\n"
+        + "".join(
+            f"  {name}: {{value: {value}, unit: '{unit}', source: r, location: x, "
+            "status: source}\n"
+            for name, value, unit in fields
+        )
+        for section, fields in (
+            (
+                "reference_geometry",
+                (
+                    ("wing_area", 300.0, "ft^2"),
+                    ("span", 30.0, "ft"),
+                    ("mean_aerodynamic_chord", 11.32, "ft"),
+                    ("moment_reference_xcg", 0.35, "1"),
+                ),
+            ),
+            (
+                "mass_properties",
+                (
+                    ("weight", 20500.0, "lbf"),
+                    ("ixx", 9496.0, "slug*ft^2"),
+                    ("iyy", 55814.0, "slug*ft^2"),
+                    ("izz", 63100.0, "slug*ft^2"),
+                    ("ixz", 982.0, "slug*ft^2"),
+                    ("xcg", 0.35, "1"),
+                    ("ycg", 0.0, "ft"),
+                    ("zcg", 0.0, "ft"),
+                ),
+            ),
+        )
+    )
+    surface = (
+        "surfaces:\n  canard: {unit: deg, feeds: [canard], role: pitch,"
+        " min: {value: -5.0, unit: deg, source: r, location: x, status: source},"
+        " max: {value: 5.0, unit: deg, source: r, location: x, status: source},"
+        " rate: {value: 10.0, unit: deg/s, source: r, location: x, status: source}}\n"
+    )
+    feeds = hostile.write("feeds.yaml", base + "fcs: none\n" + surface)
+    hostile.refused(["trim", "--aircraft", feeds], "surface 'canard' feeds 'canard'")
+    unknown = hostile.write("unknown.yaml", base + "fcs: tp1538\n")
+    hostile.refused(["trim", "--aircraft", unknown], "not f16, none or module:function")
+    missing = hostile.write("missing.yaml", base + "fcs: no_such_laws_xyz:law\n")
+    hostile.refused(["trim", "--aircraft", missing], "does not import")
+    hostile.refused(
+        [
+            "flighttest",
+            "generate",
+            "--manoeuvre",
+            "pitch-doublet",
+            "--out",
+            "tp",
+            "--aircraft",
+            feeds,
+        ],
+        "needs fcs f16",
+    )

@@ -347,8 +347,9 @@ def _thrust_line(
         if "orient" in thruster:
             _, pitch_deg, yaw_deg = (float(v) for v in _entry(thruster, "orient", "deg", label))
             pitch, yaw = math.radians(pitch_deg), math.radians(yaw_deg)
-        axes.append([math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw),
-                     -math.sin(pitch)])  # fmt: skip
+        axes.append(
+            [math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), -math.sin(pitch)]
+        )
     if not points:
         return None, (1.0, 0.0, 0.0)
     point = np.mean(points, axis=0)

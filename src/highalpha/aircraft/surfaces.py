@@ -170,16 +170,16 @@ def parse_surfaces(
         high, provenance["max"] = _number_entry(surface, "max", unit, label, references)
         rate, provenance["rate"] = _number_entry(surface, "rate", f"{unit}/s", label, references)
         if not (math.isfinite(low) and math.isfinite(high) and low <= high):
-            raise AircraftDataError(f"{label}: need finite limits with min <= max, got {low}, {high}")
+            raise AircraftDataError(
+                f"{label}: need finite limits with min <= max, got {low}, {high}"
+            )
         if not rate > 0.0:
             raise AircraftDataError(f"{label}: rate must be > 0 (inf for none), got {rate}")
         actuator = surface.get("actuator", "none")
         if actuator is None or (isinstance(actuator, str) and actuator.lower() == "none"):
             tau = 0.0
         else:
-            tau, provenance["actuator"] = _number_entry(
-                surface, "actuator", "s", label, references
-            )
+            tau, provenance["actuator"] = _number_entry(surface, "actuator", "s", label, references)
             if not (math.isfinite(tau) and tau > 0.0):
                 raise AircraftDataError(
                     f"{label}: actuator time constant must be > 0 s (or none), got {tau}"
@@ -236,16 +236,14 @@ def parse_fcs(value: Any, where: str, folder: Path, default: str) -> FcsDeclarat
     if text in FCS_KINDS:
         return FcsDeclaration(kind=text, text=text)
     if not _CALLABLE.match(text):
-        raise AircraftDataError(
-            f"{where}: fcs {text!r} is not f16, none or module:function"
-        )
+        raise AircraftDataError(f"{where}: fcs {text!r} is not f16, none or module:function")
     module_name, function_name = text.split(":")
     added = str(folder) not in sys.path
     if added:
         sys.path.insert(0, str(folder))
     try:
         module = importlib.import_module(module_name)
-    except Exception as error:  # noqa: BLE001 - any failure of user code is one line here
+    except Exception as error:
         raise AircraftDataError(
             f"{where}: fcs {text!r}: module {module_name!r} does not import "
             f"({type(error).__name__}: {str(error)[:120]})"

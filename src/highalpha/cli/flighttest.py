@@ -11,7 +11,15 @@ from typing import Annotated, Any
 import typer
 
 from highalpha.aero import load_model
-from highalpha.cli.common import DatabaseOption, JsonOption, echo_json, fail, guarded
+from highalpha.aircraft import load_aircraft
+from highalpha.cli.common import (
+    AircraftOption,
+    DatabaseOption,
+    JsonOption,
+    echo_json,
+    fail,
+    guarded,
+)
 from highalpha.synthetic import (
     MANOEUVRES,
     VISTA_DEMO_PLAN,
@@ -27,6 +35,31 @@ from highalpha.synthetic.design import design_data, design_table
 __all__ = ["app", "campaign_command", "generate_command"]
 
 app = typer.Typer(help="Synthetic flight tests flown with a truth database.", no_args_is_help=True)
+
+
+def check_generator_aircraft(aircraft: str) -> None:
+    """Refuse, in one line, an aircraft the campaign generator cannot fly.
+
+    The generator's test pilot flies stick and pedal forces through the TP-1538 F-16 laws, with
+    the F100 thrust and the vectoring nozzle, on the bundled F-16 airframe of the truth aircraft:
+    only the bundled ``f16`` data fits that structure.
+    """
+    data = load_aircraft(aircraft)
+    if data.fcs.kind != "f16":
+        raise ValueError(
+            f"aircraft {data.name} declares fcs {data.fcs.text}: the campaign generator's test "
+            "pilot flies through the F-16 FCS (TP-1538 laws), so it needs fcs f16"
+        )
+    if data.engine is None or data.nozzle is None:
+        raise ValueError(
+            f"aircraft {data.name} has no engine tables or nozzle: the test pilot's manoeuvres "
+            "use the F100 thrust and thrust vectoring"
+        )
+    if data != load_aircraft("f16"):
+        raise ValueError(
+            f"aircraft {data.name}: the campaign generator flies the truth aircraft's bundled "
+            "F-16 airframe; other F-16 airframe data are not carried into the truth vehicle"
+        )
 
 
 def generate_command(
@@ -97,9 +130,11 @@ def flighttest_generate(
     rate: Annotated[float, typer.Option(help="Record rate, Hz.")] = 50.0,
     seed: Annotated[int, typer.Option(help="Noise seed.")] = 0,
     noise: Annotated[bool, typer.Option(help="Instrumentation noise on.")] = True,
+    aircraft: AircraftOption = "f16",
     as_json: JsonOption = False,
 ) -> None:
     """Fly one manoeuvre with the truth aircraft and record it like an instrumented aircraft."""
+    check_generator_aircraft(aircraft)
     if not (math.isfinite(rate) and rate > 0.0):
         fail(f"--rate must be a positive number of Hz, got {rate!r}")
     point = generate_command(truth, manoeuvre, out, rate_hz=rate, seed=seed, noise=noise)
@@ -125,9 +160,11 @@ def flighttest_campaign(
     out: Annotated[Path, typer.Option(help="New folder for the campaign.")],
     plan: Annotated[str, typer.Option(help="vista-demo or a plan file.")] = "vista-demo",
     truth: Annotated[str, typer.Option(help="Truth database.")] = "vista-truth",
+    aircraft: AircraftOption = "f16",
     as_json: JsonOption = False,
 ) -> None:
     """Fly and record every test point of a campaign plan."""
+    check_generator_aircraft(aircraft)
     points = campaign_command(truth, plan, out)
     if as_json:
         echo_json(

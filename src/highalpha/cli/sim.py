@@ -18,6 +18,8 @@ from typing import Annotated, Any
 
 import typer
 
+from highalpha.aero import load_model
+from highalpha.aircraft import load_aircraft
 from highalpha.cli.common import (
     AircraftOption,
     DatabaseOption,
@@ -26,8 +28,6 @@ from highalpha.cli.common import (
     fail,
     guarded,
 )
-from highalpha.aero import load_model
-from highalpha.aircraft import load_aircraft
 from highalpha.sim.generic import (
     aircraft_vehicle,
     simulate_aircraft,
@@ -62,8 +62,12 @@ def _vehicle(
 
 #: Manoeuvres an aircraft flown with its declared surfaces takes: a doublet of the surface of that
 #: role, 2 deg (times ``scale``) for 1 s each way from t = 1 s.
-SURFACE_MANOEUVRES = {"trim": None, "pitch-doublet": "pitch", "roll-doublet": "roll",
-                      "rudder-doublet": "yaw"}  # fmt: skip
+SURFACE_MANOEUVRES = {
+    "trim": None,
+    "pitch-doublet": "pitch",
+    "roll-doublet": "roll",
+    "rudder-doublet": "yaw",
+}
 SURFACE_DOUBLET_DEG = 2.0
 
 
@@ -73,9 +77,16 @@ def _declared(aircraft: str) -> bool:
 
 
 def _sim_declared(
-    manoeuvre_name: str, out: Path, altitude: float, airspeed: float, duration: float | None,
-    rate: float, scale: float, db: str, aircraft: str,
-) -> dict[str, Any]:  # fmt: skip
+    manoeuvre_name: str,
+    out: Path,
+    altitude: float,
+    airspeed: float,
+    duration: float | None,
+    rate: float,
+    scale: float,
+    db: str,
+    aircraft: str,
+) -> dict[str, Any]:
     data = load_aircraft(aircraft)
     if manoeuvre_name not in SURFACE_MANOEUVRES:
         raise InputError(
@@ -188,9 +199,16 @@ def sim_command(
                 "file declares its own FCS"
             )
         return _sim_declared(
-            str(manoeuvre_or_input_file), out, altitude, airspeed, duration, rate, scale, db,
+            str(manoeuvre_or_input_file),
+            out,
+            altitude,
+            airspeed,
+            duration,
+            rate,
+            scale,
+            db,
             aircraft,
-        )  # fmt: skip
+        )
     dt = 1.0 / float(rate)
     vehicle = _vehicle(fcs, xcg, weight, db, aircraft)
     source_name = str(manoeuvre_or_input_file)
@@ -268,12 +286,15 @@ def trim_command(
             )
         data = load_aircraft(aircraft)
         if xcg is not None or weight is not None:
-            data = data.with_mass(**{k: float(v) for k, v in (("xcg", xcg), ("weight", weight))
-                                     if v is not None})  # fmt: skip
+            data = data.with_mass(
+                **{k: float(v) for k, v in (("xcg", xcg), ("weight", weight)) if v is not None}
+            )
         start = trim_aircraft(
-            aircraft_vehicle(load_model(db), data), float(altitude),
-            float(airspeed) * KNOTS_TO_FT_S, gamma_deg=float(gamma),
-        )  # fmt: skip
+            aircraft_vehicle(load_model(db), data),
+            float(altitude),
+            float(airspeed) * KNOTS_TO_FT_S,
+            gamma_deg=float(gamma),
+        )
         summary = start.summary()
         summary["text"] = str(start)
         return summary

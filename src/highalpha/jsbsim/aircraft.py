@@ -36,8 +36,11 @@ __all__ = [
 
 #: Position limit (+-, deg) of a surface whose JSBSim FCS gives no fixed range.
 DEFAULT_SURFACE_LIMIT_DEG = 30.0
-_ROLE_WORDS = (("pitch", ("elevator", "stabilator", "stab")), ("roll", ("aileron", "elevon")),
-               ("yaw", ("rudder",)))  # fmt: skip
+_ROLE_WORDS = (
+    ("pitch", ("elevator", "stabilator", "stab")),
+    ("roll", ("aileron", "elevon")),
+    ("yaw", ("rudder",)),
+)
 
 _M_FT = 3.2808399
 _FACTORS: dict[str, dict[str, float]] = {
@@ -249,8 +252,10 @@ def surfaces(root: XmlNode, folder: Path, aero_inputs: Sequence[str]) -> list[di
             traverse = node.find("traverse")
             if "range" not in entry and traverse is not None:
                 try:
-                    positions = [float(p.find("position").data)  # type: ignore[union-attr]
-                                 for p in traverse.findall("setting")]  # fmt: skip
+                    positions = [
+                        float(p.find("position").data)  # type: ignore[union-attr]
+                        for p in traverse.findall("setting")
+                    ]
                     entry["range"] = [min(positions), max(positions)]
                 except (ValueError, AttributeError):
                     pass  # a traverse without plain positions: no fixed range
@@ -371,7 +376,9 @@ def surface_section(
         limits = entry.get("range")
         if limits is not None:
             in_deg = entry["property"].endswith("-deg")
-            convert_unit = 1.0 if in_deg == (unit == "deg") else (RAD_PER_DEG if in_deg else to_unit)
+            convert_unit = (
+                1.0 if in_deg == (unit == "deg") else (RAD_PER_DEG if in_deg else to_unit)
+            )
             scale = entry.get("gain", 1.0) * convert_unit
             low, high = sorted(v * scale for v in limits)
             note = f"range of FCS component {entry.get('component')!r} ({entry.get('type')})"
@@ -393,19 +400,31 @@ def surface_section(
         }
         rate = entry.get("rate_limit")
         surface["rate"] = (
-            {"value": float(rate) * to_unit, "unit": f"{unit}/s", "source": location,
-             "note": "rate_limit of the JSBSim actuator"}
+            {
+                "value": float(rate) * to_unit,
+                "unit": f"{unit}/s",
+                "source": location,
+                "note": "rate_limit of the JSBSim actuator",
+            }
             if rate
-            else {"value": "inf", "unit": f"{unit}/s", "source": "default",
-                  "note": "no rate limit in the JSBSim FCS"}
-        )  # fmt: skip
+            else {
+                "value": "inf",
+                "unit": f"{unit}/s",
+                "source": "default",
+                "note": "no rate limit in the JSBSim FCS",
+            }
+        )
         lag = entry.get("lag")
         surface["actuator"] = (
-            {"value": 1.0 / float(lag), "unit": "s", "source": location,
-             "note": "lag C of the JSBSim actuator, time constant 1/C"}
+            {
+                "value": 1.0 / float(lag),
+                "unit": "s",
+                "source": location,
+                "note": "lag C of the JSBSim actuator, time constant 1/C",
+            }
             if lag
             else "none"
-        )  # fmt: skip
+        )
         lowered = name.lower()
         for role, words in _ROLE_WORDS:
             if role not in taken and any(word in lowered for word in words):

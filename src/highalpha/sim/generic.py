@@ -47,7 +47,12 @@ from highalpha.sim.inputs import RecordedInput, sample_times
 from highalpha.sim.runner import InitialCondition, run_kernel
 from highalpha.sim.simulation import simulate
 from highalpha.sim.trim import TrimError, theta_from_flight_path
-from highalpha.sim.vehicle import SimulationError, Vehicle, channel_inputs, initial_state_from_flight
+from highalpha.sim.vehicle import (
+    SimulationError,
+    Vehicle,
+    channel_inputs,
+    initial_state_from_flight,
+)
 
 __all__ = [
     "AircraftTrim",
@@ -61,8 +66,22 @@ __all__ = [
 ]
 
 _PROPULSION = tuple(name for name, _ in sim_layout.PROPULSION_CHANNELS)
-_MEASURED = ("alpha", "beta", "p", "q", "r", "V", "nz", "ny", "qbar", "phi", "theta", "psi",
-             "altitude", "mach")  # fmt: skip
+_MEASURED = (
+    "alpha",
+    "beta",
+    "p",
+    "q",
+    "r",
+    "V",
+    "nz",
+    "ny",
+    "qbar",
+    "phi",
+    "theta",
+    "psi",
+    "altitude",
+    "mach",
+)
 
 
 def aircraft_vehicle(model: AeroModel, aircraft: AircraftData) -> Vehicle:
@@ -115,9 +134,14 @@ def actuate(
     positions[0] = surface.clip(commands[0] if start is None else start)
     for k in range(1, commands.size):
         positions[k] = actuator_step(
-            positions[k - 1], commands[k - 1], surface.tau_s, surface.rate, surface.min,
-            surface.max, dt,
-        )  # fmt: skip
+            positions[k - 1],
+            commands[k - 1],
+            surface.tau_s,
+            surface.rate,
+            surface.min,
+            surface.max,
+            dt,
+        )
     return positions
 
 
@@ -200,9 +224,11 @@ class AircraftTrim:
 
 
 def _channel_vector(
-    vehicle: Vehicle, surfaces: Mapping[str, float], propulsion: NDArray[np.float64],
+    vehicle: Vehicle,
+    surfaces: Mapping[str, float],
+    propulsion: NDArray[np.float64],
     fixed: Mapping[str, float],
-) -> NDArray[np.float64]:  # fmt: skip
+) -> NDArray[np.float64]:
     values = vehicle.base_channels()
     names = vehicle.model_channels()
     values[:6] = propulsion
@@ -292,8 +318,11 @@ def trim_aircraft(
         state = initial_state_from_flight(
             vehicle,
             altitude_ft=altitude_ft,
-            velocity_body_ft_s=(airspeed_ft_s * math.cos(alpha), 0.0,
-                                airspeed_ft_s * math.sin(alpha)),  # fmt: skip
+            velocity_body_ft_s=(
+                airspeed_ft_s * math.cos(alpha),
+                0.0,
+                airspeed_ft_s * math.sin(alpha),
+            ),
             euler_rad=(0.0, theta, 0.0),
             body_rates_rad_s=(0.0, 0.0, 0.0),
             power_percent=0.0,
@@ -307,22 +336,34 @@ def trim_aircraft(
         for z in points:
             state, values, _, _ = build(z)
             starts.append(
-                InitialCondition(state, np.zeros(fcs_layout.N_PILOT_INPUTS),
-                                 np.zeros(fcs_layout.N_ACTUATORS), channels=values)  # fmt: skip
+                InitialCondition(
+                    state,
+                    np.zeros(fcs_layout.N_PILOT_INPUTS),
+                    np.zeros(fcs_layout.N_ACTUATORS),
+                    channels=values,
+                )
             )
         empty = RecordedInput.from_frame(
             pd.DataFrame({"time": [0.0, 1.0]}), kind="surfaces", source="trim", channels=()
         ).table(np.zeros(1))
         result = run_kernel(
-            [vehicle] * len(points), starts, [empty] * len(points), dt=1.0, n_steps=0,
-            mode="surfaces", keep_components=False,
-        )  # fmt: skip
+            [vehicle] * len(points),
+            starts,
+            [empty] * len(points),
+            dt=1.0,
+            n_steps=0,
+            mode="surfaces",
+            keep_components=False,
+        )
         return result.records[:, 0, :]
 
     def residual(rows: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.stack(
-            [rows[:, sim_layout.R_UDOT], rows[:, sim_layout.R_UDOT + 2],
-             rows[:, sim_layout.R_PDOT + 1] * 100.0],  # fmt: skip
+            [
+                rows[:, sim_layout.R_UDOT],
+                rows[:, sim_layout.R_UDOT + 2],
+                rows[:, sim_layout.R_PDOT + 1] * 100.0,
+            ],
             axis=1,
         )
 
@@ -346,9 +387,17 @@ def trim_aircraft(
         third = 0.1 * weight if propulsion is None else 0.0
         z0 = np.clip(np.array([alpha0, pitch.clip(surface0), third]), lower + 1e-9, upper - 1e-9)
         solution = least_squares(
-            fun, z0, jac=jac, bounds=(lower, upper), method="trf", xtol=1e-15, ftol=1e-15,
-            gtol=1e-15, max_nfev=100, x_scale=np.array([1.0, 1.0, max(1.0, 0.01 * weight)]),
-        )  # fmt: skip
+            fun,
+            z0,
+            jac=jac,
+            bounds=(lower, upper),
+            method="trf",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+            max_nfev=100,
+            x_scale=np.array([1.0, 1.0, max(1.0, 0.01 * weight)]),
+        )
         if best is None or solution.cost < best.cost:
             best = solution
         if np.max(np.abs(solution.fun)) < 1e-6:
@@ -414,8 +463,12 @@ class SurfaceInput:
     def __post_init__(self) -> None:
         if self.kind not in ("step", "doublet", "ramp"):
             raise SimulationError(f"surface input kind {self.kind!r}: use step, doublet or ramp")
-        if not (math.isfinite(self.start_s) and self.start_s >= 0.0 and self.width_s > 0.0
-                and math.isfinite(self.amplitude)):  # fmt: skip
+        if not (
+            math.isfinite(self.start_s)
+            and self.start_s >= 0.0
+            and self.width_s > 0.0
+            and math.isfinite(self.amplitude)
+        ):
             raise SimulationError(f"surface input {self!r}: need start >= 0, width > 0, finite")
 
     def values(self, time: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -431,9 +484,11 @@ class SurfaceInput:
 
 
 def _commands(
-    vehicle: Vehicle, start: AircraftTrim, inputs: Sequence[SurfaceInput],
+    vehicle: Vehicle,
+    start: AircraftTrim,
+    inputs: Sequence[SurfaceInput],
     times: NDArray[np.float64],
-) -> dict[str, NDArray[np.float64]]:  # fmt: skip
+) -> dict[str, NDArray[np.float64]]:
     """Pilot command of every surface at ``times``: trim plus the scripted increments."""
     names = {s.name for s in vehicle.aircraft.surfaces}
     commands = {name: np.full(times.size, start.surfaces[name]) for name in names}
@@ -448,9 +503,11 @@ def _commands(
 
 
 def _surface_frame(
-    vehicle: Vehicle, start: AircraftTrim, times: NDArray[np.float64],
+    vehicle: Vehicle,
+    start: AircraftTrim,
+    times: NDArray[np.float64],
     positions: Mapping[str, NDArray[np.float64]],
-) -> pd.DataFrame:  # fmt: skip
+) -> pd.DataFrame:
     names = vehicle.model_channels()
     columns: dict[str, NDArray[np.float64]] = {"time": times}
     for i, name in enumerate(names):
@@ -489,22 +546,31 @@ def simulate_aircraft(
         }
         frame = _surface_frame(vehicle, start, times, positions)
         recorded = RecordedInput.from_frame(
-            frame, kind="surfaces", source=f"{vehicle.aircraft.name} surfaces through actuators",
-            channels=(), model_channels=vehicle.model_channel_units(),
-        )  # fmt: skip
-        history = simulate(vehicle, start.initial_condition(), recorded, duration=n_steps * dt,
-                           dt=dt)  # fmt: skip
+            frame,
+            kind="surfaces",
+            source=f"{vehicle.aircraft.name} surfaces through actuators",
+            channels=(),
+            model_channels=vehicle.model_channel_units(),
+        )
+        history = simulate(
+            vehicle, start.initial_condition(), recorded, duration=n_steps * dt, dt=dt
+        )
         history.metadata["fcs"] = "none"
         return history
     if fcs.kind != "callable" or fcs.function is None:
-        raise SimulationError(f"aircraft {vehicle.aircraft.name}: fcs {fcs.text!r} is not flown here")
+        raise SimulationError(
+            f"aircraft {vehicle.aircraft.name}: fcs {fcs.text!r} is not flown here"
+        )
     return _simulate_callable(vehicle, start, commands, times, dt)
 
 
 def _simulate_callable(
-    vehicle: Vehicle, start: AircraftTrim, commands: Mapping[str, NDArray[np.float64]],
-    times: NDArray[np.float64], dt: float,
-) -> History:  # fmt: skip
+    vehicle: Vehicle,
+    start: AircraftTrim,
+    commands: Mapping[str, NDArray[np.float64]],
+    times: NDArray[np.float64],
+    dt: float,
+) -> History:
     """One compiled step per Python call of the FCS callable (module docstring)."""
     function = vehicle.aircraft.fcs.function
     assert function is not None
@@ -527,41 +593,65 @@ def _simulate_callable(
         after = {}
         for name, surface in surfaces.items():
             command = float(wanted.get(name, pilot[name]))
-            after[name] = actuator_step(now[name], command, surface.tau_s, surface.rate,
-                                        surface.min, surface.max, dt)  # fmt: skip
+            after[name] = actuator_step(
+                now[name], command, surface.tau_s, surface.rate, surface.min, surface.max, dt
+            )
             positions[name][k + 1] = after[name]
         step = _one_step(vehicle, condition, start, now, after, dt, n_steps=1)
-        condition = InitialCondition(step.final_state[0].copy(), condition.pilot,
-                                     condition.surfaces, channels=condition.channels)  # fmt: skip
+        condition = InitialCondition(
+            step.final_state[0].copy(),
+            condition.pilot,
+            condition.surfaces,
+            channels=condition.channels,
+        )
     frame = _surface_frame(vehicle, start, times, positions)
     recorded = RecordedInput.from_frame(
-        frame, kind="surfaces", source=f"{vehicle.aircraft.name} fcs {vehicle.aircraft.fcs.text}",
-        channels=(), model_channels=vehicle.model_channel_units(),
-    )  # fmt: skip
+        frame,
+        kind="surfaces",
+        source=f"{vehicle.aircraft.name} fcs {vehicle.aircraft.fcs.text}",
+        channels=(),
+        model_channels=vehicle.model_channel_units(),
+    )
     # The same flight in one compiled run from the positions the callable produced: the history
     # with every channel (and a check that the stepped run is the one recorded).
-    result = simulate(vehicle, start.initial_condition(), recorded, duration=(times.size - 1) * dt,
-                      dt=dt)  # fmt: skip
+    result = simulate(
+        vehicle, start.initial_condition(), recorded, duration=(times.size - 1) * dt, dt=dt
+    )
     result.metadata["fcs"] = vehicle.aircraft.fcs.text
     result.metadata["fcs_stepped_final_state"] = condition.state.tolist()
     return result
 
 
 def _one_step(
-    vehicle: Vehicle, condition: InitialCondition, start: AircraftTrim,
-    before: Mapping[str, float], after: Mapping[str, float], dt: float, n_steps: int = 0,
-) -> Any:  # fmt: skip
+    vehicle: Vehicle,
+    condition: InitialCondition,
+    start: AircraftTrim,
+    before: Mapping[str, float],
+    after: Mapping[str, float],
+    dt: float,
+    n_steps: int = 0,
+) -> Any:
     times = np.array([0.0, dt]) if n_steps else np.array([0.0])
     pair = {name: np.array([before[name], after[name]][: times.size]) for name in before}
     frame = _surface_frame(vehicle, start, times, pair)
     if times.size == 1:
         frame = pd.concat([frame, frame.assign(time=1.0)], ignore_index=True)
     table = RecordedInput.from_frame(
-        frame, kind="surfaces", source="fcs step", channels=(),
+        frame,
+        kind="surfaces",
+        source="fcs step",
+        channels=(),
         model_channels=vehicle.model_channel_units(),
-    ).table(times)  # fmt: skip
-    return run_kernel([vehicle], [condition], [table], dt=dt, n_steps=n_steps, mode="surfaces",
-                      keep_components=False)  # fmt: skip
+    ).table(times)
+    return run_kernel(
+        [vehicle],
+        [condition],
+        [table],
+        dt=dt,
+        n_steps=n_steps,
+        mode="surfaces",
+        keep_components=False,
+    )
 
 
 def surface_doublet(
