@@ -44,7 +44,7 @@ from highalpha.fcs.actuators import actuator_step
 from highalpha.sim import layout as sim_layout
 from highalpha.sim.history import History
 from highalpha.sim.inputs import RecordedInput, sample_times
-from highalpha.sim.runner import InitialCondition, run_kernel
+from highalpha.sim.runner import InitialCondition, evaluate_points, run_kernel
 from highalpha.sim.simulation import simulate
 from highalpha.sim.trim import TrimError, theta_from_flight_path
 from highalpha.sim.vehicle import (
@@ -332,30 +332,15 @@ def trim_aircraft(
         return state, _channel_vector(vehicle, positions, values, fixed_channels), theta, gamma
 
     def records(points: NDArray[np.float64]) -> NDArray[np.float64]:
-        starts = []
-        for z in points:
-            state, values, _, _ = build(z)
-            starts.append(
-                InitialCondition(
-                    state,
-                    np.zeros(fcs_layout.N_PILOT_INPUTS),
-                    np.zeros(fcs_layout.N_ACTUATORS),
-                    channels=values,
-                )
-            )
-        empty = RecordedInput.from_frame(
-            pd.DataFrame({"time": [0.0, 1.0]}), kind="surfaces", source="trim", channels=()
-        ).table(np.zeros(1))
-        result = run_kernel(
-            [vehicle] * len(points),
-            starts,
-            [empty] * len(points),
-            dt=1.0,
-            n_steps=0,
-            mode="surfaces",
-            keep_components=False,
+        built = [build(z) for z in points]
+        rows, _ = evaluate_points(
+            vehicle,
+            np.stack([b[0] for b in built]),
+            np.zeros((len(built), fcs_layout.N_ACTUATORS)),
+            np.zeros(len(built)),
+            channels=np.stack([b[1] for b in built]),
         )
-        return result.records[:, 0, :]
+        return rows
 
     def residual(rows: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.stack(

@@ -282,21 +282,26 @@ def evaluate_points(
     surfaces: NDArray[np.float64],
     throttle: NDArray[np.float64],
     keep_components: bool = False,
+    channels: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Records (and components) of ``n`` instantaneous states with given surfaces and throttle.
 
     The same compiled derivative as the simulation (FCS bypassed, no step taken): what trim and
-    linearisation evaluate. ``states`` ``(n, 14)``, ``surfaces`` ``(n, 8)``, ``throttle`` ``(n,)``.
+    linearisation evaluate. ``states`` ``(n, 14)``, ``surfaces`` ``(n, 8)``, ``throttle`` ``(n,)``,
+    ``channels`` ``(n, len(vehicle.model_channels()))`` (None: the build-up's defaults).
     """
     states = np.atleast_2d(np.asarray(states, dtype=np.float64))
     surfaces = np.atleast_2d(np.asarray(surfaces, dtype=np.float64))
     throttle = np.atleast_1d(np.asarray(throttle, dtype=np.float64))
     n = states.shape[0]
+    if channels is not None:
+        channels = np.atleast_2d(np.asarray(channels, dtype=np.float64))
     starts = []
     for i in range(n):
         pilot = np.zeros(fcs_layout.N_PILOT_INPUTS)
         pilot[fcs_layout.I_THROTTLE] = throttle[i]
-        starts.append(InitialCondition(states[i], pilot, surfaces[i]))
+        row = None if channels is None else channels[i]
+        starts.append(InitialCondition(states[i], pilot, surfaces[i], channels=row))
     empty = InputTable.empty(np.zeros(1))
     result = run_kernel(
         [vehicle] * n,
