@@ -33,7 +33,8 @@ from highalpha.jsbsim import import_aircraft
 from highalpha.jsbsim.flight import FlightCase, fly
 from highalpha.jsbsim.importer import convert_aircraft
 from highalpha.jsbsim.record import PROPULSION_CHANNELS, input_values, mass_properties_at
-from highalpha.sim.generic import aircraft_vehicle, trim_aircraft
+from highalpha.sim.generic import aircraft_vehicle
+from highalpha.sim.trim import trim
 
 pytestmark = pytest.mark.peer
 
@@ -77,7 +78,7 @@ def test_trim_matches_jsbsim_trim(tmp_path, name, altitude, speed, d_alpha, d_pi
         for key, value in values.items()
         if key in vehicle.channels and key not in surfaces and key != pitch.name
     }
-    result = trim_aircraft(
+    result = trim(
         vehicle,
         at_trim["position/h-sl-ft"],
         at_trim["velocities/vt-fps"],

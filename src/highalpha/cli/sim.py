@@ -32,7 +32,6 @@ from highalpha.sim.generic import (
     aircraft_vehicle,
     simulate_aircraft,
     surface_doublet,
-    trim_aircraft,
 )
 from highalpha.sim.history import read_history
 from highalpha.sim.inputs import InputError, RecordedInput, ScriptedInput
@@ -94,7 +93,7 @@ def _sim_declared(
             f"{', '.join(SURFACE_MANOEUVRES)}, not {manoeuvre_name!r}"
         )
     vehicle = aircraft_vehicle(load_model(db), data)
-    start = trim_aircraft(vehicle, float(altitude), float(airspeed) * KNOTS_TO_FT_S)
+    start = trim(vehicle, float(altitude), float(airspeed) * KNOTS_TO_FT_S)
     role = SURFACE_MANOEUVRES[manoeuvre_name]
     inputs = []
     if role is not None:
@@ -119,6 +118,7 @@ def _sim_declared(
         "duration_s": steps * dt,
         "rate_hz": float(rate),
         "wall_time_s": wall,
+        "real_time_factor": (steps * dt) / wall if wall > 0 else None,
         "completed": history.completed,
         "status": history.metadata.get("status"),
     }
@@ -277,7 +277,7 @@ def trim_command(
 
     Returns the trim summary with a ``text`` entry (the printable table). An aircraft file whose
     FCS is not ``f16`` is trimmed with its declared pitch surface and a thrust along its thrust
-    axis (:func:`highalpha.sim.generic.trim_aircraft`; wings level only).
+    axis (recorded propulsion in :func:`highalpha.sim.trim.trim`; wings level only).
     """
     if _declared(aircraft):
         if turn_rate or load_factor is not None or beta is not None:
@@ -289,7 +289,7 @@ def trim_command(
             data = data.with_mass(
                 **{k: float(v) for k, v in (("xcg", xcg), ("weight", weight)) if v is not None}
             )
-        start = trim_aircraft(
+        start = trim(
             aircraft_vehicle(load_model(db), data),
             float(altitude),
             float(airspeed) * KNOTS_TO_FT_S,
@@ -361,8 +361,9 @@ def sim(
         manoeuvre, out, altitude, airspeed, duration, rate, plot, fcs=fcs, db=db, aircraft=aircraft
     )
     typer.echo(
-        f"wrote {result['history']} ({result['rows']} rows, {result['duration_s']:g} s, "
-        f"{result['real_time_factor']:.0f}x real time)"
+        f"wrote {result['history']} ({result['rows']} rows, {result['duration_s']:g} s"
+        + (f", {result['real_time_factor']:.0f}x real time" if result["real_time_factor"] else "")
+        + ")"
         + (f"; plot {result['plot']}" if result.get("plot") else "")
     )
     if not result.get("completed", True):
