@@ -98,5 +98,11 @@ def test_the_other_sources_example_runs(tmp_path):
     script = _block("sh", "highalpha aircraft import-jsbsim")
     result = _run(script, tmp_path, timeout=1800)
     assert "PASS: every channel within tolerance" in result.stdout
-    for path in ("jsbsim-737/database", "737-overdrive", "737-replays", "sources/f16-vista"):
+    for path in (
+        "jsbsim-737/database",
+        "737-overdrive",
+        "737-replays",
+        "737-doublet.parquet",
+        "sources/f16-vista",
+    ):
         assert (tmp_path / path).exists(), path

@@ -273,7 +273,7 @@ def trim_command(
     db: str = "f16",
     aircraft: str = "f16",
 ) -> dict[str, Any]:
-    """Trim the F-16 (altitude ft, airspeed KTAS, gamma deg, turn rate deg/s, beta deg).
+    """Trim the aircraft (altitude ft, airspeed KTAS, gamma deg, turn rate deg/s, beta deg).
 
     Returns the trim summary with a ``text`` entry (the printable table). An aircraft file whose
     FCS is not ``f16`` is trimmed with its declared pitch surface and a thrust along its thrust
@@ -381,7 +381,7 @@ def trim_cli(
     aircraft: AircraftOption = "f16",
     as_json: JsonOption = False,
 ) -> None:
-    """Trim the F-16 and print the trim state and residual accelerations."""
+    """Trim the aircraft (F-16 by default) and print the trim state and residual accelerations."""
     for name, value in (("altitude", altitude), ("airspeed", airspeed), ("gamma", gamma)):
         if not math.isfinite(value):
             fail(f"--{name} must be a finite number, got {value!r}")

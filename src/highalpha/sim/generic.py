@@ -1,4 +1,4 @@
-"""Any aircraft file flown with its declared surfaces: FCS ``none`` or a Python callable, trim.
+"""Any aircraft file flown with its declared surfaces: FCS ``none`` or a Python callable.
 
 An aircraft whose build-up is not the F-16's (an imported JSBSim aircraft, say) is flown with
 recorded propulsion and its surfaces as model channels (:class:`~highalpha.sim.vehicle.Vehicle`
@@ -14,10 +14,11 @@ build-up inputs with ``sign * position``.
 - **FCS module:function**: the callable (contract in :mod:`highalpha.aircraft.surfaces`) is called
   from Python at every step with the measurements of the step's start, then its commands go
   through the actuators and one compiled step is taken. The Python call and the per-step entry
-  into the compiled step make this some hundred times slower than a compiled law.
-- **Trim**: :func:`highalpha.sim.trim.trim` of the vehicle (recorded propulsion: alpha, the
-  pitch-role surface and the thrust along the thrust axis, or the flight-path angle with the
-  propulsion held), a :class:`~highalpha.sim.trim.TrimResult` the runs here start from.
+  into the compiled step make this some hundreds of times slower than a compiled law.
+- **Trim**: :func:`highalpha.sim.trim.trim` of the vehicle (recorded propulsion: alpha, beta, the
+  pitch, roll and yaw surfaces and the thrust along the thrust axis), a
+  :class:`~highalpha.sim.trim.TrimResult` the runs here start from; the runs go through
+  :func:`highalpha.sim.simulation.simulate` and return its :class:`~highalpha.sim.history.History`.
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -39,7 +39,7 @@ from highalpha.fcs import F16FcsParameters
 from highalpha.fcs.actuators import actuator_step
 from highalpha.sim.history import History
 from highalpha.sim.inputs import RecordedInput, sample_times
-from highalpha.sim.runner import InitialCondition, run_kernel
+from highalpha.sim.runner import InitialCondition, KernelResult, run_kernel
 from highalpha.sim.simulation import simulate
 from highalpha.sim.trim import TrimResult
 from highalpha.sim.vehicle import (
@@ -327,7 +327,7 @@ def _one_step(
     after: Mapping[str, float],
     dt: float,
     n_steps: int = 0,
-) -> Any:
+) -> KernelResult:
     times = np.array([0.0, dt]) if n_steps else np.array([0.0])
     pair = {name: np.array([before[name], after[name]][: times.size]) for name in before}
     frame = _surface_frame(vehicle, start, times, pair)
