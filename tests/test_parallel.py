@@ -8,6 +8,7 @@ run itself and the tolerance is zero (the bytes of every float array). The clust
 
 from __future__ import annotations
 
+import types
 from collections.abc import Iterator
 from concurrent.futures import Executor
 
@@ -207,3 +208,33 @@ def test_batch_simulation_identical_on_a_pool_and_a_cluster(f16_model, pool, clu
         for k, (a, b) in enumerate(zip(reference, batch, strict=True)):
             assert same_frames(a.frame, b.frame), k
             assert b.metadata["batch_index"] == k and b.metadata["batch_size"] == len(vehicles)
+
+
+_KERNELS = """
+import numba
+
+@numba.njit
+def inner(x):
+    return 2.0 * x
+
+@numba.njit
+def outer(x):
+    return inner(x) + 1.0
+"""
+
+
+def _compile_a_kernel(k: int) -> float:
+    """A kernel the worker has never seen (a new module per item): one outermost compilation."""
+    module = types.ModuleType(f"highalpha._worker_case_{k}")
+    exec(compile(_KERNELS, f"<case {k}>", "exec"), module.__dict__)
+    return module.outer(float(k))
+
+
+@pytest.mark.parametrize("where", ["serial", "pool"])
+def test_compilations_in_the_workers_are_counted(where: str, pool: Executor) -> None:
+    """BatchStats counts what the workers compile (two new kernels: two), so the zero of a
+    warmed worker is a measurement."""
+    stats = BatchStats()
+    executor = SerialExecutor() if where == "serial" else pool
+    assert map_batches(_compile_a_kernel, [3, 4], executor, 1, stats=stats) == [7.0, 9.0]
+    assert stats.compilations == 2
