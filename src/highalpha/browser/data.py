@@ -202,29 +202,28 @@ class CampaignData:
         """
         if not models:
             raise ValueError("no model to compare with")
-        extracted: dict[str, ExtractedSlices] = {}
-        lock = threading.Lock()
-
-        def extract(item: FlightRecord | ExtractedSlices | Exception) -> ExtractedSlices:
-            if isinstance(item, Exception):
-                raise item
-            extraction = extract_coefficients(item)
-            with lock:
-                extracted[_key(item)] = extraction
-            return extraction
-
-        # The first Overdrive extracts (on every core) and keeps each extraction.
-        keys = {_key(r): i for i, r in records if isinstance(r, FlightRecord)}
-        first = overdrive(list(records), models[0], extract=extract)
-        extractions = {keys[k]: e for k, e in extracted.items()}
+        # Each record is extracted once, here; every model's Overdrive then runs on the
+        # extractions in this process (an interactive server: no pool to start, nothing to copy).
+        extractions: dict[str, ExtractedSlices] = {}
+        failed: dict[str, str] = {}
+        for identifier, item in records:
+            try:
+                if isinstance(item, Exception):
+                    raise item
+                extractions[identifier] = extract_coefficients(item)
+            except Exception as error:
+                line = str(error).splitlines()[0] if str(error) else type(error).__name__
+                failed[identifier] = f"{type(error).__name__}: {line}"
+        first = overdrive(list(extractions.items()), models[0], workers=1)
         ok = [r.id for r in first.records if r.ok]
-        failed = {r.id: r.error or "" for r in first.records if not r.ok}
+        failed |= {r.id: r.error or "" for r in first.records if not r.ok}
         if not ok:
             name, error = next(iter(failed.items()))
             raise ValueError(f"no record could be used ({name}: {error})")
         results = [_only(first, ok)]
         for model in models[1:]:
-            results.append(overdrive([(i, extractions[i]) for i in ok], model))
+            results.append(overdrive([(i, extractions[i]) for i in ok], model, workers=1))
+        extractions = {i: extractions[i] for i in ok}
         read = {i: r for i, r in records if isinstance(r, FlightRecord) and i in ok}
         baseline = _KnownDigest.of(models[0].database)
         return cls(ok, read, extractions, list(models), results, Path(save_dir), failed,
@@ -376,10 +375,6 @@ class _KnownDigest(Database):
     @property
     def digest(self) -> str:
         return self.known
-
-
-def _key(record: FlightRecord | ExtractedSlices) -> int:
-    return id(record)
 
 
 def _only(result: OverdriveResult, ids: list[str]) -> OverdriveResult:
