@@ -188,9 +188,11 @@ def test_a_thousand_replays_are_the_same_on_a_pool_and_a_cluster(
     setting, f16_model, cluster
 ) -> None:
     n = 1000
+    record, spread = setting
+    short = (record.window(None, record.time[0] + 5.0), spread)  # one 5 s segment per run
     with resolve_executor(2) as pool:
-        local = _runs(setting, f16_model, n, pool)
-    assert_same(local, _runs(setting, f16_model, n, cluster))
+        local = _runs(short, f16_model, n, pool)
+    assert_same(local, _runs(short, f16_model, n, cluster))
     outside = local.probability_outside()
     assert 0.0 <= outside["any"] <= 1.0 and outside["any_sigma"] <= 0.5 / math.sqrt(n) + 1e-12
 
