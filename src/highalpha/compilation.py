@@ -41,8 +41,9 @@ NOTICE_AFTER_S = 2.0
 """A compilation still running after this many seconds prints its notice."""
 
 USUAL_SECONDS: dict[str, tuple[str, float]] = {
-    # kernel (module.qualname) -> (what it is, usual cold compile time on 2 cores in s, from
-    # benchmarks/bench_cold_start.py; 0 when it is short or not measured)
+    # kernel (module.qualname) -> (what it is, usual cold compile time in s on 2 cores with
+    # little other load; 0 when it is short or not measured). A loaded machine takes longer:
+    # docs/validation/cold_start.md, benchmarks/bench_cold_start.py
     "highalpha.sim.step.simulate_kernel": ("the simulation step", 250.0),
     "highalpha.aero.kernel.evaluate_slices": ("the aerodynamic model", 70.0),
     "highalpha.identification.kernel.coefficients_kernel": ("the coefficient extraction", 0.0),
