@@ -33,12 +33,12 @@ from highalpha.sim.generic import (
     simulate_aircraft,
     surface_doublet,
 )
-from highalpha.sim.history import read_history
+from highalpha.sim.history import History, read_history
 from highalpha.sim.inputs import InputError, RecordedInput, ScriptedInput
 from highalpha.sim.manoeuvres import MANOEUVRES, default_duration, manoeuvre
 from highalpha.sim.plots import strip_chart
 from highalpha.sim.simulation import simulate
-from highalpha.sim.trim import trim
+from highalpha.sim.trim import TrimResult, trim
 from highalpha.sim.vehicle import SimulationError, Vehicle, f16
 from highalpha.validation.compare import compare_histories
 
@@ -109,19 +109,7 @@ def _sim_declared(
     history.metadata["source"] = manoeuvre_name
     history.metadata["trim"] = start.summary()
     path = history.write(out, overwrite=True)
-    wall = float(history.metadata.get("wall_time_s", float("nan")))
-    return {
-        "history": str(path),
-        "plot": None,
-        "trim": start.summary(),
-        "rows": len(history),
-        "duration_s": steps * dt,
-        "rate_hz": float(rate),
-        "wall_time_s": wall,
-        "real_time_factor": (steps * dt) / wall if wall > 0 else None,
-        "completed": history.completed,
-        "status": history.metadata.get("status"),
-    }
+    return _run_summary(history, path, None, start, steps * dt, rate)
 
 
 def sim_command(
@@ -244,19 +232,7 @@ def sim_command(
             out.with_suffix(".png"),
             title=f"{source_name}: {start.describe()}",
         )
-    wall = float(history.metadata.get("wall_time_s", float("nan")))
-    return {
-        "history": str(path),
-        "plot": str(picture) if picture else None,
-        "trim": start.summary(),
-        "rows": len(history),
-        "duration_s": steps * dt,
-        "rate_hz": float(rate),
-        "wall_time_s": wall,
-        "real_time_factor": (steps * dt) / wall if wall > 0 else None,
-        "completed": history.completed,
-        "status": history.metadata.get("status"),
-    }
+    return _run_summary(history, path, picture, start, steps * dt, rate)
 
 
 def trim_command(
@@ -425,3 +401,27 @@ def compare(
         )
     if result["passed"] is not True:
         raise typer.Exit(code=1)
+
+
+def _run_summary(
+    history: History,
+    path: Path,
+    picture: Path | None,
+    start: TrimResult,
+    duration_s: float,
+    rate: float,
+) -> dict[str, object]:
+    """What ``sim`` reports of a run: files, trim, length and speed."""
+    wall = float(history.metadata.get("wall_time_s", float("nan")))
+    return {
+        "history": str(path),
+        "plot": str(picture) if picture else None,
+        "trim": start.summary(),
+        "rows": len(history),
+        "duration_s": duration_s,
+        "rate_hz": float(rate),
+        "wall_time_s": wall,
+        "real_time_factor": duration_s / wall if wall > 0 else None,
+        "completed": history.completed,
+        "status": history.metadata.get("status"),
+    }
