@@ -4,7 +4,10 @@
   :func:`f16`.
 - :mod:`~highalpha.sim.step`: the compiled step (FCS, engine, thrust vectoring, aerodynamics,
   atmosphere, rigid body, RK4) and the parallel batch kernel.
-- :mod:`~highalpha.sim.trim`: wings-level, sideslip and turn trims.
+- :mod:`~highalpha.sim.trim`: wings-level, sideslip and turn trims of the F-16;
+  :mod:`~highalpha.sim.trim_recorded` the wings-level trim with recorded propulsion,
+  :mod:`~highalpha.sim.trim_solver` their equations and solver, :mod:`~highalpha.sim.trim_result`
+  the result and the start of a run from it.
 - :mod:`~highalpha.sim.inputs`: scripted test inputs and recorded inputs.
 - :mod:`~highalpha.sim.simulation`: :func:`simulate`, :func:`simulate_batch`, :func:`replay`.
 - :mod:`~highalpha.sim.history`: :class:`History` (DataFrame of named channels with units).
