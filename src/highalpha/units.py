@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike
 
 __all__ = [
     "DEG_PER_RAD",
+    "FT_PER_IN",
     "FT_PER_M",
     "FT_PER_NMI",
     "FT_S_PER_KT",
@@ -91,6 +92,8 @@ FT_PER_M = 1.0 / M_PER_FT
 M_PER_NMI = 1852.0
 #: Feet per nautical mile (6076.115...).
 FT_PER_NMI = M_PER_NMI / M_PER_FT
+#: Feet per inch (exact: 1 ft = 12 in).
+FT_PER_IN = 1.0 / 12.0
 #: Seconds per minute and per hour.
 S_PER_MIN = 60.0
 S_PER_H = 3600.0

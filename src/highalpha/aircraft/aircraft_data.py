@@ -34,6 +34,7 @@ from highalpha.aircraft.surfaces import FcsDeclaration, Surface, parse_fcs, pars
 from highalpha.aircraft.thrust_vectoring import NozzleLimits, ThrustVectoringNozzle
 from highalpha.database import load_database
 from highalpha.safeyaml import load_yaml_text
+from highalpha.units import FT_PER_IN
 
 __all__ = [
     "AIRCRAFT_FORMAT",
@@ -52,7 +53,6 @@ JSBSIM_AIRCRAFT_FORMAT = "highalpha-jsbsim-aircraft/1"
 #: (fraction of cbar): JSBSim does not place the mean aerodynamic chord; records flown in JSBSim
 #: (:mod:`highalpha.jsbsim.record`) give the c.g. as a fraction of cbar with the same placing.
 JSBSIM_MOMENT_REFERENCE_XCG = 0.25
-_INCH_FT = 1.0 / 12.0
 _STATUSES = {"source", "assumed", "estimated", "public"}
 _ENTRY_KEYS = {"value", "unit", "source", "location", "status", "note"}
 
@@ -293,9 +293,9 @@ def _jsbsim_aircraft(document: dict[str, Any], path: Path) -> AircraftData:
             weight=weight,
             **inertia,
             # structural frame (in; x aft, y right, z up) to body axes from the AERORP
-            xcg=float(JSBSIM_MOMENT_REFERENCE_XCG + (cg[0] - reference[0]) * _INCH_FT / chord),
-            ycg=float((cg[1] - reference[1]) * _INCH_FT),
-            zcg=float(-(cg[2] - reference[2]) * _INCH_FT),
+            xcg=float(JSBSIM_MOMENT_REFERENCE_XCG + (cg[0] - reference[0]) * FT_PER_IN / chord),
+            ycg=float((cg[1] - reference[1]) * FT_PER_IN),
+            zcg=float(-(cg[2] - reference[2]) * FT_PER_IN),
         )
     except (KeyError, TypeError, ValueError) as error:
         if isinstance(error, AircraftDataError):
@@ -338,9 +338,9 @@ def _thrust_line(
         location = _point(thruster, "location", label)
         points.append(
             [
-                -(location[0] - reference[0]) * _INCH_FT,
-                (location[1] - reference[1]) * _INCH_FT,
-                -(location[2] - reference[2]) * _INCH_FT,
+                -(location[0] - reference[0]) * FT_PER_IN,
+                (location[1] - reference[1]) * FT_PER_IN,
+                -(location[2] - reference[2]) * FT_PER_IN,
             ]
         )
         pitch = yaw = 0.0

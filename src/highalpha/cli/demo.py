@@ -36,11 +36,10 @@ from highalpha.database import apply_edits
 from highalpha.synthetic import bundled_campaign, load_campaign, vista_truth_database
 from highalpha.synthetic.design import annotate_findings
 from highalpha.synthetic.replays import replay_source
+from highalpha.units import FT_S_PER_KT
 from highalpha.update import fit_corrections
 from highalpha.update.plots import plot_before_after, plot_before_after_beta, plot_fitted_table
 from highalpha.validation.replay import replay_conditioning, replay_flight
-
-FT_S_PER_KT = 6076.115485564304 / 3600.0  # one international knot
 
 
 def _tables_to_fit(campaign: dict, model: AeroModel) -> list[str]:

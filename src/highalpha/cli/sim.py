@@ -40,11 +40,10 @@ from highalpha.sim.plots import strip_chart
 from highalpha.sim.simulation import simulate
 from highalpha.sim.trim import TrimResult, trim
 from highalpha.sim.vehicle import SimulationError, Vehicle, f16
+from highalpha.units import FT_S_PER_KT
 from highalpha.validation.compare import compare_histories
 
-__all__ = ["KNOTS_TO_FT_S", "compare_command", "sim_command", "trim_command"]
-
-KNOTS_TO_FT_S = 6076.115485564304 / 3600.0
+__all__ = ["compare_command", "sim_command", "trim_command"]
 
 
 def _vehicle(
@@ -93,7 +92,7 @@ def _sim_declared(
             f"{', '.join(SURFACE_MANOEUVRES)}, not {manoeuvre_name!r}"
         )
     vehicle = aircraft_vehicle(load_model(db), data)
-    start = trim(vehicle, float(altitude), float(airspeed) * KNOTS_TO_FT_S)
+    start = trim(vehicle, float(altitude), float(airspeed) * FT_S_PER_KT)
     role = SURFACE_MANOEUVRES[manoeuvre_name]
     inputs = []
     if role is not None:
@@ -220,7 +219,7 @@ def sim_command(
             "input file"
         )
     steps = int(length / dt + 1e-9)
-    start = trim(vehicle, float(altitude), float(airspeed) * KNOTS_TO_FT_S)
+    start = trim(vehicle, float(altitude), float(airspeed) * FT_S_PER_KT)
     history = simulate(vehicle, start, inputs, duration=steps * dt, dt=dt, components=components)
     history.metadata["source"] = source_name
     history.metadata["trim"] = start.summary()
@@ -268,7 +267,7 @@ def trim_command(
         start = trim(
             aircraft_vehicle(load_model(db), data),
             float(altitude),
-            float(airspeed) * KNOTS_TO_FT_S,
+            float(airspeed) * FT_S_PER_KT,
             gamma_deg=float(gamma),
         )
         summary = start.summary()
@@ -278,7 +277,7 @@ def trim_command(
     result = trim(
         vehicle,
         float(altitude),
-        float(airspeed) * KNOTS_TO_FT_S,
+        float(airspeed) * FT_S_PER_KT,
         gamma_deg=float(gamma),
         turn_rate_deg_s=float(turn_rate),
         load_factor=load_factor,

@@ -44,6 +44,7 @@ from highalpha.dynamics.atmosphere import us1976
 from highalpha.jsbsim.functions import InputUse
 from highalpha.jsbsim.package import import_jsbsim, quiet_output
 from highalpha.jsbsim.properties import property_path
+from highalpha.units import FT_PER_IN
 
 if TYPE_CHECKING:
     from xml.etree.ElementTree import Element
@@ -223,7 +224,7 @@ def _coefficients(fdm: FGFDMExec, area: float, span: float, chord: float) -> dic
     moment = np.array([fdm[f"moments/{a}-aero-lbsft"] for a in "lmn"])
     rp = np.array([fdm[f"metrics/aero-rp-{a}-in"] for a in "xyz"])
     cg = np.array([fdm[f"inertia/cg-{a}-in"] for a in "xyz"])
-    arm = (rp - cg) * np.array([-1.0, 1.0, -1.0]) / 12.0  # AERORP from the c.g., body axes
+    arm = (rp - cg) * np.array([-1.0, 1.0, -1.0]) * FT_PER_IN  # AERORP from the c.g., body axes
     moment = moment - np.cross(arm, force)
     qbar = float(fdm["aero/qbar-psf"])
     scale = qbar * area

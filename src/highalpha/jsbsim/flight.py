@@ -34,6 +34,7 @@ from highalpha.jsbsim.importer import AircraftSource, locate_aircraft
 from highalpha.jsbsim.manoeuvres import Signal
 from highalpha.jsbsim.package import aircraft_root, import_jsbsim, quiet_output
 from highalpha.jsbsim.xmltree import XmlNode, read_xml, resolve_include
+from highalpha.units import FT_PER_IN
 
 if TYPE_CHECKING:
     from jsbsim import FGFDMExec
@@ -52,7 +53,6 @@ __all__ = [
 
 #: JSBSim's ``simulation/integrator/rate/rotational`` settings (FGPropagate::eIntegrateType).
 ROTATIONAL_INTEGRATORS = {"euler": 1, "trapezoidal": 2, "ab2": 3, "ab3": 4, "ab4": 5}
-_IN_TO_FT = 1.0 / 12.0
 MOMENT_AXES = {"ROLL": "Cl", "PITCH": "Cm", "YAW": "Cn"}
 
 #: JSBSim properties recorded at every step (JSBSim units: ft, lbf, slug, rad, in for c.g.).
@@ -219,12 +219,12 @@ class JSBSimLayout:
     def body_from_rp(self, structural_in: ArrayLike) -> np.ndarray:
         """Structural points (in; (3,) or (n, 3)) as body-axis vectors from the AERORP (ft)."""
         d = np.asarray(structural_in, dtype=float) - np.asarray(self.aero_rp_in)
-        return np.stack([-d[..., 0], d[..., 1], -d[..., 2]], axis=-1) * _IN_TO_FT
+        return np.stack([-d[..., 0], d[..., 1], -d[..., 2]], axis=-1) * FT_PER_IN
 
     def xcg_fraction(self, cg_x_in: ArrayLike, moment_reference_xcg: float) -> np.ndarray:
         """Structural c.g. x (in) as a fraction of cbar aft of the MAC leading edge, with the
         AERORP placed at ``moment_reference_xcg`` of the chord (JSBSim does not place the MAC)."""
-        aft = (np.asarray(cg_x_in, dtype=float) - self.aero_rp_in[0]) * _IN_TO_FT
+        aft = (np.asarray(cg_x_in, dtype=float) - self.aero_rp_in[0]) * FT_PER_IN
         return moment_reference_xcg + aft / self.chord
 
 

@@ -51,6 +51,7 @@ from highalpha.jsbsim.record import (
 from highalpha.sim import History, RecordedInput, Vehicle, simulate
 from highalpha.sim.runner import InitialCondition
 from highalpha.sim.vehicle import channel_inputs, initial_state_from_flight
+from highalpha.units import DEG_PER_RAD
 from highalpha.validation.compare import QUALIFICATION_TOLERANCES, Tolerance, compare_histories
 
 __all__ = [
@@ -178,7 +179,7 @@ def initial_condition(vehicle: Vehicle, flight: JSBSimFlight, index: int = 0) ->
 def reference_history(flight: JSBSimFlight) -> pd.DataFrame:
     """JSBSim's flight in highalpha's record channels and units (for :func:`compare_histories`)."""
     d = flight.data
-    deg = 180.0 / math.pi
+    deg = DEG_PER_RAD
     return pd.DataFrame(
         {
             "time": d["time"],

@@ -39,8 +39,9 @@ from highalpha.aircraft import AircraftData, load_aircraft
 from highalpha.flight.airdata import flow_at_sensors
 from highalpha.flight.record import FlightRecord
 from highalpha.sim.history import History
+from highalpha.units import STANDARD_GRAVITY_FT_S2
 
-G0 = 32.174049
+G0 = STANDARD_GRAVITY_FT_S2
 
 #: 1-sigma noise of a typical flight-test instrumentation system (project units).
 DEFAULT_NOISE = {

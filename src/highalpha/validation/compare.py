@@ -29,10 +29,9 @@ import numpy as np
 import pandas as pd
 
 from highalpha.sim.history import History
+from highalpha.units import FT_S_PER_KT
 
 __all__ = ["QUALIFICATION_TOLERANCES", "ComparisonError", "Tolerance", "compare_histories"]
-
-_FT_S_PER_KT = 6076.115485564304 / 3600.0
 
 
 class ComparisonError(ValueError):
@@ -90,7 +89,7 @@ class Tolerance:
 QUALIFICATION_TOLERANCES: dict[str, Tolerance] = {
     "alpha": Tolerance(absolute=1.5, label="+-1.5 deg"),
     "theta": Tolerance(absolute=1.5, label="+-1.5 deg"),
-    "V": Tolerance(absolute=3.0 * _FT_S_PER_KT, label="+-3 kt"),
+    "V": Tolerance(absolute=3.0 * FT_S_PER_KT, label="+-3 kt"),
     "p": Tolerance(absolute=math.radians(2.0), relative=0.10, label="+-10 % or +-2 deg/s"),
 }
 
