@@ -42,7 +42,7 @@ _LAZY = {
 __all__ = ["Breakpoints", "OutOfRange", "Table", "TableError", *_LAZY]
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> Any:  # any of the lazily imported names
     if name in _LAZY:
         return getattr(import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'highalpha' has no attribute {name!r}")

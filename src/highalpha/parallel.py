@@ -41,11 +41,14 @@ import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from typing import Any, Generic, TextIO, TypeVar
+from typing import TYPE_CHECKING, Generic, ParamSpec, TextIO, TypeVar
 
 import numba
 
 from highalpha import compilation
+
+if TYPE_CHECKING:  # dask's distributed is optional
+    from distributed import Client
 
 __all__ = [
     "BatchError",
@@ -64,6 +67,7 @@ __all__ = [
 
 T = TypeVar("T")
 R = TypeVar("R")
+P = ParamSpec("P")
 S = TypeVar("S")
 
 #: Seconds to wait for a dask scheduler to answer before giving up.
@@ -96,7 +100,7 @@ class SerialExecutor(Executor):
 
     workers = 1
 
-    def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future[R]:
+    def submit(self, fn: Callable[P, R], /, *args: P.args, **kwargs: P.kwargs) -> Future[R]:
         """Run ``fn(*args, **kwargs)`` now; the future holds its result or its exception."""
         future: Future[R] = Future()
         try:
@@ -147,12 +151,12 @@ class LocalPool(ProcessPoolExecutor):
 class _ClientExecutor(Executor):
     """A dask ``distributed`` client's executor that closes the client when shut down."""
 
-    def __init__(self, client: Any) -> None:
+    def __init__(self, client: Client) -> None:
         self.client = client
         self._executor = client.get_executor()
         self.workers = max(sum(client.nthreads().values()), 1)
 
-    def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future[R]:
+    def submit(self, fn: Callable[P, R], /, *args: P.args, **kwargs: P.kwargs) -> Future[R]:
         """Submit to the cluster."""
         return self._executor.submit(fn, *args, **kwargs)
 

@@ -23,13 +23,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from highalpha.aero.kernel import MAX_INPUTS, PackedBuildUp, plan_blocks
 from highalpha.aero.rates import RATE_METHODS, RATE_VARIABLES
 from highalpha.expressions import ExpressionError, Program, ProgramBuilder, TextCompiler, names_in
+from highalpha.jsonvalue import JsonValue
 from highalpha.tables import Table, TablePacker
 
 BUILDUP_FORMAT = "highalpha-buildup/1"
@@ -89,12 +89,12 @@ class CompiledBuildUp:
     variable_names: tuple[str, ...]
 
 
-def _where(coefficient: str, index: int, component: Mapping[str, Any]) -> str:
+def _where(coefficient: str, index: int, component: Mapping[str, JsonValue]) -> str:
     name = component.get("name", f"#{index}") if isinstance(component, Mapping) else f"#{index}"
     return f"build-up {coefficient}.{name}"
 
 
-def parse_inputs(definition: Mapping[str, Any]) -> tuple[Input, ...]:
+def parse_inputs(definition: Mapping[str, JsonValue]) -> tuple[Input, ...]:
     """The declared inputs of a build-up definition."""
     entries = definition.get("inputs")
     if not isinstance(entries, list) or not entries:
@@ -127,7 +127,7 @@ def parse_inputs(definition: Mapping[str, Any]) -> tuple[Input, ...]:
     return tuple(inputs)
 
 
-def parse_components(definition: Mapping[str, Any]) -> dict[str, list[Component]]:
+def parse_components(definition: Mapping[str, JsonValue]) -> dict[str, list[Component]]:
     """Components of each coefficient, in the order written."""
     coefficients = definition.get("coefficients")
     if not isinstance(coefficients, Mapping):
@@ -207,7 +207,9 @@ def _coefficient_order(components: Mapping[str, list[Component]]) -> tuple[str, 
     return tuple(order)
 
 
-def compile_buildup(definition: Mapping[str, Any], tables: Mapping[str, Table]) -> CompiledBuildUp:
+def compile_buildup(
+    definition: Mapping[str, JsonValue], tables: Mapping[str, Table]
+) -> CompiledBuildUp:
     """Check a build-up definition against its tables and compile it for the kernel."""
     if definition.get("format") != BUILDUP_FORMAT:
         raise BuildUpError(f"build-up: 'format' must be {BUILDUP_FORMAT!r}")

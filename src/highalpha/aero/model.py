@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TypeAlias, TypedDict
 
 import numpy as np
 import pandas as pd
@@ -22,13 +22,25 @@ from highalpha.aero.kernel import (
 from highalpha.aero.rates import kalviste
 from highalpha.database import Database, DatabaseError, load_database
 from highalpha.expressions import evaluate_numpy
+from highalpha.jsonvalue import JsonValue
 from highalpha.tables import Table
 
 CHUNK = 1 << 16
 
+#: A coefficient or input value: a float for scalar inputs, else an array of the input shape.
+CoefficientValue: TypeAlias = float | NDArray[np.float64]
+
 
 class ModelInputError(ValueError):
     """Inputs to the model are wrong: unknown or missing names, shapes that do not broadcast."""
+
+
+class ComponentTerms(TypedDict):
+    """One component as ``table(*args) * factor`` (:meth:`AeroModel.component_terms`)."""
+
+    table: str
+    args: list[NDArray[np.float64]]
+    factor: NDArray[np.float64]
 
 
 @dataclass
@@ -47,44 +59,44 @@ class AeroResult:
         The inputs as evaluated (defaults filled in).
     """
 
-    total: dict[str, Any]
-    components: dict[str, dict[str, Any]]
+    total: dict[str, CoefficientValue]
+    components: dict[str, dict[str, CoefficientValue]]
     flags: NDArray[np.int64] | int
-    inputs: dict[str, Any]
+    inputs: dict[str, CoefficientValue]
     model: AeroModel
 
     @property
-    def outside_envelope(self) -> Any:
+    def outside_envelope(self) -> np.bool_ | NDArray[np.bool_]:
         """True where an input was outside its declared range or a table clamped an argument."""
         return (np.asarray(self.flags) & ~FLAG_NAN_INPUT) != 0
 
     @property
-    def invalid(self) -> Any:
+    def invalid(self) -> np.bool_ | NDArray[np.bool_]:
         """True where an input was NaN (the coefficients of that slice are NaN)."""
         return (np.asarray(self.flags) & FLAG_NAN_INPUT) != 0
 
-    def stability_axes(self) -> dict[str, Any]:
+    def stability_axes(self) -> dict[str, NDArray[np.float64]]:
         """CL, CD, CY and stability-axis moments."""
         return body_to_stability(self.total, self.inputs["alpha"])
 
-    def wind_axes(self) -> dict[str, Any]:
+    def wind_axes(self) -> dict[str, NDArray[np.float64]]:
         """CL, CD, CY_wind and wind-axis moments."""
         ratio = self.model.reference["cbar"] / self.model.reference["b"]
         return body_to_wind(self.total, self.inputs["alpha"], self.inputs["beta"], ratio)
 
     def to_frame(self) -> pd.DataFrame:
         """One row per slice: inputs, totals and ``coefficient.component`` columns, flags."""
-        columns: dict[str, Any] = {k: np.ravel(v) for k, v in self.inputs.items()}
+        columns: dict[str, NDArray[np.generic]] = {k: np.ravel(v) for k, v in self.inputs.items()}
         columns |= {k: np.ravel(v) for k, v in self.total.items()}
         for coefficient, parts in self.components.items():
             columns |= {f"{coefficient}.{name}": np.ravel(v) for name, v in parts.items()}
         columns["flags"] = np.ravel(self.flags)
         return pd.DataFrame(columns)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """Plain-Python form: ``{"total": {...}, "components": {...}, "flags": ...}``."""
 
-        def listed(x: object) -> object:
+        def listed(x: CoefficientValue | NDArray[np.int64] | int) -> JsonValue:
             return x.tolist() if isinstance(x, np.ndarray) else x
 
         return {
@@ -176,7 +188,9 @@ class AeroModel:
         return AeroModel(self.database.derive(label, tables=dict(tables)))
 
     # -- evaluation --------------------------------------------------------------------------
-    def _input_arrays(self, values: Mapping[str, Any]) -> tuple[np.ndarray, tuple, dict]:
+    def _input_arrays(
+        self, values: Mapping[str, ArrayLike | None]
+    ) -> tuple[np.ndarray, tuple, dict]:
         unknown = sorted(set(values) - set(self.inputs))
         if unknown:
             raise ModelInputError(
@@ -250,11 +264,11 @@ class AeroModel:
                 if index:
                     kept[:, start:stop] = buffer[index]
 
-        def shaped(row: np.ndarray) -> Any:
+        def shaped(row: NDArray[np.float64]) -> CoefficientValue:
             return float(row[0]) if shape == () else row.reshape(shape)
 
         total = {c: shaped(totals[k]) for k, c in enumerate(COEFFICIENTS)}
-        components: dict[str, dict[str, Any]] = {c: {} for c in COEFFICIENTS}
+        components: dict[str, dict[str, CoefficientValue]] = {c: {} for c in COEFFICIENTS}
         for row, key in enumerate(keys):
             coefficient, name = key.split(".", 1)
             components[coefficient][name] = shaped(kept[row])
@@ -325,7 +339,7 @@ class AeroModel:
         names |= {k: np.asarray(v, float) for k, v in totals.items()}
         return names
 
-    def component_terms(self, key: str, variables: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    def component_terms(self, key: str, variables: Mapping[str, np.ndarray]) -> ComponentTerms:
         """Table, argument values and factor of one component (``"Cl.basic"``).
 
         ``variables`` comes from :meth:`variables`. The component's value is

@@ -17,7 +17,6 @@ import os
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,7 +31,8 @@ from highalpha.aircraft.geometry import (
 )
 from highalpha.aircraft.surfaces import FcsDeclaration, Surface, parse_fcs, parse_surfaces
 from highalpha.aircraft.thrust_vectoring import NozzleLimits, ThrustVectoringNozzle
-from highalpha.database import load_database
+from highalpha.database import Database, load_database
+from highalpha.jsonvalue import JsonValue
 from highalpha.safeyaml import load_yaml_text
 from highalpha.units import FT_PER_IN
 
@@ -123,7 +123,9 @@ class AircraftData:
     fcs: FcsDeclaration = field(default_factory=lambda: FcsDeclaration("none", "none"))
     thrust_point_ft: tuple[float, float, float] | None = None
     thrust_axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    provenance: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict, compare=False)
+    provenance: dict[str, dict[str, dict[str, JsonValue]]] = field(
+        default_factory=dict, compare=False
+    )
     references: dict[str, str] = field(default_factory=dict, compare=False)
     source: Path | None = field(default=None, compare=False)
 
@@ -141,7 +143,7 @@ class AircraftData:
         """A copy with mass properties changed for one run (``xcg=0.30``, ``weight=...``)."""
         return dataclasses.replace(self, mass=self.mass.with_changes(**changes))
 
-    def make_engine(self, database: Any = None) -> F16Engine:
+    def make_engine(self, database: Database | None = None) -> F16Engine:
         """The engine model this aircraft uses (database loaded unless given)."""
         if self.engine is None:
             raise AircraftDataError(f"aircraft {self.name}: has no engine thrust tables")
@@ -201,20 +203,20 @@ def _resolve(name_or_path: str | os.PathLike[str]) -> Path:
 
 
 def _section(
-    document: dict[str, Any],
+    document: dict[str, JsonValue],
     section: str,
     units: dict[str, str],
     references: dict[str, str],
     where: Path,
-) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+) -> tuple[dict[str, JsonValue], dict[str, dict[str, JsonValue]]]:
     entries = document.get(section)
     if not isinstance(entries, dict):
         raise AircraftDataError(f"{where}: missing section {section!r}")
     unknown = sorted(set(entries) - set(units))
     if unknown:
         raise AircraftDataError(f"{where}: {section}.{unknown[0]} is not a known field")
-    values: dict[str, Any] = {}
-    provenance: dict[str, dict[str, Any]] = {}
+    values: dict[str, JsonValue] = {}
+    provenance: dict[str, dict[str, JsonValue]] = {}
     for name, unit in units.items():
         label = f"{where}: {section}.{name}"
         entry = entries.get(name)
@@ -238,7 +240,7 @@ def _section(
     return values, provenance
 
 
-def _entry(section: dict[str, Any], name: str, unit: str, where: str) -> Any:
+def _entry(section: dict[str, JsonValue], name: str, unit: str, where: str) -> JsonValue:
     """The value of ``section[name]`` (an entry ``{value, unit, ...}`` in ``unit``)."""
     entry = section.get(name)
     if not isinstance(entry, dict) or "value" not in entry:
@@ -248,14 +250,14 @@ def _entry(section: dict[str, Any], name: str, unit: str, where: str) -> Any:
     return entry["value"]
 
 
-def _point(section: dict[str, Any], name: str, where: str) -> NDArray[np.float64]:
+def _point(section: dict[str, JsonValue], name: str, where: str) -> NDArray[np.float64]:
     value = _entry(section, name, "in", where)
     if not isinstance(value, list | tuple) or len(value) != 3:
         raise AircraftDataError(f"{where}.{name} must be [x, y, z] in, got {value!r}")
     return np.asarray([float(v) for v in value])
 
 
-def _jsbsim_aircraft(document: dict[str, Any], path: Path) -> AircraftData:
+def _jsbsim_aircraft(document: dict[str, JsonValue], path: Path) -> AircraftData:
     """Aircraft data of an imported JSBSim aircraft (``aircraft.yaml`` of the import).
 
     Geometry: JSBSim's metrics (S, b, cbar), the moment reference point its AERORP placed at
@@ -322,7 +324,7 @@ def _jsbsim_aircraft(document: dict[str, Any], path: Path) -> AircraftData:
 
 
 def _thrust_line(
-    engines: list[Any], reference: NDArray[np.float64], where: str
+    engines: list[JsonValue], reference: NDArray[np.float64], where: str
 ) -> tuple[tuple[float, float, float] | None, tuple[float, float, float]]:
     """Mean thruster position (aircraft reference frame, ft) and mean thrust direction (body).
 
@@ -384,7 +386,7 @@ def load_aircraft(name_or_path: str | os.PathLike[str] = "f16") -> AircraftData:
     references = document.get("references") or {}
     if not isinstance(references, dict) or not references:
         raise AircraftDataError(f"{path}: needs a 'references' mapping")
-    provenance: dict[str, dict[str, dict[str, Any]]] = {}
+    provenance: dict[str, dict[str, dict[str, JsonValue]]] = {}
 
     geometry_values, provenance["reference_geometry"] = _section(
         document, "reference_geometry", field_units(ReferenceGeometry), references, path
@@ -393,8 +395,8 @@ def load_aircraft(name_or_path: str | os.PathLike[str] = "f16") -> AircraftData:
         document, "mass_properties", field_units(MassProperties), references, path
     )
     # An aircraft flown with recorded propulsion needs no engine or nozzle section.
-    engine_values: dict[str, Any] | None = None
-    nozzle_values: dict[str, Any] | None = None
+    engine_values: dict[str, JsonValue] | None = None
+    nozzle_values: dict[str, JsonValue] | None = None
     if "engine" in document:
         engine_values, provenance["engine"] = _section(
             document, "engine", field_units(EngineInstallation), references, path

@@ -48,7 +48,7 @@ class AircraftDataError(ValueError):
     """Aircraft data (geometry, mass, engine, nozzle, data file) is missing or not physical."""
 
 
-def _unit(unit: str, doc: str) -> Any:
+def _unit(unit: str, doc: str) -> Any:  # as dataclasses.field: stands for any field value
     return field(metadata={"unit": unit, "doc": doc})
 
 

@@ -26,9 +26,9 @@ import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from highalpha.aircraft.geometry import AircraftDataError
+from highalpha.jsonvalue import JsonValue
 
 __all__ = [
     "FCS_KINDS",
@@ -87,7 +87,7 @@ class Surface:
     sign: float
     feeds: tuple[str, ...]
     role: str | None = None
-    provenance: dict[str, dict[str, Any]] = field(default_factory=dict, compare=False)
+    provenance: dict[str, dict[str, JsonValue]] = field(default_factory=dict, compare=False)
 
     def clip(self, value: float) -> float:
         """``value`` inside the position limits."""
@@ -114,8 +114,12 @@ class FcsDeclaration:
 
 
 def _number_entry(
-    surface: dict[str, Any], key: str, unit: str, where: str, references: Mapping[str, str] | None
-) -> tuple[float, dict[str, Any]]:
+    surface: dict[str, JsonValue],
+    key: str,
+    unit: str,
+    where: str,
+    references: Mapping[str, str] | None,
+) -> tuple[float, dict[str, JsonValue]]:
     entry = surface.get(key)
     label = f"{where}.{key}"
     if not isinstance(entry, dict) or "value" not in entry:
@@ -141,7 +145,7 @@ def _number_entry(
 
 
 def parse_surfaces(
-    section: Any, where: str, references: Mapping[str, str] | None = None
+    section: JsonValue, where: str, references: Mapping[str, str] | None = None
 ) -> tuple[Surface, ...]:
     """The ``surfaces:`` section of an aircraft file, validated (one-line errors).
 
@@ -165,7 +169,7 @@ def parse_surfaces(
         unit = str(surface.get("unit", ""))
         if unit not in SURFACE_UNITS:
             raise AircraftDataError(f"{label}: unit {unit!r} (use {', '.join(SURFACE_UNITS)})")
-        provenance: dict[str, dict[str, Any]] = {}
+        provenance: dict[str, dict[str, JsonValue]] = {}
         low, provenance["min"] = _number_entry(surface, "min", unit, label, references)
         high, provenance["max"] = _number_entry(surface, "max", unit, label, references)
         rate, provenance["rate"] = _number_entry(surface, "rate", f"{unit}/s", label, references)
@@ -224,7 +228,7 @@ def parse_surfaces(
     return tuple(out)
 
 
-def parse_fcs(value: Any, where: str, folder: Path, default: str) -> FcsDeclaration:
+def parse_fcs(value: JsonValue, where: str, folder: Path, default: str) -> FcsDeclaration:
     """The ``fcs:`` of an aircraft file; a ``module:function`` is imported now.
 
     Raises

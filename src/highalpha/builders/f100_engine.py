@@ -27,13 +27,13 @@ import shutil
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from defusedxml import ElementTree
 
 from highalpha.aircraft.engine import DATABASE_NAME, THRUST_LEVELS
 from highalpha.database import Database
+from highalpha.jsonvalue import JsonValue
 from highalpha.tables import Breakpoints, Table
 from highalpha.units import M_PER_FT
 
@@ -182,7 +182,7 @@ def read_stevens_lewis_thrust(
     return mach, altitude, tables
 
 
-def _table_vi_provenance(level: str) -> dict[str, Any]:
+def _table_vi_provenance(level: str) -> dict[str, JsonValue]:
     return {
         "description": (
             f"{_LEVEL_WORDS[level]} net thrust of the F100 engine (lbf) vs Mach and altitude, "
@@ -218,7 +218,7 @@ def _table_vi_provenance(level: str) -> dict[str, Any]:
     }
 
 
-def _mach0_provenance(level: str, row: np.ndarray) -> dict[str, Any]:
+def _mach0_provenance(level: str, row: np.ndarray) -> dict[str, JsonValue]:
     provenance = _table_vi_provenance(level)
     provenance["description"] = (
         provenance["description"] + " Mach 0 row added from Stevens & Lewis (estimated)."
@@ -247,7 +247,7 @@ def _mach0_provenance(level: str, row: np.ndarray) -> dict[str, Any]:
     return provenance
 
 
-def _stevens_lewis_provenance(level: str) -> dict[str, Any]:
+def _stevens_lewis_provenance(level: str) -> dict[str, JsonValue]:
     return {
         "description": (
             f"{_LEVEL_WORDS[level]} net thrust (lbf) vs Mach and altitude, Stevens & Lewis "

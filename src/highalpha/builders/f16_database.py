@@ -57,12 +57,12 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from highalpha.builders.tp1538 import VotedTable, build_voted_tables
 from highalpha.database import Database
+from highalpha.jsonvalue import JsonValue
 from highalpha.tables import Breakpoints, Table
 
 REPORT = "NASA TP-1538 (Nguyen, Ogburn, Gilbert, Kibler, Brown, Deal 1979), Table III"
@@ -463,7 +463,7 @@ def build_f16_tables(data_dir: str | os.PathLike[str]) -> dict[str, Table]:
     return dict(sorted(b.tables.items()))
 
 
-def f16_buildup() -> dict[str, Any]:
+def f16_buildup() -> dict[str, JsonValue]:
     """The build-up definition of the ``f16`` database (TP-1538 mapped to DESIGN 1.1)."""
 
     def lateral(c: str) -> list[dict]:

@@ -32,7 +32,6 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -40,6 +39,7 @@ import pandas as pd
 from highalpha.aero.axes import stability_to_body, transfer_moments, wind_to_body
 from highalpha.database import Database
 from highalpha.database.files import read_spec
+from highalpha.jsonvalue import JsonValue
 from highalpha.tables import Breakpoints, Table, TableError
 from highalpha.units import DEG_PER_RAD
 
@@ -124,7 +124,7 @@ class RunsMap:
     tables: tuple[TableSpec, ...]
 
 
-def _number_map(entry: Any, where: str) -> dict[str, float]:
+def _number_map(entry: JsonValue, where: str) -> dict[str, float]:
     if entry is None:
         return {}
     if not isinstance(entry, dict):
@@ -135,7 +135,7 @@ def _number_map(entry: Any, where: str) -> dict[str, float]:
         raise RunsError(f"{where} must map names to numbers") from None
 
 
-def _offset(document: dict[str, Any], reference: dict[str, float], where: str) -> tuple:
+def _offset(document: dict[str, JsonValue], reference: dict[str, float], where: str) -> tuple:
     """``r_tunnel - r_database`` in body axes (ft) from the map's moment_reference."""
     entry = document.get("moment_reference")
     if entry is None:
@@ -260,11 +260,11 @@ class RunsImport:
     database: Database
     rows: int
     dropped: dict[int, str]
-    runs: dict[str, dict[str, Any]]
+    runs: dict[str, dict[str, JsonValue]]
     off_grid: dict[str, list[str]]
     repeats: dict[str, tuple[int, float]]
 
-    def summary(self) -> dict[str, Any]:
+    def summary(self) -> dict[str, JsonValue]:
         """Plain-JSON report."""
         return {
             "database": self.database.name,
@@ -332,7 +332,7 @@ def _grid(
     axes: Sequence[Breakpoints],
     runs: RunsMap,
     selection: Mapping[str, float],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, Any], list[str]]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, JsonValue], list[str]]:
     """Sum, count and spread of the gridded values of one selection of rows."""
     shape = tuple(len(a) for a in axes)
     total, count = np.zeros(shape), np.zeros(shape, int)
@@ -349,7 +349,7 @@ def _grid(
     else:
         keys = [f"__{axes[k].variable}" for k in held] or ["__row"]
         groups = chosen.groupby(keys, sort=True)
-    used: dict[str, Any] = {}
+    used: dict[str, JsonValue] = {}
     off_grid: list[str] = []
     for key, rows in groups:
         label = str(key)
@@ -389,7 +389,7 @@ def _held_text(rows: pd.DataFrame, axes: Sequence[Breakpoints], held: Sequence[i
 
 def _sweep_range(
     rows: pd.DataFrame, axes: Sequence[Breakpoints], sweep_axis: int | None
-) -> dict[str, Any]:
+) -> dict[str, JsonValue]:
     if sweep_axis is None:
         return {}
     column = rows[f"__{axes[sweep_axis].variable}"]
@@ -534,7 +534,7 @@ def import_runs(
     return RunsImport(database, len(frame) + len(dropped), dropped, used, off, repeats)
 
 
-def _finite(value: Any) -> bool:
+def _finite(value: object) -> bool:
     try:
         return math.isfinite(float(value))
     except (TypeError, ValueError):

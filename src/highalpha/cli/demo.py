@@ -20,7 +20,7 @@ import html
 import json
 import time
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -33,6 +33,7 @@ from highalpha.cli.common import guarded
 from highalpha.correlation.comparison import overdrive
 from highalpha.correlation.reports import write_report
 from highalpha.database import apply_edits
+from highalpha.jsonvalue import JsonValue
 from highalpha.synthetic import bundled_campaign, load_campaign, vista_truth_database
 from highalpha.synthetic.design import annotate_findings
 from highalpha.synthetic.replays import replay_source
@@ -59,7 +60,7 @@ def _tables_to_fit(campaign: dict, model: AeroModel) -> list[str]:
 
 def _replays(
     points: list, models: dict[str, AeroModel], console: Console, out: Path
-) -> list[dict[str, Any]]:
+) -> list[dict[str, JsonValue]]:
     """Replay every test point with each model, pilot inputs and surfaces; compare with flight."""
 
     truth = AeroModel(vista_truth_database())
@@ -117,7 +118,7 @@ def _replays(
     return rows
 
 
-def _verdict(row: dict[str, Any], nudges: bool = True) -> str:
+def _verdict(row: dict[str, JsonValue], nudges: bool = True) -> str:
     """``yes``, or ``no: <channels>``, marked when a nudge alone would move the replay outside."""
     if row["passed"]:
         return "yes"
@@ -131,7 +132,7 @@ def _verdict(row: dict[str, Any], nudges: bool = True) -> str:
     return text
 
 
-def _replay_label(row: dict[str, Any]) -> str:
+def _replay_label(row: dict[str, JsonValue]) -> str:
     """``pilot``, ``pilot 10 s`` or ``surfaces 5 s``: the replay and its segment length."""
     return row["replay"] + (f" {row['segment_s']:g} s" if row["segment_s"] else "")
 

@@ -7,7 +7,7 @@ import os
 from concurrent.futures import Executor
 from dataclasses import replace
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
@@ -115,7 +115,7 @@ def campaign_command(
         loaded = VISTA_DEMO_PLAN
     else:
         loaded = CampaignPlan.load(plan)
-    changes: dict[str, Any] = {}
+    changes: dict[str, float | int | bool] = {}
     if rate_hz is not None:
         changes["rate_hz"] = float(rate_hz)
     if seed is not None:

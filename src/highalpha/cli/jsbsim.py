@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -11,6 +11,7 @@ import typer
 from highalpha.cli.common import JsonOption, echo_json, fail, guarded
 from highalpha.jsbsim import JSBSimImportError, JSBSimUnavailableError, convert_aircraft
 from highalpha.jsbsim.flight import FlightCase, fly, read_aero_functions
+from highalpha.jsbsim.functions import InputUse
 from highalpha.jsbsim.manoeuvres import MANOEUVRES, manoeuvre
 from highalpha.jsbsim.record import RecordOptions, SurfaceMap, output_paths, write_flight
 from highalpha.jsbsim.resimulate import TRIM_CONDITIONS, fly_and_resimulate
@@ -55,7 +56,7 @@ def fly_command(
         gear_down=gear_down,
     )
     try:
-        inputs: dict[str, Any] = dict(convert_aircraft(aircraft).inputs)
+        inputs: dict[str, InputUse] = dict(convert_aircraft(aircraft).inputs)
         note = ""
     except JSBSimImportError as error:  # the aerodynamics do not import: record without them
         inputs, note = {}, f"no build-up inputs in the truth ({error})"

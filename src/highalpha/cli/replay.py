@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
@@ -20,6 +20,7 @@ from highalpha.cli.common import (
 )
 from highalpha.cli.correlation import read_records
 from highalpha.flight import FlightRecord
+from highalpha.jsonvalue import JsonValue
 from highalpha.parallel import progress_lines
 from highalpha.validation.batch import ReplayTask, replay_records
 from highalpha.validation.records import PILOT_QUANTITIES, RecordReplayError
@@ -32,9 +33,9 @@ def _safe(text: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in text)
 
 
-def _judgement(result: ReplayResult) -> dict[str, Any]:
+def _judgement(result: ReplayResult) -> dict[str, JsonValue]:
     """Per channel: RMS and maximum difference, tolerance, pass/fail (None: not judged)."""
-    channels: dict[str, Any] = {}
+    channels: dict[str, JsonValue] = {}
     table = result.comparison
     for channel in table.index:
         row = table.loc[channel]

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
@@ -28,6 +28,7 @@ from highalpha.cli.common import (
     fail,
     guarded,
 )
+from highalpha.jsonvalue import JsonValue
 from highalpha.sim.generic import (
     aircraft_vehicle,
     simulate_aircraft,
@@ -84,7 +85,7 @@ def _sim_declared(
     scale: float,
     db: str,
     aircraft: str,
-) -> dict[str, Any]:
+) -> dict[str, JsonValue]:
     data = load_aircraft(aircraft)
     if manoeuvre_name not in SURFACE_MANOEUVRES:
         raise InputError(
@@ -128,7 +129,7 @@ def sim_command(
     components: bool = True,
     db: str = "f16",
     aircraft: str = "f16",
-) -> dict[str, Any]:
+) -> dict[str, JsonValue]:
     """Fly a named manoeuvre or an input file from a trimmed start and write the history.
 
     Parameters
@@ -247,7 +248,7 @@ def trim_command(
     weight: float | None = None,
     db: str = "f16",
     aircraft: str = "f16",
-) -> dict[str, Any]:
+) -> dict[str, JsonValue]:
     """Trim the aircraft (altitude ft, airspeed KTAS, gamma deg, turn rate deg/s, beta deg).
 
     Returns the trim summary with a ``text`` entry (the printable table). An aircraft file whose
@@ -293,7 +294,7 @@ def compare_command(
     test: str | os.PathLike[str],
     channels: list[str] | None = None,
     out: str | os.PathLike[str] | None = None,
-) -> dict[str, Any]:
+) -> dict[str, JsonValue]:
     """Compare two history files channel by channel (qualification tolerances).
 
     Returns ``{"passed": bool, "table": [...rows...], "text": str}``; with ``out`` the table is

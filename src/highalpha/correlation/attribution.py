@@ -33,7 +33,6 @@ error. For each coefficient this module answers "between alpha 25 and 50 deg the
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
 
 import numba
 import numpy as np
@@ -50,6 +49,7 @@ from highalpha.correlation.findings import (
     RegionFit,
 )
 from highalpha.database import Database
+from highalpha.jsonvalue import JsonValue
 from highalpha.tables import Table
 
 ALPHA_BIN_WIDTH = 5.0
@@ -130,7 +130,7 @@ def _pooled_autocorrelation(stats: np.ndarray, lagged: np.ndarray) -> tuple[np.n
     return rho, int(pairs[0])
 
 
-def _regions(bins: list[dict[str, Any]]) -> list[list[dict[str, Any]]]:
+def _regions(bins: list[dict[str, JsonValue]]) -> list[list[dict[str, JsonValue]]]:
     """Connected significant bins of one sign (neighbours in alpha or in beta)."""
     significant = {b["index"]: b for b in bins if b["significant"]}
     seen: set[tuple[int, int]] = set()
@@ -192,8 +192,8 @@ class _ComponentAccumulator:
         adjusted = 1.0 - (1.0 - explained) * (n - 1) / max(n - used.size - 1, 1)
         variance = max(ssr, 0.0) / max(n - used.size, 1) * max(colour, 1.0)
         errors = np.sqrt(variance * np.clip(np.diag(inverse), 0.0, None)) / scale
-        correction: dict[str, Any] = {}
-        standard_error: dict[str, Any] = {}
+        correction: dict[str, dict[float, float]] = {}
+        standard_error: dict[str, dict[float, float]] = {}
         for column, value, error in zip(used, coefficients, errors, strict=True):
             j, side = divmod(int(column), 2)
             label = "beta>=0" if side else "beta<0"
@@ -459,7 +459,7 @@ class Attribution:
             },
         )
 
-    def _bins(self, weights: np.ndarray, threshold: float) -> list[dict[str, Any]]:
+    def _bins(self, weights: np.ndarray, threshold: float) -> list[dict[str, JsonValue]]:
         """Bins of at least :data:`MIN_BIN_SLICES` slices: the mean residual and each
         component's constant correction, with coloured standard errors and their tests."""
         bins = []

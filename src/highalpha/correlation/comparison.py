@@ -22,7 +22,7 @@ import traceback
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 import pandas as pd
@@ -42,6 +42,7 @@ from highalpha.correlation.attribution import (
 )
 from highalpha.flight import FlightRecord, read_record
 from highalpha.identification import extract_coefficients
+from highalpha.jsonvalue import JsonValue
 from highalpha.parallel import BatchStats, executor_scope, map_batches, progress_lines
 from highalpha.state import AeroState
 
@@ -79,14 +80,14 @@ class RecordResult:
     slices: pd.DataFrame | None  # one row per slice: states, flight, model, residual, components
     findings: dict[str, Finding] = field(default_factory=dict)
     error: str | None = None
-    metadata: dict[str, Any] = field(default_factory=dict)
+    metadata: dict[str, JsonValue] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
         """True when the record was processed."""
         return self.error is None
 
-    def summary(self) -> dict[str, Any]:
+    def summary(self) -> dict[str, JsonValue]:
         """JSON-friendly summary: per coefficient RMS, bias, top component, worst region."""
         if not self.ok:
             return {"id": self.id, "error": self.error}
@@ -132,7 +133,7 @@ class OverdriveResult:
         model_error = float(np.sqrt(max(total**2 - noise**2, 0.0)))
         return {"total": total, "noise": noise, "model_error": model_error}
 
-    def summary(self) -> dict[str, Any]:
+    def summary(self) -> dict[str, JsonValue]:
         """``{"model": ..., "records": [...], "campaign": {...}}``."""
         return {
             "model": self.model.name,
@@ -176,7 +177,7 @@ def _compared(
 
 def _model_columns(
     extraction: ExtractedSlices, model: AeroModel
-) -> tuple[dict[str, NDArray[np.float64]], dict[str, Any]]:
+) -> tuple[dict[str, NDArray[np.float64]], dict[str, NDArray[np.generic]]]:
     """The model's inputs at the extraction's slices, and the slices' columns (time, inputs,
     validity, flags; flight, sigma, model, residual and components per coefficient)."""
     state = extraction.state
@@ -198,7 +199,7 @@ def _model_columns(
     result = model.evaluate(**inputs)
     moved = _moments_to_cg(extraction, model, result.total)
     valid = np.asarray(extraction.valid, bool) & ~np.asarray(result.invalid, bool)
-    columns: dict[str, Any] = {"time": np.asarray(extraction.time, float)}
+    columns: dict[str, NDArray[np.generic]] = {"time": np.asarray(extraction.time, float)}
     columns |= {k: np.asarray(v, float) for k, v in inputs.items()}
     columns["valid"] = valid
     columns["model_flags"] = np.asarray(result.flags)
@@ -231,7 +232,7 @@ def _sensitivities(
 def _attribute(
     coefficient: str,
     model: AeroModel,
-    columns: Mapping[str, Any],
+    columns: Mapping[str, NDArray[np.generic]],
     inputs: Mapping[str, NDArray[np.float64]],
     matrix: NDArray[np.float64],
 ) -> Finding:
@@ -295,7 +296,9 @@ def extract_default(aircraft: AircraftData | str | None, item: OverdriveItem) ->
 
 
 def _overdrive_one(
-    shared: tuple[AeroModel, Callable[[OverdriveItem], ExtractedSlices] | None, Any],
+    shared: tuple[
+        AeroModel, Callable[[OverdriveItem], ExtractedSlices] | None, AircraftData | str | None
+    ],
     entry: tuple[str, OverdriveItem],
 ) -> tuple[RecordResult, NDArray[np.float64] | None]:
     """One record in a worker: its result, and the sensitivity matrix the campaign
@@ -496,7 +499,9 @@ def overdrive_edited(
         assert old is not None
         matrix = _sensitivities(base, inputs, len(old))
         findings = dict(record.findings)
-        replaced: dict[str, Any] = {k: columns[k] for k in ("model_flags", "outside_envelope")}
+        replaced: dict[str, NDArray[np.generic]] = {
+            k: columns[k] for k in ("model_flags", "outside_envelope")
+        }
         for c in ordered:
             findings[c] = _attribute(c, model, columns, inputs, matrix)
             replaced |= {k: columns[k] for k in _coefficient_columns(columns, c)}

@@ -18,9 +18,10 @@ large.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
+
+from highalpha.jsonvalue import JsonValue
 
 __all__ = [
     "AMBIGUOUS_CORRELATION",
@@ -78,13 +79,17 @@ class ComponentFit:
     component: str
     explained: float  # adjusted share of the residual's sum of squares, discounted, 0..1
     parameters: int
-    correction: dict[str, Any] = field(default_factory=dict)  # side -> {alpha: fitted delta}
+    correction: dict[str, dict[float, float]] = field(
+        default_factory=dict
+    )  # side -> {alpha: fitted delta}
     plausibility: float = 1.0  # table value range / largest correction, at most 1
-    standard_error: dict[str, Any] = field(default_factory=dict)  # side -> {alpha: 1 sigma}
+    standard_error: dict[str, dict[float, float]] = field(
+        default_factory=dict
+    )  # side -> {alpha: 1 sigma}
 
     def main_correction(
         self, alpha_range: tuple[float, float] | None = None, sides: tuple[str, ...] = ()
-    ) -> dict[str, Any]:
+    ) -> dict[str, JsonValue]:
         """Where the fitted table correction is at least half its largest value, and its size.
 
         Only corrections at least three standard errors from zero count (all of them if none
@@ -162,7 +167,7 @@ class Region:
     ranking: list[RegionFit] = field(default_factory=list)
     group: list[str] = field(default_factory=list)  # the top one and those it cannot be told from
     correlation: float = 1.0  # smallest |correlation| of the group's sensitivities
-    shape: dict[str, Any] = field(default_factory=dict)  # the top component's correction here
+    shape: dict[str, JsonValue] = field(default_factory=dict)  # the top component's correction here
     # the group's sensitivities over the region: sum of s_j s_l, and the variance of a slice's
     # noise (coloured, for slowly varying sensitivities) they are measured against
     group_gram: list[list[float]] = field(default_factory=list)
@@ -241,7 +246,7 @@ class Region:
             text += f": its table needs {top.correction:+.3g} ({lo:+.3g}..{hi:+.3g}) there"
         return text
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """JSON-friendly form."""
         return {
             "kind": self.kind,
@@ -279,7 +284,7 @@ class Finding:
     floor: float
     regions: list[Region]
     ranking: list[ComponentFit]
-    bins: list[dict[str, Any]]
+    bins: list[dict[str, JsonValue]]
     colour: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -288,7 +293,7 @@ class Finding:
         return bool(self.regions)
 
     @property
-    def worst_region(self) -> dict[str, Any] | None:
+    def worst_region(self) -> dict[str, JsonValue] | None:
         """The largest region (by ``|mean| sqrt(n)``) as a dict, or None."""
         return self.regions[0].to_dict() if self.regions else None
 
@@ -317,7 +322,7 @@ class Finding:
             f"({k}) {text}" for k, text in enumerate(parts, start=1)
         )
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """JSON-friendly summary."""
         return {
             "rms": self.rms,

@@ -21,13 +21,13 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from highalpha.database.database import Database, load_database
 from highalpha.database.edits import EditError, region_weights
 from highalpha.database.files import DatabaseError, read_spec
+from highalpha.jsonvalue import JsonValue
 
 __all__ = [
     "CONFIGURATION_FORMAT",
@@ -51,7 +51,7 @@ class Increment:
     """One increment: to which component or table, how given, and why."""
 
     target: str
-    values: Any = None
+    values: JsonValue = None  # nested lists of the table's shape
     constant: float | None = None
     region: dict[str, tuple[float, float]] = field(default_factory=dict)
     blend: dict[str, float] = field(default_factory=dict)

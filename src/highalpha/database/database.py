@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 from glob import escape as glob_escape
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
 from highalpha.database.files import (
     DatabaseError,
@@ -38,6 +37,7 @@ from highalpha.database.files import (
     table_from_text,
     table_to_text,
 )
+from highalpha.jsonvalue import JsonValue
 from highalpha.safeyaml import brief
 from highalpha.tables import Breakpoints, Table
 
@@ -81,9 +81,9 @@ class Database:
     version: str
     description: str
     tables: dict[str, Table]
-    buildup: dict[str, Any] | None = None
+    buildup: dict[str, JsonValue] | None = None
     parent: dict[str, str] | None = None
-    history: list[dict[str, Any]] = field(default_factory=list)
+    history: list[dict[str, JsonValue]] = field(default_factory=list)
     source: Path | None = None
 
     def __post_init__(self) -> None:
@@ -118,7 +118,7 @@ class Database:
             texts["buildup.yaml"] = dump_yaml(self.buildup)
         return texts
 
-    def manifest(self, files: Mapping[str, str] | None = None) -> dict[str, Any]:
+    def manifest(self, files: Mapping[str, str] | None = None) -> dict[str, JsonValue]:
         """The manifest document: identity, history and the hash of every file."""
         files = self.files() if files is None else files
         hashes = {path: sha256(text.encode()) for path, text in sorted(files.items())}
@@ -146,8 +146,8 @@ class Database:
         version: str | None = None,
         tables: Mapping[str, Table] | None = None,
         remove: Iterable[str] = (),
-        buildup: dict[str, Any] | None = None,
-        edits: list[dict[str, Any]] | None = None,
+        buildup: dict[str, JsonValue] | None = None,
+        edits: list[dict[str, JsonValue]] | None = None,
         name: str | None = None,
     ) -> Database:
         """A new version with some tables replaced or added (and the build-up, if given).
@@ -302,7 +302,7 @@ class Database:
         return database
 
 
-def _check_manifest(manifest: Mapping[str, Any], where: Path) -> None:
+def _check_manifest(manifest: Mapping[str, JsonValue], where: Path) -> None:
     """The manifest's fields have their types, and its paths stay inside the folder."""
     for key in ("name", "version"):
         if not isinstance(manifest.get(key), str | int) or isinstance(manifest.get(key), bool):

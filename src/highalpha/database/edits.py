@@ -38,13 +38,13 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from highalpha.database.database import Database, next_version
 from highalpha.database.files import DatabaseError
+from highalpha.jsonvalue import JsonValue
 from highalpha.safeyaml import brief
 from highalpha.tables import Table
 
@@ -91,7 +91,7 @@ class Edit:
     parity: str = "odd"
     reason: str = ""
     flights: tuple[str, ...] = ()
-    cells: tuple[dict[str, Any], ...] = ()
+    cells: tuple[dict[str, JsonValue], ...] = ()
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -112,7 +112,7 @@ class Edit:
             if len(bounds) != 2 or not all(map(math.isfinite, bounds)) or bounds[0] > bounds[1]:
                 raise EditError(f"edit of {self.table!r}: region {variable} must be [low, high]")
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """Plain-JSON form."""
         document = asdict(self)
         document["region"] = {k: list(v) for k, v in self.region.items()}
@@ -121,7 +121,7 @@ class Edit:
         return {k: v for k, v in document.items() if v not in (None, {}, [], "")}
 
     @classmethod
-    def from_dict(cls, document: Mapping[str, Any]) -> Edit:
+    def from_dict(cls, document: Mapping[str, JsonValue]) -> Edit:
         """From the JSON form; a clear error for unknown or missing fields."""
         if not isinstance(document, Mapping):
             raise EditError(f"edit: each edit is a JSON object, got {brief(document)}")
@@ -324,7 +324,7 @@ def apply_edits(
         raise EditError(str(error)) from None
 
 
-def _record(edit: Edit) -> dict[str, Any]:
+def _record(edit: Edit) -> dict[str, JsonValue]:
     """The edit as recorded in provenance and history (a replaced table's values omitted; a
     fitted correction's values summarised, its changed cells kept)."""
     entry = edit.to_dict()
@@ -342,7 +342,7 @@ def _where(at: Mapping[str, float]) -> str:
     return ", ".join(f"{k} {v:g}" for k, v in at.items())
 
 
-def describe_edit(entry: Mapping[str, Any]) -> str:
+def describe_edit(entry: Mapping[str, JsonValue]) -> str:
     """One line for a recorded edit (history or provenance entry, or :meth:`Edit.to_dict`).
 
     A fitted correction reads as its cells changed, the largest change and where, and the

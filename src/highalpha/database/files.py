@@ -13,11 +13,11 @@ import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import yaml
 
+from highalpha.jsonvalue import JsonValue
 from highalpha.safeyaml import brief, load_yaml_text
 from highalpha.tables import Breakpoints, Table
 
@@ -47,7 +47,7 @@ def _nested_rows(values: np.ndarray, indent: int) -> str:
     return "[" + (",\n" + pad + " ").join(inner) + "]"
 
 
-def dump_json(document: Mapping[str, Any]) -> str:
+def dump_json(document: Mapping[str, JsonValue]) -> str:
     """Compact-but-readable JSON for metadata documents (sorted keys, two-space indent)."""
     return json.dumps(document, indent=2, sort_keys=True, ensure_ascii=False) + "\n"
 
@@ -165,14 +165,14 @@ def breakpoints_from_text(text: str, where: str) -> dict[str, Breakpoints]:
     return sets
 
 
-def dump_yaml(document: Mapping[str, Any]) -> str:
+def dump_yaml(document: Mapping[str, JsonValue]) -> str:
     """Deterministic YAML for the human-written parts (build-up definition)."""
     return yaml.safe_dump(
         document, sort_keys=False, default_flow_style=None, width=100, allow_unicode=True
     )
 
 
-def load_yaml(text: str, where: str) -> Any:
+def load_yaml(text: str, where: str) -> JsonValue:
     """Parse YAML safely (no object construction, bounded alias expansion)."""
     return load_yaml_text(text, where, DatabaseError)
 
@@ -182,7 +182,7 @@ def read_spec(
     form: str,
     required: tuple[str, ...] = (),
     error: type[ValueError] = DatabaseError,
-) -> dict[str, Any]:
+) -> dict[str, JsonValue]:
     """A hand-written YAML document of format ``form``, with its ``required`` keys.
 
     Every problem (unreadable file, bad YAML, wrong format, missing key) is one ``error`` line

@@ -29,13 +29,13 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from highalpha.database.database import Database, load_database, next_version
 from highalpha.database.edits import region_weights
 from highalpha.database.files import DatabaseError, read_spec
+from highalpha.jsonvalue import JsonValue
 from highalpha.tables import Table
 
 __all__ = [
@@ -92,7 +92,7 @@ class Seam:
     between: tuple[dict[str, float], dict[str, float]]
     sources: tuple[str, ...]
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """Plain-JSON form."""
         return {"jump": self.jump, "between": list(self.between), "sources": list(self.sources)}
 
@@ -105,7 +105,7 @@ class MergeResult:
     seams: dict[str, Seam] = field(default_factory=dict)
     cells: dict[str, dict[str, int]] = field(default_factory=dict)
 
-    def summary(self) -> dict[str, Any]:
+    def summary(self) -> dict[str, JsonValue]:
         """Plain-JSON report: per table, the largest seam jump and the dominant cells per source."""
         return {
             "database": self.database.name,
@@ -120,7 +120,7 @@ class MergeResult:
         }
 
 
-def _pair(value: Any, where: str) -> tuple[float, float]:
+def _pair(value: JsonValue, where: str) -> tuple[float, float]:
     try:
         low, high = (float(v) for v in value)
     except (TypeError, ValueError):

@@ -56,7 +56,6 @@ import os
 import re
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -73,6 +72,7 @@ from highalpha.daveml.metadata import Author, FileHeader, Provenance, Reference
 from highalpha.daveml.model import DaveMLModel
 from highalpha.daveml.unit_strings import unit_to_s119
 from highalpha.daveml.write import daveml_string
+from highalpha.jsonvalue import JsonValue
 
 __all__ = ["database_to_daveml", "export_database"]
 
@@ -107,7 +107,7 @@ def _references(database: Database, ids: Identifiers) -> dict[str, Reference]:
 
 
 def _table_provenance(
-    provenance: Mapping[str, Any], references: Mapping[str, Reference]
+    provenance: Mapping[str, JsonValue], references: Mapping[str, Reference]
 ) -> Provenance:
     source = provenance.get("source")
     refs = (references[source].ref_id,) if isinstance(source, str) and source in references else ()

@@ -4,13 +4,22 @@ and evaluating such a file like the model it came from."""
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import TypedDict
+
+from numpy.typing import ArrayLike
 
 from highalpha.aero.buildup import COEFFICIENTS
 from highalpha.daveml.errors import DaveMLExportError
-from highalpha.daveml.model import DaveMLModel
+from highalpha.daveml.model import Array, DaveMLModel
+from highalpha.jsonvalue import JsonValue
 
-__all__ = ["EXPORT_FORMAT", "EXPORT_PROVENANCE_ID", "evaluate_exported", "export_record"]
+__all__ = [
+    "EXPORT_FORMAT",
+    "EXPORT_PROVENANCE_ID",
+    "ExportedValues",
+    "evaluate_exported",
+    "export_record",
+]
 
 #: Format label of the machine-readable export record in the file header.
 EXPORT_FORMAT = "highalpha-daveml-export/1"
@@ -18,7 +27,7 @@ EXPORT_FORMAT = "highalpha-daveml-export/1"
 EXPORT_PROVENANCE_ID = "highalpha_export"
 
 
-def export_record(model: DaveMLModel) -> dict[str, Any] | None:
+def export_record(model: DaveMLModel) -> dict[str, JsonValue] | None:
     """The export record of a file written by :func:`export_database`, or None for others.
 
     Raises
@@ -49,7 +58,15 @@ def export_record(model: DaveMLModel) -> dict[str, Any] | None:
     return None
 
 
-def evaluate_exported(model: DaveMLModel, **inputs: Any) -> dict[str, dict[str, Any]]:
+class ExportedValues(TypedDict):
+    """What :func:`evaluate_exported` returns: arrays by coefficient, component and rate."""
+
+    total: dict[str, Array]
+    components: dict[str, dict[str, Array]]
+    rates: dict[str, Array]
+
+
+def evaluate_exported(model: DaveMLModel, **inputs: ArrayLike) -> ExportedValues:
     """Evaluate an exported file like :meth:`AeroModel.evaluate`: totals and components.
 
     Inputs are given by build-up name; returns ``{"total": {CX: ...}, "components": {CX: {name:
@@ -63,7 +80,7 @@ def evaluate_exported(model: DaveMLModel, **inputs: Any) -> dict[str, dict[str, 
     if unknown:
         raise DaveMLExportError(f"{model.source}: unknown inputs {unknown}")
     values = model.evaluate({names["inputs"][k]: v for k, v in inputs.items()})
-    components: dict[str, dict[str, Any]] = {c: {} for c in COEFFICIENTS}
+    components: dict[str, dict[str, Array]] = {c: {} for c in COEFFICIENTS}
     for key, var_id in names["components"].items():
         coefficient, name = key.split(".", 1)
         components[coefficient][name] = values[var_id]

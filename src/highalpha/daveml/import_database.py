@@ -34,7 +34,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
@@ -50,6 +50,7 @@ from highalpha.daveml.metadata import Provenance
 from highalpha.daveml.model import DaveMLModel
 from highalpha.daveml.parse import parse_daveml
 from highalpha.daveml.units import _PATTERN as _S119_SYMBOL
+from highalpha.jsonvalue import JsonValue
 from highalpha.tables import Breakpoints, OutOfRange, Table, TableError
 
 __all__ = [
@@ -274,7 +275,7 @@ def _fail(where: str, message: str) -> DaveMLImportError:
     return DaveMLImportError(f"{where}: {message}")
 
 
-def _json_provenance(table: GriddedTableDef) -> dict[str, Any] | None:
+def _json_provenance(table: GriddedTableDef) -> dict[str, JsonValue] | None:
     text = table.provenance.description if table.provenance else None
     if not text:
         return None
@@ -287,7 +288,7 @@ def _json_provenance(table: GriddedTableDef) -> dict[str, Any] | None:
 
 def _rebuild_export(
     model: DaveMLModel,
-    record: Mapping[str, Any],
+    record: Mapping[str, JsonValue],
     where: str,
     name: str | None,
     verify_points: int,
@@ -378,7 +379,7 @@ def _rebuild_export(
 
 
 def _check_policies(
-    model: DaveMLModel, record: Mapping[str, Any], tables: Mapping[str, Table], where: str
+    model: DaveMLModel, record: Mapping[str, JsonValue], tables: Mapping[str, Table], where: str
 ) -> None:
     """Every function's extrapolate flags must be those of its table's recorded policies."""
     by_gt = {entry["gtID"]: name for name, entry in record["tables"].items()}
@@ -443,10 +444,10 @@ def _safe(name: str, used: set[str]) -> str:
     return candidate
 
 
-def _provenance_dict(provenance: Provenance | None, model: DaveMLModel) -> dict[str, Any]:
+def _provenance_dict(provenance: Provenance | None, model: DaveMLModel) -> dict[str, JsonValue]:
     if provenance is None:
         return {}
-    result: dict[str, Any] = {}
+    result: dict[str, JsonValue] = {}
     if provenance.authors:
         result["authors"] = [
             {k: v for k, v in (("name", a.name), ("org", a.org), ("email", a.email)) if v}
@@ -572,7 +573,7 @@ def _one_table(
     use: _Use,
     sets: dict[str, Breakpoints],
     used_names: set[str],
-    origin: Mapping[str, Any],
+    origin: Mapping[str, JsonValue],
     notes: list[str],
     skipped: list[tuple[str, str]],
 ) -> Table | None:
@@ -631,7 +632,7 @@ def _one_table(
         or (first.description if first is not None else None)
         or (f"{first.dependent.var_id} = {first.name}" if first is not None else use.ident)
     )
-    provenance: dict[str, Any] = {
+    provenance: dict[str, JsonValue] = {
         "description": " ".join(description.split()),
         "method": "imported from DAVE-ML",
         "source": f"DAVE-ML file {origin['file']}"
@@ -661,7 +662,7 @@ def _one_table(
 
 def _axis_semantics(
     model: DaveMLModel, use: _Use, axes: list[Breakpoints], notes: list[str]
-) -> tuple[list[str], dict[str, Any]]:
+) -> tuple[list[str], dict[str, JsonValue]]:
     """Out-of-range policy per axis and the DAVE-ML settings the table format cannot hold."""
     functions = use.functions
     if not functions:

@@ -31,9 +31,9 @@ report's 0.075 /deg rather than [DEMO]'s 0.05 /deg.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from types import MappingProxyType
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -268,7 +268,9 @@ class F16FcsParameters:
                 object.__setattr__(self, name, MappingProxyType(dict(value)))
         self.validate()
 
-    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]:
+    def __reduce__(
+        self,
+    ) -> tuple[Callable[[dict[str, object]], F16FcsParameters], tuple[dict[str, object]]]:
         # a mapping proxy does not pickle: the fields travel as plain dicts and are frozen
         # again on arrival (what a process pool or a cluster sends with a vehicle)
         values = {f.name: getattr(self, f.name) for f in fields(self)}
@@ -369,7 +371,7 @@ class F16FcsParameters:
         mode and the pilot-rudder fade can be kept or removed, and the g and roll-rate command
         limits can be changed.
         """
-        changes: dict[str, Any] = {
+        changes: dict[str, float] = {
             "alpha_feedback_max_deg": alpha_limit_deg,
             "limiter_alpha1_deg": alpha_limit_deg,
             "limiter_alpha2_deg": alpha_limit_deg,
@@ -490,6 +492,6 @@ class F16FcsParameters:
         return v
 
 
-def _parameters_from(values: dict[str, Any]) -> F16FcsParameters:
+def _parameters_from(values: dict[str, object]) -> F16FcsParameters:
     """:class:`F16FcsParameters` from its fields (unpickling)."""
     return F16FcsParameters(**values)

@@ -63,7 +63,6 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import yaml
@@ -71,6 +70,7 @@ from numpy.typing import ArrayLike
 
 from highalpha import units
 from highalpha.flight.errors import ChannelMapError, UnitError
+from highalpha.jsonvalue import JsonValue
 from highalpha.safeyaml import brief, load_yaml_text
 from highalpha.units import Conversion
 
@@ -359,9 +359,9 @@ class SensorLayout:
         value = self.positions.get(sensor)
         return None if value is None else np.asarray(value, dtype=float)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """Channel-map form (ft)."""
-        out: dict[str, Any] = {"unit": "ft", "reference": self.reference}
+        out: dict[str, JsonValue] = {"unit": "ft", "reference": self.reference}
         out |= {name: [float(v) for v in pos] for name, pos in self.positions.items()}
         out["beta_vane_kind"] = self.beta_vane_kind
         return out
@@ -382,11 +382,11 @@ class ChannelMap:
     sample_rate: float | None = None
     mass_properties_from: str | None = None
     source: Path | None = None
-    corrections: Mapping[str, Any] = field(default_factory=dict)
+    corrections: Mapping[str, JsonValue] = field(default_factory=dict)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """The YAML document of this map."""
-        document: dict[str, Any] = {
+        document: dict[str, JsonValue] = {
             "format": CHANNEL_MAP_FORMAT,
             "aircraft": self.aircraft,
             "flight": self.flight,
@@ -397,9 +397,9 @@ class ChannelMap:
             document["file"] = dict(self.file_options)
         if self.sample_rate is not None:
             document["sample_rate"] = {"value": float(self.sample_rate), "unit": "Hz"}
-        channels: dict[str, Any] = {}
+        channels: dict[str, JsonValue] = {}
         for name, spec in self.channels.items():
-            entry: dict[str, Any] = {"column": spec.column, "unit": spec.unit}
+            entry: dict[str, JsonValue] = {"column": spec.column, "unit": spec.unit}
             if spec.scale != 1.0:
                 entry["scale"] = spec.scale
             if spec.offset != 0.0:

@@ -35,7 +35,6 @@ import tempfile
 import zlib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
 
 import h5py
 import numpy as np
@@ -570,7 +569,7 @@ def _write_mat(
     if too_long:
         raise RecordFileError(f"{too_long[0]!r} is not a valid MATLAB variable name")
     variable = options.get("variable")
-    contents: dict[str, Any] = (
+    contents: dict[str, object] = (  # scipy.io.savemat takes any values
         {variable: {k: v for k, v in arrays.items()}} if variable else dict(arrays)
     )
     if metadata is not None:

@@ -30,12 +30,12 @@ Functions with ``apply_at_cg="true"`` are refused (their moment depends on the c
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 from highalpha.jsbsim.expr import Expr, call, name, number, product, sum_of
 from highalpha.jsbsim.functions import Context, InputUse, JSBSimImportError, short_name
 from highalpha.jsbsim.properties import Term, state_inputs
 from highalpha.jsbsim.xmltree import XmlNode
+from highalpha.jsonvalue import JsonValue
 
 __all__ = ["AXES", "AeroImport", "convert_aerodynamics"]
 
@@ -91,7 +91,7 @@ class AeroImport:
     """
 
     context: Context
-    buildup: dict[str, Any]
+    buildup: dict[str, JsonValue]
     force_system: str
     moment_system: str
     notes: list[str]
@@ -174,12 +174,12 @@ class _Components:
 
     def __init__(self, context: Context) -> None:
         self.context = context
-        self.coefficients: dict[str, list[dict[str, Any]]] = {c: [] for c in COEFFICIENTS}
+        self.coefficients: dict[str, list[dict[str, JsonValue]]] = {c: [] for c in COEFFICIENTS}
         self.normalised: set[str] = set()
 
     def add(self, coefficient: str, component: str, factors: list[Expr], description: str) -> None:
         """One component: the first table called among ``factors`` is its table."""
-        entry: dict[str, Any] = {"name": component}
+        entry: dict[str, JsonValue] = {"name": component}
         rest = list(factors)
         for k, factor in enumerate(rest):
             if factor.op == "call" and factor.value in self.context.tables:
@@ -326,7 +326,7 @@ def _buildup(
     title: str,
     force_system: str,
     moment_system: str,
-) -> dict[str, Any]:
+) -> dict[str, JsonValue]:
     references = {ref: (value, unit) for ref, value, unit in context.references.values()}
     used = {"S", "b", "cbar"} | context.used_references
     inputs = []
@@ -335,7 +335,7 @@ def _buildup(
     for input_name in names:
         use = context.inputs[input_name]
         spec = use.spec
-        entry: dict[str, Any] = {"name": spec.name, "unit": spec.unit}
+        entry: dict[str, JsonValue] = {"name": spec.name, "unit": spec.unit}
         if use.low <= use.high:
             entry["range"] = [use.low, use.high]
         if spec.default is not None:

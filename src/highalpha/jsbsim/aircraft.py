@@ -16,11 +16,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 from highalpha.jsbsim.functions import JSBSimImportError
 from highalpha.jsbsim.tables import JSBSimTableError, read_table_data
 from highalpha.jsbsim.xmltree import JSBSimXMLError, XmlNode, read_xml, resolve_include
+from highalpha.jsonvalue import JsonValue
 from highalpha.units import DEG_PER_RAD, KG_PER_LB, RAD_PER_DEG
 
 __all__ = [
@@ -86,8 +86,10 @@ def _triplet(node: XmlNode, names: Sequence[str] = ("x", "y", "z"), target: str 
     return values
 
 
-def _entry(value: Any, unit: str, node: XmlNode | None, note: str = "") -> dict[str, Any]:
-    entry: dict[str, Any] = {"value": value, "unit": unit}
+def _entry(
+    value: JsonValue, unit: str, node: XmlNode | None, note: str = ""
+) -> dict[str, JsonValue]:
+    entry: dict[str, JsonValue] = {"value": value, "unit": unit}
     if node is not None:
         entry["source"] = f"{node.label}:{node.line} <{node.tag}>"
     if note:
@@ -99,12 +101,12 @@ def _locations(node: XmlNode) -> dict[str, XmlNode]:
     return {loc.get("name"): loc for loc in node.findall("location")}
 
 
-def metrics(root: XmlNode) -> dict[str, Any]:
+def metrics(root: XmlNode) -> dict[str, JsonValue]:
     """The ``<metrics>`` of an aircraft: areas (ft^2), lengths (ft), locations (in)."""
     node = root.find("metrics")
     if node is None:
         raise JSBSimImportError(f"{root.where}: no <metrics> element")
-    doc: dict[str, Any] = {}
+    doc: dict[str, JsonValue] = {}
     fields = (
         ("wingarea", "wing_area", "FT2", "ft^2"),
         ("wingspan", "span", "FT", "ft"),
@@ -125,7 +127,7 @@ def metrics(root: XmlNode) -> dict[str, Any]:
     return doc
 
 
-def reference_properties(doc: dict[str, Any]) -> dict[str, tuple[str, float, str]]:
+def reference_properties(doc: dict[str, JsonValue]) -> dict[str, tuple[str, float, str]]:
     """JSBSim ``metrics/*`` properties -> (build-up reference name, value, unit)."""
     v = {k: e["value"] for k, e in doc.items()}
     chord, area, span = v["chord"], v["wing_area"], v["span"]
@@ -155,7 +157,7 @@ def reference_properties(doc: dict[str, Any]) -> dict[str, tuple[str, float, str
     return table
 
 
-def mass_balance(root: XmlNode, folder: Path) -> dict[str, Any]:
+def mass_balance(root: XmlNode, folder: Path) -> dict[str, JsonValue]:
     """Empty weight (lbf), inertias (slug ft^2, highalpha's signs), c.g. and point masses (in)."""
     node = root.find("mass_balance")
     if node is None:
@@ -168,7 +170,7 @@ def mass_balance(root: XmlNode, folder: Path) -> dict[str, Any]:
         raw[tag] = (0.0 if child is None else convert(child, "SLUG*FT2"), child)
     sign = {"ixy": 1.0, "ixz": -1.0, "iyz": 1.0} if negated else {
         "ixy": -1.0, "ixz": 1.0, "iyz": -1.0}  # fmt: skip
-    doc: dict[str, Any] = {}
+    doc: dict[str, JsonValue] = {}
     weight = node.find("emptywt")
     doc["empty_weight"] = _entry(0.0 if weight is None else convert(weight, "LBS"), "lbf", weight)
     for tag in ("ixx", "iyy", "izz"):
@@ -216,10 +218,10 @@ def mass_balance(root: XmlNode, folder: Path) -> dict[str, Any]:
 _SURFACE_OUTPUTS = ("-pos-rad", "-pos-deg", "-pos-norm")
 
 
-def surfaces(root: XmlNode, folder: Path, aero_inputs: Sequence[str]) -> list[dict[str, Any]]:
+def surfaces(root: XmlNode, folder: Path, aero_inputs: Sequence[str]) -> list[dict[str, JsonValue]]:
     """Control-surface positions: FCS components writing ``fcs/*-pos-*``, and what the
     aerodynamics reads (``aero_inputs``: the JSBSim properties of the surface inputs)."""
-    found: dict[str, dict[str, Any]] = {}
+    found: dict[str, dict[str, JsonValue]] = {}
     nodes: list[XmlNode] = []
     for tag in ("flight_control", "system", "autopilot"):
         for element in root.findall(tag):
@@ -234,7 +236,7 @@ def surfaces(root: XmlNode, folder: Path, aero_inputs: Sequence[str]) -> list[di
                 continue
             if not output.data.endswith(_SURFACE_OUTPUTS):
                 continue
-            entry: dict[str, Any] = {
+            entry: dict[str, JsonValue] = {
                 "property": output.data,
                 "component": node.get("name"),
                 "type": node.tag,
@@ -280,7 +282,7 @@ def _engine_file(name: str, folder: Path, root: Path) -> Path | None:
     return None
 
 
-def _thrust_tables(engine: XmlNode) -> dict[str, Any]:
+def _thrust_tables(engine: XmlNode) -> dict[str, JsonValue]:
     tables = {}
     for function in engine.findall("function"):
         table = function.find("table")
@@ -300,7 +302,7 @@ def _thrust_tables(engine: XmlNode) -> dict[str, Any]:
     return tables
 
 
-def engines(root: XmlNode, folder: Path, jsbsim_root: Path) -> list[dict[str, Any]]:
+def engines(root: XmlNode, folder: Path, jsbsim_root: Path) -> list[dict[str, JsonValue]]:
     """Engines and thrusters of ``<propulsion>``: files, type, location (in), orientation (deg),
     rated thrusts (lbf) and the thrust tables the engine file has (turbines: idle, military and
     augmented thrust over Mach and density altitude, normalised by the rated thrusts)."""
@@ -310,7 +312,7 @@ def engines(root: XmlNode, folder: Path, jsbsim_root: Path) -> list[dict[str, An
     propulsion = resolve_include(propulsion, folder)
     out = []
     for engine in propulsion.findall("engine"):
-        entry: dict[str, Any] = {"file": engine.get("file"), "source": engine.where}
+        entry: dict[str, JsonValue] = {"file": engine.get("file"), "source": engine.where}
         location = engine.find("location")
         if location is not None:
             entry["location"] = _entry(_triplet(location), "in", location)
@@ -331,7 +333,7 @@ def engines(root: XmlNode, folder: Path, jsbsim_root: Path) -> list[dict[str, An
                     entry["thrust_tables"] = tables
         thruster = engine.find("thruster")
         if thruster is not None:
-            data: dict[str, Any] = {"file": thruster.get("file")}
+            data: dict[str, JsonValue] = {"file": thruster.get("file")}
             if thruster.find("location") is not None:
                 data["location"] = _entry(_triplet(thruster.find("location")), "in", thruster)
             orient = thruster.find("orient")
@@ -351,8 +353,8 @@ def _base(prop: str) -> str:
 
 
 def surface_section(
-    control_surfaces: Sequence[dict[str, Any]], inputs: dict[str, tuple[str, Sequence[str]]]
-) -> dict[str, Any]:
+    control_surfaces: Sequence[dict[str, JsonValue]], inputs: dict[str, tuple[str, Sequence[str]]]
+) -> dict[str, JsonValue]:
     """The ``surfaces:`` of an imported aircraft: one per build-up input read from ``fcs/*-pos-*``.
 
     ``inputs`` maps a build-up input to (its unit, the JSBSim properties that carry it). Limits:
@@ -363,7 +365,7 @@ def surface_section(
     is the JSBSim position). Role: from the name (elevator, aileron, rudder), first one only.
     """
     by_property = {entry["property"]: entry for entry in control_surfaces}
-    out: dict[str, Any] = {}
+    out: dict[str, JsonValue] = {}
     taken: set[str] = set()
     for name, (unit, properties) in inputs.items():
         fcs = [p for p in properties if p.startswith("fcs/") and p.endswith(_SURFACE_OUTPUTS[:2])]
@@ -391,7 +393,7 @@ def surface_section(
                 "assumed"
             )
         limit = {"unit": unit, "source": location or "default", "note": note}
-        surface: dict[str, Any] = {
+        surface: dict[str, JsonValue] = {
             "unit": unit,
             "feeds": [name],
             "sign": 1,

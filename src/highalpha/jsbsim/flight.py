@@ -25,7 +25,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -176,7 +176,7 @@ class FlightCase:
         if not (self.true_airspeed_kts > 0.0 and self.altitude_ft >= 0.0):
             raise FlightError(f"case {self.name}: need a positive airspeed and altitude >= 0")
 
-    def with_changes(self, **changes: Any) -> FlightCase:
+    def with_changes(self, **changes: object) -> FlightCase:
         """A copy with some fields replaced."""
         return dataclasses.replace(self, **changes)
 

@@ -22,7 +22,6 @@ import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import pandas as pd
 import yaml
@@ -35,6 +34,7 @@ from highalpha.jsbsim.check import CheckResult, compare_with_jsbsim, jsbsim_chec
 from highalpha.jsbsim.functions import Context, InputUse, JSBSimImportError
 from highalpha.jsbsim.package import aircraft_root, jsbsim_version
 from highalpha.jsbsim.xmltree import XmlNode, read_xml, resolve_include
+from highalpha.jsonvalue import JsonValue
 
 __all__ = [
     "AIRCRAFT_FORMAT",
@@ -105,7 +105,7 @@ class ConvertedAircraft:
 
     source: AircraftSource
     database: Database
-    description: dict[str, Any]
+    description: dict[str, JsonValue]
     inputs: dict[str, InputUse]
     notes: list[str] = field(default_factory=list)
 
@@ -177,7 +177,7 @@ def convert_aircraft(name_or_path: str | os.PathLike[str]) -> ConvertedAircraft:
         if alias.startswith("fcs/")
     )
     control_surfaces = parts.surfaces(root, source.folder, surface_properties)
-    description: dict[str, Any] = {
+    description: dict[str, JsonValue] = {
         "format": AIRCRAFT_FORMAT,
         "name": source.name,
         "source": {"file": source.label, "root": root.get("name"), "release": root.get("release")},
@@ -226,7 +226,7 @@ class ImportReport:
     inputs: int
     check: CheckResult | None
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """Plain-JSON form."""
         return {
             "aircraft": self.name,

@@ -41,7 +41,6 @@ import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -52,6 +51,7 @@ from highalpha.aircraft.aircraft_data import JSBSIM_MOMENT_REFERENCE_XCG
 from highalpha.flight import QUANTITIES, FlightRecord, sidecar_path
 from highalpha.jsbsim.flight import FlightError, JSBSimFlight
 from highalpha.jsbsim.functions import InputUse
+from highalpha.jsonvalue import JsonValue
 from highalpha.state import CHANNELS as STATE_CHANNELS
 from highalpha.state import DERIVED_INPUTS
 
@@ -330,7 +330,7 @@ def flight_record(
     }
     if "fcs/throttle-pos-norm" in d:
         channels["throttle"] = d["fcs/throttle-pos-norm"]
-    sensors: dict[str, Any] = {"unit": "ft", "reference": "aircraft"}
+    sensors: dict[str, JsonValue] = {"unit": "ft", "reference": "aircraft"}
     eyepoint = [float(v) for v in layout.body_from_rp(layout.eyepoint_in)]
     if options.accelerometer == "eyepoint":
         specific_force = eyepoint_specific_force(flight)

@@ -22,7 +22,7 @@ import time as _time
 import warnings
 from collections.abc import Sequence
 from concurrent.futures import Executor
-from typing import Any
+from typing import TypeAlias, TypeVar
 
 import numpy as np
 
@@ -30,6 +30,7 @@ from highalpha.fcs import layout as fcs_layout
 from highalpha.parallel import SerialExecutor, executor_workers, map_batches
 from highalpha.sim.history import History, history_from_arrays
 from highalpha.sim.inputs import (
+    InputSource,
     InputTable,
     RecordedInput,
     ScriptedInput,
@@ -39,6 +40,10 @@ from highalpha.sim.inputs import (
 from highalpha.sim.runner import InitialCondition, KernelResult, run_kernel
 from highalpha.sim.trim import TrimResult
 from highalpha.sim.vehicle import SimulationError, Vehicle
+
+T = TypeVar("T")
+#: A keyword option of a run passed on to :func:`simulate` (a number, a flag or a name).
+RunOption: TypeAlias = float | str | None
 
 __all__ = [
     "SimulationWarning",
@@ -76,7 +81,7 @@ def _start(vehicle: Vehicle, start: TrimResult | InitialCondition, dt: float) ->
     raise SimulationError(f"start must be a TrimResult or an InitialCondition, got {type(start)}")
 
 
-def _table(source: Any, n_steps: int, dt: float) -> InputTable:
+def _table(source: InputSource | None, n_steps: int, dt: float) -> InputTable:
     source = as_input_source(source)
     times = sample_times(n_steps, dt)
     if source is None:
@@ -84,7 +89,12 @@ def _table(source: Any, n_steps: int, dt: float) -> InputTable:
     return source.table(times)
 
 
-def _metadata(vehicle: Vehicle, start: InitialCondition, source: Any, options: dict) -> dict:
+def _metadata(
+    vehicle: Vehicle,
+    start: InitialCondition,
+    source: ScriptedInput | RecordedInput | None,
+    options: dict,
+) -> dict:
     mass = vehicle.aircraft.mass
     if isinstance(source, ScriptedInput):
         inputs = [repr(s) for s in source.signals]
@@ -144,7 +154,7 @@ def _history(
 def simulate(
     vehicle: Vehicle,
     start: TrimResult | InitialCondition,
-    inputs: Any = None,
+    inputs: InputSource | None = None,
     *,
     duration: float = 10.0,
     dt: float = DEFAULT_DT,
@@ -243,7 +253,7 @@ def _bypass_start(
 def simulate_batch(
     vehicles: Vehicle | Sequence[Vehicle],
     starts: TrimResult | InitialCondition | Sequence[TrimResult | InitialCondition],
-    inputs: Any | Sequence[Any] = None,
+    inputs: InputSource | Sequence[InputSource | None] | None = None,
     *,
     n: int | None = None,
     duration: float = 10.0,
@@ -274,7 +284,7 @@ def simulate_batch(
     batch. Without, the batch runs in this process on numba's threads.
     """
 
-    def as_list(item: Any, kinds: tuple[type, ...]) -> list[Any] | None:
+    def as_list(item: T | Sequence[T] | None, kinds: tuple[type, ...]) -> list[T] | None:
         if isinstance(item, kinds) or item is None:
             return None
         return list(item)
@@ -372,7 +382,7 @@ def simulate_batch(
     return histories
 
 
-def _share(options: dict[str, Any], share: tuple[list, list, list]) -> list[History]:
+def _share(options: dict[str, RunOption], share: tuple[list, list, list]) -> list[History]:
     """One share of a batch, in a worker: the three lists as one batch."""
     vehicles, starts, inputs = share
     if all(x is None for x in inputs):
@@ -383,9 +393,9 @@ def _share(options: dict[str, Any], share: tuple[list, list, list]) -> list[Hist
 def _batch_on(
     executor: Executor,
     vehicles: list[Vehicle],
-    starts: list[Any],
-    inputs: list[Any],
-    options: dict[str, Any],
+    starts: list[TrimResult | InitialCondition],
+    inputs: list[InputSource | None],
+    options: dict[str, RunOption],
 ) -> list[History]:
     """:func:`simulate_batch` split over an executor's workers, gathered in order."""
     size = len(vehicles)
@@ -425,7 +435,7 @@ def replay(
     kind: str = "surfaces",
     dt: float | None = None,
     start: TrimResult | InitialCondition | None = None,
-    **options: Any,
+    **options: RunOption,
 ) -> History:
     """Re-fly a recorded history: its surface positions (FCS bypassed) or its pilot inputs.
 

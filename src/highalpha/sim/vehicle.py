@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -157,7 +156,7 @@ class Vehicle:
             )
 
     # ------------------------------------------------------------------ variants
-    def replace(self, **changes: Any) -> Vehicle:
+    def replace(self, **changes: object) -> Vehicle:
         """A copy with fields replaced (``fcs=...``, ``earth=...``, ``aerodynamics=False``...)."""
         return dataclasses.replace(self, **changes)
 
@@ -188,7 +187,7 @@ class Vehicle:
         }
         return np.array([defaults.get(name, 0.0) for name in self.model_channels()])
 
-    def with_fcs(self, **changes: Any) -> Vehicle:
+    def with_fcs(self, **changes: object) -> Vehicle:
         """A copy with FCS parameters changed (``fcs_on=False``, ``g_command_max=9.0``...)."""
         return self.replace(fcs=dataclasses.replace(self.fcs, **changes))
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
-from typing import Any, TypedDict, Unpack
+from typing import TypedDict, Unpack
 
 import numpy as np
 import pandas as pd
@@ -29,6 +29,7 @@ from highalpha.aircraft import AircraftData, F16Engine
 from highalpha.flight.record import FlightRecord
 from highalpha.identification.differentiation import Smoothing
 from highalpha.identification.extraction import COEFFICIENTS, Extraction, extract_coefficients
+from highalpha.jsonvalue import JsonValue
 from highalpha.synthetic.flight_test_point import TestPoint
 
 __all__ = [
@@ -100,7 +101,7 @@ class AccuracyReport:
     coefficients: dict[str, CoefficientAccuracy] = field(default_factory=dict)
     errors: pd.DataFrame | None = field(default=None, repr=False)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """Plain-JSON form (without the per-slice errors)."""
         return {
             "label": self.label,

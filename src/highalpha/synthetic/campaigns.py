@@ -23,9 +23,9 @@ from concurrent.futures import Executor
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
 from highalpha.aero import AeroModel
+from highalpha.jsonvalue import JsonValue
 from highalpha.parallel import executor_scope, map_batches
 from highalpha.sim.vehicle import Vehicle
 from highalpha.synthetic.errors import GenerationError
@@ -183,7 +183,7 @@ def generate_campaign(
     return points
 
 
-def load_campaign(folder: str | os.PathLike[str]) -> tuple[dict[str, Any], list[TestPoint]]:
+def load_campaign(folder: str | os.PathLike[str]) -> tuple[dict[str, JsonValue], list[TestPoint]]:
     """The index document and the test points of a campaign folder."""
     folder = Path(folder)
     path = folder / "campaign.json"

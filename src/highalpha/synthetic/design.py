@@ -36,10 +36,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
+from numpy.typing import NDArray
 
 from highalpha.aero import COEFFICIENTS, AeroModel
 from highalpha.correlation.attribution import sensitivity_model
@@ -52,6 +52,7 @@ from highalpha.correlation.colour import (
 from highalpha.correlation.findings import Finding
 from highalpha.database import Database, load_database
 from highalpha.identification import extract_coefficients
+from highalpha.jsonvalue import JsonValue
 from highalpha.synthetic.manoeuvres import MANOEUVRES, Manoeuvre, fly_manoeuvre, vehicle_for
 from highalpha.synthetic.sensors import SensorSuite, record_flight
 from highalpha.synthetic.truth import truth_frame
@@ -134,7 +135,7 @@ def fly_design_record(
     valid = np.asarray(extraction.valid, bool) & window
     truth = truth_frame(flown, time, vehicle.aircraft)
     state = extraction.state
-    columns: dict[str, Any] = {"time": time}
+    columns: dict[str, NDArray[np.float64]] = {"time": time}
     for name in model.inputs:
         if hasattr(state, name):
             columns[name] = np.asarray(getattr(state, name), float)
@@ -212,7 +213,7 @@ def _write(folder: Path, database: Database, records: Sequence[DesignRecord]) ->
     (folder / "design.json").write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
 
 
-def _read(folder: Path) -> tuple[dict[str, Any], dict[str, DesignRecord]]:
+def _read(folder: Path) -> tuple[dict[str, JsonValue], dict[str, DesignRecord]]:
     document = json.loads((folder / "design.json").read_text(encoding="utf-8"))
     if document.get("format") != DESIGN_FORMAT:
         raise DesignError(f"{folder}: not a {DESIGN_FORMAT} design set")
@@ -414,7 +415,7 @@ def design_table(
     table: str,
     alpha: tuple[float, float] | None = None,
     error: float = 0.1,
-) -> dict[str, Any]:
+) -> dict[str, JsonValue]:
     """Rank manoeuvres by what they tell about ``table`` (in ``alpha``, default each 10-deg band
     from 0 to 60) and propose flight conditions where none does.
 
@@ -428,7 +429,7 @@ def design_table(
     if table not in model.database.tables:
         raise DesignError(f"model {model.name} has no table {table!r}")
     bands = [alpha] if alpha is not None else list(BANDS)
-    out: dict[str, Any] = {"table": table, "coefficient": _users(model, table), "bands": []}
+    out: dict[str, JsonValue] = {"table": table, "coefficient": _users(model, table), "bands": []}
     proposals = []
     for band in bands:
         if band[1] <= band[0]:

@@ -41,8 +41,9 @@ flap and the open speed brake (as test-point configuration, not a pilot input).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any
 
+from highalpha.fcs import F16FcsParameters
+from highalpha.jsonvalue import JsonValue
 from highalpha.sim.inputs import Pulse, Ramp, Signal
 from highalpha.sim.trim import TrimResult, trim
 from highalpha.sim.vehicle import Vehicle
@@ -104,7 +105,7 @@ class ConfiguredManoeuvre(Manoeuvre):
             lef_deg=None if lef is None else float(lef),
         )
 
-    def flight_control(self) -> Any:
+    def flight_control(self) -> F16FcsParameters:
         options = dict(self.fcs)
         lef = options.pop(LEF_LOCKED, None)
         fcs = matv_fcs(**options)
@@ -112,7 +113,7 @@ class ConfiguredManoeuvre(Manoeuvre):
             fcs = replace(fcs, lef_on=False)
         return fcs
 
-    def describe(self) -> dict[str, Any]:
+    def describe(self) -> dict[str, JsonValue]:
         out = super().describe()
         out["configuration"] = {
             "speed_brake_deg": self.speed_brake_deg,
@@ -137,7 +138,7 @@ def _checks(
 def _multisine(
     alpha: float,
     suffix: str = "",
-    fcs: dict[str, Any] | None = None,
+    fcs: dict[str, JsonValue] | None = None,
     speed_brake_deg: float = 0.0,
     title: str = "",
 ) -> Manoeuvre:

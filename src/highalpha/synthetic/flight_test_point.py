@@ -29,13 +29,13 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 
 from highalpha.flight.record import FlightRecord, read_record
+from highalpha.jsonvalue import JsonValue
 from highalpha.sim import RecordedInput
 from highalpha.synthetic.errors import GenerationError
 from highalpha.synthetic.manoeuvre_definition import Manoeuvre
@@ -65,7 +65,7 @@ class TestPoint:
     __test__ = False  # not a pytest class
 
     folder: Path
-    description: dict[str, Any]
+    description: dict[str, JsonValue]
 
     @property
     def label(self) -> str:

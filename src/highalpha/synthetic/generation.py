@@ -13,11 +13,11 @@ import os
 import shutil
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from highalpha.jsonvalue import JsonValue
 from highalpha.sim.vehicle import Vehicle
 from highalpha.synthetic.checks import evaluate_checks
 from highalpha.synthetic.errors import GenerationError
@@ -176,7 +176,7 @@ def generate(
     return TestPoint(folder, description)
 
 
-def _fcs_summary(vehicle: Vehicle) -> dict[str, Any]:
+def _fcs_summary(vehicle: Vehicle) -> dict[str, JsonValue]:
     fcs = vehicle.fcs
     return {
         "alpha_command_above_deg": fcs.limiter_alpha2_deg,
@@ -189,7 +189,7 @@ def _fcs_summary(vehicle: Vehicle) -> dict[str, Any]:
     }
 
 
-def json_fallback(value: object) -> Any:
+def json_fallback(value: object) -> JsonValue:
     """JSON value of what :func:`json.dumps` cannot write: numpy scalars and arrays as numbers
     and lists, anything else (paths...) as its string."""
     if isinstance(value, np.generic):

@@ -9,9 +9,9 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 from highalpha.fcs import F16FcsParameters
+from highalpha.jsonvalue import JsonValue
 from highalpha.sim.inputs import Signal
 from highalpha.sim.trim import TrimResult, trim
 from highalpha.sim.vehicle import Vehicle
@@ -120,7 +120,7 @@ class Manoeuvre:
             hands_off=self.hands_off,
         )
 
-    def describe(self) -> dict[str, Any]:
+    def describe(self) -> dict[str, JsonValue]:
         """Plain-JSON description (for a test point's description file)."""
 
         def points(value: TargetPoints) -> float | str | list[list[float | str]] | None:

@@ -7,8 +7,8 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
+from highalpha.jsonvalue import JsonValue
 from highalpha.safeyaml import load_yaml_text
 from highalpha.synthetic.errors import GenerationError
 from highalpha.synthetic.manoeuvres import manoeuvre
@@ -70,7 +70,7 @@ class CampaignPlan:
                     raise GenerationError(f"campaign {self.name!r}: bad label {label!r}")
         object.__setattr__(self, "points", points)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """Plain-JSON form."""
         return {
             "name": self.name,
@@ -90,7 +90,7 @@ class CampaignPlan:
         }
 
     @classmethod
-    def from_dict(cls, document: Mapping[str, Any]) -> CampaignPlan:
+    def from_dict(cls, document: Mapping[str, JsonValue]) -> CampaignPlan:
         """From :meth:`to_dict` (or a JSON/YAML plan file's content)."""
         try:
             return cls(

@@ -30,7 +30,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -38,6 +37,7 @@ import pandas as pd
 from highalpha.aircraft import AircraftData, load_aircraft
 from highalpha.flight.airdata import flow_at_sensors
 from highalpha.flight.record import FlightRecord
+from highalpha.jsonvalue import JsonValue
 from highalpha.sim.history import History
 from highalpha.units import STANDARD_GRAVITY_FT_S2
 
@@ -346,7 +346,7 @@ def _dropouts(
     return events
 
 
-def describe(sensors: SensorSuite) -> dict[str, Any]:
+def describe(sensors: SensorSuite) -> dict[str, JsonValue]:
     """The sensor suite as plain data (for a record's description and provenance)."""
     return {
         "rate_hz": sensors.rate_hz,

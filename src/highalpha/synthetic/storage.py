@@ -6,12 +6,13 @@ import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+from highalpha.jsonvalue import JsonValue
 
 __all__ = ["TRUTH_FROM_INPUTS", "compact_truth", "recompress_record", "write_float32_parquet"]
 
@@ -21,7 +22,9 @@ TRUTH_FROM_INPUTS = ("dh", "da", "dr", "dlef", "dsb", "nozzle_pitch", "nozzle_ya
 _ZSTD_LEVEL = 19
 
 
-def write_float32_parquet(frame: pd.DataFrame, path: Path, metadata: Mapping[str, Any]) -> None:
+def write_float32_parquet(
+    frame: pd.DataFrame, path: Path, metadata: Mapping[str, JsonValue]
+) -> None:
     """Parquet with float32 values (time kept float64), byte-stream-split and zstd.
 
     Why float32: the truth and input files are most of a campaign's size, and float32's relative
@@ -83,7 +86,7 @@ def recompress_record(path: Path, quantised: Mapping[str, float]) -> None:
 
 def compact_truth(
     truth: pd.DataFrame, inputs: pd.DataFrame, dt: float
-) -> tuple[pd.DataFrame, dict[str, Any]]:
+) -> tuple[pd.DataFrame, dict[str, JsonValue]]:
     """The truth frame as stored: without the channels the inputs file holds at the same
     instants (the surface positions, the same float32 values, at every simulation step) and
     without components identically zero (e.g. the speed brake's when it stays in); the layout

@@ -6,11 +6,11 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from highalpha.jsonvalue import JsonValue
 from highalpha.sim.inputs import Signal
 from highalpha.synthetic.errors import PilotError
 
@@ -151,9 +151,9 @@ class PilotTargets:
         """True inside a hands-off window of ``axis``."""
         return any(a <= time < b for a, b in self.hands_off.get(axis, ()))
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """Plain-JSON form (open-loop inputs as their repr)."""
-        out: dict[str, Any] = {}
+        out: dict[str, JsonValue] = {}
         for name in ("alpha", "beta", "bank", "throttle"):
             schedule = getattr(self, name)
             out[name] = None if schedule is None else schedule.to_dict()

@@ -17,11 +17,12 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping, Sequence
 from enum import StrEnum
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from highalpha.jsonvalue import JsonValue
 from highalpha.tables.lookup import (
     MAX_DIMENSIONS,
     POLICY_CLAMP,
@@ -206,7 +207,7 @@ class Table:
         values: ArrayLike,
         unit: str = "",
         out_of_range: OutOfRange | str | Sequence[OutOfRange | str] = OutOfRange.CLAMP,
-        provenance: Mapping[str, Any] | None = None,
+        provenance: Mapping[str, JsonValue] | None = None,
     ) -> None:
         if not name or not isinstance(name, str):
             raise TableError(f"table needs a non-empty name, got {name!r}")
@@ -306,7 +307,7 @@ class Table:
 
     __hash__ = None  # type: ignore[assignment]  # mutable provenance: not hashable
 
-    def replace(self, **changes: Any) -> Table:
+    def replace(self, **changes: object) -> Table:
         """A copy with some of ``name, axes, values, unit, out_of_range, provenance`` replaced."""
         fields = {
             "name": self.name,

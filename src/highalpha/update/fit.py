@@ -61,12 +61,13 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import sparse
 from scipy.stats import norm
 
+from highalpha.aero.buildup import Component
 from highalpha.aero.model import AeroModel
 from highalpha.correlation.attribution import (
     ACCURACY_FLOOR,
@@ -80,6 +81,7 @@ from highalpha.correlation.colour import (
     residual_autocorrelation,
 )
 from highalpha.database.edits import Edit, EditError
+from highalpha.jsonvalue import JsonValue
 
 #: Two-sided normal quantile of a 95 % interval.
 Z95 = float(norm.isf(0.025))
@@ -127,7 +129,7 @@ class TableFit:
     resolution: np.ndarray
     determined: np.ndarray
     changed: np.ndarray
-    summary: dict[str, Any] = field(default_factory=dict)
+    summary: dict[str, JsonValue] = field(default_factory=dict)
 
     @property
     def observed(self) -> np.ndarray:
@@ -143,7 +145,7 @@ class TableFit:
         """Breakpoint values of a cell, by variable."""
         return {name: float(values[i]) for (name, values), i in zip(self.axes, index, strict=True)}
 
-    def cells(self, which: str = "changed") -> list[dict[str, Any]]:
+    def cells(self, which: str = "changed") -> list[dict[str, JsonValue]]:
         """Every ``changed`` (or ``determined``) cell: where, correction, sigma, information."""
         mask = self.changed if which == "changed" else self.determined
         scale = float(self.summary.get("median_sigma", 1.0)) ** 2
@@ -163,7 +165,7 @@ class TableFit:
             )
         return out
 
-    def largest(self) -> dict[str, Any] | None:
+    def largest(self) -> dict[str, JsonValue] | None:
         """The largest change: where and how much (None when nothing changed)."""
         if not self.changed.any():
             return None
@@ -174,7 +176,7 @@ class TableFit:
             "sigma": float(self.sigma[index]),
         }
 
-    def acts_on(self, model: AeroModel, slices: Mapping[str, Any]) -> np.ndarray:
+    def acts_on(self, model: AeroModel, slices: Mapping[str, ArrayLike]) -> np.ndarray:
         """Per slice, the share of its interpolation weight on changed cells (the smallest
         over the components using the table): 1 where the correction acts on every corner."""
         inputs = {k: np.asarray(slices[k], float) for k in model.inputs if k in slices}
@@ -205,7 +207,7 @@ class TableFit:
             ),
         )
 
-    def report(self) -> dict[str, Any]:
+    def report(self) -> dict[str, JsonValue]:
         """Cells determined and changed, the largest change, the residual colour."""
         determined = self.determined
         return {
@@ -285,7 +287,7 @@ class _Chunk:
     dt: float
 
 
-def _table_specs(model: AeroModel, tables: Sequence[str]) -> dict[str, list[Any]]:
+def _table_specs(model: AeroModel, tables: Sequence[str]) -> dict[str, list[Component]]:
     specs = {}
     for name in tables:
         if name not in model.database.tables:
@@ -302,8 +304,8 @@ def _table_specs(model: AeroModel, tables: Sequence[str]) -> dict[str, list[Any]
 
 def _chunks(
     model: AeroModel,
-    slices: Iterable[Mapping[str, Any]],
-    specs: Mapping[str, list[Any]],
+    slices: Iterable[Mapping[str, ArrayLike]],
+    specs: Mapping[str, list[Component]],
     by_coefficient: Mapping[str, list[str]],
     offsets: Mapping[str, int],
 ) -> dict[str, list[_Chunk]]:
@@ -370,7 +372,7 @@ def _weights(chunks: Sequence[_Chunk]) -> tuple[list[np.ndarray], float]:
 
 def fit_corrections(
     model: AeroModel,
-    slices: Iterable[Mapping[str, Any]],
+    slices: Iterable[Mapping[str, ArrayLike]],
     tables: Sequence[str],
     smoothness: float = 0.0,
     *,
@@ -472,7 +474,7 @@ def _solve(
     min_change: float | None,
     max_lag_s: float,
     shapes: Sequence[tuple[int, tuple[int, ...]]],
-) -> dict[str, Any]:
+) -> dict[str, JsonValue]:
     """The joint fit of one coefficient's cells (see the module docstring)."""
     slices = int(sum(np.isfinite(c.residual).sum() for c in chunks))
     if slices == 0:

@@ -41,7 +41,6 @@ from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -56,6 +55,7 @@ from highalpha.identification.reconstruction import (
     Reconstruction,
     corrected_record,
 )
+from highalpha.jsonvalue import JsonValue
 from highalpha.parallel import executor_scope, map_batches
 from highalpha.safeyaml import load_yaml_text
 from highalpha.sim import Vehicle
@@ -121,7 +121,7 @@ class Dispersion:
         """True when nothing is dispersed."""
         return not (self.tables or self.mass or self.sensors)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """Plain summary (JSON)."""
         tables = {
             name: (
@@ -163,7 +163,7 @@ def load_dispersion(path: str | os.PathLike[str]) -> Dispersion:
     unknown = sorted(set(document) - {"tables", "mass", "sensors"})
     if unknown:
         raise DispersionError(f"{where}: unknown section {unknown[0]!r} (tables, mass, sensors)")
-    parts: dict[str, dict[str, Any]] = {}
+    parts: dict[str, dict[str, JsonValue]] = {}
     for section in ("tables", "mass", "sensors"):
         value = document.get(section) or {}
         if not isinstance(value, dict):
@@ -480,7 +480,7 @@ class MonteCarloResult:
                 columns[f"{channel}.p{p:g}"] = row
         return pd.DataFrame(columns)
 
-    def summary(self) -> dict[str, Any]:
+    def summary(self) -> dict[str, JsonValue]:
         """JSON-friendly summary."""
         diverged = sum(1 for f in self.failing if "diverged" in f)
         return {

@@ -37,7 +37,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -45,6 +44,7 @@ import pandas as pd
 from highalpha.aero import AeroModel
 from highalpha.database import Edit, apply_edits
 from highalpha.fcs import layout as fcs_layout
+from highalpha.jsonvalue import JsonValue
 from highalpha.sim import (
     History,
     InitialCondition,
@@ -123,7 +123,7 @@ class ReplayResult:
         judged = self.comparison["passed"].dropna()
         return [c for c, ok in judged.items() if not ok]
 
-    def row(self) -> dict[str, Any]:
+    def row(self) -> dict[str, JsonValue]:
         """Plain summary (for tables and JSON)."""
         table = self.comparison
 

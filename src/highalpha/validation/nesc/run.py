@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
+from highalpha.jsonvalue import JsonValue
 from highalpha.validation.nesc.allowance import reference_allowance
 from highalpha.validation.nesc.cases import case_definition
 from highalpha.validation.nesc.compare import (
@@ -43,7 +43,7 @@ def run_case_with_allowance(
     return result, compare(result, runs, allowance), runs, allowance
 
 
-def case_summary(result: SimulationResult, comparison: CaseComparison) -> dict[str, Any]:
+def case_summary(result: SimulationResult, comparison: CaseComparison) -> dict[str, JsonValue]:
     """The comparison as a JSON-able dict, with the case's title, timing and trim."""
     summary = comparison.as_dict()
     summary["title"] = result.case.title
