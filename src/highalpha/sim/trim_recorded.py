@@ -4,13 +4,9 @@ A vehicle with no engine model (an aircraft file flown with its declared surface
 :mod:`highalpha.sim.generic`) has no throttle and no compiled FCS. Its trim is still the root of
 the equations of :mod:`highalpha.sim.trim_solver`, with other unknowns:
 
-=======================  ============================================  ========================
-lateral surfaces         unknowns                                      equations (all zero)
-=======================  ============================================  ========================
-roll and yaw declared,   alpha, beta, the surfaces of roles ``pitch``,  udot, vdot, wdot,
-none held                ``roll`` and ``yaw``, a thrust T               pdot, qdot, rdot
-otherwise                alpha, the ``pitch`` surface, T (beta = 0)    udot, wdot, qdot
-=======================  ============================================  ========================
+- roll and yaw surfaces declared and not held: unknowns alpha, beta, the surfaces of roles
+  ``pitch``, ``roll`` and ``yaw`` and the thrust T; equations udot, vdot, wdot, pdot, qdot, rdot;
+- otherwise: unknowns alpha, the ``pitch`` surface and T (beta = 0); equations udot, wdot, qdot.
 
 The thrust acts along the aircraft's unit thrust axis ``e`` at its thrust point ``r_T`` (the c.g.
 if none): force ``F = T e``, moment about the c.g. ``M = (r_T - r_cg) x F``, which fill the six
