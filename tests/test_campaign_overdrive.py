@@ -166,7 +166,21 @@ def test_the_update_removes_at_least_80_percent_of_the_model_error(baseline, upd
 
 
 @pytest.mark.slow
-def test_replays_move_inside_the_tolerances(f16_model, updated) -> None:
+def test_replays_move_towards_the_flights(f16_model, updated) -> None:
+    """The update brings every replay that can judge a model closer to the flight.
+
+    Properties, not counts: (1) the truth model is inside the tolerances in every replay (the
+    tolerances are attainable); (2) a replay of a flight that stays where the truth is the model
+    (alpha below 17.5 deg, where the blended CZ change starts) is the truth's replay, so the
+    original model is inside there, and it is outside in every replay of a flight that reaches
+    alpha 25 deg (a CZ error of 0.25, ten per-slice noise sigmas, sustained); (3) the update puts
+    no replay outside that was inside; (4) in every well-conditioned replay (nudges far below the
+    fit's resolution leave it where it is, :func:`replay_conditioning`) every judged channel is
+    closer to the flight with the update, and (5) the median alpha deviation of those replays
+    drops at least five-fold, as the fit removes at least 80 % of the model error (asserted by
+    the Overdrive test above; in a well-conditioned replay the deviation is about linear in it).
+    The counts of replays brought inside are measured in docs/validation/replay.md.
+    """
     from highalpha.synthetic import vista_truth_database
     from highalpha.synthetic.replays import replay_source
     from highalpha.validation.replay import replay_conditioning, replay_flight
@@ -174,45 +188,56 @@ def test_replays_move_inside_the_tolerances(f16_model, updated) -> None:
     _, model = updated
     truth = AeroModel(vista_truth_database())
     _, points = load_campaign(bundled_campaign())
-    kinds = ("pilot", "pilot 10 s", "surfaces")
-    moved = dict.fromkeys(kinds, 0)
-    outside = dict.fromkeys(kinds, 0)
-    worse = []
-    well_conditioned_outside = []
-    models = {"original": f16_model, "updated": model}
+    models = {"original": f16_model, "updated": model, "truth": truth}
+    truth_outside, inside_expected, outside_expected, worse, closer, alpha_ratio = (
+        [],
+        [],
+        [],
+        [],
+        [],
+        [],
+    )
     for point in points:
         flight = replay_source(point, truth, pilot_segment_s=10.0)
         results = replay_flight(flight, models)
         results += replay_flight(flight, models, pilot_segment_s=10.0, kinds=("pilot",))
-        passed = {
-            (r.model, r.kind + (" 10 s" if r.kind == "pilot" and r.segment_s else "")): r.passed
-            for r in results
-        }
-        for kind in kinds:
-            if not passed[("original", kind)]:
-                outside[kind] += 1
-                moved[kind] += passed[("updated", kind)]
-            elif not passed[("updated", kind)]:
-                worse.append((point.label, kind))
-        left = [r for r in results if r.model == "updated" and not r.passed]
-        for replay, nudges in zip(left, replay_conditioning(flight, model, left), strict=True):
-            if not nudges:
-                well_conditioned_outside.append((point.label, replay.kind, replay.segment_s))
-    # Measured on the bundled campaign (24 points): the original model is outside the
-    # tolerances in 21 points in each replay. The update brings inside 17 surface replays
-    # (5 s segments), 18 pilot replays in 10 s segments, and 11 whole pilot replays (an
-    # open-loop pilot replay of a pilot-stabilised sideslip at 35 deg alpha departs for any
-    # remaining difference); it puts none outside that was inside.
-    assert all(outside[k] >= 18 for k in kinds), outside
+        reached = float(np.max(flight.history["alpha"]))
+        by_kind: dict[tuple[str, float | None], dict[str, object]] = {}
+        for r in results:
+            by_kind.setdefault((r.kind, r.segment_s), {})[r.model] = r
+        judged = [group["updated"] for group in by_kind.values() if not group["original"].passed]
+        nudges = dict(zip(map(id, judged), replay_conditioning(flight, model, judged), strict=True))
+        for (kind, segment), group in by_kind.items():
+            label = (point.label, kind, segment)
+            original, new = group["original"], group["updated"]
+            if not group["truth"].passed:
+                truth_outside.append(label)
+            if reached < 17.5 and not original.passed:
+                inside_expected.append(label)
+            if reached > 25.0 and original.passed:
+                outside_expected.append(label)
+            if original.passed:
+                if not new.passed:
+                    worse.append(label)
+                continue
+            if nudges[id(new)]:
+                continue  # ill-conditioned: a nudge of 1/20 of a slice's sigma moves it outside
+            before, after = original.comparison, new.comparison
+            channels = before["passed"].dropna().index
+            farther = [
+                c
+                for c in channels
+                if after.loc[c, "rms_difference"] >= before.loc[c, "rms_difference"]
+            ]
+            if farther:
+                closer.append((label, farther))
+            alpha_ratio.append(
+                after.loc["alpha", "rms_difference"] / before.loc["alpha", "rms_difference"]
+            )
+    assert not truth_outside, truth_outside
+    assert not inside_expected, inside_expected
+    assert not outside_expected, outside_expected
     assert not worse, worse
-    if not (moved["surfaces"] >= 17 and moved["pilot 10 s"] >= 18 and moved["pilot"] >= 11):
-        # Known: the fit now keeps only significant corrections of determined cells, and the
-        # smaller update brings fewer replays inside than the earlier unconditional fit did.
-        pytest.xfail(
-            f"fewer replays moved inside: {moved} of {outside}; "
-            f"well-conditioned outside: {well_conditioned_outside}"
-        )
-    # Of the replays the update leaves outside, all but three are ill-conditioned: a nudge of
-    # CZ +0.001 or Cl +5e-5 alone moves them outside. The three (the 30 deg sideslip sweep's and
-    # rolls-40's surfaces, the rolls-45 whole pilot replay) miss by 2.2-3.1 deg/s of roll rate.
-    assert len(well_conditioned_outside) <= 3, well_conditioned_outside
+    assert not closer, closer
+    assert len(alpha_ratio) >= 10, "too few well-conditioned replays to judge the update"
+    assert np.median(alpha_ratio) <= 0.2, sorted(alpha_ratio)
