@@ -49,22 +49,6 @@ def test_manoeuvre_flies_and_passes_its_checks(flights, name) -> None:
     assert "envelope" in kinds and "track" in kinds
 
 
-# What the report's regimes need, measured on the flights (deg; nz in g).
-REACHED = {
-    "alpha-sweep-tv": ("alpha", 60.0, None),
-    "alpha-sweep-tv-15k": ("alpha", 58.0, None),
-    "sideslip-sweep-35-neg": ("beta", None, -19.5),
-    "sideslip-sweep-35-pos": ("beta", 4.5, None),
-    "wind-up-turn": ("alpha", 35.0, None),
-    "wind-up-turn-15k": ("nz", 4.5, None),
-    "rolls-20": ("phi", 60.0, None),
-    "rolls-30": ("phi", 90.0, None),
-    "rolls-40": ("phi", 60.0, None),
-    "rolls-45": ("alpha", 44.0, None),
-    "departure-50": ("phi", 60.0, None),
-    "departure-45": ("beta", 12.0, None),
-}
-
 # Alpha (deg) of the stabilised points, and the sideslip (deg) each sweep reaches either side.
 STABILISED = {
     "doublets-5": (5.0, None),
@@ -104,14 +88,45 @@ def test_stabilised_points_hold_their_alpha_and_excite_each_axis(flights, name) 
         assert frame["da"].max() > 10.0 and frame["da"].min() < -10.0
 
 
-@pytest.mark.parametrize("name", list(REACHED))
-def test_the_regime_of_the_report_is_reached(flights, name) -> None:
-    channel, at_least, at_most = REACHED[name]
+def _commanded_extremes(item, channel: str) -> list[float]:
+    """The largest and smallest value the manoeuvre's schedule commands in ``channel`` (numbers
+    only: "trim" points are the start, not a target)."""
+    points = getattr(item, {"phi": "bank"}.get(channel, channel))
+    if points is None or isinstance(points, str | int | float):
+        values = [float(points)] if isinstance(points, int | float) else []
+    else:
+        values = [float(v) for _, v in points if not isinstance(v, str)]
+    return [max(values), min(values)] if values else []
+
+
+def _scheduled(item, channel: str) -> tuple[float, float, float] | None:
+    """Largest and smallest value the schedule commands in ``channel``, and the manoeuvre's own
+    track tolerance there; None if the channel is not scheduled to change or not tracked."""
+    tolerances = [c.tolerance for c in item.checks if c.kind == "track" and c.channel == channel]
+    extremes = _commanded_extremes(item, channel)
+    if not tolerances or not extremes or extremes[0] == extremes[1]:
+        return None
+    return extremes[0], extremes[1], max(tolerances)
+
+
+SCHEDULED = [
+    (name, channel)
+    for name, item in MANOEUVRES.items()
+    for channel in ("alpha", "beta", "phi")
+    if _scheduled(item, channel) is not None
+]
+
+
+@pytest.mark.parametrize(("name", "channel"), SCHEDULED)
+def test_the_flight_reaches_the_extremes_its_schedule_commands(flights, name, channel) -> None:
+    """Alpha, sideslip and bank reach the extreme values the manoeuvre's targets command, within
+    the tracking tolerance the manoeuvre itself declares for that channel (the accuracy the
+    pilot is asked to fly to; the reference is the schedule, not a flight). Open-loop inputs
+    have no target: their excitation is judged by the design's information."""
+    top, bottom, tolerance = _scheduled(MANOEUVRES[name], channel)
     values = flights[name].frame[channel].to_numpy()
-    if at_least is not None:
-        assert values.max() >= at_least
-    if at_most is not None:
-        assert values.min() <= at_most
+    assert values.max() >= top - tolerance, (top, values.max(), tolerance)
+    assert values.min() <= bottom + tolerance, (bottom, values.min(), tolerance)
 
 
 def test_sideslip_sweep_holds_35_deg_alpha_while_sideslip_is_large(flights) -> None:
