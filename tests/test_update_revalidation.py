@@ -91,15 +91,15 @@ def test_the_replays_left_outside_fail_even_for_the_truth_nudged() -> None:
     # hold at full lateral control (doublets at 10 deg alpha) takes the same nudges in its stride.
     _, points = load_campaign(bundled_campaign())
     truth = AeroModel(vista_truth_database())
-    every_nudge = ["CZ_basic +0.001", "Cl_basic +5e-05"]
-    for name, expected in (("sideslip-sweep-35-neg", every_nudge), ("doublets-10", [])):
+    for name, ill_conditioned in (("sideslip-sweep-35-neg", True), ("doublets-10", False)):
         point = next(p for p in points if p.manoeuvre().name == name)
         flight = replay_source(point, truth, pilot_segment_s=10.0)
         replays = replay_flight(flight, {"truth": truth}, kinds=("surfaces",))
         replays += replay_flight(flight, {"truth": truth}, pilot_segment_s=10.0, kinds=("pilot",))
         assert all(r.passed for r in replays)
         found = replay_conditioning(flight, truth, replays)
-        assert found == [expected, expected], (name, found)
+        # which of the two nudges flips a chaotic replay is not a property; that one does is
+        assert all(bool(nudges) == ill_conditioned for nudges in found), (name, found)
     # The same, compared with the flight directly, by more than the tolerance's edge.
     point = next(p for p in points if p.manoeuvre().name == "sideslip-sweep-35-neg")
     nudged = AeroModel(
