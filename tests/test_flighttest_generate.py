@@ -18,6 +18,7 @@ from highalpha.synthetic import (
     CampaignPlan,
     GenerationError,
     PlannedPoint,
+    Schedule,
     SensorSuite,
     bundled_campaign,
     generate,
@@ -232,33 +233,76 @@ def test_the_bundled_campaign_is_the_documented_one() -> None:
         bundled_campaign("nope")
 
 
-def test_the_bundled_campaign_excites_both_truth_differences_and_the_rest() -> None:
-    """Seconds of flight (50 Hz truth samples / 50) in each region of the truth: where it
-    differs from the model (normal force 22.5..50 deg alpha; rolling moment at negative
-    sideslip 35..45 deg, blended from 30 and to 50) and where it is the model."""
+def _target(points, start: float) -> Schedule | None:
+    """A manoeuvre's target as a schedule, "trim" standing for the flight's start value."""
+    if points is None:
+        return None
+    if isinstance(points, str | int | float):
+        return Schedule.constant(start if isinstance(points, str) else float(points))
+    return Schedule(
+        tuple(float(t) for t, _ in points),
+        tuple(start if isinstance(v, str) else float(v) for _, v in points),
+    )
+
+
+def _tracked_within(item, channel: str, time: np.ndarray) -> np.ndarray:
+    """The tolerance the manoeuvre's passed track checks bound ``channel`` by at each time
+    (inf where no check covers it)."""
+    bound = np.full(time.shape, np.inf)
+    for check in item.checks:
+        if check.kind == "track" and check.channel == channel:
+            inside = (time >= check.window[0]) & (time <= check.window[1])
+            bound[inside] = np.minimum(bound[inside], check.tolerance)
+    return bound
+
+
+#: Regions of the truth (alpha range, sideslip condition): where it differs from the model
+#: (normal force 22.5..50 deg; rolling moment at negative sideslip 35..45, blended from 30 and
+#: to 50) and where it is the model.
+REGIONS = {
+    "normal_force": ((22.5, 50.0), None),
+    "rolling_moment": ((30.0, 50.0), ("<", -1.0)),
+    "rolling_moment_large": ((33.0, 45.0), ("<", -5.0)),
+    "low_alpha": ((-90.0, 17.5), None),
+    "deep_stall": ((55.0, 90.0), None),
+    "positive_sideslip": ((30.0, 50.0), (">", 1.0)),
+}
+
+
+def _in_region(alpha, beta, region, alpha_margin, beta_margin) -> np.ndarray:
+    (low, high), side = region
+    inside = (alpha >= low + alpha_margin) & (alpha <= high - alpha_margin)
+    if side is not None:
+        sign, edge = side
+        inside &= beta < edge - beta_margin if sign == "<" else beta > edge + beta_margin
+    return inside
+
+
+def test_the_bundled_campaign_flies_every_region_its_plan_commands() -> None:
+    """Seconds of flight (50 Hz truth samples) in each region of the truth, against the seconds
+    the plan guarantees: the instants where the targets lie inside the region by more than the
+    tolerance the passed track checks hold alpha and sideslip to. The plan must command every
+    region (the campaign's purpose), and the flights must be there at least that long."""
     _, points = load_campaign(bundled_campaign("vista_demo"))
-    seconds = dict.fromkeys(
-        ("normal_force", "rolling_moment", "rolling_moment_large", "low_alpha", "deep_stall",
-         "positive_sideslip"), 0.0,
-    )  # fmt: skip
+    flown = dict.fromkeys(REGIONS, 0.0)
+    guaranteed = dict.fromkeys(REGIONS, 0.0)
     for point in points:
+        item = point.manoeuvre()
         truth = point.truth()
+        time = truth["time"].to_numpy()
         alpha, beta = truth["alpha"].to_numpy(), truth["beta"].to_numpy()
-        mirrored = (alpha >= 30.0) & (alpha <= 50.0)
-        inside = {
-            "normal_force": (alpha >= 22.5) & (alpha <= 50.0),
-            "rolling_moment": mirrored & (beta < -1.0),
-            "rolling_moment_large": (alpha >= 33.0) & (alpha <= 45.0) & (beta < -5.0),
-            "low_alpha": alpha < 17.5,
-            "deep_stall": alpha > 55.0,
-            "positive_sideslip": mirrored & (beta > 1.0),
-        }
-        for name, where in inside.items():
-            seconds[name] += np.count_nonzero(where) / 50.0
-    # measured: 590, 93, 51, 152, 23, 74 s (the 9-point campaign: 215, 40, 23, 58, 15, 30)
-    assert seconds["normal_force"] > 500.0
-    assert seconds["rolling_moment"] > 80.0
-    assert seconds["rolling_moment_large"] > 40.0  # the two -20 deg sweeps and the 40 deg one
-    assert seconds["low_alpha"] > 120.0  # the linear range the update must leave alone
-    assert seconds["deep_stall"] > 15.0
-    assert seconds["positive_sideslip"] > 60.0  # the other side of the asymmetry
+        alpha_target = _target(item.alpha, float(alpha[0]))
+        beta_target = _target(item.beta, float(beta[0]))
+        alpha_bound = _tracked_within(item, "alpha", time)
+        beta_bound = _tracked_within(item, "beta", time)
+        for name, region in REGIONS.items():
+            flown[name] += np.count_nonzero(_in_region(alpha, beta, region, 0.0, 0.0)) / 50.0
+            if alpha_target is None or beta_target is None:
+                continue
+            sure = _in_region(
+                alpha_target(time), beta_target(time), region, alpha_bound, beta_bound
+            )
+            guaranteed[name] += np.count_nonzero(sure & np.isfinite(alpha_bound)) / 50.0
+    for name in REGIONS:
+        assert guaranteed[name] > 0.0, (name, "the plan commands no flight there")
+        assert flown[name] >= guaranteed[name], (name, flown[name], guaranteed[name])
