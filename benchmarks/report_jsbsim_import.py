@@ -11,8 +11,9 @@ FCS; highalpha flew the imported aircraft from JSBSim's first state with JSBSim'
 propulsion (FCS none); "yes" when every motion channel stays within RESIMULATION_TOLERANCES
 (worst channel's largest difference as a fraction of its tolerance given).
 
-Usage: ``python benchmarks/report_jsbsim_import.py [--states N] [--seed S]``. Prints a markdown
-table (the one in docs/validation/jsbsim_import.md); the last line is JSON.
+Usage: ``python benchmarks/report_jsbsim_import.py [NAME ...] [--states N] [--seed S]`` (no
+names: every aircraft). Prints a markdown table (the one in docs/validation/jsbsim_import.md);
+the last line is JSON.
 """
 
 from __future__ import annotations
@@ -107,13 +108,18 @@ def _refusal(message: str) -> str:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("names", nargs="*", help="aircraft folders (default: all)")
     parser.add_argument("--states", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
     arguments = parser.parse_args()
     import_jsbsim()
     folder = aircraft_root() / "aircraft"
-    names = sorted(p.name for p in folder.iterdir() if p.is_dir())
-    templates = sorted(p.name for p in folder.iterdir() if p.is_file() and p.suffix == ".xml")
+    names = arguments.names or sorted(p.name for p in folder.iterdir() if p.is_dir())
+    templates = (
+        []
+        if arguments.names
+        else sorted(p.name for p in folder.iterdir() if p.is_file() and p.suffix == ".xml")
+    )
     rows = [_row(name, arguments.states, arguments.seed) for name in names]
     version = jsbsim_version()
     print(f"JSBSim {version}: {len(names)} aircraft folders, {arguments.states} states each")

@@ -28,6 +28,9 @@ EXPRESSIONS = [
     "clip(da, -2, 3) / (1 + abs(q))",
     "sqrt(abs(beta)) * sind(da) + cosd(beta) - sin(q) * cos(da) + tan(q / 4)",
     "eta(da * 3) * eta(beta)",
+    # q / 2 leaves [-1, 1] in some draws: NaN there, in numpy as in the kernel
+    "asin(q / 2) + acos(clip(da / 9, -1, 1)) * atan(beta) - atan2(beta, da)",
+    "exp(q) / (1 + ln(1 + abs(beta))) + log10(1 + dlef) + floor(da) - ceil(beta)",
     "2.5",
     "q",
 ]

@@ -19,6 +19,10 @@ from typer.testing import CliRunner
 
 from highalpha.aero import AeroModel
 from highalpha.cli import app
+from highalpha.database import load_database
+from highalpha.daveml import daveml_string, parse_daveml
+from highalpha.daveml.export import database_to_daveml
+from highalpha.daveml.export_record import evaluate_exported
 from highalpha.jsbsim import REFUSED, JSBSimImportError, convert_aircraft, import_aircraft
 
 HAVE_JSBSIM = importlib.util.find_spec("jsbsim") is not None
@@ -158,10 +162,28 @@ SYNTHETIC_A = f"""
   </axis>
 """
 
-# X/Y/Z in stability axes, wind-axis moments.
+# X/Y/Z in stability axes, wind-axis moments; the inverse trigonometric, exponential,
+# logarithm and rounding elements inside their domains.
 SYNTHETIC_B = f"""
   <axis name="X" frame="STABILITY">
    {_force("CX0", "<value>-0.04</value>")}
+   {
+    _force(
+        "CXf",
+        '''<value>0.01</value>
+     <sum><asin><sin><property>aero/alpha-rad</property></sin></asin>
+      <acos><cos><property>aero/beta-rad</property></cos></acos>
+      <atan><property>velocities/mach</property></atan>
+      <atan2><property>aero/beta-rad</property><property>aero/alpha-rad</property></atan2>
+      <exp><property>velocities/mach</property></exp>
+      <ln><sum><value>2</value><property>velocities/mach</property></sum></ln>
+      <log10><sum><value>2</value><property>aero/alpha-rad</property></sum></log10>
+      <log2><sum><value>3</value><property>aero/beta-rad</property></sum></log2>
+      <floor><product><value>4</value><property>velocities/mach</property></product></floor>
+      <ceil><quotient><property>aero/alpha-deg</property><value>10</value></quotient></ceil>
+     </sum>''',
+    )
+}
   </axis>
   <axis name="Z" frame="STABILITY">
    {_force("CZa", "<property>aero/alpha-rad</property><value>-4.5</value>")}
@@ -248,7 +270,7 @@ def test_axial_normal_forces_and_stability_moments_are_turned_to_body_axes(tmp_p
 
 @pytest.mark.parametrize(
     "element",
-    ["ifthen", "lt", "atan2", "floor", "random", "switch", "integer", "fraction", "exp"],
+    ["ifthen", "lt", "and", "random", "switch", "integer", "fraction", "mod", "roundmultiple"],
 )
 def test_unsupported_elements_are_refused_in_one_line_with_file_and_line(tmp_path, element):
     operands = "<value>1</value><value>2</value><value>3</value>"
@@ -284,14 +306,14 @@ def test_malformed_functions_are_one_line_errors(tmp_path, element, message):
 
 
 def test_refusal_on_the_command_line_writes_nothing(tmp_path):
-    folder = write_aircraft(tmp_path, "refused", _function("<atan><value>1</value></atan>"))
+    folder = write_aircraft(tmp_path, "refused", _function("<integer><value>1</value></integer>"))
     out = tmp_path / "out"
     result = CliRunner().invoke(
         app, ["aircraft", "import-jsbsim", str(folder), "--out", str(out), "--states", "0"]
     )
     assert result.exit_code == 1
     lines = [line for line in result.output.splitlines() if line.strip()]
-    assert len(lines) == 1 and "<atan> is not supported" in lines[0]
+    assert len(lines) == 1 and "<integer> is not supported" in lines[0]
     assert not out.exists() and list(tmp_path.iterdir()) == [tmp_path / "refused"]
 
 
@@ -313,3 +335,24 @@ def test_jsbsim_evaluates_the_synthetic_aircraft_the_same(tmp_path, name, aero):
     for coefficient, error in report.check.errors.items():
         assert report.check.scale[coefficient] > 1e-4, coefficient
         assert error < 1e-9, (coefficient, error)
+
+
+def test_new_functions_export_to_daveml_and_evaluate_the_same(tmp_path):
+    """asin .. ceil written as MathML (arcsin, arccos, arctan, the atan2 csymbol, exp, ln,
+    log, floor, ceiling) evaluate, in the independent DAVE-ML evaluator, as the compiled
+    build-up does (1e-12: the same operations in another order of evaluation)."""
+    import_aircraft(write_aircraft(tmp_path, "b", SYNTHETIC_B), tmp_path / "out", states=0)
+    model = AeroModel(load_database(tmp_path / "out" / "database"))
+    daveml = parse_daveml(daveml_string(database_to_daveml(model, check_cases=0)), "b.dml")
+    rng = np.random.default_rng(7)
+    n = 300
+    points = {name: rng.uniform(-0.3, 0.3, n) for name in model.inputs}
+    points["alpha"] = rng.uniform(-10.0, 20.0, n)
+    points["beta"] = rng.uniform(-10.0, 10.0, n)
+    points["mach"] = rng.uniform(0.1, 0.9, n)
+    points = {k: v for k, v in points.items() if k in model.inputs}
+    ours = model.evaluate(**points)
+    theirs = evaluate_exported(daveml, **points)
+    assert "CXf" in ours.components["CX"]
+    for coefficient, total in ours.total.items():
+        np.testing.assert_allclose(theirs["total"][coefficient], total, rtol=1e-12, atol=1e-14)

@@ -260,8 +260,13 @@ BUILDUP_CASES: dict[str, tuple[str, str, tuple[str, ...]]] = {
     "factor unknown name": (SPEED_BRAKE, "factor: dsb/sixty", ("CX.speed_brake", "'sixty'")),
     "factor unknown function": (
         SPEED_BRAKE,
-        "factor: exp(dsb)",
-        ("CX.speed_brake", "unknown function or table 'exp'"),
+        "factor: erf(dsb)",
+        ("CX.speed_brake", "unknown function or table 'erf'"),
+    ),
+    "factor inverse sine outside its domain": (
+        SPEED_BRAKE,
+        "factor: dsb*asin(2)",
+        ("CX.speed_brake", "not a finite number"),
     ),
     "factor calling code": (
         SPEED_BRAKE,

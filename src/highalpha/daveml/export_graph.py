@@ -112,6 +112,8 @@ _BINARY_OPERATORS = {
     ast.Pow: "power",
 }
 _UNARY_FUNCTIONS = {"abs": "abs", "sqrt": "root", "sin": "sin", "cos": "cos", "tan": "tan"}
+_UNARY_FUNCTIONS |= {"asin": "arcsin", "acos": "arccos", "atan": "arctan", "exp": "exp"}
+_UNARY_FUNCTIONS |= {"ln": "ln", "floor": "floor", "ceil": "ceiling"}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -199,8 +201,10 @@ class GraphBuilder:
                     "times", self.translate(args[0], where), _variable(self.deg_to_rad)
                 )
                 return _apply(name[:3], radians)
-            if name in ("min", "max"):
+            if name in ("min", "max", "atan2"):  # atan2(y, x): DAVE-ML's csymbol, same order
                 return _apply(name, *(self.translate(a, where) for a in args))
+            if name == "log10":  # MathML log: base 10 unless a logbase qualifier says otherwise
+                return _apply("log", self.translate(args[0], where))
             if name == "clip":
                 x, low, high = (self.translate(a, where) for a in args)
                 return _apply("min", _apply("max", x, low), high)

@@ -24,6 +24,7 @@ from highalpha.expressions.kernel import (
 )
 from highalpha.expressions.program import PROGRAM_HEADER_END, Program, ProgramBuilder
 from highalpha.expressions.text import (
+    FUNCTION_NAMES,
     MAX_STACK,
     ExpressionError,
     TextCompiler,
@@ -32,6 +33,7 @@ from highalpha.expressions.text import (
 )
 
 __all__ = [
+    "FUNCTION_NAMES",
     "MAX_STACK",
     "PROGRAM_HEADER_END",
     "BlockCode",

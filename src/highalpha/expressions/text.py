@@ -5,8 +5,10 @@ A build-up file writes table arguments and multipliers as expressions, e.g. ``be
 Python's :mod:`ast`; only the nodes listed here are accepted, so a database file cannot run
 code. Numbers, names, ``+ - * / **``, unary minus and plus, and the functions ``abs``, ``sgn``
 (sgn(0) = +1, as Fortran SIGN), ``min``, ``max``, ``sqrt``, ``sin``/``cos``/``tan`` (radians),
-``sind``/``cosd`` (degrees), ``clip(x, lo, hi)``, and any table of the program called with its
-arguments, e.g. ``eta_dh(dh)``. Semantics as :mod:`highalpha.expressions.opcodes`.
+``asin``/``acos``/``atan`` (radians; NaN outside the domain), ``atan2(y, x)``, ``exp``, ``ln``,
+``log10``, ``floor``, ``ceil``, ``sind``/``cosd`` (degrees), ``clip(x, lo, hi)``, and any table
+of the program called with its arguments, e.g. ``eta_dh(dh)``. Semantics as
+:mod:`highalpha.expressions.opcodes`.
 
 :func:`evaluate_numpy` evaluates the same language with numpy arrays, for analysis code.
 """
@@ -21,11 +23,20 @@ from numpy.typing import ArrayLike, NDArray
 
 from highalpha.expressions.opcodes import (
     ABS,
+    ACOS,
     ADD,
+    ASIN,
+    ATAN,
+    ATAN2,
+    CEIL,
     CLIP,
     COS,
     COSD,
     DIVIDE,
+    EXP,
+    FLOOR,
+    LN,
+    LOG10,
     MAX,
     MIN,
     MULTIPLY,
@@ -40,11 +51,21 @@ from highalpha.expressions.opcodes import (
 )
 from highalpha.expressions.program import ProgramBuilder
 
-__all__ = ["MAX_STACK", "ExpressionError", "TextCompiler", "evaluate_numpy", "names_in"]
+__all__ = [
+    "FUNCTION_NAMES",
+    "MAX_STACK",
+    "ExpressionError",
+    "TextCompiler",
+    "evaluate_numpy",
+    "names_in",
+]
 
 _UNARY = {"abs": ABS, "sgn": SGN, "sqrt": SQRT, "sin": SIN, "cos": COS, "tan": TAN}
-_UNARY |= {"sind": SIND, "cosd": COSD}
-_BINARY_FUNCTIONS = {"min": MIN, "max": MAX}
+_UNARY |= {"asin": ASIN, "acos": ACOS, "atan": ATAN, "exp": EXP, "ln": LN, "log10": LOG10}
+_UNARY |= {"floor": FLOOR, "ceil": CEIL, "sind": SIND, "cosd": COSD}
+_BINARY_FUNCTIONS = {"min": MIN, "max": MAX, "atan2": ATAN2}
+#: Every function name of the language (a variable or table may not take one).
+FUNCTION_NAMES = frozenset(_UNARY) | frozenset(_BINARY_FUNCTIONS) | {"clip"}
 _OPERATORS = {ast.Add: ADD, ast.Sub: SUBTRACT, ast.Mult: MULTIPLY, ast.Div: DIVIDE, ast.Pow: POWER}
 
 #: Deepest stack a text expression may need.
@@ -249,6 +270,15 @@ _NUMPY_FUNCTIONS: dict[str, Callable[..., NDArray[np.float64]]] = {
     "sin": np.sin,
     "cos": np.cos,
     "tan": np.tan,
+    "asin": np.arcsin,
+    "acos": np.arccos,
+    "atan": np.arctan,
+    "atan2": np.arctan2,
+    "exp": np.exp,
+    "ln": np.log,
+    "log10": np.log10,
+    "floor": np.floor,
+    "ceil": np.ceil,
     "sind": lambda x: np.sin(np.deg2rad(x)),
     "cosd": lambda x: np.cos(np.deg2rad(x)),
     "clip": lambda x, low, high: np.minimum(np.maximum(x, low), high),

@@ -62,16 +62,8 @@ REFUSED: dict[str, str] = {
     **dict.fromkeys(("lt", "le", "gt", "ge", "eq", "nq"), _NO_CONDITIONALS),
     **dict.fromkeys(("and", "or", "not"), "the build-up expression language has no logic"),
     **dict.fromkeys(
-        ("asin", "acos", "atan", "atan2"),
-        "the build-up expression language has no inverse trigonometric functions",
-    ),
-    **dict.fromkeys(
-        ("exp", "ln", "log2", "log10"),
-        "the build-up expression language has no exponential or logarithm",
-    ),
-    **dict.fromkeys(
-        ("floor", "ceil", "integer", "fraction", "mod", "fmod", "roundmultiple"),
-        "the build-up expression language has no rounding or remainder",
+        ("integer", "fraction", "mod", "fmod", "roundmultiple"),
+        "the build-up expression language has no truncation or remainder",
     ),
     **dict.fromkeys(("random", "urandom"), "a random value is not a function of the flight state"),
     **dict.fromkeys(
@@ -87,6 +79,11 @@ REFUSED: dict[str, str] = {
 }
 _VARIADIC = {"product", "sum", "difference", "min", "max", "avg"}
 _UNARY = {"abs": "abs", "sin": "sin", "cos": "cos", "tan": "tan", "sqrt": "sqrt", "sign": "sgn"}
+_UNARY |= {"asin": "asin", "acos": "acos", "atan": "atan", "exp": "exp", "ln": "ln"}
+_UNARY |= {"log10": "log10", "floor": "floor", "ceil": "ceil"}
+#: Two-argument elements: quotient, pow and JSBSim's atan2(y, x) (FGFunction: the first
+#: operand is y).
+_BINARY = ("quotient", "pow", "atan2")
 _SKIPPED = {"description", "documentation", "limitation"}
 _LOOKUP_AXES = {"": 0, "row": 0, "column": 1, "table": 2}
 
@@ -314,13 +311,7 @@ class Context:
         if (
             tag not in _VARIADIC
             and tag not in _UNARY
-            and tag
-            not in (
-                "quotient",
-                "pow",
-                "toradians",
-                "todegrees",
-            )
+            and tag not in (*_BINARY, "log2", "toradians", "todegrees")
         ):
             raise JSBSimImportError(
                 f"{node.where}: <{tag}> is not an FGFunction element JSBSim knows "
@@ -330,7 +321,7 @@ class Context:
         return self._operation(tag, args, node, owner)
 
     def _operation(self, tag: str, args: list[Expr], node: XmlNode, owner: str) -> Expr:
-        wanted = 2 if tag in ("quotient", "pow") else (1 if tag not in _VARIADIC else None)
+        wanted = 2 if tag in _BINARY else (1 if tag not in _VARIADIC else None)
         if (wanted is None and not args) or (wanted is not None and len(args) != wanted):
             count = "at least 1" if wanted is None else str(wanted)
             raise JSBSimImportError(
@@ -356,6 +347,10 @@ class Context:
             return Expr("/", (args[0], args[1]))
         if tag == "pow":
             return Expr("**", (args[0], args[1]))
+        if tag == "atan2":
+            return call("atan2", args[0], args[1])
+        if tag == "log2":  # log2(x) = ln(x) / ln(2)
+            return Expr("/", (call("ln", args[0]), number(math.log(2.0))))
         if tag == "toradians":
             return Expr("/", (Expr("*", (args[0], number(math.pi))), number(180.0)))
         if tag == "todegrees":

@@ -23,6 +23,7 @@ import keyword
 import re
 from dataclasses import dataclass
 
+from highalpha.expressions import FUNCTION_NAMES
 from highalpha.jsbsim.expr import Expr, call, name, number, product
 from highalpha.units import DEG_PER_RAD, RAD_PER_DEG
 
@@ -41,7 +42,7 @@ DEG = RAD_PER_DEG
 RAD_TO_DEG = DEG_PER_RAD
 
 #: Functions and words an identifier may not take (they would read as something else).
-_RESERVED = {"abs", "sgn", "min", "max", "sqrt", "sin", "cos", "tan", "sind", "cosd", "clip"}
+_RESERVED = FUNCTION_NAMES
 
 
 @dataclass(frozen=True)
