@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 import time
 
-from highalpha.validation.nesc import CASES, Simulation, compare, load_references
+from highalpha.validation.nesc import CASES, case_flight, compare, load_references
 from highalpha.validation.nesc.allowance import reference_allowance
 from highalpha.validation.nesc.compare import REFERENCE_FRAME_S
 
@@ -29,7 +29,7 @@ def bench_case(name: str) -> dict:
     """Time one case (best of three runs for the short ones)."""
     case = CASES[name]
     start = time.perf_counter()
-    simulation = Simulation(case)
+    simulation = case_flight(case)
     if case.is_f16:
         simulation.trim()
     setup = time.perf_counter() - start

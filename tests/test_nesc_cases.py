@@ -10,15 +10,16 @@ import numpy as np
 import pytest
 
 from highalpha.cli.nesc import nesc_command
+from highalpha.sim import DaveMLInputs, History, SimulationError, simulate
 from highalpha.validation.nesc import (
     CASES,
     FLOORS,
     NescDataNotFound,
     ReferenceRun,
-    Simulation,
     SimulationResult,
     UnknownCase,
     case_definition,
+    case_flight,
     compare,
     load_references,
     locate_data_dir,
@@ -73,9 +74,9 @@ def test_missing_data_is_a_one_line_error(tmp_path):
 
 def test_bad_options_are_one_line_errors(nesc_dir):
     with pytest.raises(ValueError, match=r"dt must divide 0\.1 s"):
-        Simulation(case_definition("1"), nesc_dir, dt=0.03)
+        case_flight(case_definition("1"), nesc_dir, dt=0.03)
     with pytest.raises(ValueError, match="aero_rates must be one of"):
-        Simulation(case_definition("1"), nesc_dir, aero_rates="body")
+        case_flight(case_definition("1"), nesc_dir, aero_rates="body")
 
 
 def test_units_and_floors():
@@ -100,9 +101,7 @@ def test_units_and_floors():
 
 def _result(columns: dict[str, np.ndarray], name: str = "01") -> SimulationResult:
     times = 0.1 * np.arange(next(iter(columns.values())).size)
-    return SimulationResult(
-        case_definition(name), times, np.zeros((times.size, 14)), np.zeros((times.size, 1)), columns
-    )
+    return SimulationResult(case_definition(name), History(channels={"time": times} | columns))
 
 
 def _run(tool: str, columns: dict[str, np.ndarray]) -> ReferenceRun:
@@ -227,7 +226,7 @@ def test_sim_05_integrates_the_body_rates_with_adams_bashforth(nesc_dir):
     case = case_definition("02")
     runs = load_references(case, nesc_dir)
     for integrator, dt, low, high in (("ab2", 0.002, 0.0, 1e-12), ("rk4", 0.01, 3e-5, 6e-5)):
-        result = Simulation(case, nesc_dir, dt=dt, integrator=integrator).run()
+        result = case_flight(case, nesc_dir, dt=dt, integrator=integrator).run()
         rows = np.rint(result.times / 0.1).astype(np.int64)
         worst = max(
             np.nanmax(np.abs(result.columns[c] - values_on_rows(runs["05"], c, rows)))
@@ -235,7 +234,7 @@ def test_sim_05_integrates_the_body_rates_with_adams_bashforth(nesc_dir):
         )
         assert low <= worst <= high, (integrator, worst)
     with pytest.raises(ValueError, match="integrator must be"):
-        Simulation(case, nesc_dir, integrator="euler")
+        case_flight(case, nesc_dir, integrator="euler")
 
 
 def test_sim_05_propagates_eci_velocity_and_a_buss_quaternion(nesc_dir):
@@ -252,8 +251,8 @@ def test_sim_05_propagates_eci_velocity_and_a_buss_quaternion(nesc_dir):
         "eiVelocity_ft_s_Z": (1e-10, 1e-3),
         "bodyAngularRateWrtEi_deg_s_Yaw": (1e-12, 0.0),
     }
-    emulation = sim05_emulation(Simulation(case, nesc_dir), frame_s=0.002)
-    own_ab2 = Simulation(case, nesc_dir, dt=0.002, integrator="ab2").run()
+    emulation = sim05_emulation(case_flight(case, nesc_dir), frame_s=0.002)
+    own_ab2 = case_flight(case, nesc_dir, dt=0.002, integrator="ab2").run()
     rows = np.rint(emulation.times / 0.1).astype(np.int64)
     for column, (emulated_within, own_ab2_beyond) in columns.items():
         sim05 = values_on_rows(runs["05"], column, rows)
@@ -262,7 +261,7 @@ def test_sim_05_propagates_eci_velocity_and_a_buss_quaternion(nesc_dir):
         own = np.nanmax(np.abs(wrapped_difference(column, own_ab2.columns[column], sim05)))
         assert own >= own_ab2_beyond, (column, own)
     with pytest.raises(ValueError, match="whole number"):
-        sim05_emulation(Simulation(case, nesc_dir), duration_s=1.05)
+        sim05_emulation(case_flight(case, nesc_dir), duration_s=1.05)
 
 
 def test_floors_for_rates_and_moments_are_sim_05s_jitter_in_the_circles(nesc_dir):
@@ -324,10 +323,10 @@ def test_reference_quirks_and_derived_columns(nesc_dir):
 @pytest.mark.parametrize("name", BALLISTIC)
 def test_ballistic_case_passes(name, nesc_dir):
     case = case_definition(name)
-    simulation = Simulation(case, nesc_dir)
-    result = simulation.run()
+    flight = case_flight(case, nesc_dir)
+    result = flight.run()
     assert result.times[-1] == pytest.approx(case.duration_s)
-    comparison = compare(result, load_references(case, nesc_dir, float(simulation.params[2])))
+    comparison = compare(result, load_references(case, nesc_dir, float(flight.params[2])))
     assert len(comparison.variables) == 36
     failures = {n: comparison.variables[n].max_error for n in comparison.failures}
     assert comparison.passed, failures
@@ -337,7 +336,7 @@ def test_ballistic_case_passes(name, nesc_dir):
 
 def test_dropped_sphere_matches_sim_04_and_sim_05_to_their_digits(nesc_dir):
     case = case_definition("01")
-    result = Simulation(case, nesc_dir).run()
+    result = case_flight(case, nesc_dir).run()
     runs = load_references(case, nesc_dir)
     for tool in ("04", "05"):
         run = runs[tool]
@@ -353,7 +352,7 @@ def test_cannonball_drag_against_closed_form_at_launch(nesc_dir):
     # Case 9 at t = 0: drag = qbar S CD along -V, qbar = rho V^2 / 2 with the US 1976 sea level.
     from highalpha.dynamics.atmosphere import us1976
 
-    result = Simulation(case_definition("09"), nesc_dir).run(0.1)
+    result = case_flight(case_definition("09"), nesc_dir).run(0.1)
     speed = np.hypot(1000.0, 1000.0)
     density = float(us1976(0.0, "US").density)
     assert density == pytest.approx(0.0023769, rel=1e-5)  # the standard's 1.225 kg/m^3
@@ -370,12 +369,19 @@ def test_cannonball_drag_against_closed_form_at_launch(nesc_dir):
 def test_case_3_damping_sees_the_unlimited_airspeed(nesc_dir):
     # At 0.01 s (V = 0.32 ft/s) sim_05's roll damping moment is -3.0521e-7 ft lbf, what
     # brick_aero.dml's damping gives without its 0.5 ft/s airspeed floor (with it: -1.95e-7).
-    from highalpha.validation.nesc import kernel
-
-    simulation = Simulation(case_definition("03"), nesc_dir)
-    state0, args = simulation.prepared()
-    _, aux = kernel.simulate(state0, 0.01, 1, 1, 0, args)
-    assert aux[1, kernel.AX_L] == pytest.approx(-3.052134e-7, rel=1e-5)
+    # One step of the simulator itself, with the case's DAVE-ML vehicle.
+    flight = case_flight(case_definition("03"), nesc_dir)
+    start, earth = flight.start(), flight.earth
+    history = simulate(flight.vehicle, start, flight.inputs, duration=0.01, dt=0.01, earth=earth)
+    assert history.channels["L_aero"][1] == pytest.approx(-3.052134e-7, rel=1e-5)
+    assert history.units["L_aero"] == "ft*lbf" and history.states().shape == (2, 14)
+    # What belongs to a run is checked: a planet, DAVE-ML inputs, a window within the rows.
+    with pytest.raises(SimulationError, match="planet"):
+        simulate(flight.vehicle, start, flight.inputs, duration=0.01, dt=0.01)
+    with pytest.raises(SimulationError, match="DaveMLInputs"):
+        simulate(flight.vehicle, start, [], duration=0.01, dt=0.01, earth=earth)
+    with pytest.raises(SimulationError, match="record_window"):
+        simulate(flight.vehicle, start, DaveMLInputs(), dt=0.01, record_window=1, earth=earth)
 
 
 def test_command_json_plot_and_exit_codes(capsys, tmp_path, nesc_dir):

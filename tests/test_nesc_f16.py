@@ -10,19 +10,20 @@ deviation, the 13.x airspeed command).
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from highalpha.validation.nesc import (
-    Simulation,
     case_definition,
+    case_flight,
     compare,
+    flight_variant,
     load_references,
     run_case,
 )
-from highalpha.validation.nesc import kernel as nesc_kernel
 from highalpha.validation.nesc.compare import values_on_rows, wrapped_difference
 from highalpha.validation.nesc.emulation import sim05_emulation
 
@@ -65,17 +66,18 @@ def _row(result, runs, tool: str, column: str, time_s: float) -> tuple[float, fl
 
 
 def test_trim_at_the_case_11_condition(nesc_dir):
-    simulation = Simulation(case_definition("11"), nesc_dir)
-    trim = simulation.trim()
-    assert max(abs(r) for r in trim.residual) < 1e-10
+    trim = case_flight(case_definition("11"), nesc_dir).trim()
+    assert trim.max_residual < 1e-10
     # sim_05 and sim_04 start case 11 at 2.638926 and 2.638726 deg of pitch.
-    assert trim.pitch_deg == pytest.approx(2.638926, abs=5e-5)
-    assert trim.alpha_deg == pytest.approx(trim.pitch_deg, abs=1e-9)  # level flight, no wind
+    assert trim.theta_deg == pytest.approx(2.638926, abs=5e-5)
+    assert trim.alpha_deg == pytest.approx(trim.theta_deg, abs=1e-9)  # level flight, no wind
     # README.html's trim (flat-earth 32.174 ft/s^2 gravity): 13.90 % throttle, 12.96 % stick,
     # -3.24 deg elevator. Over the rotating ellipsoid the F-16 needs a little less of each.
-    assert 0.13 < trim.throttle < 0.139019 and 0.125 < trim.long_stick < 0.1296
-    assert trim.elevator_deg == pytest.approx(-25.0 * trim.long_stick, rel=1e-12)
-    assert trim.keas == pytest.approx(287.9816, abs=1e-4)
+    long_stick = trim.pilot["long"]
+    assert trim.pilot["throttle"] == trim.throttle
+    assert 0.13 < trim.throttle < 0.139019 and 0.125 < long_stick < 0.1296
+    assert trim.surfaces["elevator"] == pytest.approx(-25.0 * long_stick, rel=1e-12)
+    assert trim.veas_kt == pytest.approx(287.9816, abs=1e-4)
 
 
 @pytest.mark.parametrize("name", ["11", "12", "13p1", "13p2", "13p3", "13p4", "15", "16"])
@@ -99,9 +101,9 @@ def test_before_the_steps_the_autopilot_holds_the_plain_band(name, nesc_dir):
         case.commands.course_step_time_s,
         case.commands.offset_step_time_s,
     )
-    simulation = Simulation(case, nesc_dir)
-    result = simulation.run(step - 0.1)
-    comparison = compare(result, load_references(case, nesc_dir, float(simulation.params[2])))
+    flight = case_flight(case, nesc_dir)
+    result = flight.run(step - 0.1)
+    comparison = compare(result, load_references(case, nesc_dir, float(flight.params[2])))
     assert comparison.passed, {n: comparison.variables[n].max_error for n in comparison.failures}
 
 
@@ -124,10 +126,10 @@ def test_13p4_flies_13p3_until_its_offset_and_logs_20_s_before_it(nesc_dir):
 
 def test_sim_05_integrates_the_13p1_step_at_100_hz(nesc_dir):
     case = case_definition("13p1")
-    simulation = Simulation(case, nesc_dir)
-    result = simulation.run(6.0)
-    emulation = sim05_emulation(simulation, 6.0)
-    runs = load_references(case, nesc_dir, float(simulation.params[2]))
+    flight = case_flight(case, nesc_dir)
+    result = flight.run(6.0)
+    emulation = sim05_emulation(flight, 6.0)
+    runs = load_references(case, nesc_dir, float(flight.params[2]))
     column = "bodyAngularRateWrtEi_deg_s_Pitch"
     ours, sim05 = _row(result, runs, "05", column, 5.1)
     as_sim05, _ = _row(emulation, runs, "05", column, 5.1)
@@ -149,11 +151,11 @@ def test_sim_05_scheme_follows_sim_05_through_the_13p3_roll_in(nesc_dir):
     # 6e-4 deg/s and 0.18 lbf, where AB2 of our own state at the same 100 Hz is 0.54 deg/s and
     # 231 lbf off and our RK4 (the continuous-time solution) 15 deg/s and 523 lbf.
     case = case_definition("13p3")
-    simulation = Simulation(case, nesc_dir)
-    runs = load_references(case, nesc_dir, float(simulation.params[2]))
-    emulation = sim05_emulation(simulation, 17.0)
-    own_ab2 = Simulation(case, nesc_dir, dt=0.01, integrator="ab2").run(17.0)
-    ours = simulation.run(17.0)
+    flight = case_flight(case, nesc_dir)
+    runs = load_references(case, nesc_dir, float(flight.params[2]))
+    emulation = sim05_emulation(flight, 17.0)
+    own_ab2 = case_flight(case, nesc_dir, dt=0.01, integrator="ab2").run(17.0)
+    ours = flight.run(17.0)
     rows = np.rint(emulation.times / 0.1).astype(np.int64)
     window = (emulation.times > 14.95) & (emulation.times < 17.05)
     for column, emulated_within, own_ab2_beyond, ours_beyond in (
@@ -178,14 +180,14 @@ def test_sim_05_steps_the_13p4_offset_one_frame_after_20_s(nesc_dir):
     # off sim_05 at 20.1 s; stepped at 20.01 s, 3e-4. The roll-out 6.7 s later starts when
     # sim_05's does (bank angle within 1e-4 deg at 26.7 s).
     case = case_definition("13p4")
-    simulation = Simulation(case, nesc_dir)
-    runs = load_references(case, nesc_dir, float(simulation.params[2]))
-    emulation = sim05_emulation(simulation, 27.0)
-    on_time = Simulation(case, nesc_dir)
-    on_time.vp[nesc_kernel.VP_OFFSET_STEP_T] -= (
-        0.01  # the emulation steps at the first frame after this
+    flight = case_flight(case, nesc_dir)
+    runs = load_references(case, nesc_dir, float(flight.params[2]))
+    emulation = sim05_emulation(flight, 27.0)
+    # The emulation steps at the first frame after the offset time: 10 ms earlier, at 20.00 s.
+    inputs = dataclasses.replace(
+        flight.inputs, offset_step_time_s=flight.inputs.offset_step_time_s - 0.01
     )
-    early = sim05_emulation(on_time, 20.5)
+    early = sim05_emulation(flight_variant(flight, inputs=inputs), 20.5)
     roll_rate = "bodyAngularRateWrtEi_deg_s_Roll"
     mine, sim05 = _row(emulation, runs, "05", roll_rate, 20.1)
     assert abs(mine - sim05) < 1e-3
@@ -197,9 +199,9 @@ def test_sim_05_steps_the_13p4_offset_one_frame_after_20_s(nesc_dir):
 
 def test_sim_04_flies_the_13p3_roll_in_with_the_product_of_inertia_reversed(nesc_dir):
     case = case_definition("13p3")
-    nominal = Simulation(case, nesc_dir)
-    reversed_ixz = Simulation(case, nesc_dir)
-    reversed_ixz.vp[nesc_kernel.VP_IXZ] *= -1.0
+    nominal = case_flight(case, nesc_dir)
+    ixz = nominal.vehicle.inertia[3]
+    reversed_ixz = flight_variant(nominal, vehicle=nominal.vehicle.with_inertia(ixz=-ixz))
     runs = load_references(case, nesc_dir, float(nominal.params[2]))
     ours, flipped = nominal.run(15.3), reversed_ixz.run(15.3)
     column = "bodyAngularRateWrtEi_deg_s_Yaw"

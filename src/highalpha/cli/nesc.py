@@ -13,9 +13,9 @@ from rich.table import Table
 from highalpha.cli.common import PREFIX, JsonOption, strict_json
 from highalpha.validation.nesc.cases import CASES, UnknownCase
 from highalpha.validation.nesc.compare import CaseComparison
+from highalpha.validation.nesc.flight import NescDataNotFound, SimulationResult
 from highalpha.validation.nesc.plots import plot_case
 from highalpha.validation.nesc.run import case_summary, run_case_with_allowance
-from highalpha.validation.nesc.simulation import NescDataNotFound, SimulationResult
 
 __all__ = ["nesc", "nesc_command"]
 
@@ -57,8 +57,9 @@ def _print_table(result: SimulationResult, comparison: CaseComparison, console: 
     if result.trim is not None:
         t = result.trim
         console.print(
-            f"trim: pitch {t.pitch_deg:.6f} deg, throttle {t.throttle:.6f}, long stick "
-            f"{t.long_stick:.6f}, elevator {t.elevator_deg:.4f} deg, {t.keas:.4f} KEAS"
+            f"trim: pitch {t.theta_deg:.6f} deg, throttle {t.throttle:.6f}, long stick "
+            f"{(t.pilot or {}).get('long', float('nan')):.6f}, elevator "
+            f"{t.surfaces.get('elevator', float('nan')):.4f} deg, {t.veas_kt:.4f} KEAS"
         )
     console.print(
         "max error: largest distance outside the band of the pair of tools (0 inside; F-16: "

@@ -9,13 +9,22 @@
   :mod:`~highalpha.sim.trim_solver` their equations and solver, :mod:`~highalpha.sim.trim_result`
   the result and the start of a run from it.
 - :mod:`~highalpha.sim.inputs`: scripted test inputs and recorded inputs.
-- :mod:`~highalpha.sim.simulation`: :func:`simulate`, :func:`simulate_batch`, :func:`replay`.
+- :mod:`~highalpha.sim.daveml_vehicle`: :class:`DaveMLVehicle`, a vehicle of DAVE-ML models
+  (aerodynamics, propulsion, control laws, inertia), :func:`daveml_vehicle`;
+  :mod:`~highalpha.sim.daveml_step` its compiled step (WGS-84 rotating Earth, US 1976
+  atmosphere, wind); :mod:`~highalpha.sim.daveml_run` what a run gives it
+  (:class:`DaveMLInputs`, :class:`Wind`) and the run; :mod:`~highalpha.sim.daveml_trim` its trim.
+- :mod:`~highalpha.sim.simulation`: :func:`simulate` (either kind of vehicle),
+  :func:`simulate_batch`, :func:`replay`.
 - :mod:`~highalpha.sim.history`: :class:`History` (DataFrame of named channels with units).
 - :mod:`~highalpha.validation.compare`: channel-by-channel comparison with qualification tolerances.
 - :mod:`~highalpha.sim.manoeuvres`, :mod:`~highalpha.cli.sim`: named manoeuvres and the
   functions behind the command line.
 """
 
+from highalpha.sim.daveml_run import DaveMLInputs, Wind, daveml_initial_state
+from highalpha.sim.daveml_trim import trim_daveml
+from highalpha.sim.daveml_vehicle import DaveMLVehicle, daveml_vehicle
 from highalpha.sim.history import History, HistoryError, read_history
 from highalpha.sim.inputs import (
     Doublet,
@@ -40,6 +49,8 @@ from highalpha.sim.trim import TrimError, TrimResult, trim, trim_level, trim_sid
 from highalpha.sim.vehicle import SimulationError, Vehicle, f16
 
 __all__ = [
+    "DaveMLInputs",
+    "DaveMLVehicle",
     "Doublet",
     "History",
     "HistoryError",
@@ -57,6 +68,9 @@ __all__ = [
     "TrimError",
     "TrimResult",
     "Vehicle",
+    "Wind",
+    "daveml_initial_state",
+    "daveml_vehicle",
     "f16",
     "initial_condition_from_history",
     "read_history",
@@ -64,6 +78,7 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "trim",
+    "trim_daveml",
     "trim_level",
     "trim_sideslip",
     "trim_turn",

@@ -12,6 +12,11 @@
 
 Inputs are scripted signals (increments about trim), a :class:`~highalpha.sim.inputs.
 RecordedInput` (absolute values; ``kind="surfaces"`` bypasses the FCS), a DataFrame or a file.
+
+:func:`simulate` flies either kind of vehicle: the native build-up (:class:`Vehicle`) or one
+defined by DAVE-ML models (:class:`~highalpha.sim.daveml_vehicle.DaveMLVehicle`, run by
+:func:`highalpha.sim.daveml_run.run_daveml` over the planet given as ``earth``); both return a
+:class:`History`.
 """
 
 from __future__ import annotations
@@ -26,8 +31,11 @@ from typing import TypeAlias, TypeVar
 
 import numpy as np
 
+from highalpha.dynamics.earth import EarthModel
 from highalpha.fcs import layout as fcs_layout
 from highalpha.parallel import SerialExecutor, executor_workers, map_batches
+from highalpha.sim.daveml_run import DaveMLInputs, run_daveml
+from highalpha.sim.daveml_vehicle import DaveMLVehicle
 from highalpha.sim.history import History, history_from_arrays
 from highalpha.sim.inputs import (
     InputSource,
@@ -152,9 +160,9 @@ def _history(
 
 
 def simulate(
-    vehicle: Vehicle,
+    vehicle: Vehicle | DaveMLVehicle,
     start: TrimResult | InitialCondition,
-    inputs: InputSource | None = None,
+    inputs: InputSource | DaveMLInputs | None = None,
     *,
     duration: float = 10.0,
     dt: float = DEFAULT_DT,
@@ -162,19 +170,24 @@ def simulate(
     components: bool = True,
     stage_rule: str = "linear",
     method: str = "rk4",
+    earth: EarthModel | None = None,
+    record_window: int = 0,
 ) -> History:
     """Simulate one vehicle from a trimmed start.
 
     Parameters
     ----------
     vehicle
-        The vehicle (its FCS parameters are used at sample time ``dt``).
+        The vehicle: native (its FCS parameters are used at sample time ``dt``) or DAVE-ML
+        (:mod:`highalpha.sim.daveml_run`).
     start
         A :class:`TrimResult` (the FCS is initialised to hold it) or an
-        :class:`~highalpha.sim.runner.InitialCondition`.
+        :class:`~highalpha.sim.runner.InitialCondition` (of a DAVE-ML vehicle: its ``state``).
     inputs
         None, scripted signals (a list, a :class:`ScriptedInput`), a :class:`RecordedInput`, a
         DataFrame or a CSV/Parquet path. Recorded surfaces (``kind="surfaces"``) bypass the FCS.
+        For a DAVE-ML vehicle: :class:`~highalpha.sim.daveml_run.DaveMLInputs` (commands, pilot
+        controls, wind).
     duration, dt
         Length and fixed step (s); the FCS runs at ``1/dt``. ``duration`` must be a whole number
         of steps.
@@ -189,6 +202,12 @@ def simulate(
         ``"rk4"`` (default) or ``"ab2"`` (second-order Adams-Bashforth: one derivative per step,
         the kind of integrator JSBSim uses by default; cheaper, less accurate, and excites a
         parasitic root at input discontinuities).
+    earth
+        The planet a DAVE-ML vehicle flies over (a native vehicle has its own: None).
+    record_window
+        DAVE-ML vehicle: also record the ``record_window`` steps on either side of each
+        recorded step (channel ``step`` says which step a row is); 0 for a native vehicle.
+        ``components`` and ``stage_rule`` concern the native step only.
 
     Returns
     -------
@@ -196,6 +215,22 @@ def simulate(
         The time history; ``history.metadata['status']`` says whether the run completed.
     """
     n_steps = _steps(duration, dt)
+    if isinstance(vehicle, DaveMLVehicle):
+        if inputs is not None and not isinstance(inputs, DaveMLInputs):
+            raise SimulationError(f"a DAVE-ML vehicle takes DaveMLInputs, got {type(inputs)}")
+        return run_daveml(
+            vehicle,
+            start,
+            inputs,
+            earth=earth,
+            dt=dt,
+            n_steps=n_steps,
+            record_every=record_every,
+            record_window=record_window,
+            method=method,
+        )
+    if earth is not None or record_window:
+        raise SimulationError("earth= and record_window= are for DAVE-ML vehicles")
     source = as_input_source(inputs)
     table = _table(source, n_steps, dt)
     mode = table.kind

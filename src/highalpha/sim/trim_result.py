@@ -16,7 +16,12 @@ Two kinds of vehicle give two kinds of result:
 - recorded propulsion (:mod:`highalpha.sim.trim_recorded`): ``surfaces`` are keyed by the aircraft
   file's surface names in their units, ``throttle`` and ``power_percent`` are NaN, ``propulsion``
   holds the six propulsion channel values and ``channels`` the base value of every model channel
-  (kernel order); the run starts with those channels held and no FCS state.
+  (kernel order); the run starts with those channels held and no FCS state;
+- a DAVE-ML vehicle with control laws (:mod:`highalpha.sim.daveml_trim`): ``surfaces`` are the
+  control laws' ``elevator``, ``aileron``, ``rudder`` (deg), ``pilot`` the trimmed pilot
+  controls (``throttle``, ``long``) the laws are given, ``veas_kt`` the equivalent airspeed,
+  ``record`` the DAVE-ML step's auxiliary outputs; ``vcas_kt``, ``nz_g`` and ``ny_g`` are NaN
+  (that step does not compute them). :func:`highalpha.sim.simulate` starts from ``state``.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from numpy.typing import NDArray
 from highalpha.fcs import F16ControlSystem, FcsTrimError
 from highalpha.fcs import layout as fcs_layout
 from highalpha.jsonvalue import JsonValue
+from highalpha.sim.daveml_vehicle import DaveMLVehicle
 from highalpha.sim.runner import InitialCondition
 from highalpha.sim.vehicle import Vehicle
 
@@ -53,6 +59,9 @@ class TrimResult:
     file's surface names, each in its unit; ``throttle`` and ``power_percent`` are NaN,
     ``thrust_lbf`` is the thrust along the thrust axis, ``propulsion`` the six propulsion channel
     values and ``channels`` the base values of every model channel (kernel order).
+
+    A trim of a DAVE-ML vehicle (module docstring) has ``pilot`` (trimmed pilot controls) and
+    ``veas_kt`` set.
     """
 
     kind: str
@@ -79,10 +88,17 @@ class TrimResult:
     residuals: dict[str, float]
     state: NDArray[np.float64] = field(repr=False)
     record: dict[str, float] = field(repr=False, compare=False)
-    vehicle: Vehicle = field(repr=False, compare=False)
+    vehicle: Vehicle | DaveMLVehicle = field(repr=False, compare=False)
     evaluations: int = 0
     propulsion: dict[str, float] | None = None
     channels: NDArray[np.float64] | None = field(default=None, repr=False, compare=False)
+    pilot: dict[str, float] | None = None
+    veas_kt: float = float("nan")
+
+    @property
+    def daveml(self) -> bool:
+        """Trimmed with a DAVE-ML vehicle's control laws (started by ``simulate`` directly)."""
+        return isinstance(self.vehicle, DaveMLVehicle)
 
     @property
     def declared(self) -> bool:
@@ -137,6 +153,8 @@ class TrimResult:
         inputs, which are the trim surfaces). Raises :class:`TrimError` if that FCS cannot hold
         the condition without a transient (e.g. alpha beyond the limiter's 1-g equilibrium).
         """
+        if self.daveml:
+            raise TrimError("a DAVE-ML trim starts a run as it is: pass it to simulate()")
         vehicle = vehicle or self.vehicle
         if vehicle.earth.name != self.vehicle.earth.name:
             raise TrimError("trim with the Earth model of the run (the state layouts differ)")
@@ -175,7 +193,12 @@ class TrimResult:
             "sideslip": f"steady sideslip beta {self.beta_deg:.1f} deg",
             "turn": f"turn {self.turn_rate_deg_s:.2f} deg/s",
         }[self.kind]
-        if self.declared:
+        if self.daveml:
+            controls = (
+                f"elevator {self.surfaces['elevator']:.4f} deg, throttle {self.throttle:.6f}, "
+                f"long stick {self.pilot['long']:.6f}, {self.veas_kt:.4f} KEAS"
+            )
+        elif self.declared:
             pitch = self.vehicle.aircraft.surface_for_role("pitch")
             assert pitch is not None
             controls = (
@@ -194,6 +217,8 @@ class TrimResult:
         """JSON-able summary (for history metadata and reports)."""
         if self.declared:
             return self._declared_summary()
+        if self.daveml:
+            return self._daveml_summary()
         return {
             "kind": self.kind,
             "altitude_ft": self.altitude_ft,
@@ -244,8 +269,31 @@ class TrimResult:
             "weight_lbf": float(aircraft.mass.weight),
         }
 
+    def _daveml_summary(self) -> dict[str, JsonValue]:
+        return {
+            "kind": self.kind,
+            "vehicle": self.vehicle.name,
+            "altitude_ft": self.altitude_ft,
+            "airspeed_ft_s": self.airspeed_ft_s,
+            "vtas_kt": self.vtas_kt,
+            "veas_kt": self.veas_kt,
+            "mach": self.mach,
+            "qbar_psf": self.qbar_psf,
+            "alpha_deg": self.alpha_deg,
+            "theta_deg": self.theta_deg,
+            "surfaces_deg": dict(self.surfaces),
+            "pilot": dict(self.pilot or {}),
+            "power_percent": self.power_percent,
+            "residuals": dict(self.residuals),
+        }
+
     def __str__(self) -> str:
         lines = [self.describe()]
+        if self.daveml:
+            lines.append(
+                "  residuals " + ", ".join(f"{k} {v:.2e}" for k, v in self.residuals.items())
+            )
+            return "\n".join(lines)
         if self.declared:
             units = {s.name: s.unit for s in self.vehicle.aircraft.surfaces}
             lines += [f"  {k:<16s} {v:12.5f} {units[k]}" for k, v in self.surfaces.items()]

@@ -8,8 +8,9 @@
 Modules
 -------
 cases        the 18 cases (1-13.4, 15, 16) as data, with every choice the sources leave open
-simulation   models, planet, initial condition, F-16 trim, the run (:class:`Simulation`)
-kernel       the compiled vehicle step and RK4 loop (numba; no Python inside the loop)
+flight       each case's DAVE-ML vehicle, planet, inputs and start, flown by
+             :func:`highalpha.sim.simulate` (:func:`case_flight`); the NESC columns of its
+             history (:class:`SimulationResult`)
 references   reading the reference CSVs (sim_01 .. sim_06) and deriving exact columns
 compare      the passing rule and its floors
 allowance    what the reference tools' identified discretisation leaves open (F-16 cases)
@@ -19,7 +20,9 @@ command      :func:`nesc_command` for the CLI
 
 What flies
 ----------
-The DAVE-ML files of ``data/nesc/models`` are read (:func:`highalpha.daveml.read_daveml`) and
+The simulator, :func:`highalpha.sim.simulate`, with a :class:`highalpha.sim.DaveMLVehicle`
+(:mod:`highalpha.sim.daveml_vehicle`, compiled step :mod:`highalpha.sim.daveml_step`). The
+DAVE-ML files of ``data/nesc/models`` are read (:func:`highalpha.daveml.read_daveml`) and
 compiled (:mod:`highalpha.daveml.compiled`) into flat arrays that one numba kernel evaluates
 inside the RK4 step: F16_aero, F16_control, F16_gnc, F16_prop, F16_inertia (once), brick and
 cannonball aero and inertia. The equations of motion are
@@ -28,7 +31,7 @@ velocity, body-from-ECEF quaternion, inertial rates; rotating ellipsoid with J2,
 cases 4 and 5); US 1976 atmosphere at the ellipsoidal height; winds in NED. Aero moments about the
 moment reference are moved to the centre of mass with ``bodyPositionOfCmWrtMrc``. RK4 at 0.01 s
 (ballistic) or 0.0025 s (F-16); outputs every 0.1 s. Every choice the sources leave open is made
-in :mod:`~highalpha.validation.nesc.cases` and :mod:`~highalpha.validation.nesc.simulation`; the
+in :mod:`~highalpha.validation.nesc.cases` and :mod:`~highalpha.validation.nesc.flight`; the
 evidence for each, and the results, are in ``docs/validation/nesc.md``.
 
 The passing rule and its floors
@@ -79,31 +82,33 @@ from highalpha.validation.nesc.cases import (
     case_definition,
 )
 from highalpha.validation.nesc.compare import FLOORS, CaseComparison, VariableComparison, compare
-from highalpha.validation.nesc.references import ReferenceRun, load_references
-from highalpha.validation.nesc.run import run_case
-from highalpha.validation.nesc.simulation import (
+from highalpha.validation.nesc.flight import (
+    CaseFlight,
     NescDataNotFound,
-    Simulation,
     SimulationResult,
-    TrimResult,
+    case_flight,
+    flight_variant,
     locate_data_dir,
 )
+from highalpha.validation.nesc.references import ReferenceRun, load_references
+from highalpha.validation.nesc.run import run_case
 
 __all__ = [
     "CASES",
     "FLOORS",
     "CaseComparison",
     "CaseDefinition",
+    "CaseFlight",
     "Commands",
     "NescDataNotFound",
     "ReferenceRun",
-    "Simulation",
     "SimulationResult",
-    "TrimResult",
     "UnknownCase",
     "VariableComparison",
     "case_definition",
+    "case_flight",
     "compare",
+    "flight_variant",
     "load_references",
     "locate_data_dir",
     "run_case",

@@ -48,7 +48,7 @@ from highalpha.validation.nesc.compare import (
     wrapped_difference,
 )
 from highalpha.validation.nesc.emulation import sim05_emulation
-from highalpha.validation.nesc.simulation import Simulation, SimulationResult
+from highalpha.validation.nesc.flight import CaseFlight, SimulationResult
 
 __all__ = ["ALLOWANCE_REASONS", "reference_allowance", "sim05_emulation"]
 
@@ -61,17 +61,15 @@ ALLOWANCE_REASONS = (
 )
 
 
-def reference_allowance(
-    simulation: Simulation, result: SimulationResult
-) -> ReferenceAllowance | None:
+def reference_allowance(flight: CaseFlight, result: SimulationResult) -> ReferenceAllowance | None:
     """The allowance for an F-16 case (``None`` for the others, which keep the plain rule).
 
-    ``result`` is ``simulation``'s run, recorded with ``window_s=REFERENCE_FRAME_S``.
+    ``result`` is ``flight``'s run, recorded with ``window_s=REFERENCE_FRAME_S``.
     """
-    if not simulation.case.is_f16:
+    if not flight.case.is_f16:
         return None
     duration = float(result.times[-1])
-    emulation = sim05_emulation(simulation, duration)
+    emulation = sim05_emulation(flight, duration)
     if emulation.times.size != result.times.size or not np.allclose(
         emulation.times, result.times, atol=1e-9
     ):

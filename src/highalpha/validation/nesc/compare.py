@@ -31,8 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from highalpha.validation.nesc.flight import SimulationResult
 from highalpha.validation.nesc.references import ReferenceRun
-from highalpha.validation.nesc.simulation import SimulationResult
 
 __all__ = [
     "FLOORS",

@@ -45,8 +45,15 @@ import numpy as np
 from highalpha.dynamics.earth import P_OMEGA, j2_gravity_ecef
 from highalpha.dynamics.rigid_body import angular_acceleration
 from highalpha.dynamics.rotations import dcm_elements, quaternion_from_dcm
-from highalpha.validation.nesc import kernel as nesc_kernel
-from highalpha.validation.nesc.simulation import Simulation, SimulationResult, control_columns
+from highalpha.sim import daveml_step
+from highalpha.sim.daveml_run import daveml_history
+from highalpha.validation.nesc.flight import (
+    CaseFlight,
+    SimulationResult,
+    flight_variant,
+    nesc_columns,
+    result_history,
+)
 
 __all__ = ["SIM05_FRAME_S", "sim05_emulation", "simulate_sim05"]
 
@@ -89,12 +96,12 @@ def _derivative(t, y, args, x, out):
     params, vp = args[0], args[1]
     hold, aux, force, moment, inertia = args[7], args[8], args[9], args[10], args[11]
     _kernel_state(t, y, params, x)
-    nesc_kernel.evaluate_vehicle(hold[nesc_kernel.H_T], x, args, force, moment, aux)
+    daveml_step.evaluate_vehicle(hold[daveml_step.H_T], x, args, force, moment, aux)
     omega = params[P_OMEGA]
     c, s = np.cos(omega * t), np.sin(omega * t)
     g0, g1, g2 = j2_gravity_ecef(x[0], x[1], x[2], params)
     b = dcm_elements(y[6], y[7], y[8], y[9])
-    inv_mass = 1.0 / vp[nesc_kernel.VP_MASS]
+    inv_mass = 1.0 / vp[daveml_step.VP_MASS]
     fx, fy, fz = force[0] * inv_mass, force[1] * inv_mass, force[2] * inv_mass
     out[0], out[1], out[2] = y[3], y[4], y[5]
     out[3] = b[0] * fx + b[3] * fy + b[6] * fz + c * g0 - s * g1
@@ -111,11 +118,11 @@ def _derivative(t, y, args, x, out):
         p, q, r, moment[0], moment[1], moment[2], ixx, iyy, izz, ixz, 0.0
     )
     out[13] = 0.0
-    if vp[nesc_kernel.VP_OFFSET_ON] != 0.0 and hold[nesc_kernel.H_OFFSET_ACTIVE] != 0.0:
-        v_n, v_e = aux[nesc_kernel.AX_VN], aux[nesc_kernel.AX_VE]
+    if vp[daveml_step.VP_OFFSET_ON] != 0.0 and hold[daveml_step.H_OFFSET_ACTIVE] != 0.0:
+        v_n, v_e = aux[daveml_step.AX_VN], aux[daveml_step.AX_VE]
         course = np.arctan2(v_e, v_n)
         out[13] = np.sqrt(v_n * v_n + v_e * v_e) * np.sin(
-            course - np.radians(vp[nesc_kernel.VP_CHI_CMD])
+            course - np.radians(vp[daveml_step.VP_CHI_CMD])
         )
 
 
@@ -144,7 +151,7 @@ def _seen_deviation(t, y, args, x, f, dt):
     """Evaluate at ``y`` with the 13.4 deviation the autopilot sees: the running sum so far
     plus this frame's cross-track rate times ``dt`` (the first pass gives that rate)."""
     vp = args[1]
-    if vp[nesc_kernel.VP_OFFSET_ON] == 0.0:
+    if vp[daveml_step.VP_OFFSET_ON] == 0.0:
         _derivative(t, y, args, x, f)
         return
     kept = y[13]
@@ -159,7 +166,7 @@ def simulate_sim05(x0, dt, n_steps, record_every, args):
     """sim_05's propagation (module docstring) from our kernel state ``x0`` (14 elements).
 
     Returns (states, aux) at t = 0 and every ``record_every`` frames, states in our kernel's
-    layout (:mod:`highalpha.validation.nesc.kernel`) so that the outputs convert as ours do.
+    layout (:mod:`highalpha.sim.daveml_step`) so that the outputs convert as ours do.
     """
     params, vp = args[0], args[1]
     hold, aux, force, moment = args[7], args[8], args[9], args[10]
@@ -175,33 +182,33 @@ def simulate_sim05(x0, dt, n_steps, record_every, args):
         y[i] = x0[i]
     n_records = n_steps // record_every + 1
     states = np.empty((n_records, _N))
-    auxes = np.empty((n_records, nesc_kernel.N_AUX))
+    auxes = np.empty((n_records, daveml_step.N_AUX))
     x = np.empty(_N)
     f = np.empty(_N)
     previous = np.empty(_N)
-    hold[nesc_kernel.H_T] = 0.0
-    hold[nesc_kernel.H_OFFSET_ACTIVE] = 0.0
-    sas, autopilot = vp[nesc_kernel.VP_SAS], vp[nesc_kernel.VP_AP]
-    if vp[nesc_kernel.VP_ENGAGE_AFTER_START] != 0.0:
-        vp[nesc_kernel.VP_SAS] = 0.0
-        vp[nesc_kernel.VP_AP] = 0.0
+    hold[daveml_step.H_T] = 0.0
+    hold[daveml_step.H_OFFSET_ACTIVE] = 0.0
+    sas, autopilot = vp[daveml_step.VP_SAS], vp[daveml_step.VP_AP]
+    if vp[daveml_step.VP_ENGAGE_AFTER_START] != 0.0:
+        vp[daveml_step.VP_SAS] = 0.0
+        vp[daveml_step.VP_AP] = 0.0
     _kernel_state(0.0, y, params, x)
-    nesc_kernel.evaluate_vehicle(0.0, x, args, force, moment, aux)
-    vp[nesc_kernel.VP_SAS], vp[nesc_kernel.VP_AP] = sas, autopilot
+    daveml_step.evaluate_vehicle(0.0, x, args, force, moment, aux)
+    vp[daveml_step.VP_SAS], vp[daveml_step.VP_AP] = sas, autopilot
     states[0] = x
     auxes[0] = aux
     record = 1
     for step in range(n_steps):
         t = step * dt
-        hold[nesc_kernel.H_T] = t
+        hold[daveml_step.H_T] = t
         # sim_05 applies the 13.4 offset at the first frame after its time (module docstring).
         if (
-            vp[nesc_kernel.VP_OFFSET_ON] != 0.0
-            and hold[nesc_kernel.H_OFFSET_ACTIVE] == 0.0
-            and t > vp[nesc_kernel.VP_OFFSET_STEP_T] + nesc_kernel.STEP_TIME_TOLERANCE_S
+            vp[daveml_step.VP_OFFSET_ON] != 0.0
+            and hold[daveml_step.H_OFFSET_ACTIVE] == 0.0
+            and t > vp[daveml_step.VP_OFFSET_STEP_T] + daveml_step.STEP_TIME_TOLERANCE_S
         ):
-            y[13] += vp[nesc_kernel.VP_OFFSET_STEP]
-            hold[nesc_kernel.H_OFFSET_ACTIVE] = 1.0
+            y[13] += vp[daveml_step.VP_OFFSET_STEP]
+            hold[daveml_step.H_OFFSET_ACTIVE] = 1.0
         _seen_deviation(t, y, args, x, f, dt)
         if step == 0:
             previous[:] = f
@@ -216,7 +223,7 @@ def simulate_sim05(x0, dt, n_steps, record_every, args):
         previous[:] = f
         if (step + 1) % record_every == 0:
             t_next = (step + 1) * dt
-            hold[nesc_kernel.H_T] = t_next
+            hold[daveml_step.H_T] = t_next
             _seen_deviation(t_next, y, args, x, f, dt)
             states[record] = x
             auxes[record] = aux
@@ -225,9 +232,9 @@ def simulate_sim05(x0, dt, n_steps, record_every, args):
 
 
 def sim05_emulation(
-    simulation: Simulation, duration_s: float | None = None, frame_s: float = SIM05_FRAME_S
+    flight: CaseFlight, duration_s: float | None = None, frame_s: float = SIM05_FRAME_S
 ) -> SimulationResult:
-    """``simulation``'s models propagated as sim_05 propagates them (same trim), 0.1 s rows.
+    """``flight``'s models propagated as sim_05 propagates them (same trim), 0.1 s rows.
 
     ``frame_s`` is sim_05's frame: 0.01 s in the F-16 cases, 0.002 s in cases 1-10.
 
@@ -237,26 +244,33 @@ def sim05_emulation(
         For a run that is not a whole number of 0.1 s rows, or a frame that does not divide
         0.1 s.
     """
-    emulation = Simulation(simulation.case, simulation.data_dir, dt=frame_s)
-    emulation.vp[:] = simulation.vp
-    if simulation.case.is_f16:
+    record = 0.1 / frame_s
+    if frame_s <= 0.0 or abs(record - round(record)) > 1e-9:
+        raise ValueError(f"dt must divide 0.1 s into whole steps, got {frame_s!r}")
+    emulation = flight_variant(flight, dt=float(frame_s))
+    if flight.case.is_f16:
         # The trim does not depend on the integrator; one solution serves both runs.
-        emulation.trim_result = simulation.trim_result or simulation.trim()
-    duration = simulation.case.duration_s if duration_s is None else float(duration_s)
+        emulation.trim_result = flight.trim_result or flight.trim()
+    duration = flight.case.duration_s if duration_s is None else float(duration_s)
     rows = duration / 0.1
     if abs(rows - round(rows)) > 1e-9:
         raise ValueError(f"duration must be a whole number of 0.1 s rows, got {duration!r}")
-    state0, args = emulation.prepared()
+    state0, args = emulation.kernel_inputs()
     every = emulation.record_every
     n_frames = round(duration / frame_s)
     states, aux = simulate_sim05(state0, frame_s, n_frames, every, args)
     times = np.arange(states.shape[0]) * 0.1
+    run = daveml_history(
+        np.arange(states.shape[0]) * every,
+        frame_s,
+        states,
+        aux,
+        {"propagation": "sim_05", "record_every": every, "dt_s": float(frame_s)},
+    )
+    columns = nesc_columns(times, run.states(), run, flight.earth)
     return SimulationResult(
-        case=simulation.case,
-        times=times,
-        states=states,
-        aux=aux,
-        columns=emulation.columns(times, states, aux),
-        controls=control_columns(simulation.case, aux),
+        case=flight.case,
+        history=result_history(columns, flight.case),
+        run=run,
         trim=emulation.trim_result,
     )

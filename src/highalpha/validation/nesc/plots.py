@@ -25,8 +25,8 @@ from highalpha.validation.nesc.compare import (
     values_on_rows,
     wrapped_difference,
 )
+from highalpha.validation.nesc.flight import SimulationResult
 from highalpha.validation.nesc.references import ReferenceRun
-from highalpha.validation.nesc.simulation import SimulationResult
 
 __all__ = ["GROUPS", "plot_case"]
 

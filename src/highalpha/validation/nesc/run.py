@@ -1,4 +1,8 @@
-"""Running a NESC check case and comparing it with the reference tools."""
+"""Running a NESC check case and comparing it with the reference tools.
+
+Each case builds its DAVE-ML vehicle, planet and inputs (:func:`~.flight.case_flight`) and flies
+:func:`highalpha.sim.simulate`; the comparison takes the NESC columns derived from its history.
+"""
 
 from __future__ import annotations
 
@@ -13,8 +17,8 @@ from highalpha.validation.nesc.compare import (
     ReferenceAllowance,
     compare,
 )
+from highalpha.validation.nesc.flight import SimulationResult, case_flight
 from highalpha.validation.nesc.references import ReferenceRun, load_references
-from highalpha.validation.nesc.simulation import Simulation, SimulationResult
 
 __all__ = ["case_summary", "run_case", "run_case_with_allowance"]
 
@@ -32,14 +36,14 @@ def run_case_with_allowance(
 ) -> tuple[SimulationResult, CaseComparison, dict[str, ReferenceRun], ReferenceAllowance | None]:
     """:func:`run_case` plus the allowance the comparison used (for the plots)."""
     case = case_definition(name)
-    simulation = Simulation(case, data_dir)
+    flight = case_flight(case, data_dir)
     if case.is_f16:
         # F-16: with the reference tools' identified discretisation (see .allowance).
-        result = simulation.run(window_s=REFERENCE_FRAME_S)
-        allowance = reference_allowance(simulation, result)
+        result = flight.run(window_s=REFERENCE_FRAME_S)
+        allowance = reference_allowance(flight, result)
     else:
-        result, allowance = simulation.run(), None
-    runs = load_references(case, simulation.data_dir, float(simulation.params[2]))
+        result, allowance = flight.run(), None
+    runs = load_references(case, flight.data_dir, float(flight.params[2]))
     return result, compare(result, runs, allowance), runs, allowance
 
 
@@ -51,11 +55,12 @@ def case_summary(result: SimulationResult, comparison: CaseComparison) -> dict[s
     summary["wall_time_s"] = result.wall_time_s
     summary["real_time_factor"] = result.case.duration_s / max(result.wall_time_s, 1e-12)
     if result.trim is not None:
+        trim = result.trim
         summary["trim"] = {
-            "pitch_deg": result.trim.pitch_deg,
-            "throttle": result.trim.throttle,
-            "long_stick": result.trim.long_stick,
-            "elevator_deg": result.trim.elevator_deg,
-            "keas": result.trim.keas,
+            "pitch_deg": trim.theta_deg,
+            "throttle": trim.throttle,
+            "long_stick": (trim.pilot or {}).get("long"),
+            "elevator_deg": trim.surfaces.get("elevator"),
+            "keas": trim.veas_kt,
         }
     return summary

@@ -1,9 +1,10 @@
-"""The compiled vehicle step of the NESC cases: environment, DAVE-ML models, equations of motion.
+"""The compiled step of a DAVE-ML vehicle: environment, DAVE-ML models, equations of motion.
 
-One numba function, :func:`vehicle_derivative`, computes the time derivative of the state of any
-NESC vehicle (sphere, brick, cannonball, F-16) over any of the case planets, and
-:func:`simulate` integrates it at a fixed step (RK4; or AB2 to reproduce the reference tool sim_05),
-recording every ``record_every`` steps.
+One numba function, :func:`vehicle_derivative`, computes the time derivative of the state of a
+:class:`~highalpha.sim.daveml_vehicle.DaveMLVehicle` (a sphere, a brick, a cannonball, the NESC
+F-16) over a WGS-84 or spherical planet, and :func:`integrate` integrates it at a fixed step
+(RK4, or AB2), recording every ``record_every`` steps. :func:`highalpha.sim.simulate` is the entry
+point; :mod:`highalpha.sim.daveml_run` packs the parameter vector from the vehicle and the run.
 Nothing in the loop calls Python: the aerodynamic, propulsion and control models run through the
 compiled DAVE-ML entry point :func:`highalpha.daveml.compiled.evaluate_code` (each model's plan of
 variables on the one expression evaluator and table lookup), called with each model's
@@ -12,7 +13,8 @@ variables on the one expression evaluator and table lookup), called with each mo
 
 State (14 float64): the 13 elements of :data:`highalpha.dynamics.earth.WGS84_STATE` (ECEF
 position ft, Earth-relative body velocity ft/s, body-from-ECEF quaternion, inertial body rates
-rad/s), then the integrated lateral deviation from the base course of case 13.4 (ft).
+rad/s), then the integrated lateral deviation from the base course (ft; the lateral-offset
+command of the NESC F-16 autopilot).
 
 Per derivative evaluation:
 
@@ -51,12 +53,22 @@ from highalpha.dynamics.earth import (
 )
 from highalpha.dynamics.integrators import ab2_step, rk4_step, rk4_workspace
 from highalpha.dynamics.rotations import euler_from_elements
+from highalpha.units import KT_PER_FT_S
 
-__all__ = ["N_AUX", "N_STATE", "evaluate_vehicle", "simulate", "vehicle_derivative"]
+__all__ = [
+    "AUX_CHANNELS",
+    "N_AUX",
+    "N_STATE",
+    "STATE_NAMES",
+    "derivative_at",
+    "evaluate_vehicle",
+    "integrate",
+    "vehicle_derivative",
+]
 
 N_STATE = 14
 I_LATERAL_OFFSET = 13
-FT_S_TO_KT = 0.3048 * 3600.0 / 1852.0
+FT_S_TO_KT = KT_PER_FT_S
 
 # --- Vehicle parameters (float64 vector) -------------------------------------------------------
 VP_MASS, VP_IXX, VP_IYY, VP_IZZ, VP_IXZ = 0, 1, 2, 3, 4
@@ -89,7 +101,7 @@ STEP_TIME_TOLERANCE_S = 1e-9
 
 # --- The hold vector (args[7]) ---------------------------------------------------------------
 H_T = 0  # time the commands are evaluated at (start of the integration step), s
-H_OFFSET_ACTIVE = 1  # 1 once the lateral-offset step of case 13.4 has been applied
+H_OFFSET_ACTIVE = 1  # 1 once the lateral-offset step has been applied
 N_HOLD = 2
 
 AERO_NONE, AERO_WIND_AXES, AERO_BODY_AXES = 0, 1, 2
@@ -174,6 +186,62 @@ N_SLOTS = 56
 ) = range(34)
 N_AUX = 34
 
+#: The state as :class:`highalpha.sim.History` names it (``state.<name>`` channels).
+STATE_NAMES = (
+    "x_ecef",
+    "y_ecef",
+    "z_ecef",
+    "u",
+    "v",
+    "w",
+    "q0",
+    "q1",
+    "q2",
+    "q3",
+    "p",
+    "q",
+    "r",
+    "lateral_offset",
+)
+
+#: The auxiliary outputs as history channels: (name, unit, scale to that unit), AX_* order.
+AUX_CHANNELS = (
+    ("temperature", "degR", 1.0),
+    ("ps", "lbf/ft^2", 1.0),
+    ("rho", "slug/ft^3", 1.0),
+    ("sound_speed", "ft/s", 1.0),
+    ("V", "ft/s", 1.0),
+    ("alpha", "deg", 180.0 / np.pi),
+    ("beta", "deg", 180.0 / np.pi),
+    ("mach", "1", 1.0),
+    ("qbar", "lbf/ft^2", 1.0),
+    ("X_aero", "lbf", 1.0),
+    ("Y_aero", "lbf", 1.0),
+    ("Z_aero", "lbf", 1.0),
+    ("L_aero", "ft*lbf", 1.0),
+    ("M_aero", "ft*lbf", 1.0),
+    ("N_aero", "ft*lbf", 1.0),
+    ("elevator", "deg", 1.0),
+    ("aileron", "deg", 1.0),
+    ("rudder", "deg", 1.0),
+    ("power_lever", "%", 1.0),
+    ("X_thrust", "lbf", 1.0),
+    ("veas_kt", "kt", 1.0),
+    ("lateral_deviation", "ft", 1.0),
+    ("latitude", "deg", 180.0 / np.pi),
+    ("longitude", "deg", 180.0 / np.pi),
+    ("altitude", "ft", 1.0),
+    ("phi", "deg", 180.0 / np.pi),
+    ("theta", "deg", 180.0 / np.pi),
+    ("psi", "deg", 180.0 / np.pi),
+    ("v_north", "ft/s", 1.0),
+    ("v_east", "ft/s", 1.0),
+    ("v_down", "ft/s", 1.0),
+    ("p_ned", "rad/s", 1.0),
+    ("q_ned", "rad/s", 1.0),
+    ("r_ned", "rad/s", 1.0),
+)
+
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _put(values, slot, x):
@@ -191,7 +259,7 @@ def evaluate_vehicle(t_hold, x, args, force, moment, aux):
     """Forces (lbf) and moments about the CM (ft lbf), body axes, and the auxiliary outputs.
 
     ``t_hold`` is the time the commands are evaluated at (start of the RK4 step). ``args`` is the
-    tuple built by :class:`highalpha.validation.nesc.simulation.Simulation`; see the module
+    tuple built by :meth:`highalpha.sim.daveml_vehicle.DaveMLVehicle.kernel_args`; see the module
     docstring.
     """
     params, vp, sl, codes, values, given, workspaces = args[:7]
@@ -279,8 +347,8 @@ def evaluate_vehicle(t_hold, x, args, force, moment, aux):
     keas_cmd = vp[VP_KEAS_CMD] + (vp[VP_KEAS_STEP] if t_cmd >= vp[VP_KEAS_STEP_T] else 0.0)
     alt_cmd = vp[VP_ALT_CMD] + (vp[VP_ALT_STEP] if t_cmd >= vp[VP_ALT_STEP_T] else 0.0)
     chi_cmd = vp[VP_CHI_CMD] + (vp[VP_CHI_STEP] if t_cmd >= vp[VP_CHI_STEP_T] else 0.0)
-    # The lateral deviation of 13.4 is a state: zero until the offset step, then the step plus
-    # the integrated cross-track velocity (see :func:`simulate`).
+    # The lateral deviation is a state: zero until the offset step, then the step plus the
+    # integrated cross-track velocity (see :func:`integrate`).
     lateral_offset = x[I_LATERAL_OFFSET]
     el, ail, rdr, pwr = 0.0, 0.0, 0.0, 0.0
     control_kind = vp[VP_CONTROL_KIND]
@@ -445,28 +513,26 @@ def _recorded(step, record_every, window):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def simulate(x0, dt, n_steps, record_every, window, args):
+def integrate(x0, dt, n_steps, record_every, window, args):
     """Integrate at a fixed step; returns (states, aux) at t = 0 and every ``record_every`` steps.
 
     With ``window > 0`` the ``window`` steps on either side of each recorded step are recorded
     too (the rows are then the steps ``k record_every + j``, ``|j| <= window``, in time order,
-    within the run): our trajectory within a reference frame of each row, for
-    :mod:`highalpha.validation.nesc.compare`.
+    within the run): the trajectory within a frame of each row (to compare with tools that
+    locate events to one frame).
 
-    The integrator is ``VP_INTEGRATOR``: classical RK4 (every case), or the second-order
-    Adams-Bashforth method started with one Euler step, which is how the reference tool sim_05
-    integrates (see :mod:`highalpha.validation.nesc.compare`; used to estimate that tool's
-    discretisation error, never for our own results).
+    The integrator is ``VP_INTEGRATOR``: classical RK4, or the second-order Adams-Bashforth
+    method started with one Euler step.
 
     With ``VP_ENGAGE_AFTER_START`` set, the t = 0 row is evaluated with the stability
     augmentation and autopilot off: the trimmed initial condition, as sim_05 records it (the
     laws act from the first step on). Commands are held over each step at their value at its
     start (``args[7][H_T]``), so a step command at a multiple of ``dt`` acts exactly from that
-    time on, and the row recorded at that time shows the outputs under the new command (as both
-    tools record 13.1 at 5.0 s). The lateral offset of 13.4 is different: it is a step of the
-    lateral-deviation *state* (zero until then), applied at the start of the first step at or
-    after its time, after the row of that time has been recorded -- both tools' 20 s rows of
-    13.4 show the aircraft before the offset acts.
+    time on, and the row recorded at that time shows the outputs under the new command (as the
+    NESC reference tools record case 13.1 at 5.0 s). The lateral offset is different: it is a
+    step of the lateral-deviation *state* (zero until then), applied at the start of the first
+    step at or after its time, after the row of that time has been recorded (the tools' 20 s
+    rows of case 13.4 show the aircraft before the offset acts).
     """
     n = x0.size
     n_records = 1
