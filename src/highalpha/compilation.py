@@ -48,7 +48,7 @@ USUAL_SECONDS: dict[str, tuple[str, float]] = {
     "highalpha.aero.kernel.evaluate_slices": ("the aerodynamic model", 70.0),
     "highalpha.identification.kernel.coefficients_kernel": ("the coefficient extraction", 0.0),
     "highalpha.daveml.compiled.evaluate_points": ("the DAVE-ML evaluator", 0.0),
-    "highalpha.validation.nesc.kernel.simulate": ("the NESC check-case simulation", 0.0),
+    "highalpha.sim.daveml_step.integrate": ("the DAVE-ML vehicle step", 0.0),
     "highalpha.fcs.f16_control_laws.refresh_coefficients": ("the F-16 control laws", 0.0),
 }
 
