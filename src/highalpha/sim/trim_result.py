@@ -207,9 +207,11 @@ class TrimResult:
             )
         else:
             controls = f"dh {self.surfaces['dh']:.3f} deg, throttle {self.throttle:.4f}"
+        # A DAVE-ML trim has no calibrated airspeed (module docstring).
+        kcas = "" if self.daveml else f", {self.vcas_kt:.0f} KCAS"
         return (
             f"{what} at {self.altitude_ft:.0f} ft, {self.airspeed_ft_s:.1f} ft/s "
-            f"({self.vtas_kt:.0f} KTAS, {self.vcas_kt:.0f} KCAS, Mach {self.mach:.3f}), "
+            f"({self.vtas_kt:.0f} KTAS{kcas}, Mach {self.mach:.3f}), "
             f"gamma {self.gamma_deg:.1f} deg: alpha {self.alpha_deg:.3f} deg, {controls}"
         )
 
