@@ -153,3 +153,26 @@ def test_intervals_cover_the_truth_with_white_noise(f16_model) -> None:
         count += int(d.sum())
     assert count > 800
     assert abs(inside / count - 0.95) < 0.025
+
+
+def test_a_rate_derivative_is_fitted_like_a_table_without_a_factor(f16_model) -> None:
+    # Cmq multiplies q c / (2 V), about 0.01 here: its cells are observed and pulled towards
+    # zero in slices at that factor, so a 40 % error of it is recovered where the pitch rate
+    # shows it, and no cell changes where the truth is the model
+    edit = Edit("scale", "Cmq", region={"alpha": (20.0, 40.0)}, value=0.6, blend={"alpha": 5.0})
+    truth = AeroModel(apply_edits(f16_model.database, [edit], "truth"))
+    difference = truth.database.tables["Cmq"].values - f16_model.database.tables["Cmq"].values
+    records = []
+    for k in range(2):
+        states = manoeuvre_states(n=6000, seed=50 + k)
+        states.q = 0.6 * np.sin(1.3 * states.time + k)  # rad/s: q c / (2 V) up to 0.011
+        records.append((f"TP{k}", truth_extraction(truth, states, seed=60 + k)))
+    result = overdrive(records, f16_model)
+    fit = fit_corrections(f16_model, [r.slices for r in result.records], ["Cmq"])["Cmq"]
+    assert fit.changed.sum() >= 3
+    assert np.all(fit.changed[(difference != 0) & fit.determined])
+    # 15 %: the claim of the acceptance report (a 6-sigma correction's interval and the
+    # first-order fit of a scaled table); the truth difference is the reference
+    errors = np.abs(fit.delta - difference)[fit.changed]
+    assert errors.max() <= 0.15 * np.abs(difference).max()
+    assert not np.any(fit.changed & (difference == 0))

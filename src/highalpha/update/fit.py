@@ -10,7 +10,10 @@ and ``g = Z^T r~``, every cell the flights touch is estimated jointly,
     delta^ = S^-1 g,      S = H + lambda_0 I  (+ lambda_s D^T D)
 
 ``lambda_0`` pulls every correction towards zero with the weight of ``ridge`` slices of
-information (1e-4: it only settles directions the data do not see at all, a trend along a short
+information (slices at full weight: interpolation weight 1 times the table's typical factor,
+its information-weighted RMS over the flights, so that a rate derivative, whose factor is a
+non-dimensional rate of about 0.01, is held to the same standard as a table without one;
+1e-4: it only settles directions the data do not see at all, a trend along a short
 axis or two cells always seen in the same proportion, at zero instead of along a trend); ``D``
 (second differences between touched cells along each axis, ``smoothness``) is off by default:
 it carries corrections across cells, which biases those next to a sharp change, and the
@@ -20,7 +23,8 @@ their share of the residual), but only well-observed ones are ever applied:
 
 Which cells change
     A cell is *observed* when the slices nearer it than any other corner give it
-    ``min_information`` slices' worth of information at full weight (``5 / median(sigma)^2``):
+    ``min_information`` slices' worth of information at full weight
+    (``5 / median(sigma)^2`` times the table's typical factor squared):
     a slice's weight on a distant corner is small, and a small systematic error of its record
     divided by that weight is a large correction the slices at the cell do not show. It is
     *determined* when, besides, its own correction makes at least ``min_resolution`` of its
@@ -281,6 +285,7 @@ class _Chunk:
 
     index: np.ndarray  # (n, m) flat cell index in the coefficient's cell vector
     value: np.ndarray  # (n, m) design values a_i (0 where the slice is left out)
+    weight: np.ndarray  # (n, m) interpolation weights of the design values (no factor)
     nearest: np.ndarray  # (n, m) the corner nearest the slice (its largest weight)
     residual: np.ndarray  # (n,) NaN where left out
     sigma: np.ndarray  # (n,) stated sigma (NaN where left out)
@@ -327,7 +332,7 @@ def _chunks(
             use = np.isfinite(residual)
             if valid is not None:
                 use &= valid
-            columns, values, nearest = [], [], []
+            columns, values, weights_used, nearest = [], [], [], []
             for name in names:
                 table = model.database.tables[name]
                 # cells zero across a whole axis (a control table at zero deflection, a rotary
@@ -340,16 +345,19 @@ def _chunks(
                     factor = np.broadcast_to(terms["factor"], residual.shape)
                     columns.append(index + offsets[name])
                     values.append(weights * factor[:, None])
+                    weights_used.append(weights)
                     top = weights.max(axis=1, keepdims=True)
                     nearest.append((weights >= top) & (top > 0))
             index = np.concatenate(columns, axis=1)
             value = np.concatenate(values, axis=1)
             use &= np.all(np.isfinite(value), axis=1)
             value = np.where(use[:, None], value, 0.0)
+            weight = np.where(value != 0.0, np.concatenate(weights_used, axis=1), 0.0)
             out[coefficient].append(
                 _Chunk(
                     index.astype(np.int64),
                     value,
+                    weight,
                     np.concatenate(nearest, axis=1),
                     np.where(use, residual, np.nan),
                     np.where(use, sigma, np.nan),
@@ -485,6 +493,7 @@ def _solve(
     near = np.zeros(total)  # information of the slices nearer the cell than any other corner
     reach = np.zeros(total)  # largest |a| of a slice at the cell: its change's largest effect
     moments = np.zeros((3, total))  # count, sum a, sum a^2 of the slices at the cell
+    squares = np.zeros((2, total))  # sum a^2, sum w^2 (w: interpolation weight) at the cell
     for chunk, sigma in zip(chunks, sigmas, strict=True):
         z = chunk.value / sigma[:, None]
         z[~np.isfinite(z)] = 0.0
@@ -496,10 +505,22 @@ def _solve(
         np.add.at(moments[0], flat[at], 1.0)
         np.add.at(moments[1], flat[at], chunk.value.ravel()[at])
         np.add.at(moments[2], flat[at], chunk.value.ravel()[at] ** 2)
+        np.add.at(squares[0], flat, (chunk.value * chunk.value).ravel())
+        np.add.at(squares[1], flat, (chunk.weight * chunk.weight).ravel())
+    # A slice's worth at full weight is interpolation weight 1 times the table's typical factor
+    # (its information-weighted RMS over the flights): a rate derivative's factor (a
+    # non-dimensional rate, ~0.01) would otherwise make its cells need 1e4 times the slices
+    # of a table without one to be observed, and the pull towards zero 1e4 times stronger.
+    unit = np.ones(total)
+    for offset, shape in shapes:
+        block = slice(offset, offset + int(np.prod(shape)))
+        weights = float(squares[1, block].sum())
+        if weights > 0 and squares[0, block].sum() > 0:
+            unit[block] = float(squares[0, block].sum()) / weights
     touched = information > 1e-12 * max(float(information.max()), 1e-300)
     if not touched.any():
         raise FitError(f"the flights touch no free cell of the tables of {coefficient}")
-    supported = near * sigma_typical**2 >= min_information
+    supported = near * sigma_typical**2 >= min_information * unit
     unknown = np.full(total, -1, dtype=np.int64)
     unknown[touched] = np.arange(int(touched.sum()))
     p = int(touched.sum())
@@ -531,7 +552,7 @@ def _solve(
     diagonal = np.diag(hessian)
     lambda_s = smoothness * float(diagonal.mean())
     smooth = hessian + lambda_s * penalty.toarray()
-    pull = np.full(p, ridge / sigma_typical**2)
+    pull = ridge * unit[touched] / sigma_typical**2
     inverse = np.linalg.inv(smooth + np.diag(pull))
     estimate = inverse @ gradient
     # residuals after the fit, whitened, for their autocorrelation
@@ -566,7 +587,8 @@ def _solve(
         size = int(np.prod(shape))
         ties = _ties(shape, unknown[offset : offset + size], supported[offset : offset + size], p)
         if ties.shape[0]:
-            tied += (TIE_WEIGHT / sigma_typical**2) * (ties.T @ ties).toarray()
+            weight = TIE_WEIGHT * float(unit[offset]) / sigma_typical**2
+            tied += weight * (ties.T @ ties).toarray()
     tied_estimate = np.linalg.solve(tied + np.diag(pull), gradient)
     consistent = np.abs(tied_estimate - estimate) <= np.maximum(2.0 * sigma, 0.2 * np.abs(estimate))
     determined = (
