@@ -40,6 +40,7 @@ from highalpha.synthetic.design import (
     band_cells,
     band_detectability,
     design_data,
+    design_table,
 )
 from highalpha.synthetic.manoeuvres import fly_manoeuvre, manoeuvre, vehicle_for
 from highalpha.synthetic.sensors import SensorSuite, record_flight
@@ -57,6 +58,7 @@ class Case:
     points: tuple[str, ...]
     alpha: tuple[float, float]  # where the truth differs (blend included)
     beta_side: str | None = None  # "beta<0" or "beta>=0" when the error is on one side
+    designed: bool = False  # the points are `flighttest design`'s first choice (design_points)
 
 
 def _blend(low: float, high: float, width: float = 5.0) -> dict[str, Any]:
@@ -94,29 +96,35 @@ CASES = (
         ("multisine-5", "multisine-15"),
         (-5.0, 25.0),
     ),
+    # the next four fly the design's ranking: the manoeuvre `flighttest design` ranks first for
+    # the table in each 10-deg band of the edit (design_points; the acceptance test checks it)
     Case(
         "yaw damping 20-40",
         Edit("scale", "Cnr", value=1.6, **_blend(20.0, 40.0)),
-        ("multisine-25", "multisine-35"),
+        ("wind-up-turn-15k",),
         (15.0, 45.0),
+        designed=True,
     ),
     Case(
         "pitch damping 35-50",
         Edit("scale", "Cmq", value=0.6, **_blend(35.0, 50.0)),
-        ("multisine-35", "multisine-45"),
+        ("sideslip-rolls-30", "rolls-40"),
         (30.0, 55.0),
+        designed=True,
     ),
     Case(
         "rotary rolling moment 20-35",
         Edit("scale", "Cl_rotary", value=1.5, **_blend(20.0, 35.0)),
-        ("rolls-20", "rolls-30"),
+        ("rolls-20", "sideslip-rolls-30"),
         (15.0, 40.0),
+        designed=True,
     ),
     Case(
         "side force 0-20",
         Edit("scale", "CY_basic", value=1.3, **_blend(0.0, 20.0)),
-        ("multisine-5", "multisine-15"),
+        ("multisine-5-speed-brake", "sideslip-rolls-10"),
         (-5.0, 25.0),
+        designed=True,
     ),
     Case(
         "yawing moment at negative sideslip",
@@ -165,6 +173,20 @@ COVERAGE_EDITS = (
 )
 COVERAGE_POINTS = ("multisine-25", "multisine-35")
 COVERAGE_TABLES = ("CZ_basic", "dCn_dr", "Cm_basic", "CY_basic")
+
+
+def design_points(model: AeroModel, records, case: Case) -> tuple[str, ...]:
+    """The manoeuvre ``flighttest design`` ranks first for the case's table in each 10-deg
+    band the edit's region overlaps (:func:`design_table`), in band order, each once."""
+    low, high = case.edit.region["alpha"]
+    points: list[str] = []
+    for band in BANDS:
+        if band[1] <= low or band[0] >= high:
+            continue
+        best = design_table(model, records, case.edit.table, band)["bands"][0].get("best")
+        if best is not None and best not in points:
+            points.append(best)
+    return tuple(points)
 
 
 def fly(truth: AeroModel, names: Sequence[str]) -> list[tuple[str, Any, Any]]:
@@ -353,6 +375,8 @@ def main() -> None:
         )
         for text in outcome["other_regions"] + outcome["other_coefficients"]:
             print(f"      also: {text}")
+        if case.designed and (chosen := design_points(model, records, case)) != case.points:
+            print(f"      the design now ranks {', '.join(chosen)} first for {case.edit.table}")
     null = run_null(model)
     print(f"null campaign: findings {null['findings']}, cells changed {null['cells_changed']}")
     detect = detectability(model, records)

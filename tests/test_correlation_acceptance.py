@@ -13,7 +13,7 @@ their checks are those of ``benchmarks/report_correlation.py``, which prints the
 from __future__ import annotations
 
 import pytest
-from benchmarks.report_correlation import CASES, run_case, run_null
+from benchmarks.report_correlation import CASES, design_points, run_case, run_null
 
 from highalpha.aero import load_model
 from highalpha.synthetic.design import design_data
@@ -22,12 +22,7 @@ pytestmark = pytest.mark.slow
 
 #: Cases that do not meet the claim today, with what was measured
 #: (docs/validation/correlation.md); strict, so that a fix shows.
-SHORTFALLS = {
-    "yaw damping 20-40": "no finding: the Cnr error stays below 3 sigma in these flights",
-    "pitch damping 35-50": "named, but the fit changes no Cmq cell (below 6 sigma)",
-    "rotary rolling moment 20-35": "attributed to Cl.rudder, not Cl.rotary",
-    "side force 0-20": "no finding (the fit recovers it within 1.2 %)",
-}
+SHORTFALLS: dict[str, str] = {}
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +52,14 @@ def test_campaign_with_one_truth_error(model_and_records, case) -> None:
     # 15 %: the claim (the fit's 95 % interval is within a third of a 6-sigma correction)
     assert outcome["worst_recovery_error"] <= 0.15
     assert outcome["changed_where_truth_is_model"] == 0
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if c.designed], ids=lambda c: c.name)
+def test_designed_cases_fly_the_design_choice(model_and_records, case) -> None:
+    # the points these cases fly are the tool's choice, not the report's: the manoeuvre
+    # `flighttest design` ranks first for the table in each band of the edit
+    model, records = model_and_records
+    assert case.points == design_points(model, records, case)
 
 
 def test_null_campaign_finds_nothing_and_changes_nothing(model_and_records) -> None:
