@@ -7,7 +7,8 @@ of realistic size: rate-gyro biases 0.5 deg/s, accelerometer biases 0.05 g, vane
 scale factors 5 %, airspeed scale factor 2 %, time shifts of 2 (alpha vane) and 1 (beta vane,
 airspeed) samples. For every estimated figure: the fraction of realisations whose estimate is
 within 2 and 3 of its own 1-sigma of the injected truth, and the spread of the normalised errors
-(1 for a correct sigma); for the shifts, the fraction within one sample. The last line is one
+(1 for a correct sigma); for the shifts, how often the record determines them and, where it
+does, the fraction within one sample of the injected delay. The last line is one
 JSON object. ``--realisations N`` per test point (default 20: 60 in all).
 """
 
@@ -35,6 +36,7 @@ def main() -> None:
     args = parser.parse_args()
     z: dict[str, list[float]] = {}
     shift_ok: dict[str, list[bool]] = {}
+    shift_determined: dict[str, list[bool]] = {}
     started = time.perf_counter()
     for point, what in POINTS.items():
         for seed in range(args.realisations):
@@ -51,8 +53,12 @@ def main() -> None:
                     error = estimate.scale - SCALE.get(name, 1.0)
                     z.setdefault(f"{name}.scale", []).append(error / estimate.scale_sigma)
                 if name in SHIFT:
-                    miss = abs(estimate.time_shift_s / dt - SHIFT[name])
-                    shift_ok.setdefault(f"{name}.shift ({what})", []).append(miss <= 1.0 + 1e-9)
+                    key = f"{name}.shift ({what})"
+                    seen = bool(estimate.time_shift_determined)
+                    shift_determined.setdefault(key, []).append(seen)
+                    if seen:
+                        miss = abs(estimate.time_shift_s / dt - SHIFT[name])
+                        shift_ok.setdefault(key, []).append(miss <= 1.0 + 1e-9)
         print(f"{point} ({what}): {args.realisations} realisations done", flush=True)
     elapsed = time.perf_counter() - started
     n = len(next(iter(z.values())))
@@ -76,9 +82,11 @@ def main() -> None:
             f"{row['mean_z']:8.2f} {row['std_z']:7.2f}"
         )
     print()
+    determined = {name: float(np.mean(ok)) for name, ok in shift_determined.items()}
     shifts = {name: float(np.mean(ok)) for name, ok in shift_ok.items()}
-    for name, fraction in shifts.items():
-        print(f"{name:40s} within one sample: {fraction:.2f}")
+    for name, fraction in determined.items():
+        within = f"{shifts[name]:.2f}" if name in shifts else "-"
+        print(f"{name:40s} determined {fraction:.2f}, then within one sample {within}")
     worst = min(row["within_2_sigma"] for row in summary.values())
     print(
         json.dumps(
@@ -86,7 +94,8 @@ def main() -> None:
                 "realisations": n,
                 "worst_within_2_sigma": worst,
                 "figures": summary,
-                "shifts_within_one_sample": shifts,
+                "shifts_determined": determined,
+                "shifts_within_one_sample_where_determined": shifts,
                 "seconds_per_record": elapsed / n,
             }
         )

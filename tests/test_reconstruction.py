@@ -48,8 +48,15 @@ def test_injected_sensor_errors_are_recovered() -> None:
     assert result.estimates["p"].bias_sigma < 0.1 * BIAS["p"]
     assert result.estimates["alpha_vane"].scale_sigma < 0.01
     dt = 1.0 / record.sample_rate
-    assert abs(result.estimates["alpha_vane"].time_shift_s - 2 * dt) <= dt + 1e-9
-    assert result.estimates["beta_vane"].time_shift_s == 0.0
+    for name, injected in (("alpha_vane", 2 * dt), ("beta_vane", 0.0), ("V", 0.0)):
+        estimate = result.estimates[name]
+        # a determined shift has a bound below one sample (else it is held at zero)
+        if estimate.time_shift_determined:
+            assert estimate.time_shift_sigma_s <= dt
+            assert abs(estimate.time_shift_s - injected) < 3.0 * estimate.time_shift_sigma_s
+        else:
+            assert estimate.time_shift_s == 0.0
+    assert result.estimates["beta_vane"].time_shift_determined  # the turn moves beta
     # 1 deg of vane bias and 5 % of scale dominate the vane residual before the correction
     assert (
         result.consistency_rms_before["alpha_vane"] > 5 * result.consistency_rms_after["alpha_vane"]
@@ -65,6 +72,32 @@ def test_a_record_without_errors_gives_estimates_consistent_with_none() -> None:
         assert abs(result.estimates[vane].time_shift_s) <= dt + 1e-9
 
 
+def test_a_shift_the_record_determines_is_found_within_one_sample() -> None:
+    # the pitch doublets move alpha: the vane's two-sample delay is seen, to a fraction of one
+    record = rerecord(bundled_campaign() / POINT, seed=31, bias=BIAS, scale=SCALE, shift=SHIFT)
+    estimate = reconstruct(record).estimates["alpha_vane"]
+    dt = 1.0 / record.sample_rate
+    assert estimate.time_shift_determined
+    assert estimate.time_shift_sigma_s <= dt
+    miss = abs(estimate.time_shift_s - 2 * dt)
+    assert miss <= dt and miss < 3.0 * estimate.time_shift_sigma_s, estimate
+
+
+def test_a_shift_the_record_does_not_determine_is_held_and_does_not_bias() -> None:
+    # the doublets hold the airspeed nearly constant: its one-sample delay is not in the record;
+    # it is held at zero, and the scale factor (the acceptance's 2 sigma: a 5 % chance of a
+    # miss for the seed chosen) is still consistent with the injected one
+    record = rerecord(bundled_campaign() / POINT, seed=37, bias=BIAS, scale=SCALE, shift={"V": 1})
+    result = reconstruct(record)
+    estimate = result.estimates["V"]
+    dt = 1.0 / record.sample_rate
+    assert estimate.time_shift_determined is False
+    assert estimate.time_shift_sigma_s > dt and estimate.time_shift_s == 0.0
+    assert abs(estimate.scale - SCALE["V"]) < 2.0 * estimate.scale_sigma, estimate
+    # the inertial channels define the time base: no shift estimated for them
+    assert result.estimates["q"].time_shift_determined is None
+
+
 def test_check_writes_a_corrected_record_and_strict_json(tmp_path: Path) -> None:
     source = tmp_path / "in" / "record.parquet"
     rerecord(bundled_campaign() / POINT, seed=5, bias={"q": BIAS["q"]}).write(source)
@@ -74,6 +107,10 @@ def test_check_writes_a_corrected_record_and_strict_json(tmp_path: Path) -> None
     assert result.exit_code == 0, result.stderr
     document = json.loads(result.stdout, parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
     assert document["record"] == POINT
+    # the doublets at nearly constant airspeed do not determine the airspeed's shift
+    airspeed = document["estimates"]["V"]
+    assert airspeed["time_shift_determined"] is False and airspeed["time_shift_s"] == 0.0
+    assert airspeed["time_shift_sigma_s"] > 1.0 / read_record(source).sample_rate
     q = document["estimates"]["q"]
     assert abs(q["bias"] - BIAS["q"]) < 3.0 * q["bias_sigma"]
     assert document["units"]["q"] == "rad/s" and set(document["consistency_rms_after"]) >= {

@@ -61,8 +61,11 @@ def check(
             parts.append(f"bias {estimate.bias:.4g} +- {estimate.bias_sigma:.2g}")
         if estimate.scale_sigma is not None:
             parts.append(f"scale {estimate.scale:.4f} +- {estimate.scale_sigma:.2g}")
-        if estimate.time_shift_s:
-            parts.append(f"shift {estimate.time_shift_s:+.3g} s")
+        if estimate.time_shift_determined:
+            sigma = estimate.time_shift_sigma_s or 0.0
+            parts.append(f"shift {estimate.time_shift_s:+.3g} +- {sigma:.2g} s")
+        elif estimate.time_shift_determined is False:
+            parts.append(f"shift not determined (1-sigma {estimate.time_shift_sigma_s:.2g} s)")
         typer.echo(f"{name:10s} {result.units[name]:8s} {', '.join(parts)}")
     for name, before in result.consistency_rms_before.items():
         after = result.consistency_rms_after[name]

@@ -17,7 +17,8 @@ package's lever arm). The outputs are what the other sensors read of that state:
 altitude (lag) and the attitude.
 
 **Estimator.** Output error: the initial state (``u, v, w, phi, theta, psi, h``), the six input
-biases, the vane biases and scale factors and the airspeed scale factor are fitted by
+biases, the vane biases and scale factors, the airspeed scale factor and the time shifts of the
+vanes and the airspeed (below) are fitted by
 Gauss-Newton (finite-difference sensitivities of the integrated kinematics, Heun's method at the
 record's own interval; a step halved until the cost falls), the output-noise covariance taken
 from the residuals at each iteration (Maine-Iliff relaxation). The 1-sigma uncertainties are the
@@ -32,10 +33,25 @@ The price is that gyro and accelerometer noise, integrated, makes the residuals 
 the bounds do not account for (docs/validation/reconstruction.md says how far that goes).
 
 **Time shifts.** The inertial channels (gyros, accelerometers, attitude) define the time base;
-each vane and the airspeed may be recorded late by a whole number of samples on a +-3 grid.
-After each converged fit every such channel's shift is chosen as the one with the smallest sum
-of squared residuals, and the fit is repeated until the shifts stop changing. A positive
-``time_shift_s`` means the channel reads what happened ``time_shift_s`` earlier.
+each vane and the airspeed may be recorded late by ``tau``: the model reading is the kinematic
+one at ``t - tau`` (a Catmull-Rom cubic between samples), and ``tau`` is a parameter of the
+same fit, estimated jointly with the channel's bias and scale and bounded like them. Its
+sensitivity is minus the derivative of the model reading, taken from a cubic Savitzky-Golay
+derivative over 11 samples: the model reading carries the gyro noise (through ``omega x r`` at
+the sensor and through the integrated rates), and the derivative of that white noise would
+otherwise pass for motion and give the shift an information the record does not hold. A
+positive ``time_shift_s`` means the channel reads what happened ``time_shift_s`` earlier.
+
+A shift is *determined* where its 1-sigma bound is at most one sample interval (and the
+estimate lies within the +-3 samples the model allows). One sample is the threshold because a
+data system's delays come in samples, and a shift known to worse than a sample cannot tell the
+neighbouring sample delays apart (its 2-sigma interval spans four or more of them); where the channel hardly moves (the airspeed in doublets, alpha held in a
+sideslip sweep) the bound is many samples. An undetermined shift is held at zero, reported
+with ``time_shift_determined`` False, and not applied to the corrected record; the fit is
+repeated without it, and its uncertainty is carried into the bounds of the other estimates as
+a consider parameter: the joint fit's regression of each estimate on the shift, times the
+shift's spread (its Cramer-Rao bound combined with a shift equally likely anywhere in +-3
+samples). A held shift therefore moves the channel's bias and scale only within their bounds.
 """
 
 from __future__ import annotations
@@ -47,7 +63,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import lfilter, lfilter_zi
+from scipy.signal import lfilter, lfilter_zi, savgol_filter
 
 from highalpha.aircraft import AircraftData
 from highalpha.flight import FlightRecord, MissingChannelError
@@ -84,6 +100,7 @@ _REQUIRED = ("p", "q", "r", "ax", "ay", "az", "alpha_vane", "beta_vane", "V", "a
 _FLOOR = {"alpha_vane": 0.05, "beta_vane": 0.05, "V": 0.5, "altitude": 2.0,
           "phi": 0.05, "theta": 0.05, "psi": 0.05}  # fmt: skip
 _MAX_SHIFT = 3
+_SMOOTHING = 11  # samples of the cubic Savitzky-Golay derivative of a shift's sensitivity
 
 
 class ReconstructionError(ValueError):
@@ -94,7 +111,10 @@ class ReconstructionError(ValueError):
 class ChannelEstimate:
     """Estimated errors of one channel, project units (``None``: not estimated).
 
-    The channel reads ``scale * true(t - time_shift_s) + bias``.
+    The channel reads ``scale * true(t - time_shift_s) + bias``. ``time_shift_sigma_s`` is the
+    shift's Cramer-Rao bound; ``time_shift_determined`` is False where that bound exceeds one
+    sample interval (or the estimate lies outside the +-3 samples searched): the shift is then
+    reported and applied as zero. Both are None for the channels whose shift is not estimated.
     """
 
     bias: float = 0.0
@@ -102,8 +122,10 @@ class ChannelEstimate:
     scale: float = 1.0
     scale_sigma: float | None = None
     time_shift_s: float = 0.0
+    time_shift_sigma_s: float | None = None
+    time_shift_determined: bool | None = None
 
-    def to_dict(self) -> dict[str, float | None]:
+    def to_dict(self) -> dict[str, float | bool | None]:
         """JSON form."""
         return {
             "bias": self.bias,
@@ -111,6 +133,8 @@ class ChannelEstimate:
             "scale": self.scale,
             "scale_sigma": self.scale_sigma,
             "time_shift_s": self.time_shift_s,
+            "time_shift_sigma_s": self.time_shift_sigma_s,
+            "time_shift_determined": self.time_shift_determined,
         }
 
 
@@ -172,6 +196,35 @@ def _lagged(values: NDArray[np.float64], tau: float, dt: float) -> NDArray[np.fl
     zi = lfilter_zi(b_coef, a_coef) * values[..., :1]
     out, _ = lfilter(b_coef, a_coef, values, axis=-1, zi=zi)
     return np.asarray(out)
+
+
+def _delayed(values: NDArray[np.float64], delay: NDArray[np.float64], dt: float) -> NDArray:
+    """Rows of ``values`` (P, n) read ``delay`` (P,) seconds late: ``y(t - delay)``.
+
+    Catmull-Rom cubic between samples (continuous in the delay with its first derivative, which
+    the Gauss-Newton sensitivities need; a linear interpolation has a kink at every whole
+    sample, where an injected or real delay most often sits); the ends repeat the first and
+    last samples.
+    """
+    n = values.shape[-1]
+    position = np.arange(n)[None, :] - np.asarray(delay, float)[:, None] / dt
+    index = np.floor(position)
+    f = position - index
+    index = index.astype(np.int64)
+    f2, f3 = f * f, f * f * f
+    weights = (
+        0.5 * (-f3 + 2.0 * f2 - f),
+        0.5 * (3.0 * f3 - 5.0 * f2 + 2.0),
+        0.5 * (-3.0 * f3 + 4.0 * f2 + f),
+        0.5 * (f3 - f2),
+    )
+    rows = np.arange(values.shape[0])[:, None]
+    out = np.zeros(values.shape)
+    for offset, weight in zip((-1, 0, 1, 2), weights, strict=True):
+        # a zero weight takes nothing, not even a drop-out's NaN
+        term = weight * values[rows, np.clip(index + offset, 0, n - 1)]
+        out += np.where(weight == 0.0, 0.0, term)
+    return out
 
 
 def _arm(record: FlightRecord, sensor: str, aircraft: AircraftData, n: int) -> NDArray:
@@ -262,12 +315,14 @@ class _Problem:
             ("state", "theta0"), ("state", "psi0"), ("state", "h0"),
         ]  # fmt: skip
         self.names += [(c, kind) for c, kinds in CORRECTED_CHANNELS.items() for kind in kinds]
+        self.names += [(c, "shift") for c in _SHIFTED]
         self.index = {name: i for i, name in enumerate(self.names)}
         step = {"u0": 1e-3, "v0": 1e-3, "w0": 1e-3, "phi0": 1e-6, "theta0": 1e-6, "psi0": 1e-6,
                 "h0": 1e-3}  # fmt: skip
         self.step = np.array(
             [
                 step[kind] if channel == "state"
+                else 1e-3 * self.dt if kind == "shift"
                 else 1e-6 if kind == "scale" or channel in _GYROS
                 else 1e-4
                 for channel, kind in self.names
@@ -345,7 +400,11 @@ class _Problem:
 
         def sensor(values: NDArray, channel: str) -> NDArray:
             # a channel the record lacks (psi) has no declared lag; its output is not compared
-            return _lagged(values, self.lag.get(channel, 0.0), dt)
+            lagged = _lagged(values, self.lag.get(channel, 0.0), dt)
+            if channel not in _SHIFTED:
+                return lagged
+            delay = self._value(params, channel, "shift")
+            return lagged if not np.any(delay) else _delayed(lagged, delay, dt)
 
         out = {
             "alpha_vane": (1.0 + self._value(params, "alpha_vane", "scale"))[:, None]
@@ -362,20 +421,16 @@ class _Problem:
         }
         return {c: out[c] for c in self.outputs}
 
-    def shifted(self, shifts: Mapping[str, int]) -> dict[str, NDArray[np.float64]]:
-        """Measured outputs with the time shifts undone; NaN where not recorded or cut off."""
+    def observed(self) -> dict[str, NDArray[np.float64]]:
+        """Measured outputs, NaN where not recorded; for the shifted channels also the first and
+        last samples a delay of up to the largest shift (and the interpolation) reaches."""
         out = {}
+        edge = _MAX_SHIFT + 2
         for channel in self.outputs:
-            values = np.full(self.n, np.nan)
-            s = shifts.get(channel, 0)
-            source = self.measured[channel]
-            if s >= 0:
-                values[: self.n - s] = source[s:]
-            else:
-                values[-s:] = source[: self.n + s]
-            if channel in _SHIFTED:  # the same samples for every shift of the grid
-                values[:_MAX_SHIFT] = np.nan
-                values[self.n - _MAX_SHIFT :] = np.nan
+            values = self.measured[channel].copy()
+            if channel in _SHIFTED:  # the same samples whatever the shift
+                values[:edge] = np.nan
+                values[self.n - edge :] = np.nan
             out[channel] = values
         return out
 
@@ -413,18 +468,41 @@ def _fit(
     def evaluate(batch: NDArray) -> NDArray:
         return problem.residuals(problem.simulate(batch), measured)
 
+    shift_rows = {
+        j: problem.outputs.index(problem.names[i][0])
+        for j, i in enumerate(columns)
+        if problem.names[i][1] == "shift"
+    }
+
+    def jacobian(at: NDArray) -> tuple[NDArray, NDArray]:
+        """(residuals (m, n), sensitivities of the model (p, m, n)) at ``at``."""
+        batch = np.repeat(at[None], columns.size + 1, axis=0)
+        for j, i in enumerate(columns):
+            if j not in shift_rows:
+                batch[j + 1, i] += problem.step[i]
+        res = evaluate(batch)
+        # residual = measured - model: its sensitivity is minus the model's
+        jac = -(res[1:] - res[:1]) / problem.step[columns][:, None, None]  # (p, m, n)
+        if shift_rows:
+            model = problem.simulate(at[None])
+            for j, row in shift_rows.items():
+                # d y(t - tau) / d tau = -y'(t - tau), from the smoothed model reading: the
+                # reading itself carries the gyro noise (white, through omega x r at the vane
+                # and through the integrated rates), whose derivative would pass for motion
+                # and give the shift an information the record does not hold
+                jac[j] = 0.0
+                jac[j, row] = -savgol_filter(
+                    model[problem.outputs[row]][0], _SMOOTHING, 3, deriv=1, delta=problem.dt
+                )
+        return res[0], np.where(valid[None], jac, 0.0)
+
     residual = evaluate(theta[None])[0]
     cost = float(np.sum(weights[:, None] * residual**2))
     iterations = 0
     information = np.eye(columns.size)
     for iterations in range(1, max_iterations + 1):  # noqa: B007 - reported
-        batch = np.repeat(theta[None], columns.size + 1, axis=0)
-        for j, i in enumerate(columns):
-            batch[j + 1, i] += problem.step[i]
-        res = evaluate(batch)
-        # residual = measured - model: its sensitivity is minus the model's
-        jac = -(res[1:] - res[:1]) / problem.step[columns][:, None, None]  # (p, m, n)
-        jac = np.where(valid[None], jac, 0.0)
+        base, jac = jacobian(theta)
+        res = base[None]
         weighted = jac * weights[None, :, None]
         information = np.einsum("imn,jmn->ij", weighted, jac)
         gradient = np.einsum("imn,mn->i", weighted, res[0])
@@ -458,11 +536,8 @@ def _fit(
             break
     # Cramer-Rao bound at the solution, with the residuals' covariance, corrected for their
     # colour (the integrated input noise): Morelli-Klein, cov = M^-1 C M^-1
-    batch = np.repeat(theta[None], columns.size + 1, axis=0)
-    for j, i in enumerate(columns):
-        batch[j + 1, i] += problem.step[i]
-    res = evaluate(batch)
-    jac = np.where(valid[None], -(res[1:] - res[:1]) / problem.step[columns][:, None, None], 0.0)
+    base, jac = jacobian(theta)
+    res = base[None]
     information = np.einsum("imn,jmn->ij", jac * weights[None, :, None], jac)
     inverse = np.linalg.pinv(information)
     # The input noise, integrated, is no output noise: its effect on the estimates is found by
@@ -535,37 +610,40 @@ def reconstruct(
     all_free = state_free.copy()
     all_free[7:] = True
 
-    shifts = dict.fromkeys(_SHIFTED, 0)
-    before_theta, _, before_res, _, _ = _fit(problem, start, state_free, problem.shifted(shifts))
-    theta = before_theta.copy()
-    for _ in range(4):
-        measured = problem.shifted(shifts)
-        theta, covariance, residual, _, iterations = _fit(problem, theta, all_free, measured)
-        if not time_shifts:
-            break
-        model = problem.simulate(theta[None])
-        new = {}
-        for channel in _SHIFTED:
-            # the channel's own reading of the kinematics (its bias and scale taken out), its
-            # bias and scale refitted for each shift (linear least squares)
-            kinds = CORRECTED_CHANNELS[channel]
-            bias = theta[problem.index[(channel, "bias")]] if "bias" in kinds else 0.0
-            gain = 1.0 + theta[problem.index[(channel, "scale")]]
-            kinematic = (model[channel][0] - bias) / gain
-            costs = {}
-            for s in range(-_MAX_SHIFT, _MAX_SHIFT + 1):
-                reading = problem.shifted({channel: s})[channel]
-                ok = np.isfinite(reading)
-                design = np.stack(
-                    [kinematic[ok]] + ([np.ones(int(ok.sum()))] if "bias" in kinds else []), 1
-                )
-                fit, *_ = np.linalg.lstsq(design, reading[ok], rcond=None)
-                costs[s] = float(np.sum((reading[ok] - design @ fit) ** 2))
-            new[channel] = min(costs, key=lambda s: costs[s])
-        if new == shifts:
-            break
-        shifts = new
-    valid = problem.valid(problem.shifted(shifts))
+    measured = problem.observed()
+    shift_index = {c: problem.index[(c, "shift")] for c in _SHIFTED}
+    if not time_shifts:
+        all_free[list(shift_index.values())] = False
+    before_theta, _, before_res, _, _ = _fit(problem, start, state_free, measured)
+    theta, covariance, residual, _, iterations = _fit(problem, before_theta, all_free, measured)
+    determined = dict.fromkeys(_SHIFTED, False)
+    shift_sigma: dict[str, float | None] = dict.fromkeys(_SHIFTED, None)
+    if time_shifts:
+        limit = _MAX_SHIFT * problem.dt
+        for channel, i in shift_index.items():
+            sigma_i = float(np.sqrt(covariance[i, i]))
+            shift_sigma[channel] = sigma_i
+            determined[channel] = bool(sigma_i <= problem.dt and abs(theta[i]) <= limit + sigma_i)
+        held = [shift_index[c] for c in _SHIFTED if not determined[c]]
+        if held:
+            # the undetermined shifts held at zero, their uncertainty carried into the other
+            # estimates' bounds as consider parameters (below)
+            joint = covariance
+            free = all_free.copy()
+            free[held] = False
+            start_held = theta.copy()
+            start_held[held] = 0.0
+            theta, covariance, residual, _, iterations = _fit(problem, start_held, free, measured)
+            prior = limit / math.sqrt(3.0)  # a shift anywhere in +-_MAX_SHIFT samples
+            for i in held:
+                # the held estimates move with the held shift as the joint fit's did
+                gain = joint[:, i] / joint[i, i]
+                gain[held] = 0.0
+                ok = np.isfinite(gain)
+                gain = np.where(ok, gain, 0.0)
+                spread = (1.0 / joint[i, i] + 1.0 / prior**2) ** -0.5
+                covariance = covariance + np.outer(gain, gain) * spread**2
+    valid = problem.valid(measured)
 
     def rms(res: NDArray, mask: NDArray) -> dict[str, float]:
         return {
@@ -581,12 +659,15 @@ def reconstruct(
             i = problem.index[(channel, kind)]
             values[kind] = float(theta[i]) + (1.0 if kind == "scale" else 0.0)
             values[f"{kind}_sigma"] = float(sigma[i])
+        shifted = channel in _SHIFTED
         estimates[channel] = ChannelEstimate(
             bias=float(values.get("bias") or 0.0),
             bias_sigma=values.get("bias_sigma"),
             scale=float(values.get("scale") or 1.0),
             scale_sigma=values.get("scale_sigma"),
-            time_shift_s=shifts.get(channel, 0) * problem.dt,
+            time_shift_s=float(theta[shift_index[channel]]) if determined.get(channel) else 0.0,
+            time_shift_sigma_s=shift_sigma[channel] if shifted else None,
+            time_shift_determined=determined[channel] if shifted and time_shifts else None,
         )
     units = {c: record.unit(c) for c in CORRECTED_CHANNELS}
     units |= {"scale": "1", "time_shift_s": "s"}
@@ -594,7 +675,7 @@ def reconstruct(
     names = ("u", "v", "w", "phi", "theta", "psi", "h")
     return Reconstruction(
         estimates=estimates,
-        consistency_rms_before=rms(before_res, problem.valid(problem.shifted({}))),
+        consistency_rms_before=rms(before_res, valid),
         consistency_rms_after=rms(residual, valid),
         units=units,
         initial_state={name: float(theta[i]) for i, name in enumerate(names)},
@@ -608,8 +689,9 @@ def reconstruct(
 def corrected_record(record: FlightRecord, reconstruction: Reconstruction) -> FlightRecord:
     """The record with its estimated sensor errors removed (a new record; the input untouched).
 
-    Each corrected channel is ``(reading(t + time_shift_s) - bias) / scale`` (the samples shifted
-    past the end repeat the last one); its declared noise is divided by the scale. The
+    Each corrected channel is ``(reading(t + time_shift_s) - bias) / scale`` (between samples by
+    the cubic interpolation of the fit, a drop-out's NaN reaching its neighbours; the samples
+    shifted past the end repeat the last one); its declared noise is divided by the scale. The
     corrections are in the new record's metadata (``corrections``).
     """
     channels = {name: np.asarray(record.channels[name], float).copy() for name in record.recorded}
@@ -621,11 +703,8 @@ def corrected_record(record: FlightRecord, reconstruction: Reconstruction) -> Fl
         if name not in channels:
             continue
         values = channels[name]
-        s = round(estimate.time_shift_s / dt)
-        if s > 0:
-            values = np.concatenate([values[s:], np.repeat(values[-1:], s)])
-        elif s < 0:
-            values = np.concatenate([np.repeat(values[:1], -s), values[:s]])
+        if estimate.time_shift_s:
+            values = _delayed(values[None], np.array([-estimate.time_shift_s]), dt)[0]
         channels[name] = (values - estimate.bias) / estimate.scale
         if name in noise:
             noise[name] = noise[name] / estimate.scale
