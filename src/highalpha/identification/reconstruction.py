@@ -45,13 +45,15 @@ positive ``time_shift_s`` means the channel reads what happened ``time_shift_s``
 A shift is *determined* where its 1-sigma bound is at most one sample interval (and the
 estimate lies within the +-3 samples the model allows). One sample is the threshold because a
 data system's delays come in samples, and a shift known to worse than a sample cannot tell the
-neighbouring sample delays apart (its 2-sigma interval spans four or more of them); where the channel hardly moves (the airspeed in doublets, alpha held in a
-sideslip sweep) the bound is many samples. An undetermined shift is held at zero, reported
-with ``time_shift_determined`` False, and not applied to the corrected record; the fit is
-repeated without it, and its uncertainty is carried into the bounds of the other estimates as
-a consider parameter: the joint fit's regression of each estimate on the shift, times the
-shift's spread (its Cramer-Rao bound combined with a shift equally likely anywhere in +-3
-samples). A held shift therefore moves the channel's bias and scale only within their bounds.
+neighbouring sample delays apart (its 2-sigma interval spans four or more of them); where the
+channel hardly moves (the airspeed in doublets, alpha held in a sideslip sweep) the bound is
+many samples. An undetermined shift is reported as zero with ``time_shift_determined`` False
+and is not applied to the corrected record, but it stays free in the fit: the channel's bias
+and scale are those of the joint fit, so a delay the record cannot place does not bias them,
+and their bounds carry its uncertainty (through the correlation of the joint fit). Refitting
+with the shift held at zero instead moves the bias and scale by their regression on the shift
+times the true delay, which the bounds then lack (docs/validation/reconstruction.md gives the
+measured difference).
 """
 
 from __future__ import annotations
@@ -624,25 +626,6 @@ def reconstruct(
             sigma_i = float(np.sqrt(covariance[i, i]))
             shift_sigma[channel] = sigma_i
             determined[channel] = bool(sigma_i <= problem.dt and abs(theta[i]) <= limit + sigma_i)
-        held = [shift_index[c] for c in _SHIFTED if not determined[c]]
-        if held:
-            # the undetermined shifts held at zero, their uncertainty carried into the other
-            # estimates' bounds as consider parameters (below)
-            joint = covariance
-            free = all_free.copy()
-            free[held] = False
-            start_held = theta.copy()
-            start_held[held] = 0.0
-            theta, covariance, residual, _, iterations = _fit(problem, start_held, free, measured)
-            prior = limit / math.sqrt(3.0)  # a shift anywhere in +-_MAX_SHIFT samples
-            for i in held:
-                # the held estimates move with the held shift as the joint fit's did
-                gain = joint[:, i] / joint[i, i]
-                gain[held] = 0.0
-                ok = np.isfinite(gain)
-                gain = np.where(ok, gain, 0.0)
-                spread = (1.0 / joint[i, i] + 1.0 / prior**2) ** -0.5
-                covariance = covariance + np.outer(gain, gain) * spread**2
     valid = problem.valid(measured)
 
     def rms(res: NDArray, mask: NDArray) -> dict[str, float]:
