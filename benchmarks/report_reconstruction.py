@@ -7,9 +7,11 @@ of realistic size: rate-gyro biases 0.5 deg/s, accelerometer biases 0.05 g, vane
 scale factors 5 %, airspeed scale factor 2 %, time shifts of 2 (alpha vane) and 1 (beta vane,
 airspeed) samples. For every estimated figure: the fraction of realisations whose estimate is
 within 2 and 3 of its own 1-sigma of the injected truth, and the spread of the normalised errors
-(1 for a correct sigma); for the shifts, how often the record determines them and, where it
-does, the fraction within one sample of the injected delay. The last line is one
-JSON object. ``--realisations N`` per test point (default 20: 60 in all).
+(1 for a correct sigma), also per test point (a bias of the estimates shows as a mean away from 0,
+a bound too small as a spread above 1); for the shifts, how often the record determines them and,
+where it does, the fraction within one sample of the injected delay. The last line is one JSON
+object. ``--realisations N`` per test point (default 20: 60 in all); ``--no-bias-correction``
+leaves the estimates' input-noise bias in (for the comparison).
 """
 
 from __future__ import annotations
@@ -33,8 +35,12 @@ SHIFT = {"alpha_vane": 2, "beta_vane": 1, "V": 1}
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--realisations", type=int, default=20, help="per test point")
+    parser.add_argument(
+        "--no-bias-correction", action="store_true", help="keep the input-noise bias"
+    )
     args = parser.parse_args()
     z: dict[str, list[float]] = {}
+    z_point: dict[str, dict[str, list[float]]] = {}
     shift_ok: dict[str, list[bool]] = {}
     shift_determined: dict[str, list[bool]] = {}
     started = time.perf_counter()
@@ -43,15 +49,20 @@ def main() -> None:
             record = rerecord(
                 bundled_campaign() / point, 1000 + seed, bias=BIAS, scale=SCALE, shift=SHIFT
             )
-            result = reconstruct(record)
+            result = reconstruct(record, bias_correction=not args.no_bias_correction)
             dt = 1.0 / record.sample_rate
+            here = z_point.setdefault(what, {})
             for name, estimate in result.estimates.items():
+                errors = {}
                 if estimate.bias_sigma is not None:
                     error = estimate.bias - BIAS.get(name, 0.0)
-                    z.setdefault(f"{name}.bias", []).append(error / estimate.bias_sigma)
+                    errors[f"{name}.bias"] = error / estimate.bias_sigma
                 if estimate.scale_sigma is not None:
                     error = estimate.scale - SCALE.get(name, 1.0)
-                    z.setdefault(f"{name}.scale", []).append(error / estimate.scale_sigma)
+                    errors[f"{name}.scale"] = error / estimate.scale_sigma
+                for key, value in errors.items():
+                    z.setdefault(key, []).append(value)
+                    here.setdefault(key, []).append(value)
                 if name in SHIFT:
                     key = f"{name}.shift ({what})"
                     seen = bool(estimate.time_shift_determined)
@@ -81,6 +92,16 @@ def main() -> None:
             f"{name:18s} {row['within_2_sigma']:14.2f} {row['within_3_sigma']:14.2f} "
             f"{row['mean_z']:8.2f} {row['std_z']:7.2f}"
         )
+    print(f"\nper test point, mean z / std z: {', '.join(z_point)}")
+    per_point: dict[str, dict[str, list[float]]] = {}
+    for name in z:
+        cells = []
+        for what, values in z_point.items():
+            v = np.asarray(values[name])
+            stats = [float(v.mean()), float(v.std(ddof=1))]
+            per_point.setdefault(what, {})[name] = stats
+            cells.append(f"{stats[0]:+6.2f} / {stats[1]:4.2f}")
+        print(f"{name:18s} " + "   ".join(cells))
     print()
     determined = {name: float(np.mean(ok)) for name, ok in shift_determined.items()}
     shifts = {name: float(np.mean(ok)) for name, ok in shift_ok.items()}
@@ -94,6 +115,7 @@ def main() -> None:
                 "realisations": n,
                 "worst_within_2_sigma": worst,
                 "figures": summary,
+                "per_test_point_mean_std_z": per_point,
                 "shifts_determined": determined,
                 "shifts_within_one_sample_where_determined": shifts,
                 "seconds_per_record": elapsed / n,

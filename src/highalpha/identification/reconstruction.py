@@ -21,16 +21,48 @@ biases, the vane biases and scale factors, the airspeed scale factor and the tim
 vanes and the airspeed (below) are fitted by
 Gauss-Newton (finite-difference sensitivities of the integrated kinematics, Heun's method at the
 record's own interval; a step halved until the cost falls), the output-noise covariance taken
-from the residuals at each iteration (Maine-Iliff relaxation). The 1-sigma uncertainties are the
-Cramer-Rao bounds, ``sqrt(diag(M^-1))`` with ``M = sum J' R^-1 J``. The airspeed bias is not
+from the residuals at each iteration (Maine-Iliff relaxation). The airspeed bias is not
 estimated: at the nearly constant airspeed of a manoeuvre it is collinear with the scale factor.
 
-Why output error rather than an extended Kalman filter with a smoother: the unknowns are
-constants (biases, scale factors, one time shift per channel), which output error estimates
-directly with their Cramer-Rao bounds and no tuning; a filter needs process-noise covariances
-for every augmented bias state, and the estimates and their uncertainties follow that tuning.
-The price is that gyro and accelerometer noise, integrated, makes the residuals coloured, which
-the bounds do not account for (docs/validation/reconstruction.md says how far that goes).
+**Uncertainty.** The gyro and accelerometer noise, integrated, is no output noise: it makes the
+residuals coloured (the attitude error is a random walk), and the Cramer-Rao bound
+``M^-1`` (``M = sum J' R^-1 J``) misses it. The covariance is therefore
+``M^-1 J' R^-1 W R^-1 J M^-1`` for the white part ``W`` of each output's residual variance
+(at least its declared noise) plus the spread of the estimates over replicas of the inputs with
+fresh draws of the declared gyro and accelerometer noise, each replica's output change mapped
+to a parameter change by the linearised estimator ``M^-1 J' R^-1``. The replicas' random
+stream is seeded from the record's own inputs: the same record gives the same figures, and
+the Monte Carlo error of the bounds differs from one record to the next instead of repeating.
+
+**Input-noise bias.** Output error takes the gyros and accelerometers as exact, but their
+noise, integrated, is in the kinematic state the outputs are compared with: the kinematic
+alpha carries the integrated pitch-gyro noise, a random walk the vane does not have. The
+regressor has errors, and the estimates are biased by an amount of the order of the noise
+variance (errors in variables; regression dilution: the vane's scale factor shrinks, its bias
+moves by the shrinkage times the mean alpha, most where alpha varies least). The bias is
+estimated by simulation-extrapolation (SIMEX: Cook & Stefanski, JASA 89, 1994; Carroll et al.,
+*Measurement Error in Nonlinear Models*, 2nd ed., 2006, ch. 5): the fit is repeated on
+replicas of the inputs carrying their declared noise once more (two Gauss-Newton steps from
+the estimate, each replica with its own sensitivities), and the mean change of the estimates,
+the bias one more noise variance adds, is subtracted (the linear extrapolation from noise
+levels 1 and 2 back to 0; with this noise model it is the bootstrap bias correction of Efron &
+Tibshirani, *An Introduction to the Bootstrap*, 1993, ch. 10). The replicas come in antithetic
+pairs (``+d``, ``-d``), in whose mean the change of first order in the noise cancels; what is
+left is the second-order mean, with a Monte Carlo uncertainty that joins the covariance.
+Assumed: the declared gyro and accelerometer noise is white, Gaussian and of the declared
+size; the bias is proportional to the noise variance (the change doubles when the added noise
+variance does); the smaller bias from the output noise (that of any non-linear least squares)
+is left.
+
+Why output error rather than a filter: the unknowns are constants (biases, scale factors, one
+time shift per channel), which output error estimates directly. The filter-error method
+(Morelli & Klein, *Aircraft System Identification*, ch. 10) would keep them as parameters and
+filter the seven kinematic states with the declared input noise as process noise, which removes
+the errors in the regressor at their cause and needs no tuning; but the outputs' first-order
+lags and the continuous time shifts of the vanes and the airspeed act on the history of the
+model reading (a fraction of a sample of delay), which a filter would have to carry as
+augmented states (a delay line per shifted channel, a lag state per lagged one) with their own
+sensitivities. Output error keeps them exact, at the price of the replicas above.
 
 **Time shifts.** The inertial channels (gyros, accelerometers, attitude) define the time base;
 each vane and the airspeed may be recorded late by ``tau``: the model reading is the kinematic
@@ -59,6 +91,7 @@ measured difference).
 from __future__ import annotations
 
 import math
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -102,6 +135,8 @@ _REQUIRED = ("p", "q", "r", "ax", "ay", "az", "alpha_vane", "beta_vane", "V", "a
 _FLOOR = {"alpha_vane": 0.05, "beta_vane": 0.05, "V": 0.5, "altitude": 2.0,
           "phi": 0.05, "theta": 0.05, "psi": 0.05}  # fmt: skip
 _MAX_SHIFT = 3
+_BIAS_PAIRS = 16  # antithetic pairs of input-noise replicas refitted for the bias correction
+_CHUNK = 100  # input-noise replicas flown at once
 _SMOOTHING = 11  # samples of the cubic Savitzky-Golay derivative of a shift's sensitivity
 
 
@@ -297,6 +332,8 @@ class _Problem:
         self.input_noise = np.array(
             [float(np.max(record.sigma(c))) for c in _GYROS + _ACCELEROMETERS]
         )
+        # the replicas' random stream: the same record, the same figures
+        self.seed = zlib.crc32(np.ascontiguousarray(np.r_[self.gyro, self.accel]).tobytes())
         self.arm_accel = _arm(record, "accelerometer", aircraft, n)
         self.arm_alpha = _arm(record, "alpha_vane", aircraft, n)
         self.arm_beta = _arm(record, "beta_vane", aircraft, n)
@@ -452,13 +489,67 @@ class _Problem:
         return np.stack([np.isfinite(measured[c]) for c in self.outputs], axis=0)
 
 
+def _sensitivities(
+    problem: _Problem,
+    at: NDArray[np.float64],
+    columns: NDArray[np.intp],
+    measured: Mapping[str, NDArray],
+    gyro: NDArray[np.float64] | None = None,
+    accel: NDArray[np.float64] | None = None,
+) -> tuple[NDArray, NDArray]:
+    """Residuals (B, m, n) and sensitivities of the model (B, p, m, n) at ``at`` (B, n_par),
+    each parameter vector with its own inputs (``gyro``, ``accel`` (B, n, 3)) or the recorded
+    ones; 0 where not recorded."""
+    valid = problem.valid(measured)
+    size, width = at.shape[0], columns.size + 1
+    shift_rows = {
+        j: problem.outputs.index(problem.names[i][0])
+        for j, i in enumerate(columns)
+        if problem.names[i][1] == "shift"
+    }
+    batch = np.repeat(at[:, None, :], width, axis=1)
+    for j, i in enumerate(columns):
+        if j not in shift_rows:
+            batch[:, j + 1, i] += problem.step[i]
+    inputs = {
+        name: None if values is None else np.repeat(values, width, axis=0)
+        for name, values in (("gyro", gyro), ("accel", accel))
+    }
+    model = problem.simulate(batch.reshape(size * width, -1), **inputs)
+    res = problem.residuals(model, measured).reshape(size, width, len(problem.outputs), -1)
+    # residual = measured - model: its sensitivity is minus the model's
+    jac = -(res[:, 1:] - res[:, :1]) / problem.step[columns][None, :, None, None]
+    for j, row in shift_rows.items():
+        # d y(t - tau) / d tau = -y'(t - tau), from the smoothed model reading: the reading
+        # itself carries the gyro noise (white, through omega x r at the vane and through the
+        # integrated rates), whose derivative would pass for motion and give the shift an
+        # information the record does not hold
+        reading = model[problem.outputs[row]].reshape(size, width, -1)[:, 0]
+        jac[:, j] = 0.0
+        jac[:, j, row] = -savgol_filter(reading, _SMOOTHING, 3, deriv=1, delta=problem.dt)
+    return res[:, 0], np.where(valid[None, None], jac, 0.0)
+
+
+def _gauss_newton_step(res: NDArray, jac: NDArray, weights: NDArray) -> NDArray[np.float64]:
+    """Gauss-Newton steps (B, p) from residuals (B, m, n) and sensitivities (B, p, m, n)."""
+    size, p = jac.shape[:2]
+    flat = jac.reshape(size, p, -1)
+    weighted = (jac * weights[None, None, :, None]).reshape(size, p, -1)
+    # one matrix product per batch row (BLAS; a stacked product of a transposed view is not)
+    information = np.stack([w @ f.T for w, f in zip(weighted, flat, strict=True)])
+    gradient = np.stack([w @ r for w, r in zip(weighted, res.reshape(size, -1), strict=True)])
+    scale = np.sqrt(np.maximum(np.einsum("bii->bi", information), 1e-300))
+    normed = information / (scale[:, :, None] * scale[:, None, :])
+    return np.einsum("bij,bj->bi", np.linalg.pinv(normed, rcond=1e-12), gradient / scale) / scale
+
+
 def _fit(
     problem: _Problem,
     theta: NDArray[np.float64],
     free: NDArray[np.bool_],
     measured: Mapping[str, NDArray],
     max_iterations: int = 20,
-    replicas: int = 100,
+    replicas: int = 400,
     seed: int = 0,
 ) -> tuple[NDArray, NDArray, NDArray, NDArray, int]:
     """Gauss-Newton on the free parameters: (theta, covariance, residuals (m, n), R, iterations)."""
@@ -470,49 +561,17 @@ def _fit(
     def evaluate(batch: NDArray) -> NDArray:
         return problem.residuals(problem.simulate(batch), measured)
 
-    shift_rows = {
-        j: problem.outputs.index(problem.names[i][0])
-        for j, i in enumerate(columns)
-        if problem.names[i][1] == "shift"
-    }
-
     def jacobian(at: NDArray) -> tuple[NDArray, NDArray]:
         """(residuals (m, n), sensitivities of the model (p, m, n)) at ``at``."""
-        batch = np.repeat(at[None], columns.size + 1, axis=0)
-        for j, i in enumerate(columns):
-            if j not in shift_rows:
-                batch[j + 1, i] += problem.step[i]
-        res = evaluate(batch)
-        # residual = measured - model: its sensitivity is minus the model's
-        jac = -(res[1:] - res[:1]) / problem.step[columns][:, None, None]  # (p, m, n)
-        if shift_rows:
-            model = problem.simulate(at[None])
-            for j, row in shift_rows.items():
-                # d y(t - tau) / d tau = -y'(t - tau), from the smoothed model reading: the
-                # reading itself carries the gyro noise (white, through omega x r at the vane
-                # and through the integrated rates), whose derivative would pass for motion
-                # and give the shift an information the record does not hold
-                jac[j] = 0.0
-                jac[j, row] = -savgol_filter(
-                    model[problem.outputs[row]][0], _SMOOTHING, 3, deriv=1, delta=problem.dt
-                )
-        return res[0], np.where(valid[None], jac, 0.0)
+        res, jac = _sensitivities(problem, at[None], columns, measured)
+        return res[0], jac[0]
 
     residual = evaluate(theta[None])[0]
     cost = float(np.sum(weights[:, None] * residual**2))
     iterations = 0
-    information = np.eye(columns.size)
     for iterations in range(1, max_iterations + 1):  # noqa: B007 - reported
         base, jac = jacobian(theta)
-        res = base[None]
-        weighted = jac * weights[None, :, None]
-        information = np.einsum("imn,jmn->ij", weighted, jac)
-        gradient = np.einsum("imn,mn->i", weighted, res[0])
-        scale = np.sqrt(np.maximum(np.diag(information), 1e-300))
-        step = (
-            np.linalg.lstsq(information / np.outer(scale, scale), gradient / scale, rcond=1e-12)[0]
-            / scale
-        )
+        step = _gauss_newton_step(base[None], jac[None], weights)[0]
         accepted = False
         for _ in range(12):
             trial = theta.copy()
@@ -536,10 +595,10 @@ def _fit(
         cost = float(np.sum(weights[:, None] * residual**2))
         if converged:
             break
-    # Cramer-Rao bound at the solution, with the residuals' covariance, corrected for their
-    # colour (the integrated input noise): Morelli-Klein, cov = M^-1 C M^-1
     base, jac = jacobian(theta)
     res = base[None]
+    if replicas == 0:  # no bounds asked for
+        return theta, np.full((theta.size, theta.size), np.nan), res[0], 1.0 / weights, iterations
     information = np.einsum("imn,jmn->ij", jac * weights[None, :, None], jac)
     inverse = np.linalg.pinv(information)
     # The input noise, integrated, is no output noise: its effect on the estimates is found by
@@ -547,18 +606,26 @@ def _fit(
     # gyro and accelerometer noise; the linearised estimator maps each replica's output change
     # to a parameter change. The remaining, white, part of each output's residual variance is
     # what the replicas do not explain (at least the declared noise).
-    rng = np.random.default_rng(seed)
-    draws = rng.normal(size=(replicas, problem.n, 6)) * problem.input_noise
+    rng = np.random.default_rng((problem.seed, seed))
     base = problem.simulate(theta[None])
-    moved = problem.simulate(
-        np.repeat(theta[None], replicas, axis=0),
-        gyro=problem.gyro[None] + draws[..., :3],
-        accel=problem.accel[None] + draws[..., 3:],
-    )
-    delta = np.stack(
-        [np.where(valid[c], moved[name] - base[name], 0.0)
-         for c, name in enumerate(problem.outputs)], axis=1,
-    )  # fmt: skip
+    chunks = []
+    for size in np.diff(np.r_[0:replicas:_CHUNK, replicas]):  # bounded memory
+        draws = rng.normal(size=(size, problem.n, 6)) * problem.input_noise
+        moved = problem.simulate(
+            np.repeat(theta[None], size, axis=0),
+            gyro=problem.gyro[None] + draws[..., :3],
+            accel=problem.accel[None] + draws[..., 3:],
+        )
+        chunks.append(
+            np.stack(
+                [
+                    np.where(valid[c], moved[name] - base[name], 0.0)
+                    for c, name in enumerate(problem.outputs)
+                ],
+                axis=1,
+            )
+        )
+    delta = np.concatenate(chunks)
     if "psi" in problem.outputs:
         k = problem.outputs.index("psi")
         delta[:, k] = (delta[:, k] + 180.0) % 360.0 - 180.0
@@ -576,11 +643,44 @@ def _fit(
     return theta, covariance, res[0], 1.0 / weights, iterations
 
 
+def _input_noise_bias(
+    problem: _Problem,
+    theta: NDArray[np.float64],
+    free: NDArray[np.bool_],
+    measured: Mapping[str, NDArray],
+    weights: NDArray[np.float64],
+    pairs: int = 8,
+    iterations: int = 2,
+    seed: int = 1,
+    chord: int = 0,
+    level: float = 1.0,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mean change of the free parameters (p,) when the inputs carry their declared noise once
+    more, and the covariance (p, p) of that mean (module docstring, *Input-noise bias*)."""
+    columns = np.flatnonzero(free)
+    rng = np.random.default_rng((problem.seed, seed))
+    draws = rng.normal(size=(pairs, problem.n, 6)) * problem.input_noise * math.sqrt(level)
+    draws = np.concatenate([draws, -draws])  # antithetic: the first-order change cancels
+    gyro = problem.gyro[None] + draws[..., :3]
+    accel = problem.accel[None] + draws[..., 3:]
+    at = np.repeat(theta[None], 2 * pairs, axis=0)
+    for _ in range(iterations):
+        res, jac = _sensitivities(problem, at, columns, measured, gyro, accel)
+        at[:, columns] += _gauss_newton_step(res, jac, weights)
+    for _ in range(chord):
+        res = problem.residuals(problem.simulate(at, gyro=gyro, accel=accel), measured)
+        at[:, columns] += _gauss_newton_step(res, jac, weights)
+    moved = at[:, columns] - theta[columns]
+    pair_means = 0.5 * (moved[:pairs] + moved[pairs:])
+    return pair_means.mean(axis=0), np.atleast_2d(np.cov(pair_means, rowvar=False)) / pairs
+
+
 def reconstruct(
     record: FlightRecord,
     aircraft: AircraftData | str | None = None,
     *,
     time_shifts: bool = True,
+    bias_correction: bool = True,
 ) -> Reconstruction:
     """Estimate the record's sensor errors from its kinematic consistency (module docstring).
 
@@ -593,6 +693,9 @@ def reconstruct(
         Aircraft data for the lever arms (default: the record's own).
     time_shifts
         Estimate the vane and airspeed time shifts (+-3 samples).
+    bias_correction
+        Remove the mean effect of the gyro and accelerometer noise on the estimates (module
+        docstring, *Input-noise bias*).
 
     Raises
     ------
@@ -616,8 +719,19 @@ def reconstruct(
     shift_index = {c: problem.index[(c, "shift")] for c in _SHIFTED}
     if not time_shifts:
         all_free[list(shift_index.values())] = False
-    before_theta, _, before_res, _, _ = _fit(problem, start, state_free, measured)
-    theta, covariance, residual, _, iterations = _fit(problem, before_theta, all_free, measured)
+    before_theta, _, before_res, _, _ = _fit(problem, start, state_free, measured, replicas=0)
+    theta, covariance, residual, noise, iterations = _fit(problem, before_theta, all_free, measured)
+    if bias_correction:
+        # the input noise's mean effect on the estimates (errors in the regressors) removed;
+        # the Monte Carlo uncertainty of that mean joins the bounds
+        columns = np.flatnonzero(all_free)
+        shift, shift_covariance = _input_noise_bias(
+            problem, theta, all_free, measured, 1.0 / noise, pairs=_BIAS_PAIRS
+        )
+        theta = theta.copy()
+        theta[columns] -= shift
+        covariance[np.ix_(columns, columns)] += shift_covariance
+        residual = problem.residuals(problem.simulate(theta[None]), measured)[0]
     determined = dict.fromkeys(_SHIFTED, False)
     shift_sigma: dict[str, float | None] = dict.fromkeys(_SHIFTED, None)
     if time_shifts:
