@@ -9,6 +9,7 @@ import hashlib
 import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from typer.testing import CliRunner
@@ -25,6 +26,7 @@ from highalpha.units import STANDARD_GRAVITY_FT_S2
 RUNNER = CliRunner()
 POINT = "F01/TP01"  # pitch, roll and pedal doublets at 5 deg alpha
 TURN = "F02/TP02"  # wind-up turn into the stall: alpha and airspeed vary (their scales show)
+SWEEP = "F02/TP04"  # sideslip sweep holding alpha at 25 deg
 BIAS = TYPICAL_BIAS
 SCALE = TYPICAL_SCALE
 SHIFT = {"alpha_vane": 2}
@@ -96,6 +98,22 @@ def test_a_shift_the_record_does_not_determine_is_held_and_does_not_bias() -> No
     assert abs(estimate.scale - SCALE["V"]) < 2.0 * estimate.scale_sigma, estimate
     # the inertial channels define the time base: no shift estimated for them
     assert result.estimates["q"].time_shift_determined is None
+
+
+@pytest.mark.slow
+def test_the_input_noise_bias_of_the_alpha_vane_is_removed() -> None:
+    # alpha held at 25 deg: the integrated pitch-gyro noise in the kinematic alpha shrinks the
+    # vane's scale factor and moves its bias (errors in the regressor), by about 1.4 sigma
+    z: dict[bool, list[float]] = {False: [], True: []}
+    for seed in range(8):
+        record = rerecord(bundled_campaign() / SWEEP, seed=200 + seed, bias=BIAS, scale=SCALE)
+        for corrected in (False, True):
+            estimate = reconstruct(record, bias_correction=corrected).estimates["alpha_vane"]
+            z[corrected].append((estimate.bias - BIAS["alpha_vane"]) / estimate.bias_sigma)
+    # the mean of 8 normalised errors of an unbiased estimate: 1-sigma 1 / sqrt(8) = 0.35
+    assert abs(np.mean(z[True])) < 3.0 / np.sqrt(8), z
+    # without the correction the mean is off by more than its own 1-sigma
+    assert np.mean(z[False]) > 1.0 / np.sqrt(8) and np.mean(z[False]) > np.mean(z[True]), z
 
 
 def test_check_writes_a_corrected_record_and_strict_json(tmp_path: Path) -> None:
