@@ -48,7 +48,10 @@ the bias one more noise variance adds, is subtracted (the linear extrapolation f
 levels 1 and 2 back to 0; with this noise model it is the bootstrap bias correction of Efron &
 Tibshirani, *An Introduction to the Bootstrap*, 1993, ch. 10). The replicas come in antithetic
 pairs (``+d``, ``-d``), in whose mean the change of first order in the noise cancels; what is
-left is the second-order mean, with a Monte Carlo uncertainty that joins the covariance.
+left is the second-order change. Its mean is the correction; its spread over the pairs is that
+of the second-order error of the estimate about the mean (a part of the error the linearised
+bounds above lack; for Gaussian noise it is uncorrelated with the first-order part), and it
+joins the covariance with the Monte Carlo uncertainty of the mean.
 Assumed: the declared gyro and accelerometer noise is white, Gaussian and of the declared
 size; the bias is proportional to the noise variance (the change doubles when the added noise
 variance does); the smaller bias from the output noise (that of any non-linear least squares)
@@ -656,7 +659,8 @@ def _input_noise_bias(
     level: float = 1.0,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Mean change of the free parameters (p,) when the inputs carry their declared noise once
-    more, and the covariance (p, p) of that mean (module docstring, *Input-noise bias*)."""
+    more, and the covariance (p, p) of the second-order change about that mean, one pair's
+    (module docstring, *Input-noise bias*)."""
     columns = np.flatnonzero(free)
     rng = np.random.default_rng((problem.seed, seed))
     draws = rng.normal(size=(pairs, problem.n, 6)) * problem.input_noise * math.sqrt(level)
@@ -672,7 +676,7 @@ def _input_noise_bias(
         at[:, columns] += _gauss_newton_step(res, jac, weights)
     moved = at[:, columns] - theta[columns]
     pair_means = 0.5 * (moved[:pairs] + moved[pairs:])
-    return pair_means.mean(axis=0), np.atleast_2d(np.cov(pair_means, rowvar=False)) / pairs
+    return pair_means.mean(axis=0), np.atleast_2d(np.cov(pair_means, rowvar=False))
 
 
 def reconstruct(
@@ -723,14 +727,15 @@ def reconstruct(
     theta, covariance, residual, noise, iterations = _fit(problem, before_theta, all_free, measured)
     if bias_correction:
         # the input noise's mean effect on the estimates (errors in the regressors) removed;
-        # the Monte Carlo uncertainty of that mean joins the bounds
+        # its spread about that mean (the linearised bounds have only the first-order part)
+        # and the Monte Carlo uncertainty of the mean join the bounds
         columns = np.flatnonzero(all_free)
-        shift, shift_covariance = _input_noise_bias(
+        shift, second_order = _input_noise_bias(
             problem, theta, all_free, measured, 1.0 / noise, pairs=_BIAS_PAIRS
         )
         theta = theta.copy()
         theta[columns] -= shift
-        covariance[np.ix_(columns, columns)] += shift_covariance
+        covariance[np.ix_(columns, columns)] += second_order * (1.0 + 1.0 / _BIAS_PAIRS)
         residual = problem.residuals(problem.simulate(theta[None]), measured)[0]
     determined = dict.fromkeys(_SHIFTED, False)
     shift_sigma: dict[str, float | None] = dict.fromkeys(_SHIFTED, None)
