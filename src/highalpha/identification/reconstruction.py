@@ -655,24 +655,19 @@ def _input_noise_bias(
     pairs: int = 8,
     iterations: int = 2,
     seed: int = 1,
-    chord: int = 0,
-    level: float = 1.0,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Mean change of the free parameters (p,) when the inputs carry their declared noise once
     more, and the covariance (p, p) of the second-order change about that mean, one pair's
     (module docstring, *Input-noise bias*)."""
     columns = np.flatnonzero(free)
     rng = np.random.default_rng((problem.seed, seed))
-    draws = rng.normal(size=(pairs, problem.n, 6)) * problem.input_noise * math.sqrt(level)
+    draws = rng.normal(size=(pairs, problem.n, 6)) * problem.input_noise
     draws = np.concatenate([draws, -draws])  # antithetic: the first-order change cancels
     gyro = problem.gyro[None] + draws[..., :3]
     accel = problem.accel[None] + draws[..., 3:]
     at = np.repeat(theta[None], 2 * pairs, axis=0)
     for _ in range(iterations):
         res, jac = _sensitivities(problem, at, columns, measured, gyro, accel)
-        at[:, columns] += _gauss_newton_step(res, jac, weights)
-    for _ in range(chord):
-        res = problem.residuals(problem.simulate(at, gyro=gyro, accel=accel), measured)
         at[:, columns] += _gauss_newton_step(res, jac, weights)
     moved = at[:, columns] - theta[columns]
     pair_means = 0.5 * (moved[:pairs] + moved[pairs:])
