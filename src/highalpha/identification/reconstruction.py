@@ -17,37 +17,91 @@ package's lever arm). The outputs are what the other sensors read of that state:
 altitude (lag) and the attitude.
 
 **Estimator.** Output error: the initial state (``u, v, w, phi, theta, psi, h``), the six input
-biases, the vane biases and scale factors and the airspeed scale factor are fitted by
+biases, the vane biases and scale factors, the airspeed scale factor and the time shifts of the
+vanes and the airspeed (below) are fitted by
 Gauss-Newton (finite-difference sensitivities of the integrated kinematics, Heun's method at the
 record's own interval; a step halved until the cost falls), the output-noise covariance taken
-from the residuals at each iteration (Maine-Iliff relaxation). The 1-sigma uncertainties are the
-Cramer-Rao bounds, ``sqrt(diag(M^-1))`` with ``M = sum J' R^-1 J``. The airspeed bias is not
+from the residuals at each iteration (Maine-Iliff relaxation). The airspeed bias is not
 estimated: at the nearly constant airspeed of a manoeuvre it is collinear with the scale factor.
 
-Why output error rather than an extended Kalman filter with a smoother: the unknowns are
-constants (biases, scale factors, one time shift per channel), which output error estimates
-directly with their Cramer-Rao bounds and no tuning; a filter needs process-noise covariances
-for every augmented bias state, and the estimates and their uncertainties follow that tuning.
-The price is that gyro and accelerometer noise, integrated, makes the residuals coloured, which
-the bounds do not account for (docs/validation/reconstruction.md says how far that goes).
+**Uncertainty.** The gyro and accelerometer noise, integrated, is no output noise: it makes the
+residuals coloured (the attitude error is a random walk), and the Cramer-Rao bound
+``M^-1`` (``M = sum J' R^-1 J``) misses it. The covariance is therefore
+``M^-1 J' R^-1 W R^-1 J M^-1`` for the white part ``W`` of each output's residual variance
+(at least its declared noise) plus the spread of the estimates over replicas of the inputs with
+fresh draws of the declared gyro and accelerometer noise, each replica's output change mapped
+to a parameter change by the linearised estimator ``M^-1 J' R^-1``. The replicas' random
+stream is seeded from the record's own inputs: the same record gives the same figures, and
+the Monte Carlo error of the bounds differs from one record to the next instead of repeating.
+
+**Input-noise bias.** Output error takes the gyros and accelerometers as exact, but their
+noise, integrated, is in the kinematic state the outputs are compared with: the kinematic
+alpha carries the integrated pitch-gyro noise, a random walk the vane does not have. The
+regressor has errors, and the estimates are biased by an amount of the order of the noise
+variance (errors in variables; regression dilution: the vane's scale factor shrinks, its bias
+moves by the shrinkage times the mean alpha, most where alpha varies least). The bias is
+estimated by simulation-extrapolation (SIMEX: Cook & Stefanski, JASA 89, 1994; Carroll et al.,
+*Measurement Error in Nonlinear Models*, 2nd ed., 2006, ch. 5): the fit is repeated on
+replicas of the inputs carrying their declared noise once more (two Gauss-Newton steps from
+the estimate, each replica with its own sensitivities), and the mean change of the estimates,
+the bias one more noise variance adds, is subtracted (the linear extrapolation from noise
+levels 1 and 2 back to 0; with this noise model it is the bootstrap bias correction of Efron &
+Tibshirani, *An Introduction to the Bootstrap*, 1993, ch. 10). The replicas come in antithetic
+pairs (``+d``, ``-d``), in whose mean the change of first order in the noise cancels; what is
+left is the second-order change. Its mean is the correction; its spread over the pairs is that
+of the second-order error of the estimate about the mean (a part of the error the linearised
+bounds above lack; for Gaussian noise it is uncorrelated with the first-order part), and it
+joins the covariance with the Monte Carlo uncertainty of the mean.
+Assumed: the declared gyro and accelerometer noise is white, Gaussian and of the declared
+size; the bias is proportional to the noise variance (the change doubles when the added noise
+variance does); the smaller bias from the output noise (that of any non-linear least squares)
+is left.
+
+Why output error rather than a filter: the unknowns are constants (biases, scale factors, one
+time shift per channel), which output error estimates directly. The filter-error method
+(Morelli & Klein, *Aircraft System Identification*, ch. 10) would keep them as parameters and
+filter the seven kinematic states with the declared input noise as process noise, which removes
+the errors in the regressor at their cause and needs no tuning; but the outputs' first-order
+lags and the continuous time shifts of the vanes and the airspeed act on the history of the
+model reading (a fraction of a sample of delay), which a filter would have to carry as
+augmented states (a delay line per shifted channel, a lag state per lagged one) with their own
+sensitivities. Output error keeps them exact, at the price of the replicas above.
 
 **Time shifts.** The inertial channels (gyros, accelerometers, attitude) define the time base;
-each vane and the airspeed may be recorded late by a whole number of samples on a +-3 grid.
-After each converged fit every such channel's shift is chosen as the one with the smallest sum
-of squared residuals, and the fit is repeated until the shifts stop changing. A positive
-``time_shift_s`` means the channel reads what happened ``time_shift_s`` earlier.
+each vane and the airspeed may be recorded late by ``tau``: the model reading is the kinematic
+one at ``t - tau`` (a Catmull-Rom cubic between samples), and ``tau`` is a parameter of the
+same fit, estimated jointly with the channel's bias and scale and bounded like them. Its
+sensitivity is minus the derivative of the model reading, taken from a cubic Savitzky-Golay
+derivative over 11 samples: the model reading carries the gyro noise (through ``omega x r`` at
+the sensor and through the integrated rates), and the derivative of that white noise would
+otherwise pass for motion and give the shift an information the record does not hold. A
+positive ``time_shift_s`` means the channel reads what happened ``time_shift_s`` earlier.
+
+A shift is *determined* where its 1-sigma bound is at most one sample interval (and the
+estimate lies within the +-3 samples the model allows). One sample is the threshold because a
+data system's delays come in samples, and a shift known to worse than a sample cannot tell the
+neighbouring sample delays apart (its 2-sigma interval spans four or more of them); where the
+channel hardly moves (the airspeed in doublets, alpha held in a sideslip sweep) the bound is
+many samples. An undetermined shift is reported as zero with ``time_shift_determined`` False
+and is not applied to the corrected record, but it stays free in the fit: the channel's bias
+and scale are those of the joint fit, so a delay the record cannot place does not bias them,
+and their bounds carry its uncertainty (through the correlation of the joint fit). Refitting
+with the shift held at zero instead moves the bias and scale by their regression on the shift
+times the true delay, which the bounds then lack (docs/validation/reconstruction.md gives the
+measured difference).
 """
 
 from __future__ import annotations
 
 import math
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import lfilter, lfilter_zi
+from scipy.signal import lfilter, lfilter_zi, savgol_filter
 
 from highalpha.aircraft import AircraftData
 from highalpha.flight import FlightRecord, MissingChannelError
@@ -84,6 +138,9 @@ _REQUIRED = ("p", "q", "r", "ax", "ay", "az", "alpha_vane", "beta_vane", "V", "a
 _FLOOR = {"alpha_vane": 0.05, "beta_vane": 0.05, "V": 0.5, "altitude": 2.0,
           "phi": 0.05, "theta": 0.05, "psi": 0.05}  # fmt: skip
 _MAX_SHIFT = 3
+_BIAS_PAIRS = 16  # antithetic pairs of input-noise replicas refitted for the bias correction
+_CHUNK = 100  # input-noise replicas flown at once
+_SMOOTHING = 11  # samples of the cubic Savitzky-Golay derivative of a shift's sensitivity
 
 
 class ReconstructionError(ValueError):
@@ -94,7 +151,10 @@ class ReconstructionError(ValueError):
 class ChannelEstimate:
     """Estimated errors of one channel, project units (``None``: not estimated).
 
-    The channel reads ``scale * true(t - time_shift_s) + bias``.
+    The channel reads ``scale * true(t - time_shift_s) + bias``. ``time_shift_sigma_s`` is the
+    shift's Cramer-Rao bound; ``time_shift_determined`` is False where that bound exceeds one
+    sample interval (or the estimate lies outside the +-3 samples searched): the shift is then
+    reported and applied as zero. Both are None for the channels whose shift is not estimated.
     """
 
     bias: float = 0.0
@@ -102,8 +162,10 @@ class ChannelEstimate:
     scale: float = 1.0
     scale_sigma: float | None = None
     time_shift_s: float = 0.0
+    time_shift_sigma_s: float | None = None
+    time_shift_determined: bool | None = None
 
-    def to_dict(self) -> dict[str, float | None]:
+    def to_dict(self) -> dict[str, float | bool | None]:
         """JSON form."""
         return {
             "bias": self.bias,
@@ -111,6 +173,8 @@ class ChannelEstimate:
             "scale": self.scale,
             "scale_sigma": self.scale_sigma,
             "time_shift_s": self.time_shift_s,
+            "time_shift_sigma_s": self.time_shift_sigma_s,
+            "time_shift_determined": self.time_shift_determined,
         }
 
 
@@ -172,6 +236,35 @@ def _lagged(values: NDArray[np.float64], tau: float, dt: float) -> NDArray[np.fl
     zi = lfilter_zi(b_coef, a_coef) * values[..., :1]
     out, _ = lfilter(b_coef, a_coef, values, axis=-1, zi=zi)
     return np.asarray(out)
+
+
+def _delayed(values: NDArray[np.float64], delay: NDArray[np.float64], dt: float) -> NDArray:
+    """Rows of ``values`` (P, n) read ``delay`` (P,) seconds late: ``y(t - delay)``.
+
+    Catmull-Rom cubic between samples (continuous in the delay with its first derivative, which
+    the Gauss-Newton sensitivities need; a linear interpolation has a kink at every whole
+    sample, where an injected or real delay most often sits); the ends repeat the first and
+    last samples.
+    """
+    n = values.shape[-1]
+    position = np.arange(n)[None, :] - np.asarray(delay, float)[:, None] / dt
+    index = np.floor(position)
+    f = position - index
+    index = index.astype(np.int64)
+    f2, f3 = f * f, f * f * f
+    weights = (
+        0.5 * (-f3 + 2.0 * f2 - f),
+        0.5 * (3.0 * f3 - 5.0 * f2 + 2.0),
+        0.5 * (-3.0 * f3 + 4.0 * f2 + f),
+        0.5 * (f3 - f2),
+    )
+    rows = np.arange(values.shape[0])[:, None]
+    out = np.zeros(values.shape)
+    for offset, weight in zip((-1, 0, 1, 2), weights, strict=True):
+        # a zero weight takes nothing, not even a drop-out's NaN
+        term = weight * values[rows, np.clip(index + offset, 0, n - 1)]
+        out += np.where(weight == 0.0, 0.0, term)
+    return out
 
 
 def _arm(record: FlightRecord, sensor: str, aircraft: AircraftData, n: int) -> NDArray:
@@ -242,6 +335,8 @@ class _Problem:
         self.input_noise = np.array(
             [float(np.max(record.sigma(c))) for c in _GYROS + _ACCELEROMETERS]
         )
+        # the replicas' random stream: the same record, the same figures
+        self.seed = zlib.crc32(np.ascontiguousarray(np.r_[self.gyro, self.accel]).tobytes())
         self.arm_accel = _arm(record, "accelerometer", aircraft, n)
         self.arm_alpha = _arm(record, "alpha_vane", aircraft, n)
         self.arm_beta = _arm(record, "beta_vane", aircraft, n)
@@ -262,12 +357,14 @@ class _Problem:
             ("state", "theta0"), ("state", "psi0"), ("state", "h0"),
         ]  # fmt: skip
         self.names += [(c, kind) for c, kinds in CORRECTED_CHANNELS.items() for kind in kinds]
+        self.names += [(c, "shift") for c in _SHIFTED]
         self.index = {name: i for i, name in enumerate(self.names)}
         step = {"u0": 1e-3, "v0": 1e-3, "w0": 1e-3, "phi0": 1e-6, "theta0": 1e-6, "psi0": 1e-6,
                 "h0": 1e-3}  # fmt: skip
         self.step = np.array(
             [
                 step[kind] if channel == "state"
+                else 1e-3 * self.dt if kind == "shift"
                 else 1e-6 if kind == "scale" or channel in _GYROS
                 else 1e-4
                 for channel, kind in self.names
@@ -345,7 +442,11 @@ class _Problem:
 
         def sensor(values: NDArray, channel: str) -> NDArray:
             # a channel the record lacks (psi) has no declared lag; its output is not compared
-            return _lagged(values, self.lag.get(channel, 0.0), dt)
+            lagged = _lagged(values, self.lag.get(channel, 0.0), dt)
+            if channel not in _SHIFTED:
+                return lagged
+            delay = self._value(params, channel, "shift")
+            return lagged if not np.any(delay) else _delayed(lagged, delay, dt)
 
         out = {
             "alpha_vane": (1.0 + self._value(params, "alpha_vane", "scale"))[:, None]
@@ -362,20 +463,16 @@ class _Problem:
         }
         return {c: out[c] for c in self.outputs}
 
-    def shifted(self, shifts: Mapping[str, int]) -> dict[str, NDArray[np.float64]]:
-        """Measured outputs with the time shifts undone; NaN where not recorded or cut off."""
+    def observed(self) -> dict[str, NDArray[np.float64]]:
+        """Measured outputs, NaN where not recorded; for the shifted channels also the first and
+        last samples a delay of up to the largest shift (and the interpolation) reaches."""
         out = {}
+        edge = _MAX_SHIFT + 2
         for channel in self.outputs:
-            values = np.full(self.n, np.nan)
-            s = shifts.get(channel, 0)
-            source = self.measured[channel]
-            if s >= 0:
-                values[: self.n - s] = source[s:]
-            else:
-                values[-s:] = source[: self.n + s]
-            if channel in _SHIFTED:  # the same samples for every shift of the grid
-                values[:_MAX_SHIFT] = np.nan
-                values[self.n - _MAX_SHIFT :] = np.nan
+            values = self.measured[channel].copy()
+            if channel in _SHIFTED:  # the same samples whatever the shift
+                values[:edge] = np.nan
+                values[self.n - edge :] = np.nan
             out[channel] = values
         return out
 
@@ -395,13 +492,67 @@ class _Problem:
         return np.stack([np.isfinite(measured[c]) for c in self.outputs], axis=0)
 
 
+def _sensitivities(
+    problem: _Problem,
+    at: NDArray[np.float64],
+    columns: NDArray[np.intp],
+    measured: Mapping[str, NDArray],
+    gyro: NDArray[np.float64] | None = None,
+    accel: NDArray[np.float64] | None = None,
+) -> tuple[NDArray, NDArray]:
+    """Residuals (B, m, n) and sensitivities of the model (B, p, m, n) at ``at`` (B, n_par),
+    each parameter vector with its own inputs (``gyro``, ``accel`` (B, n, 3)) or the recorded
+    ones; 0 where not recorded."""
+    valid = problem.valid(measured)
+    size, width = at.shape[0], columns.size + 1
+    shift_rows = {
+        j: problem.outputs.index(problem.names[i][0])
+        for j, i in enumerate(columns)
+        if problem.names[i][1] == "shift"
+    }
+    batch = np.repeat(at[:, None, :], width, axis=1)
+    for j, i in enumerate(columns):
+        if j not in shift_rows:
+            batch[:, j + 1, i] += problem.step[i]
+    inputs = {
+        name: None if values is None else np.repeat(values, width, axis=0)
+        for name, values in (("gyro", gyro), ("accel", accel))
+    }
+    model = problem.simulate(batch.reshape(size * width, -1), **inputs)
+    res = problem.residuals(model, measured).reshape(size, width, len(problem.outputs), -1)
+    # residual = measured - model: its sensitivity is minus the model's
+    jac = -(res[:, 1:] - res[:, :1]) / problem.step[columns][None, :, None, None]
+    for j, row in shift_rows.items():
+        # d y(t - tau) / d tau = -y'(t - tau), from the smoothed model reading: the reading
+        # itself carries the gyro noise (white, through omega x r at the vane and through the
+        # integrated rates), whose derivative would pass for motion and give the shift an
+        # information the record does not hold
+        reading = model[problem.outputs[row]].reshape(size, width, -1)[:, 0]
+        jac[:, j] = 0.0
+        jac[:, j, row] = -savgol_filter(reading, _SMOOTHING, 3, deriv=1, delta=problem.dt)
+    return res[:, 0], np.where(valid[None, None], jac, 0.0)
+
+
+def _gauss_newton_step(res: NDArray, jac: NDArray, weights: NDArray) -> NDArray[np.float64]:
+    """Gauss-Newton steps (B, p) from residuals (B, m, n) and sensitivities (B, p, m, n)."""
+    size, p = jac.shape[:2]
+    flat = jac.reshape(size, p, -1)
+    weighted = (jac * weights[None, None, :, None]).reshape(size, p, -1)
+    # one matrix product per batch row (BLAS; a stacked product of a transposed view is not)
+    information = np.stack([w @ f.T for w, f in zip(weighted, flat, strict=True)])
+    gradient = np.stack([w @ r for w, r in zip(weighted, res.reshape(size, -1), strict=True)])
+    scale = np.sqrt(np.maximum(np.einsum("bii->bi", information), 1e-300))
+    normed = information / (scale[:, :, None] * scale[:, None, :])
+    return np.einsum("bij,bj->bi", np.linalg.pinv(normed, rcond=1e-12), gradient / scale) / scale
+
+
 def _fit(
     problem: _Problem,
     theta: NDArray[np.float64],
     free: NDArray[np.bool_],
     measured: Mapping[str, NDArray],
     max_iterations: int = 20,
-    replicas: int = 100,
+    replicas: int = 400,
     seed: int = 0,
 ) -> tuple[NDArray, NDArray, NDArray, NDArray, int]:
     """Gauss-Newton on the free parameters: (theta, covariance, residuals (m, n), R, iterations)."""
@@ -413,26 +564,17 @@ def _fit(
     def evaluate(batch: NDArray) -> NDArray:
         return problem.residuals(problem.simulate(batch), measured)
 
+    def jacobian(at: NDArray) -> tuple[NDArray, NDArray]:
+        """(residuals (m, n), sensitivities of the model (p, m, n)) at ``at``."""
+        res, jac = _sensitivities(problem, at[None], columns, measured)
+        return res[0], jac[0]
+
     residual = evaluate(theta[None])[0]
     cost = float(np.sum(weights[:, None] * residual**2))
     iterations = 0
-    information = np.eye(columns.size)
     for iterations in range(1, max_iterations + 1):  # noqa: B007 - reported
-        batch = np.repeat(theta[None], columns.size + 1, axis=0)
-        for j, i in enumerate(columns):
-            batch[j + 1, i] += problem.step[i]
-        res = evaluate(batch)
-        # residual = measured - model: its sensitivity is minus the model's
-        jac = -(res[1:] - res[:1]) / problem.step[columns][:, None, None]  # (p, m, n)
-        jac = np.where(valid[None], jac, 0.0)
-        weighted = jac * weights[None, :, None]
-        information = np.einsum("imn,jmn->ij", weighted, jac)
-        gradient = np.einsum("imn,mn->i", weighted, res[0])
-        scale = np.sqrt(np.maximum(np.diag(information), 1e-300))
-        step = (
-            np.linalg.lstsq(information / np.outer(scale, scale), gradient / scale, rcond=1e-12)[0]
-            / scale
-        )
+        base, jac = jacobian(theta)
+        step = _gauss_newton_step(base[None], jac[None], weights)[0]
         accepted = False
         for _ in range(12):
             trial = theta.copy()
@@ -456,13 +598,10 @@ def _fit(
         cost = float(np.sum(weights[:, None] * residual**2))
         if converged:
             break
-    # Cramer-Rao bound at the solution, with the residuals' covariance, corrected for their
-    # colour (the integrated input noise): Morelli-Klein, cov = M^-1 C M^-1
-    batch = np.repeat(theta[None], columns.size + 1, axis=0)
-    for j, i in enumerate(columns):
-        batch[j + 1, i] += problem.step[i]
-    res = evaluate(batch)
-    jac = np.where(valid[None], -(res[1:] - res[:1]) / problem.step[columns][:, None, None], 0.0)
+    base, jac = jacobian(theta)
+    res = base[None]
+    if replicas == 0:  # no bounds asked for
+        return theta, np.full((theta.size, theta.size), np.nan), res[0], 1.0 / weights, iterations
     information = np.einsum("imn,jmn->ij", jac * weights[None, :, None], jac)
     inverse = np.linalg.pinv(information)
     # The input noise, integrated, is no output noise: its effect on the estimates is found by
@@ -470,18 +609,26 @@ def _fit(
     # gyro and accelerometer noise; the linearised estimator maps each replica's output change
     # to a parameter change. The remaining, white, part of each output's residual variance is
     # what the replicas do not explain (at least the declared noise).
-    rng = np.random.default_rng(seed)
-    draws = rng.normal(size=(replicas, problem.n, 6)) * problem.input_noise
+    rng = np.random.default_rng((problem.seed, seed))
     base = problem.simulate(theta[None])
-    moved = problem.simulate(
-        np.repeat(theta[None], replicas, axis=0),
-        gyro=problem.gyro[None] + draws[..., :3],
-        accel=problem.accel[None] + draws[..., 3:],
-    )
-    delta = np.stack(
-        [np.where(valid[c], moved[name] - base[name], 0.0)
-         for c, name in enumerate(problem.outputs)], axis=1,
-    )  # fmt: skip
+    chunks = []
+    for size in np.diff(np.r_[0:replicas:_CHUNK, replicas]):  # bounded memory
+        draws = rng.normal(size=(size, problem.n, 6)) * problem.input_noise
+        moved = problem.simulate(
+            np.repeat(theta[None], size, axis=0),
+            gyro=problem.gyro[None] + draws[..., :3],
+            accel=problem.accel[None] + draws[..., 3:],
+        )
+        chunks.append(
+            np.stack(
+                [
+                    np.where(valid[c], moved[name] - base[name], 0.0)
+                    for c, name in enumerate(problem.outputs)
+                ],
+                axis=1,
+            )
+        )
+    delta = np.concatenate(chunks)
     if "psi" in problem.outputs:
         k = problem.outputs.index("psi")
         delta[:, k] = (delta[:, k] + 180.0) % 360.0 - 180.0
@@ -499,11 +646,40 @@ def _fit(
     return theta, covariance, res[0], 1.0 / weights, iterations
 
 
+def _input_noise_bias(
+    problem: _Problem,
+    theta: NDArray[np.float64],
+    free: NDArray[np.bool_],
+    measured: Mapping[str, NDArray],
+    weights: NDArray[np.float64],
+    pairs: int = 8,
+    iterations: int = 2,
+    seed: int = 1,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mean change of the free parameters (p,) when the inputs carry their declared noise once
+    more, and the covariance (p, p) of the second-order change about that mean, one pair's
+    (module docstring, *Input-noise bias*)."""
+    columns = np.flatnonzero(free)
+    rng = np.random.default_rng((problem.seed, seed))
+    draws = rng.normal(size=(pairs, problem.n, 6)) * problem.input_noise
+    draws = np.concatenate([draws, -draws])  # antithetic: the first-order change cancels
+    gyro = problem.gyro[None] + draws[..., :3]
+    accel = problem.accel[None] + draws[..., 3:]
+    at = np.repeat(theta[None], 2 * pairs, axis=0)
+    for _ in range(iterations):
+        res, jac = _sensitivities(problem, at, columns, measured, gyro, accel)
+        at[:, columns] += _gauss_newton_step(res, jac, weights)
+    moved = at[:, columns] - theta[columns]
+    pair_means = 0.5 * (moved[:pairs] + moved[pairs:])
+    return pair_means.mean(axis=0), np.atleast_2d(np.cov(pair_means, rowvar=False))
+
+
 def reconstruct(
     record: FlightRecord,
     aircraft: AircraftData | str | None = None,
     *,
     time_shifts: bool = True,
+    bias_correction: bool = True,
 ) -> Reconstruction:
     """Estimate the record's sensor errors from its kinematic consistency (module docstring).
 
@@ -516,6 +692,9 @@ def reconstruct(
         Aircraft data for the lever arms (default: the record's own).
     time_shifts
         Estimate the vane and airspeed time shifts (+-3 samples).
+    bias_correction
+        Remove the mean effect of the gyro and accelerometer noise on the estimates (module
+        docstring, *Input-noise bias*).
 
     Raises
     ------
@@ -535,37 +714,33 @@ def reconstruct(
     all_free = state_free.copy()
     all_free[7:] = True
 
-    shifts = dict.fromkeys(_SHIFTED, 0)
-    before_theta, _, before_res, _, _ = _fit(problem, start, state_free, problem.shifted(shifts))
-    theta = before_theta.copy()
-    for _ in range(4):
-        measured = problem.shifted(shifts)
-        theta, covariance, residual, _, iterations = _fit(problem, theta, all_free, measured)
-        if not time_shifts:
-            break
-        model = problem.simulate(theta[None])
-        new = {}
-        for channel in _SHIFTED:
-            # the channel's own reading of the kinematics (its bias and scale taken out), its
-            # bias and scale refitted for each shift (linear least squares)
-            kinds = CORRECTED_CHANNELS[channel]
-            bias = theta[problem.index[(channel, "bias")]] if "bias" in kinds else 0.0
-            gain = 1.0 + theta[problem.index[(channel, "scale")]]
-            kinematic = (model[channel][0] - bias) / gain
-            costs = {}
-            for s in range(-_MAX_SHIFT, _MAX_SHIFT + 1):
-                reading = problem.shifted({channel: s})[channel]
-                ok = np.isfinite(reading)
-                design = np.stack(
-                    [kinematic[ok]] + ([np.ones(int(ok.sum()))] if "bias" in kinds else []), 1
-                )
-                fit, *_ = np.linalg.lstsq(design, reading[ok], rcond=None)
-                costs[s] = float(np.sum((reading[ok] - design @ fit) ** 2))
-            new[channel] = min(costs, key=lambda s: costs[s])
-        if new == shifts:
-            break
-        shifts = new
-    valid = problem.valid(problem.shifted(shifts))
+    measured = problem.observed()
+    shift_index = {c: problem.index[(c, "shift")] for c in _SHIFTED}
+    if not time_shifts:
+        all_free[list(shift_index.values())] = False
+    before_theta, _, before_res, _, _ = _fit(problem, start, state_free, measured, replicas=0)
+    theta, covariance, residual, noise, iterations = _fit(problem, before_theta, all_free, measured)
+    if bias_correction:
+        # the input noise's mean effect on the estimates (errors in the regressors) removed;
+        # its spread about that mean (the linearised bounds have only the first-order part)
+        # and the Monte Carlo uncertainty of the mean join the bounds
+        columns = np.flatnonzero(all_free)
+        shift, second_order = _input_noise_bias(
+            problem, theta, all_free, measured, 1.0 / noise, pairs=_BIAS_PAIRS
+        )
+        theta = theta.copy()
+        theta[columns] -= shift
+        covariance[np.ix_(columns, columns)] += second_order * (1.0 + 1.0 / _BIAS_PAIRS)
+        residual = problem.residuals(problem.simulate(theta[None]), measured)[0]
+    determined = dict.fromkeys(_SHIFTED, False)
+    shift_sigma: dict[str, float | None] = dict.fromkeys(_SHIFTED, None)
+    if time_shifts:
+        limit = _MAX_SHIFT * problem.dt
+        for channel, i in shift_index.items():
+            sigma_i = float(np.sqrt(covariance[i, i]))
+            shift_sigma[channel] = sigma_i
+            determined[channel] = bool(sigma_i <= problem.dt and abs(theta[i]) <= limit + sigma_i)
+    valid = problem.valid(measured)
 
     def rms(res: NDArray, mask: NDArray) -> dict[str, float]:
         return {
@@ -581,12 +756,15 @@ def reconstruct(
             i = problem.index[(channel, kind)]
             values[kind] = float(theta[i]) + (1.0 if kind == "scale" else 0.0)
             values[f"{kind}_sigma"] = float(sigma[i])
+        shifted = channel in _SHIFTED
         estimates[channel] = ChannelEstimate(
             bias=float(values.get("bias") or 0.0),
             bias_sigma=values.get("bias_sigma"),
             scale=float(values.get("scale") or 1.0),
             scale_sigma=values.get("scale_sigma"),
-            time_shift_s=shifts.get(channel, 0) * problem.dt,
+            time_shift_s=float(theta[shift_index[channel]]) if determined.get(channel) else 0.0,
+            time_shift_sigma_s=shift_sigma[channel] if shifted else None,
+            time_shift_determined=determined[channel] if shifted and time_shifts else None,
         )
     units = {c: record.unit(c) for c in CORRECTED_CHANNELS}
     units |= {"scale": "1", "time_shift_s": "s"}
@@ -594,7 +772,7 @@ def reconstruct(
     names = ("u", "v", "w", "phi", "theta", "psi", "h")
     return Reconstruction(
         estimates=estimates,
-        consistency_rms_before=rms(before_res, problem.valid(problem.shifted({}))),
+        consistency_rms_before=rms(before_res, valid),
         consistency_rms_after=rms(residual, valid),
         units=units,
         initial_state={name: float(theta[i]) for i, name in enumerate(names)},
@@ -608,8 +786,9 @@ def reconstruct(
 def corrected_record(record: FlightRecord, reconstruction: Reconstruction) -> FlightRecord:
     """The record with its estimated sensor errors removed (a new record; the input untouched).
 
-    Each corrected channel is ``(reading(t + time_shift_s) - bias) / scale`` (the samples shifted
-    past the end repeat the last one); its declared noise is divided by the scale. The
+    Each corrected channel is ``(reading(t + time_shift_s) - bias) / scale`` (between samples by
+    the cubic interpolation of the fit, a drop-out's NaN reaching its neighbours; the samples
+    shifted past the end repeat the last one); its declared noise is divided by the scale. The
     corrections are in the new record's metadata (``corrections``).
     """
     channels = {name: np.asarray(record.channels[name], float).copy() for name in record.recorded}
@@ -621,11 +800,8 @@ def corrected_record(record: FlightRecord, reconstruction: Reconstruction) -> Fl
         if name not in channels:
             continue
         values = channels[name]
-        s = round(estimate.time_shift_s / dt)
-        if s > 0:
-            values = np.concatenate([values[s:], np.repeat(values[-1:], s)])
-        elif s < 0:
-            values = np.concatenate([np.repeat(values[:1], -s), values[:s]])
+        if estimate.time_shift_s:
+            values = _delayed(values[None], np.array([-estimate.time_shift_s]), dt)[0]
         channels[name] = (values - estimate.bias) / estimate.scale
         if name in noise:
             noise[name] = noise[name] / estimate.scale
