@@ -1,7 +1,11 @@
 """The compiled simulation: one step kernel for the FCS, engine, thrust, aerodynamics and 6-DOF.
 
-One module, although long (a compiled kernel): its pieces are the small inlined functions of one
-time step, read in the order the step runs them; split, one step would be spread over files.
+One module, although long (a compiled kernel): its pieces are the small functions of one time
+step, read in the order the step runs them; split, one step would be spread over files. Those of
+every RK4 stage are inlined into the kernel by numba (``inline="always"``); those run once per
+step (the FCS step and its inputs, the record, the failure record) are compiled once and called,
+which cuts the first compilation by a quarter at no measured cost per step
+(``docs/validation/cold_start.md``).
 
 One time step of ``dt`` (the simulation and FCS rate) for one vehicle:
 
@@ -317,7 +321,7 @@ def _finish_derivative(
 
 
 # --------------------------------------------------------------------------- sensors, records
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _fill_sensors(sensors, x, aux, vp):
     """FCS sensors at the c.g.: flow angles (deg), gyro rates (rad/s), load factors (g), air."""
     weight = vp[sim_layout.VP_MASS] * vp[sim_layout.VP_G0]
@@ -334,7 +338,7 @@ def _fill_sensors(sensors, x, aux, vp):
     sensors[fcs_layout.SN_VT_FPS] = aux[sim_layout.AX_V]
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _write_record(row, t, x, dx, aux, surfaces, chan, commands, pilot, fcs_out, fcs_ran, vp, earth):
     """Fill one record row (layout ``R_*``) from the stage-1 evaluation of a step."""
     earth_kind, earth_params = earth
@@ -453,7 +457,7 @@ def _write_record(row, t, x, dx, aux, surfaces, chan, commands, pilot, fcs_out, 
         row[sim_layout.N_RECORD_CHANNELS + i] = chan[i]
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _input_row(v, row, table, pilot, surface_in):
     """Pilot vector and surface inputs of one input-table row (set or add to the base values).
 
@@ -480,7 +484,7 @@ def _input_row(v, row, table, pilot, surface_in):
                 surface_in[j] += value
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _channel_row(v, row, table, base_channels, chan):
     """Model channels of one input-table row (set or add to the vehicle's base values)."""
     inputs, codes, modes = table[0], table[1], table[2]
@@ -497,7 +501,7 @@ def _channel_row(v, row, table, base_channels, chan):
 
 
 # --------------------------------------------------------------------------- one control step
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _control_step(
     vehicle, k, settings, table, x, aux, vp, fp, fs, pilot, surface_in, surfaces, j, out, work
 ):
@@ -573,7 +577,7 @@ def _all_finite(x, slope):
     return True
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _fail_records(records, components_out, vehicle, record, keep_components):
     for rec in range(record, records.shape[1]):
         for c in range(records.shape[2]):
