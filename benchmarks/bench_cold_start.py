@@ -64,9 +64,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         root = Path(folder)
         cache = root / "numba-cache"
-        sim = [*highalpha, "sim", "pitch-doublet", "--duration", "10", "--out", "h.parquet"]
-        cold = timed(sim, cache, root)
-        warm = timed(sim, cache, root)
+        sim = [*highalpha, "sim", "pitch-doublet", "--duration", "10", "--out"]
+        # each run its own output: the command never overwrites a file
+        cold = timed([*sim, "cold.parquet"], cache, root)
+        warm = timed([*sim, "warm.parquet"], cache, root)
         peer = timed([sys.executable, "-c", _JSBSIM_FLIGHT], cache, root)
         figures["sim_cold_s"] = cold["seconds"]
         figures["sim_warm_s"] = warm["seconds"]
