@@ -176,25 +176,14 @@ def case_inputs(case: CaseDefinition) -> DaveMLInputs:
         wind = Wind.east_shear(70.0, (70.0 - (-20.0)) / 30_000.0, 30_000.0)
     else:
         raise ValueError(f"unknown wind model {case.wind!r}")
-    c = case.commands
+    # The case's commands are fields of the run's inputs under the same names.
+    commands = {f.name: getattr(case.commands, f.name) for f in dataclasses.fields(case.commands)}
     return DaveMLInputs(
-        sas_on=c.sas_on,
-        autopilot_on=c.autopilot_on,
+        **commands,
         # The t = 0 row is the trimmed F-16 with the laws off, as sim_05 records it.
         engage_after_start=case.is_f16,
-        keas_command_kt=c.keas_command_kt,
         altitude_command_ft=case.altitude_ft,
         course_command_deg=case.euler_deg[2],
-        keas_step_time_s=c.keas_step_time_s,
-        keas_step_kt=c.keas_step_kt,
-        altitude_step_time_s=c.altitude_step_time_s,
-        altitude_step_ft=c.altitude_step_ft,
-        course_step_time_s=c.course_step_time_s,
-        course_step_deg=c.course_step_deg,
-        integrate_lateral_offset=c.integrate_lateral_offset,
-        offset_step_time_s=c.offset_step_time_s,
-        offset_step_ft=c.offset_step_ft,
-        circle_north_pole=c.circle_north_pole,
         wind=wind,
     )
 
@@ -398,11 +387,11 @@ class CaseFlight:
         rows = _rows(run, every)
         steps = np.rint(run.channels["step"]).astype(np.int64)
         states = run.states()
-        times = run.channels["time"][rows]
-        columns = nesc_columns(times, states[rows], run.select(rows), self.earth)
         neighbourhood = {}
         if window > 0:
+            # Every recorded step's columns once; the rows' are a selection of them.
             all_columns = nesc_columns(run.channels["time"], states, run, self.earth)
+            columns = {name: values[rows] for name, values in all_columns.items()}
             # Position of step r every + j in the recorded steps, for each row r and |j| <= w.
             wanted = steps[rows][:, None] + np.arange(-window, window + 1)[None, :]
             index = np.clip(np.searchsorted(steps, wanted), 0, steps.size - 1)
@@ -410,6 +399,9 @@ class CaseFlight:
             for name, values in all_columns.items():
                 if name != "time":
                     neighbourhood[name] = np.where(present, values[index], np.nan)
+        else:
+            times = run.channels["time"][rows]
+            columns = nesc_columns(times, states[rows], run.select(rows), self.earth)
         return SimulationResult(
             case=self.case,
             history=result_history(columns, self.case),
