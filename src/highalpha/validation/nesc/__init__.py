@@ -77,7 +77,6 @@ judged (allowance included) with the plain band hatched over it.
 from highalpha.validation.nesc.cases import (
     CASES,
     CaseDefinition,
-    Commands,
     UnknownCase,
     case_definition,
 )
@@ -99,7 +98,6 @@ __all__ = [
     "CaseComparison",
     "CaseDefinition",
     "CaseFlight",
-    "Commands",
     "NescDataNotFound",
     "ReferenceRun",
     "SimulationResult",

@@ -39,10 +39,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from highalpha.sim import DaveMLInputs
+
 __all__ = [
     "CASES",
     "CaseDefinition",
-    "Commands",
     "UnknownCase",
     "case_definition",
 ]
@@ -60,32 +61,6 @@ F16_STEP_S = 0.0025
 
 class UnknownCase(ValueError):
     """The case name is not one of :data:`CASES`."""
-
-
-@dataclass(frozen=True)
-class Commands:
-    """Autopilot commands of an F-16 case and their steps (all hold until the step time).
-
-    ``keas_command_kt`` is the autopilot's airspeed command (``None``: the trimmed KEAS); the
-    altitude and course commands are the case's initial ones. Step times are in seconds from the
-    start; a command changes at the integration step that starts at that time. The lateral
-    offset is a step of the lateral deviation, which is zero before it and integrates the
-    cross-track velocity after it (both tools fly 13.4 identically to 13.3 until 20 s).
-    """
-
-    sas_on: bool = False
-    autopilot_on: bool = False
-    keas_command_kt: float | None = None
-    keas_step_time_s: float = float("inf")
-    keas_step_kt: float = 0.0
-    altitude_step_time_s: float = float("inf")
-    altitude_step_ft: float = 0.0
-    course_step_time_s: float = float("inf")
-    course_step_deg: float = 0.0
-    integrate_lateral_offset: bool = False
-    offset_step_time_s: float = float("inf")
-    offset_step_ft: float = 0.0
-    circle_north_pole: bool = False
 
 
 @dataclass(frozen=True)
@@ -121,8 +96,10 @@ class CaseDefinition:
         Wind model.
     controller : {"none", "control", "gnc"}
         ``F16_control.dml``, ``F16_gnc.dml`` or no control model (cases 1-10).
-    commands : Commands
-        Autopilot engagement and steps (F-16 only).
+    commands : highalpha.sim.DaveMLInputs
+        Autopilot engagement, commands and their steps (F-16 only). The altitude and course
+        commands, the wind and the engagement at the first step are set from the case when it
+        flies (:func:`~highalpha.validation.nesc.flight.case_inputs`).
     step_s : float
         RK4 step: 0.01 s for the ballistic cases (converged to 1e-9 ft), 0.0025 s for the F-16,
         whose saturating autopilot needs it (13.3's roll rate changes by 1.7 deg/s from 0.01 s
@@ -151,7 +128,7 @@ class CaseDefinition:
     inertial_rates_deg_s: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
     wind: str = "none"
     controller: str = "none"
-    commands: Commands = field(default_factory=Commands)
+    commands: DaveMLInputs = field(default_factory=DaveMLInputs)
     aero_unlimited: tuple[str, ...] = ()
     design_point: str = "file"
     step_s: float = 0.01
@@ -312,7 +289,9 @@ CASES: dict[str, CaseDefinition] = {
             euler_deg=(0.0, 0.0, 45.0),
             inertial_rates_deg_s=None,
             controller="control",
-            commands=Commands(**_AUTOPILOT_13, altitude_step_time_s=5.0, altitude_step_ft=100.0),
+            commands=DaveMLInputs(
+                **_AUTOPILOT_13, altitude_step_time_s=5.0, altitude_step_ft=100.0
+            ),
             design_point="trim",
             notes=(_TRIM_DESIGN_POINT,),
         ),
@@ -328,7 +307,7 @@ CASES: dict[str, CaseDefinition] = {
             euler_deg=(0.0, 0.0, 45.0),
             inertial_rates_deg_s=None,
             controller="control",
-            commands=Commands(**_AUTOPILOT_13, keas_step_time_s=5.0, keas_step_kt=-5.0),
+            commands=DaveMLInputs(**_AUTOPILOT_13, keas_step_time_s=5.0, keas_step_kt=-5.0),
             design_point="trim",
             notes=("README.html says 10 KEAS; the reference tools fly 5", _TRIM_DESIGN_POINT),
         ),
@@ -344,7 +323,7 @@ CASES: dict[str, CaseDefinition] = {
             euler_deg=(0.0, 0.0, 45.0),
             inertial_rates_deg_s=None,
             controller="control",
-            commands=Commands(**_AUTOPILOT_13, course_step_time_s=15.0, course_step_deg=15.0),
+            commands=DaveMLInputs(**_AUTOPILOT_13, course_step_time_s=15.0, course_step_deg=15.0),
             design_point="trim",
             notes=(_TRIM_DESIGN_POINT,),
         ),
@@ -360,7 +339,7 @@ CASES: dict[str, CaseDefinition] = {
             euler_deg=(0.0, 0.0, 45.0),
             inertial_rates_deg_s=None,
             controller="control",
-            commands=Commands(
+            commands=DaveMLInputs(
                 **_AUTOPILOT_13,
                 integrate_lateral_offset=True,
                 offset_step_time_s=20.0,
@@ -385,7 +364,7 @@ CASES: dict[str, CaseDefinition] = {
             euler_deg=(0.0, 0.0, 90.0),
             inertial_rates_deg_s=None,
             controller="gnc",
-            commands=Commands(**_AUTOPILOT_GNC, circle_north_pole=True),
+            commands=DaveMLInputs(**_AUTOPILOT_GNC, circle_north_pole=True),
             notes=(_FILE_DESIGN_POINT,),
         ),
         CaseDefinition(
@@ -401,7 +380,7 @@ CASES: dict[str, CaseDefinition] = {
             euler_deg=(0.0, 0.0, 0.0),
             inertial_rates_deg_s=None,
             controller="gnc",
-            commands=Commands(**_AUTOPILOT_GNC, circle_north_pole=False),
+            commands=DaveMLInputs(**_AUTOPILOT_GNC, circle_north_pole=False),
             notes=(_FILE_DESIGN_POINT,),
         ),
     )

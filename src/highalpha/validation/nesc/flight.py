@@ -176,10 +176,8 @@ def case_inputs(case: CaseDefinition) -> DaveMLInputs:
         wind = Wind.east_shear(70.0, (70.0 - (-20.0)) / 30_000.0, 30_000.0)
     else:
         raise ValueError(f"unknown wind model {case.wind!r}")
-    # The case's commands are fields of the run's inputs under the same names.
-    commands = {f.name: getattr(case.commands, f.name) for f in dataclasses.fields(case.commands)}
-    return DaveMLInputs(
-        **commands,
+    return dataclasses.replace(
+        case.commands,
         # The t = 0 row is the trimmed F-16 with the laws off, as sim_05 records it.
         engage_after_start=case.is_f16,
         altitude_command_ft=case.altitude_ft,
