@@ -19,6 +19,7 @@ __all__ = [
     "AircraftOption",
     "DatabaseOption",
     "JsonOption",
+    "ReconstructOption",
     "RecordAircraftOption",
     "SchedulerOption",
     "WorkersOption",
@@ -65,6 +66,11 @@ JsonOption = Annotated[
 ]
 
 #: ``--workers N``: the local processes of a batch command (1: in the command's own process).
+ReconstructOption = Annotated[
+    bool,
+    typer.Option("--reconstruct", help="Remove the sensor errors `highalpha check` finds first."),
+]
+
 WorkersOption = Annotated[
     int | None,
     typer.Option(

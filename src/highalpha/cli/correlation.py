@@ -15,6 +15,7 @@ from highalpha.cli.common import (
     PREFIX,
     DatabaseOption,
     JsonOption,
+    ReconstructOption,
     RecordAircraftOption,
     SchedulerOption,
     WorkersOption,
@@ -107,12 +108,7 @@ def extract(
     channel_map: Annotated[
         Path | None, typer.Option(help="Channel map (default: the record's sidecar).")
     ] = None,
-    reconstruct_first: Annotated[
-        bool,
-        typer.Option(
-            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
-        ),
-    ] = False,
+    reconstruct_first: ReconstructOption = False,
     aircraft: RecordAircraftOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -152,12 +148,7 @@ def overdrive_command(
     ] = None,
     as_json: JsonOption = False,
     png: Annotated[bool, typer.Option(help="Also write four-panel PNGs.")] = True,
-    reconstruct_first: Annotated[
-        bool,
-        typer.Option(
-            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
-        ),
-    ] = False,
+    reconstruct_first: ReconstructOption = False,
     aircraft: RecordAircraftOption = None,
     workers: WorkersOption = None,
     scheduler: SchedulerOption = None,

@@ -10,6 +10,7 @@ import typer
 from highalpha.aero import load_model
 from highalpha.cli.common import (
     JsonOption,
+    ReconstructOption,
     RecordAircraftOption,
     SchedulerOption,
     WorkersOption,
@@ -67,12 +68,7 @@ def replay(
     ] = None,
     aircraft: RecordAircraftOption = None,
     as_json: JsonOption = False,
-    reconstruct_first: Annotated[
-        bool,
-        typer.Option(
-            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
-        ),
-    ] = False,
+    reconstruct_first: ReconstructOption = False,
     workers: WorkersOption = None,
     scheduler: SchedulerOption = None,
 ) -> None:

@@ -13,6 +13,7 @@ from highalpha.cli.common import (
     PREFIX,
     DatabaseOption,
     JsonOption,
+    ReconstructOption,
     RecordAircraftOption,
     SchedulerOption,
     WorkersOption,
@@ -68,12 +69,7 @@ def update_fit(
         typer.Option(help="Keep corrections this many sigma from zero (default: Bonferroni 5 %)."),
     ] = None,
     as_json: JsonOption = False,
-    reconstruct_first: Annotated[
-        bool,
-        typer.Option(
-            "--reconstruct", help="Remove the sensor errors `highalpha check` finds first."
-        ),
-    ] = False,
+    reconstruct_first: ReconstructOption = False,
     workers: WorkersOption = None,
     scheduler: SchedulerOption = None,
 ) -> None:
