@@ -15,13 +15,18 @@ from importlib import import_module
 from typing import Any
 
 from highalpha import compilation
-from highalpha.tables import Breakpoints, OutOfRange, Table, TableError
 
 compilation.install()  # one line on stderr while a kernel compiles (first run after an install)
 
 __version__ = "0.1.0"
 
+# Nothing that defines a kernel is imported here: the command line may still choose to run
+# the kernels as Python (highalpha.launch), which numba decides at their definition.
 _LAZY = {
+    "Breakpoints": "highalpha.tables",
+    "OutOfRange": "highalpha.tables",
+    "Table": "highalpha.tables",
+    "TableError": "highalpha.tables",
     "load_model": "highalpha.aero",
     "AeroModel": "highalpha.aero",
     "Database": "highalpha.database",
@@ -39,7 +44,7 @@ _LAZY = {
     "f16": "highalpha.sim",
 }
 
-__all__ = ["Breakpoints", "OutOfRange", "Table", "TableError", *_LAZY]
+__all__ = list(_LAZY)
 
 
 def __getattr__(name: str) -> Any:  # any of the lazily imported names

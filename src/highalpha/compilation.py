@@ -14,19 +14,34 @@ it). The notice is on by default, for the command line and for Python alike; set
 environment variable ``HIGHALPHA_COMPILE_NOTICE=0`` or call :func:`set_notices` to silence it.
 :func:`compilations` counts the kernels compiled in this process, which tells a warmed worker
 (zero) from a cold one.
+
+The kernels are plain Python under their decorators, so a process can also run them as Python
+(:func:`interpret`, before any kernel is imported): the same code and, in the cases measured
+(``docs/validation/cold_start.md``), the same results to the last bit, hundreds of times slower
+per step but with nothing to compile. :func:`kernel_cached` tells whether numba's cache already
+holds a kernel for its current source, so that the ``highalpha`` command can choose
+(:mod:`highalpha.launch`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import hashlib
 import os
+import pickle
 import sys
+import tempfile
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from pathlib import Path
+from types import SimpleNamespace
 from typing import TextIO
 
-from numba.core import event
+import numba
+from numba.core import caching, config, event
 
 __all__ = [
     "NOTICE_AFTER_S",
@@ -34,7 +49,12 @@ __all__ = [
     "Compilation",
     "compilations",
     "install",
+    "interpret",
+    "interpreted",
+    "kernel_cached",
     "set_notices",
+    "warm_up_lock",
+    "warm_up_running",
 ]
 
 NOTICE_AFTER_S = 2.0
@@ -149,3 +169,113 @@ def compilations() -> list[Compilation]:
     """The outermost kernel compilations of this process so far (a loaded cache is none)."""
     with _LOCK:
         return list(_STATE.done)
+
+
+def _kernel_source(kernel: str) -> tuple[Path, str]:
+    """``highalpha.sim.step.simulate_kernel`` -> (the module's file, ``simulate_kernel``)."""
+    module, _, qualname = kernel.rpartition(".")
+    parts = module.split(".")
+    if parts[0] != "highalpha" or len(parts) < 2:
+        raise ValueError(f"not a highalpha kernel: {kernel!r}")
+    return Path(__file__).parent.joinpath(*parts[1:]).with_suffix(".py"), qualname
+
+
+def _cache_folder(source: Path) -> Path | None:
+    """The folder numba caches a function of ``source`` in: the first of its locators that
+    applies (``NUMBA_CACHE_DIR``, else ``__pycache__`` beside the source when writable, else the
+    user-wide cache), as numba chooses it."""
+    # The locators read only the function's first line number, which the folder ignores.
+    stand_in = SimpleNamespace(__code__=SimpleNamespace(co_firstlineno=0))
+    for locator_class in (
+        caching.UserProvidedCacheLocator,
+        caching.InTreeCacheLocator,
+        caching.UserWideCacheLocator,
+    ):
+        locator = locator_class.from_function(stand_in, str(source))
+        if locator is not None:
+            return Path(locator.get_cache_path())
+    return None
+
+
+def kernel_cached(kernel: str) -> bool:
+    """Whether numba's on-disk cache holds a compiled ``kernel`` (``module.qualname``) for the
+    kernel's current source.
+
+    Reads the cache index the way numba does (its version, then the sha-256 of the source file
+    and the compiled signatures). A cached kernel may still compile for argument types it has
+    not seen; a kernel whose callees changed but not its own file counts as cached, as it does
+    for numba.
+    """
+    source, qualname = _kernel_source(kernel)
+    if not source.is_file():
+        return False
+    stamp = hashlib.sha256(source.read_bytes()).digest()
+    abi = getattr(sys, "abiflags", "")
+    pattern = f"{source.stem}.{qualname}-*.py{sys.version_info[0]}{sys.version_info[1]}{abi}.nbi"
+    folder = _cache_folder(source)
+    if folder is not None:
+        for index in folder.glob(pattern):
+            try:
+                with open(index, "rb") as f:
+                    if pickle.load(f) != numba.__version__:
+                        continue
+                    saved, overloads = pickle.loads(f.read())
+            except (OSError, EOFError, ValueError, pickle.UnpicklingError, TypeError):
+                continue  # unreadable or half-written: numba would recompile too
+            if saved == stamp and overloads:
+                return True
+    return False
+
+
+def interpret() -> None:
+    """Run every highalpha kernel imported from now on as Python, in this process and in the
+    processes it starts (numba's ``DISABLE_JIT``).
+
+    Must be called before any module holding a kernel is imported: a kernel already decorated
+    stays compiled. Raises RuntimeError if one is.
+    """
+    loaded = sorted(
+        name for name in sys.modules if name.startswith("highalpha.") and name not in _LIGHT_MODULES
+    )
+    if loaded:
+        raise RuntimeError(f"kernels may already be compiled: {loaded[0]} is imported")
+    config.DISABLE_JIT = True
+    os.environ["NUMBA_DISABLE_JIT"] = "1"  # worker processes interpret too
+
+
+def interpreted() -> bool:
+    """True when this process runs the kernels as Python (see :func:`interpret`)."""
+    return bool(config.DISABLE_JIT)
+
+
+def _lock_path(job: str) -> Path:
+    """One lock file per install, numba cache folder and warm-up job."""
+    key = f"{Path(__file__).resolve().parent}|{config.CACHE_DIR or ''}|{job}"
+    digest = hashlib.sha1(key.encode()).hexdigest()[:12]
+    return Path(tempfile.gettempdir()) / f"highalpha-compile-{digest}.lock"
+
+
+@contextlib.contextmanager
+def warm_up_lock(job: str) -> Iterator[bool]:
+    """Hold the lock of this install's warm-up ``job`` (``highalpha compile``) while inside;
+    yields False, holding nothing, when another process holds it."""
+    with open(_lock_path(job), "a") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            yield False
+            return
+        try:
+            yield True
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def warm_up_running(job: str) -> bool:
+    """True while a process holds the lock of the warm-up ``job``."""
+    with warm_up_lock(job) as free:
+        return not free
+
+
+#: Modules that hold no kernel and may be imported before :func:`interpret`.
+_LIGHT_MODULES = frozenset({"highalpha.compilation", "highalpha.launch"})

@@ -21,6 +21,7 @@ from highalpha.cli import (
     demo,
     flighttest,
     jsbsim,
+    kernels,
     model,
     montecarlo,
     nesc,
@@ -77,6 +78,7 @@ app.command("replay")(replay.replay)
 app.command("montecarlo")(montecarlo.montecarlo)
 app.command("check")(check.check)
 app.command("serve")(serve.serve)
+app.command("compile")(kernels.compile_command)
 
 
 def main() -> None:  # pragma: no cover - console entry

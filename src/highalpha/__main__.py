@@ -1,0 +1,5 @@
+"""``python -m highalpha``: the ``highalpha`` command."""
+
+from highalpha.launch import main
+
+main()
