@@ -57,6 +57,10 @@ def test_quick_commands_interpret_on_an_empty_cache(
     assert not choose(["sim", "pitch-doublet"], {"HIGHALPHA_JIT": "1"}).interpret
     assert choose(["demo"], {"HIGHALPHA_JIT": "0"}).interpret
     assert not choose(["sim", "--help"], {}).interpret
+    # a long flight compiles: interpreted it runs at about real time
+    assert choose(["sim", "pitch-doublet", "--duration", "120"], {}).interpret
+    assert not choose(["sim", "pitch-doublet", "--duration", "600"], {}).interpret
+    assert not choose(["sim", "pitch-doublet", "--duration=600"], {}).interpret
 
 
 def test_kernel_cached_agrees_with_numbas_cache(tmp_path: Path) -> None:

@@ -27,11 +27,12 @@ from dataclasses import dataclass
 
 from highalpha import compilation
 
-__all__ = ["QUICK_COMMANDS", "Choice", "choose", "main"]
+__all__ = ["INTERPRETED_FLIGHT_MAX_S", "QUICK_COMMANDS", "Choice", "choose", "main"]
 
 #: Commands whose work is small enough to run interpreted on a cold cache -> the kernels they
 #: need (numba's cache is checked for these) and the ``highalpha compile`` job that warms them.
-#: An interpreted flight runs at about real time on 2 cores (10 s of doublets: 11-15 s).
+#: An interpreted flight runs at about real time on 2 cores (10 s of doublets: 11-15 s), so a
+#: flight longer than :data:`INTERPRETED_FLIGHT_MAX_S` compiles.
 QUICK_COMMANDS: dict[tuple[str, ...], tuple[tuple[str, ...], str]] = {
     ("sim",): (
         ("highalpha.sim.step.simulate_kernel", "highalpha.aero.kernel.evaluate_slices"),
@@ -43,6 +44,23 @@ QUICK_COMMANDS: dict[tuple[str, ...], tuple[tuple[str, ...], str]] = {
     ),
     ("model", "eval"): (("highalpha.aero.kernel.evaluate_slices",), "model"),
 }
+
+
+#: A flight longer than this (``--duration``, s) compiles: interpreted it would take longer.
+INTERPRETED_FLIGHT_MAX_S = 120.0
+
+
+def _duration(argv: Sequence[str]) -> float | None:
+    for i, word in enumerate(argv):
+        value = word.partition("=")[2] if word.startswith("--duration=") else None
+        if word == "--duration" and i + 1 < len(argv):
+            value = argv[i + 1]
+        if value is not None:
+            try:
+                return float(value)
+            except ValueError:
+                return None  # the command itself reports it
+    return None
 
 
 @dataclass(frozen=True)
@@ -75,6 +93,9 @@ def choose(argv: Sequence[str], environ: Mapping[str, str]) -> Choice:
     words = _command(argv)
     for prefix, (kernels, job) in QUICK_COMMANDS.items():
         if words[: len(prefix)] == prefix:
+            duration = _duration(argv)
+            if duration is not None and duration > INTERPRETED_FLIGHT_MAX_S:
+                return Choice(interpret=False)
             missing = tuple(k for k in kernels if not compilation.kernel_cached(k))
             if not missing:
                 return Choice(interpret=False)
