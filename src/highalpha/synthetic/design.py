@@ -69,6 +69,7 @@ __all__ = [
     "design_table",
     "fly_design_record",
     "separating_manoeuvre",
+    "update_design_data",
     "write_design_data",
 ]
 
@@ -187,6 +188,33 @@ def write_design_data(
         else:
             records.append(record)
     _write(Path(folder), database, records)
+    return failed
+
+
+def update_design_data(
+    folder: str | os.PathLike[str] | None = None, database: str | Database = "f16"
+) -> list[str]:
+    """Bring a design set (default: the bundled one of ``database``) up to the library.
+
+    Its records whose database and manoeuvre digests match are kept, the other library
+    manoeuvres are flown, and the set is written again (:func:`write_design_data`'s files).
+    Returns the manoeuvres that did not complete.
+    """
+    database = database if isinstance(database, Database) else load_database(database)
+    target = Path(folder) if folder else _bundled_folder(database.name)
+    try:
+        kept = design_data(database, fly_missing=False, folder=target)
+    except DesignError:  # no set there yet, or none of its records matches
+        kept = {}
+    model = AeroModel(database)
+    records, failed = [], []
+    for name in MANOEUVRES:
+        record = kept.get(name) or fly_design_record(name, model)
+        if record is None:
+            failed.append(name)
+        else:
+            records.append(record)
+    _write(target, database, records)
     return failed
 
 

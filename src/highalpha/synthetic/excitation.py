@@ -33,6 +33,17 @@ give on a table's cells):
 ``multisine-<alpha>-speed-brake`` (5, 15, 25, 35, 45, 55)
     The multisine with the speed brake open 60 deg (it stays closed in every other point: the
     speed-brake increments are multiplied by ``dsb / 60``).
+``full-rolls-<alpha>-lef-up`` (5, 15, 25, 35, 45, 55)
+    Bank-to-bank velocity-vector rolls (lateral stick pulses of 2 s right, left, left, right,
+    40..46 lb below 20 deg alpha, 40..45 lb above) with the sideslip held at 5..8 deg (-5 at
+    55 deg) and the leading-edge flap locked up: the largest rotation rate at a held alpha,
+    with sideslip, where every rotary table acts, and the flap increments of the rotary, roll
+    and aileron tables (weighted by ``1 - dlef / 25``) in full.
+``yaw-rate-train-<alpha>-lef-up`` (5, 15, 25, 35, 45, 55)
+    Alpha held, the sideslip target stepped +-4 deg in 1 s and held 1 s, ten times, the flap
+    locked up: stability-axis yaw rates (the oscillatory roll and yaw rates of the damping
+    tables) and sideslip both ways, for the flap increments of the damping and static
+    lateral tables.
 
 Configuration points are :class:`ConfiguredManoeuvre`: the trim and the FCS carry the locked
 flap and the open speed brake (as test-point configuration, not a pilot input).
@@ -76,6 +87,18 @@ MULTISINE_ALPHAS: dict[float, tuple[float, float, tuple[float, ...]]] = {
     45.0: (15_000.0, 205.0, (30.0, 35.0, 200.0, 5.0, 3.0)),
     55.0: (20_000.0, 240.0, (30.0, 35.0, 200.0, 5.0, 3.0)),
 }
+#: Full-stick rolls: alpha, start (altitude ft, airspeed ft/s: the multisines' starts), held
+#: sideslip (deg: the larger, the more the rotary tables act; 10 deg at 25 deg alpha departed
+#: to 94 deg alpha, -8 at 55 deg to 88) and lateral stick (lb; 40..46 lb below 20 deg alpha,
+#: 60..70 deg/s commanded: at 60 lb, 190 deg/s, the inertia coupling took alpha to -30 deg).
+FULL_ROLLS: tuple[tuple[float, float, float, float, float], ...] = (
+    (5.0, 20_000.0, 510.0, 8.0, 46.0),
+    (15.0, 20_000.0, 310.0, 6.0, 40.0),
+    (25.0, 15_000.0, 242.5, 5.0, 40.0),
+    (35.0, 15_000.0, 196.0, 8.0, 45.0),
+    (45.0, 15_000.0, 205.0, 8.0, 45.0),
+    (55.0, 20_000.0, 240.0, -5.0, 45.0),
+)
 #: FCS key of a configuration point's locked leading-edge flap (deg).
 LEF_LOCKED = "lef_locked_deg"
 #: Seconds of multisine excitation, its band (Hz).
@@ -249,6 +272,117 @@ def _sideslip_rolls(
     )
 
 
+def _configured(item: dict, lef: float | None) -> Manoeuvre:
+    """A :class:`ConfiguredManoeuvre` with the flap locked at ``lef`` (deg), else a plain one."""
+    if lef is None:
+        return Manoeuvre(**item)
+    item["fcs"] = {**item["fcs"], LEF_LOCKED: lef}
+    return ConfiguredManoeuvre(**item)
+
+
+def _lef_words(lef: float | None) -> tuple[str, str]:
+    """Name suffix and title words of a flap position (None: the FCS schedule)."""
+    if lef is None:
+        return "", ""
+    if lef == 0.0:
+        return "-lef-up", ", leading-edge flap locked up"
+    return f"-lef-{lef:g}", f", leading-edge flap locked at {lef:g} deg"
+
+
+def _full_rolls(
+    alpha: float,
+    altitude: float,
+    speed: float,
+    beta: float,
+    force: float,
+    lef: float | None = 0.0,
+) -> Manoeuvre:
+    """Bank-to-bank velocity-vector rolls at full lateral stick (``force`` lb) with the
+    sideslip held at ``beta`` and the flap locked (``lef``, deg): the largest rotation rate
+    at a held alpha, with sideslip, where every rotary table acts; with the flap locked up
+    the flap increments of the rotary tables (weighted by ``1 - dlef / 25``) act in full."""
+    high = alpha > 20.0
+    # right, left, left, right: 2 s pulses, 2 s apart (bank changes of 100..300 deg)
+    pulses = tuple(
+        Pulse("roll_force", start, width=2.0, amplitude=sign * force)
+        for start, sign in ((10.0, 1.0), (14.0, -1.0), (18.0, -1.0), (22.0, 1.0))
+    )
+    duration = 30.0
+    suffix, words = _lef_words(lef)
+    item = dict(
+        name=f"full-rolls-{alpha:g}{suffix}",
+        title=f"full-stick velocity-vector rolls at {alpha:g} deg alpha and {beta:g} deg "
+        f"sideslip{words}",
+        excites=(
+            f"the rotary tables at {alpha:g} deg alpha with sideslip (the largest wind-axis "
+            f"rotation rate at a held alpha, both ways){words}; the oscillatory rates of the "
+            "roll entries and exits (damping tables)"
+        ),
+        altitude_ft=altitude,
+        airspeed_ft_s=speed,
+        duration_s=duration,
+        alpha=((0.0, TRIM), (2.0, TRIM), (8.0, alpha)) if high else TRIM,
+        beta=((0.0, 0.0), (3.0, 0.0), (8.0, beta)),
+        bank=None,
+        throttle=1.0 if high else TRIM,
+        open_loop=pulses,
+        gains=HIGH_ALPHA_PILOT if high else PilotGains(),
+        fcs={**(HIGH_ALPHA_FCS if high else {}), "aileron_limit_deg": 20.0},
+        # the rolls couple alpha and sideslip (alpha' ~ -p tan(beta)): wide tolerances
+        checks=_checks(duration, 10.0, 8.0, bank=None),
+        analysis_window=(1.0, duration - 1.0),
+    )
+    return _configured(item, lef)
+
+
+def _yaw_rate_train(
+    alpha: float,
+    altitude: float,
+    speed: float,
+    amplitude: float,
+    lef: float | None = 0.0,
+    ramp: float = 1.0,
+) -> Manoeuvre:
+    """Alpha held, then the sideslip target stepped ``+-amplitude`` (deg) in ``ramp`` s and
+    held 1 s, five times each way, with the flap locked (``lef``): each step is a
+    stability-axis yaw rate of about ``2 amplitude / ramp`` (the oscillatory rates ``p_osc``,
+    ``r_osc`` of the projection are that rate times ``-sin alpha`` and ``cos alpha``), with
+    sideslip both ways."""
+    high = alpha > 20.0
+    settle = 12.0 if high else 4.0
+    beta: list[tuple[float, float]] = [(0.0, 0.0), (settle, 0.0)]
+    t = settle
+    for _ in range(5):
+        for level in (amplitude, -amplitude):
+            beta += [(t + ramp, level), (t + ramp + 1.0, level)]
+            t += ramp + 1.0
+    beta.append((t + ramp, 0.0))
+    duration = t + ramp + 4.0
+    suffix, words = _lef_words(lef)
+    item = dict(
+        name=f"yaw-rate-train-{alpha:g}{suffix}",
+        title=f"sideslip steps of +-{amplitude:g} deg at {alpha:g} deg alpha{words}",
+        excites=(
+            f"the stability-axis yaw rate at {alpha:g} deg alpha (sideslip stepped "
+            f"+-{amplitude:g} deg in {ramp:g} s, ten times): the damping tables of the "
+            f"oscillatory roll and yaw rates, and the static tables at sideslip both ways{words}"
+        ),
+        altitude_ft=altitude,
+        airspeed_ft_s=speed,
+        duration_s=duration,
+        alpha=((0.0, TRIM), (2.0, TRIM), (8.0, alpha)) if high else TRIM,
+        beta=tuple(beta),
+        bank=None,
+        throttle=1.0 if high else TRIM,
+        gains=HIGH_ALPHA_PILOT if high else PilotGains(),
+        fcs={**(HIGH_ALPHA_FCS if high else {}), "aileron_limit_deg": 20.0},
+        # the steps overshoot (the loops are tuned to hold, not to step): twice the step
+        checks=_checks(duration, 8.0, 2.0 * amplitude + 4.0, bank=None),
+        analysis_window=(1.0, duration - 1.0),
+    )
+    return _configured(item, lef)
+
+
 def _pushover(alpha: float, altitude: float, speed: float) -> Manoeuvre:
     """From a 25-deg climb, pushed over to a negative ``alpha`` for 8 s (the flight path
     arcs over, about -1 g) with multisines on every control, then back to the trim alpha."""
@@ -307,5 +441,10 @@ def excitation_manoeuvres() -> list[Manoeuvre]:
     items += [
         _multisine(alpha, "-speed-brake", speed_brake_deg=60.0, title=", speed brake open 60 deg")
         for alpha in MULTISINE_ALPHAS
+    ]
+    items += [_full_rolls(*condition) for condition in FULL_ROLLS]
+    items += [
+        _yaw_rate_train(alpha, altitude, speed, 4.0)
+        for alpha, (altitude, speed, _) in MULTISINE_ALPHAS.items()
     ]
     return items
