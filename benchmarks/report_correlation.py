@@ -115,14 +115,14 @@ CASES = (
     Case(
         "rotary rolling moment 20-35",
         Edit("scale", "Cl_rotary", value=1.5, **_blend(20.0, 35.0)),
-        ("rolls-20", "sideslip-rolls-30"),
+        ("full-rolls-25-lef-up", "sideslip-rolls-30"),
         (15.0, 40.0),
         designed=True,
     ),
     Case(
         "side force 0-20",
         Edit("scale", "CY_basic", value=1.3, **_blend(0.0, 20.0)),
-        ("multisine-5-speed-brake", "sideslip-rolls-10"),
+        ("full-rolls-5-lef-up", "sideslip-rolls-10"),
         (-5.0, 25.0),
         designed=True,
     ),

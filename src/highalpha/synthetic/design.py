@@ -192,13 +192,15 @@ def write_design_data(
 
 
 def update_design_data(
-    folder: str | os.PathLike[str] | None = None, database: str | Database = "f16"
+    folder: str | os.PathLike[str] | None = None,
+    database: str | Database = "f16",
+    names: Sequence[str] | None = None,
 ) -> list[str]:
     """Bring a design set (default: the bundled one of ``database``) up to the library.
 
     Its records whose database and manoeuvre digests match are kept, the other library
-    manoeuvres are flown, and the set is written again (:func:`write_design_data`'s files).
-    Returns the manoeuvres that did not complete.
+    manoeuvres (or ``names``) are flown, and the set is written again with those
+    (:func:`write_design_data`'s files). Returns the manoeuvres that did not complete.
     """
     database = database if isinstance(database, Database) else load_database(database)
     target = Path(folder) if folder else _bundled_folder(database.name)
@@ -208,7 +210,7 @@ def update_design_data(
         kept = {}
     model = AeroModel(database)
     records, failed = [], []
-    for name in MANOEUVRES:
+    for name in names or list(MANOEUVRES):
         record = kept.get(name) or fly_design_record(name, model)
         if record is None:
             failed.append(name)
