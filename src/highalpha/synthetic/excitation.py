@@ -40,10 +40,10 @@ give on a table's cells):
     with sideslip, where every rotary table acts, and the flap increments of the rotary, roll
     and aileron tables (weighted by ``1 - dlef / 25``) in full.
 ``yaw-rate-train-<alpha>-lef-up`` (5, 15, 25, 35, 45, 55)
-    Alpha held, the sideslip target stepped +-4 deg in 1 s and held 1 s, ten times, the flap
-    locked up: stability-axis yaw rates (the oscillatory roll and yaw rates of the damping
-    tables) and sideslip both ways, for the flap increments of the damping and static
-    lateral tables.
+    Alpha held, the sideslip target stepped +-4 deg in 1 s (1.5 s at 45 deg) and held 1 s,
+    ten times, the flap locked up: stability-axis yaw rates (the oscillatory roll and yaw
+    rates of the damping tables) and sideslip both ways, for the flap increments of the
+    damping and static lateral tables.
 
 Configuration points are :class:`ConfiguredManoeuvre`: the trim and the FCS carry the locked
 flap and the open speed brake (as test-point configuration, not a pilot input).
@@ -99,6 +99,10 @@ FULL_ROLLS: tuple[tuple[float, float, float, float, float], ...] = (
     (45.0, 15_000.0, 205.0, 8.0, 45.0),
     (55.0, 20_000.0, 240.0, -5.0, 45.0),
 )
+#: Sideslip-step ramps (s) of the yaw-rate trains other than 1 s: at 45 deg alpha 1-s steps
+#: swing alpha across table breakpoints so fast that a 50 Hz record's noise-free Cm misses its
+#: tolerance (1.06 of it; 0.64 with 1.5-s steps).
+YAW_TRAIN_RAMP_S: dict[float, float] = {45.0: 1.5}
 #: FCS key of a configuration point's locked leading-edge flap (deg).
 LEF_LOCKED = "lef_locked_deg"
 #: Seconds of multisine excitation, its band (Hz).
@@ -444,7 +448,7 @@ def excitation_manoeuvres() -> list[Manoeuvre]:
     ]
     items += [_full_rolls(*condition) for condition in FULL_ROLLS]
     items += [
-        _yaw_rate_train(alpha, altitude, speed, 4.0)
+        _yaw_rate_train(alpha, altitude, speed, 4.0, ramp=YAW_TRAIN_RAMP_S.get(alpha, 1.0))
         for alpha, (altitude, speed, _) in MULTISINE_ALPHAS.items()
     ]
     return items
