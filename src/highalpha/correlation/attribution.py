@@ -237,7 +237,11 @@ def _accumulate_chunk(
     (hat functions of alpha), and per bin the components' cross products and lagged products.
 
     Loops run component by component over contiguous rows of ``matrix``, and each distinct
-    alpha breakpoint set is located once per slice.
+    alpha breakpoint set is located once per slice. Every sum takes its terms in slice order
+    (the same bits whatever the loop structure): a slice whose next ``LAGS`` slices stay in
+    its bin takes its lagged products without a bin test per lag (a loop the compiler turns
+    into vector instructions), and a non-finite sensitivity enters as a zero, which leaves a
+    sum that starts at +0 unchanged (no sum here can become -0).
     """
     n = residual.shape[0]
     n_beta = BETA_EDGES.shape[0] - 1
@@ -267,15 +271,31 @@ def _accumulate_chunk(
         sums[2] += r * r
         side[k] = 1 if b >= 0.0 else 0
     n_lags = lagged.shape[2]
+    # run[k]: consecutive slices from k on in k's bin (k included)
+    run = np.zeros(n, np.int64)
+    for k in range(n - 1, -1, -1):
+        if where[k] < 0:
+            continue
+        run[k] = 1 + run[k + 1] if k + 1 < n and where[k + 1] == where[k] else 1
     for k in range(n):
         index = where[k]
         if index < 0:
             continue
-        for lag in range(min(n_lags, n - k)):
+        span = min(n_lags, n - k)
+        r = residual[k]
+        if run[k] >= span:
+            products, sums_of, counts = lagged[0, index], lagged[1, index], lagged[2, index]
+            later = residual[k : k + span]
+            for lag in range(span):
+                products[lag] += r * later[lag]
+                sums_of[lag] += r + later[lag]
+                counts[lag] += 1.0
+            continue
+        for lag in range(span):
             if where[k + lag] != index:
                 continue
-            lagged[0, index, lag] += residual[k] * residual[k + lag]
-            lagged[1, index, lag] += residual[k] + residual[k + lag]
+            lagged[0, index, lag] += r * residual[k + lag]
+            lagged[1, index, lag] += r + residual[k + lag]
             lagged[2, index, lag] += 1.0
     n_sets = bp_set.max() + 1 if bp_set.shape[0] else 0
     cells = np.zeros((n_sets, n), np.int64)
@@ -289,16 +309,30 @@ def _accumulate_chunk(
             if not use[k]:
                 continue
             a = alpha[k]
-            cell = 0
-            for m in range(first + 1, first + length - 1):
-                if bp[m] <= a:
-                    cell += 1
+            # the number of inner breakpoints at or below a (breakpoints strictly increase)
+            low, high = first + 1, first + length - 1
+            while low < high:
+                middle = (low + high) // 2
+                if bp[middle] <= a:
+                    low = middle + 1
+                else:
+                    high = middle
+            cell = low - first - 1
             left = bp[first + cell]
             cells[which, k] = cell
             fractions[which, k] = min(max((a - left) / (bp[first + cell + 1] - left), 0.0), 1.0)
     m_components = rows.shape[0]
+    # the coefficient's sensitivities, non-finite ones as zeros
+    finite = np.empty((m_components, n))
+    for i in range(m_components):
+        source = matrix[rows[i]]
+        target = finite[i]
+        for k in range(n):
+            h = source[k]
+            target[k] = h if np.isfinite(h) else 0.0
     for j in range(m_components):
         row = matrix[rows[j]]
+        later_row = finite[j]
         cell_row = cells[bp_set[j]]
         fraction_row = fractions[bp_set[j]]
         gram = grams[j]
@@ -322,16 +356,23 @@ def _accumulate_chunk(
             index = where[k]
             region_moments[index, j] += g * r
             sensitivity_sums[index, j] += g
-            for lag in range(min(n_lags, n - k)):
-                if where[k + lag] != index:
-                    continue
-                h = matrix[rows[j], k + lag]
-                if np.isfinite(h):
-                    sensitivity_lags[index, j, lag] += g * h
-            for i in range(m_components):
-                h = matrix[rows[i], k]
-                if np.isfinite(h):
-                    cross[index, j, i] += g * h
+            span = min(n_lags, n - k)
+            lags = sensitivity_lags[index, j]
+            later = later_row[k : k + span]
+            if run[k] >= span:
+                for lag in range(span):
+                    lags[lag] += g * later[lag]
+            else:
+                for lag in range(span):
+                    if where[k + lag] == index:
+                        lags[lag] += g * later[lag]
+            # the upper triangle only: the lower one is the same sums (below)
+            for i in range(j, m_components):
+                cross[index, j, i] += g * finite[i, k]
+    for index in range(cross.shape[0]):
+        for j in range(m_components):
+            for i in range(j + 1, m_components):
+                cross[index, i, j] = cross[index, j, i]
 
 
 class Attribution:

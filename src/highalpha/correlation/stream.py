@@ -3,14 +3,16 @@
 Each chunk is extracted with a margin of samples on both sides (so the smoothed derivatives at
 the chunk's edges see the same neighbours as in one pass), the model and its sensitivities are
 evaluated into buffers allocated once, and the residuals feed the streaming
-:class:`~highalpha.correlation.attribution.Attribution`; no per-slice table is kept.
+:class:`~highalpha.correlation.attribution.Attribution`; no per-slice table is kept. A chunk's
+attribution runs on worker threads while the next chunk is extracted and evaluated (two sets
+of buffers); each coefficient still takes the chunks in record order.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,13 +62,20 @@ def overdrive_streaming(
     sensitivity = sensitivity_model(model)
     n = len(record)
     n_components = len(model.component_keys)
-    # Buffers allocated once at the chunk size; a shorter last chunk uses their leading part
-    # (flat storage, so the reshaped views stay C-contiguous for the compiled kernel).
-    flat = [np.empty(n_components * chunk) for _ in range(2)]
-    flat_totals = [np.empty(6 * chunk) for _ in range(2)]
-    flat_flags = [np.empty(chunk, np.int64) for _ in range(2)]
+    # Buffers allocated once at the chunk size, one set per chunk in flight; a shorter last
+    # chunk uses their leading part (flat storage, so the reshaped views stay C-contiguous for
+    # the compiled kernel).
+    sets = [
+        (
+            [np.empty(n_components * chunk) for _ in range(2)],
+            [np.empty(6 * chunk) for _ in range(2)],
+            [np.empty(chunk, np.int64) for _ in range(2)],
+        )
+        for _ in range(2)
+    ]
     attributions = {c: Attribution(c, model) for c in COEFFICIENTS}
     pool = ThreadPoolExecutor(os.cpu_count() or 1)
+    pending: list[Future[None]] = []
     valid_total = 0
     chunks = 0
     for start in range(0, n, chunk):
@@ -76,6 +85,7 @@ def overdrive_streaming(
         extraction = extract(record.select(slice(low, high)))
         inner = slice(start - low, start - low + m)
         state = extraction.state
+        flat, flat_totals, flat_flags = sets[chunks % 2]
         components, s_components = (f[: n_components * m].reshape(n_components, m) for f in flat)
         totals, s_totals = (f[: 6 * m].reshape(6, m) for f in flat_totals)
         flags, s_flags = (f[:m] for f in flat_flags)
@@ -106,8 +116,12 @@ def overdrive_streaming(
             )
             for k, c in enumerate(COEFFICIENTS)
         ]
-        list(pool.map(_accumulate, jobs))
+        for future in pending:  # the previous chunk first; its buffers are free afterwards
+            future.result()
+        pending = [pool.submit(_accumulate, job) for job in jobs]
         chunks += 1
+    for future in pending:
+        future.result()
     pool.shutdown()
     return StreamedOverdrive(
         {c: a.finding() for c, a in attributions.items()}, n, valid_total, chunks
