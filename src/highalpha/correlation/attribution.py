@@ -232,6 +232,7 @@ def _accumulate_chunk(
     region_moments,
     sensitivity_lags,
     sensitivity_sums,
+    lag_rows,
 ):
     """One chunk: bin statistics and their lagged products, each component's normal equations
     (hat functions of alpha), and per bin the components' cross products and lagged products.
@@ -241,7 +242,8 @@ def _accumulate_chunk(
     (the same bits whatever the loop structure): a slice whose next ``LAGS`` slices stay in
     its bin takes its lagged products without a bin test per lag (a loop the compiler turns
     into vector instructions), and a non-finite sensitivity enters as a zero, which leaves a
-    sum that starts at +0 unchanged (no sum here can become -0).
+    sum that starts at +0 unchanged (no sum here can become -0). Components whose
+    ``lag_rows`` entry is False leave their lagged products to the caller.
     """
     n = residual.shape[0]
     n_beta = BETA_EDGES.shape[0] - 1
@@ -356,19 +358,22 @@ def _accumulate_chunk(
             index = where[k]
             region_moments[index, j] += g * r
             sensitivity_sums[index, j] += g
-            span = min(n_lags, n - k)
-            lags = sensitivity_lags[index, j]
-            later = later_row[k : k + span]
-            if run[k] >= span:
-                for lag in range(span):
-                    lags[lag] += g * later[lag]
-            else:
-                for lag in range(span):
-                    if where[k + lag] == index:
-                        lags[lag] += g * later[lag]
             # the upper triangle only: the lower one is the same sums (below)
             for i in range(j, m_components):
                 cross[index, j, i] += g * finite[i, k]
+            if not lag_rows[j]:
+                continue
+            span = min(n_lags, n - k)
+            if run[k] >= LAGS + 1 and n_lags == LAGS + 1:  # a known trip count: unrolled
+                for lag in range(LAGS + 1):
+                    sensitivity_lags[index, j, lag] += g * later_row[k + lag]
+            elif run[k] >= span:
+                for lag in range(span):
+                    sensitivity_lags[index, j, lag] += g * later_row[k + lag]
+            else:
+                for lag in range(span):
+                    if where[k + lag] == index:
+                        sensitivity_lags[index, j, lag] += g * later_row[k + lag]
     for index in range(cross.shape[0]):
         for j in range(m_components):
             for i in range(j + 1, m_components):
@@ -428,12 +433,25 @@ class Attribution:
         """Slices added (valid ones)."""
         return int(self.sums[0])
 
-    def add_matrix(self, residual, sigma, alpha, beta, matrix: np.ndarray) -> None:
+    def add_matrix(
+        self,
+        residual,
+        sigma,
+        alpha,
+        beta,
+        matrix: np.ndarray,
+        lag_rows: np.ndarray | None = None,
+    ) -> None:
         """Add a chunk whose sensitivities are the rows of ``matrix`` in model component order.
 
         ``matrix`` is what the sensitivity model writes (n_components x n); no copy is made.
+        ``lag_rows`` (bool, one per component of :attr:`keys`; default all): the components
+        whose lagged products are accumulated here; the others' are left unchanged, for the
+        caller to set with :meth:`copy_lags` from an attribution that accumulated the same.
         """
         arrays = [np.ascontiguousarray(x, dtype=float) for x in (residual, sigma, alpha, beta)]
+        if lag_rows is None:
+            lag_rows = np.ones(len(self.keys), np.bool_)
         _accumulate_chunk(
             *arrays,
             matrix,
@@ -451,7 +469,17 @@ class Attribution:
             self.region_moments,
             self.sensitivity_lags,
             self.sensitivity_sums,
+            np.asarray(lag_rows, np.bool_),
         )
+
+    def copy_lags(self, component: int, source: Attribution, source_component: int) -> None:
+        """Set one component's lagged sensitivity products to those of another attribution's.
+
+        For a component skipped by :meth:`add_matrix` (``lag_rows``) whose sensitivity and
+        valid slices were, in every chunk so far, those of ``source_component`` of ``source``:
+        its sums would be the same numbers.
+        """
+        self.sensitivity_lags[:, component, :] = source.sensitivity_lags[:, source_component, :]
 
     def add(self, residual, sigma, alpha, beta, sensitivities: Mapping[str, np.ndarray]) -> None:
         """Add a chunk of slices (NaN residuals or states are left out)."""
