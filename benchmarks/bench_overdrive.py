@@ -5,7 +5,9 @@ every component, its sensitivities, residuals and the streaming attribution, in 
 without plotting. The record is generated: smooth manoeuvring channels (alpha 0..60 deg,
 sideslip, rates, surfaces, thrust) at realistic sensor positions with noise; its purpose is
 throughput, so its coefficients need not match the model. Memory is measured for one and for
-two hours of data: it must not grow with the record. The last line is one JSON object.
+two hours of data: it must not grow with the record. Times are the best of three runs, wall
+and CPU (every thread's): on a shared machine the CPU time tells the work from the waiting.
+The last line is one JSON object.
 """
 
 from __future__ import annotations
@@ -89,16 +91,18 @@ def run(hours: float, model) -> dict[str, float]:
     result = overdrive_streaming(record, model)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    elapsed = float("inf")
+    elapsed = cpu = float("inf")
     for _ in range(3):  # best of three: the machine is shared
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         overdrive_streaming(record, model)
         elapsed = min(elapsed, time.perf_counter() - start)
+        cpu = min(cpu, time.process_time() - start_cpu)  # every thread's, whatever the load
     rss_after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     assert result.slices == n
     return {
         "slices": n,
         "seconds": elapsed,
+        "cpu_seconds": cpu,
         "slices_per_second": n / elapsed,
         "peak_traced_mb": peak / 1e6,
         "max_rss_growth_mb": (rss_after - rss_before) / 1e3,
@@ -119,12 +123,15 @@ def main() -> None:
         "slices_per_second_2h": round(two["slices_per_second"]),
         "target_slices_per_second": 500_000,
         "ratio_to_target": round(one["slices_per_second"] / 500_000, 2),
+        "seconds_1h": round(one["seconds"], 3),
+        "cpu_seconds_1h": round(one["cpu_seconds"], 3),
         "peak_traced_mb_1h": round(one["peak_traced_mb"], 1),
         "peak_traced_mb_2h": round(two["peak_traced_mb"], 1),
         "chunk_slices": 65_536,
     }
     print(
-        f"1 h at 100 Hz ({one['slices']} slices): {one['seconds']:.2f} s, "
+        f"1 h at 100 Hz ({one['slices']} slices): {one['seconds']:.2f} s "
+        f"({one['cpu_seconds']:.2f} s of CPU), "
         f"{one['slices_per_second']:,.0f} slices/s; 2 h: {two['slices_per_second']:,.0f} "
         f"slices/s; peak traced memory {one['peak_traced_mb']:.0f} MB (1 h) vs "
         f"{two['peak_traced_mb']:.0f} MB (2 h), the record itself excluded"

@@ -8,11 +8,13 @@ chunk edges and the residuals are the same numbers (tolerance: summation order, 
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
 from highalpha.aero import COEFFICIENTS, load_model
-from highalpha.correlation import overdrive, overdrive_streaming
+from highalpha.correlation import overdrive, overdrive_streaming, stream
 from highalpha.flight import read_record
 from highalpha.synthetic import bundled_campaign
 
@@ -40,3 +42,47 @@ def test_chunked_overdrive_gives_the_one_pass_residuals(record_and_model, chunk)
         assert streamed.findings[coefficient].significant == batch.findings[coefficient].significant
     # the truth's normal-force error is what both find
     assert streamed.findings["CZ"].significant and streamed.findings["CZ"].rms > 0.1
+
+
+def test_shared_lagged_products_are_each_attributions_own(record_and_model, monkeypatch):
+    """Components of CX, CZ and Cm (and of CY, Cl, Cn) with equal sensitivities take their
+    lagged products from one another: the findings must be those of every attribution summing
+    its own, bit for bit (the same terms in the same order), also when links break part-way.
+
+    Reference: the same chunks with no link at all. Drop-outs in alpha and in a rate exercise
+    the slices left out.
+    """
+    record, model = record_and_model
+    rng = np.random.default_rng(19)
+    record = record.select(slice(0, len(record)))
+    for name in ("alpha_vane", "q"):
+        values = np.array(record.channels[name], float)
+        values[rng.choice(values.size, 25, replace=False)] = np.nan
+        record.channels[name] = values
+
+    def findings() -> str:
+        result = overdrive_streaming(record, model, chunk=400)
+        return json.dumps({c: f.to_dict() for c, f in result.findings.items()}, sort_keys=True)
+
+    shared = findings()
+    plan = stream._SharedLags.plan
+    calls = {"n": 0}
+
+    def breaking(self, matrix, residuals):
+        calls["n"] += 1
+        if calls["n"] == 3 and self.links:
+            self.links = self.links[::2]  # half the links break at the third chunk
+        return plan(self, matrix, residuals)
+
+    monkeypatch.setattr(stream._SharedLags, "plan", breaking)
+    broken = findings()
+
+    def alone(self, matrix, residuals):
+        self.links = []
+        return [], [np.ones(len(a.keys), np.bool_) for a in self.attributions]
+
+    monkeypatch.setattr(stream._SharedLags, "plan", alone)
+    reference = findings()
+    assert calls["n"] > 3
+    assert shared == reference
+    assert broken == reference

@@ -32,6 +32,11 @@ def _accumulate(job: tuple) -> None:
     attribution.add_matrix(*arrays)
 
 
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal rows, NaN where NaN (compared without NaNs first: the usual case)."""
+    return a is b or bool(np.array_equal(a, b)) or bool(np.array_equal(a, b, equal_nan=True))
+
+
 Link = tuple[int, int, int, int]  # (coefficient, component) takes from (coefficient, component)
 
 
@@ -54,12 +59,13 @@ class _SharedLags:
     ) -> tuple[list[Link], list[np.ndarray]]:
         """This chunk's links and, per attribution, the components it accumulates itself."""
         rows = [a.model_rows for a in self.attributions]
-        if self.links is None:
+        if self.links is None:  # candidates by a sample of each row, checked in full below
             first: dict[bytes, tuple[int, int]] = {}
             self.links = []
+            sample = np.ascontiguousarray(matrix[:, :: max(1, matrix.shape[1] // 256)])
             for c, model_rows in enumerate(rows):
                 for j, row in enumerate(model_rows):
-                    source = first.setdefault(matrix[row].tobytes(), (c, j))
+                    source = first.setdefault(sample[row].tobytes(), (c, j))
                     if source != (c, j):
                         self.links.append((c, j, *source))
         valid = [np.isfinite(r) for r in residuals]
@@ -67,10 +73,7 @@ class _SharedLags:
             (c, j, sc, sj)
             for c, j, sc, sj in self.links
             if np.array_equal(valid[c], valid[sc])
-            and (
-                rows[c][j] == rows[sc][sj]
-                or np.array_equal(matrix[rows[c][j]], matrix[rows[sc][sj]], equal_nan=True)
-            )
+            and _same(matrix[rows[c][j]], matrix[rows[sc][sj]])
         ]
         own = [np.ones(len(a.keys), np.bool_) for a in self.attributions]
         for c, j, _, _ in self.links:

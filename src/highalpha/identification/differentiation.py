@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -130,12 +131,22 @@ def local_polynomial_weights(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Weights (window,) of the centred value and derivative, for samples ``x[i-h .. i+h]``.
 
-    ``interval`` is the sample interval (s); the derivative weights are in 1/s.
+    ``interval`` is the sample interval (s); the derivative weights are in 1/s. The arrays are
+    read-only: they are computed once per window, degree and interval (a chunked record asks
+    for the same ones per chunk).
     """
+    return _weights(int(window), int(polyorder), float(interval))
 
-    value = savgol_coeffs(window, polyorder, deriv=0, use="dot")
-    derivative = savgol_coeffs(window, polyorder, deriv=1, delta=interval, use="dot")
-    return np.asarray(value, float), np.asarray(derivative, float)
+
+@lru_cache(maxsize=64)
+def _weights(window: int, polyorder: int, interval: float) -> tuple[np.ndarray, np.ndarray]:
+    value = np.array(savgol_coeffs(window, polyorder, deriv=0, use="dot"), float)
+    derivative = np.array(
+        savgol_coeffs(window, polyorder, deriv=1, delta=interval, use="dot"), float
+    )
+    value.setflags(write=False)
+    derivative.setflags(write=False)
+    return value, derivative
 
 
 @dataclass
