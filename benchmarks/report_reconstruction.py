@@ -11,13 +11,16 @@ within 2 and 3 of its own 1-sigma of the injected truth, and the spread of the n
 a bound too small as a spread above 1); for the shifts, how often the record determines them and,
 where it does, the fraction within one sample of the injected delay. The last line is one JSON
 object. ``--realisations N`` per test point (default 20: 60 in all); ``--no-bias-correction``
-leaves the estimates' input-noise bias in (for the comparison).
+leaves the estimates' input-noise bias in (for the comparison). With exact Gaussian bounds the
+fraction within 2 sigma is 0.9545 on average, with a binomial 1-sigma of
+``sqrt(0.9545 * 0.0455 / n)`` over ``n`` realisations (0.027 for 60), which is printed with it.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 
 import numpy as np
@@ -92,6 +95,9 @@ def main() -> None:
             f"{name:18s} {row['within_2_sigma']:14.2f} {row['within_3_sigma']:14.2f} "
             f"{row['mean_z']:8.2f} {row['std_z']:7.2f}"
         )
+    nominal = math.erf(2.0 / math.sqrt(2.0))  # within 2 sigma for exact Gaussian bounds
+    spread = math.sqrt(nominal * (1.0 - nominal) / n)
+    print(f"exact bounds: within 2 sigma {nominal:.4f}, binomial 1-sigma over {n}: {spread:.3f}")
     print(f"\nper test point, mean z / std z: {', '.join(z_point)}")
     per_point: dict[str, dict[str, list[float]]] = {}
     for name in z:
@@ -114,6 +120,8 @@ def main() -> None:
             {
                 "realisations": n,
                 "worst_within_2_sigma": worst,
+                "within_2_sigma_exact_bounds": nominal,
+                "within_2_sigma_binomial_sigma": spread,
                 "figures": summary,
                 "per_test_point_mean_std_z": per_point,
                 "shifts_determined": determined,
