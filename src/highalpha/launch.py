@@ -146,6 +146,7 @@ def main() -> None:  # pragma: no cover - console entry, run as a process by the
             file=sys.stderr,
             flush=True,
         )
+    # imported only now: numba decides at a kernel's definition whether it is compiled
     from highalpha.cli import app
 
     app()
