@@ -127,3 +127,14 @@ def test_compile_names_an_unknown_job() -> None:
     assert result.exit_code == 1
     assert "unknown job 'everything'" in result.output
     assert not compilation.interpreted()
+
+
+def test_one_warm_up_at_a_time() -> None:
+    job = "test-one-at-a-time"
+    assert not compilation.warm_up_running(job)
+    with compilation.warm_up_lock(job) as mine:
+        assert mine
+        assert compilation.warm_up_running(job)  # another opener is refused
+        with compilation.warm_up_lock(job) as second:
+            assert not second
+    assert not compilation.warm_up_running(job)

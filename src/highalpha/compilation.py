@@ -26,7 +26,6 @@ holds a kernel for its current source, so that the ``highalpha`` command can cho
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import hashlib
 import os
 import pickle
@@ -42,6 +41,11 @@ from typing import TextIO
 
 import numba
 from numba.core import caching, config, event
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: warm-ups are not kept from running twice
+    fcntl = None
 
 __all__ = [
     "NOTICE_AFTER_S",
@@ -259,6 +263,9 @@ def _lock_path(job: str) -> Path:
 def warm_up_lock(job: str) -> Iterator[bool]:
     """Hold the lock of this install's warm-up ``job`` (``highalpha compile``) while inside;
     yields False, holding nothing, when another process holds it."""
+    if fcntl is None:
+        yield True
+        return
     with open(_lock_path(job), "a") as handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)

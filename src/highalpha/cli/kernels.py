@@ -60,7 +60,7 @@ def compile_command(
     unknown = [j for j in wanted if j not in JOBS]
     if unknown:
         fail(f"unknown job {unknown[0]!r}: choose from {', '.join(JOBS)} or all")
-    if background:
+    if background and hasattr(os, "nice"):  # POSIX
         os.nice(10)
     for job in wanted:
         with compilation.warm_up_lock(job) as mine:
