@@ -241,25 +241,18 @@ def _stabilator_sweep(alpha: float, altitude: float, speed: float, nozzle_deg: f
     )
 
 
-def _sideslip_rolls(
-    alpha: float, altitude: float, speed: float, beta: float, force: float
-) -> Manoeuvre:
-    """Velocity-vector rolls (roll-stick pulses both ways) with the sideslip held at ``beta``:
-    rotation with sideslip, where the rotary tables of the longitudinal coefficients (zero at
-    zero sideslip) act."""
+def _roll_flight(
+    alpha: float,
+    altitude: float,
+    speed: float,
+    beta: float,
+    pulses: tuple[Pulse, ...],
+    duration: float,
+) -> dict:
+    """The fields of velocity-vector rolls at a held alpha and sideslip (roll-stick ``pulses``)
+    shared by the sideslip rolls and the full-stick rolls."""
     high = alpha > 20.0
-    pulses = tuple(
-        Pulse("roll_force", start, width=2.5, amplitude=sign * force)
-        for start, sign in ((10.0, 1.0), (14.0, -1.0), (20.0, -1.0), (24.0, 1.0))
-    )
-    duration = 32.0
-    return Manoeuvre(
-        name=f"sideslip-rolls-{alpha:g}",
-        title=f"velocity-vector rolls at {alpha:g} deg alpha and {beta:g} deg sideslip",
-        excites=(
-            f"rotary terms at {alpha:g} deg alpha with sideslip (rotation rate and sideslip "
-            "together: the longitudinal rotary tables, zero without sideslip), roll damping"
-        ),
+    return dict(
         altitude_ft=altitude,
         airspeed_ft_s=speed,
         duration_s=duration,
@@ -273,6 +266,28 @@ def _sideslip_rolls(
         # the rolls couple alpha and sideslip (alpha' ~ -p tan(beta)): wide tolerances
         checks=_checks(duration, 10.0, 8.0, bank=None),
         analysis_window=(1.0, duration - 1.0),
+    )
+
+
+def _sideslip_rolls(
+    alpha: float, altitude: float, speed: float, beta: float, force: float
+) -> Manoeuvre:
+    """Velocity-vector rolls (roll-stick pulses both ways) with the sideslip held at ``beta``:
+    rotation with sideslip, where the rotary tables of the longitudinal coefficients (zero at
+    zero sideslip) act."""
+    pulses = tuple(
+        Pulse("roll_force", start, width=2.5, amplitude=sign * force)
+        for start, sign in ((10.0, 1.0), (14.0, -1.0), (20.0, -1.0), (24.0, 1.0))
+    )
+    duration = 32.0
+    return Manoeuvre(
+        name=f"sideslip-rolls-{alpha:g}",
+        title=f"velocity-vector rolls at {alpha:g} deg alpha and {beta:g} deg sideslip",
+        excites=(
+            f"rotary terms at {alpha:g} deg alpha with sideslip (rotation rate and sideslip "
+            "together: the longitudinal rotary tables, zero without sideslip), roll damping"
+        ),
+        **_roll_flight(alpha, altitude, speed, beta, pulses, duration),
     )
 
 
@@ -305,7 +320,6 @@ def _full_rolls(
     sideslip held at ``beta`` and the flap locked (``lef``, deg): the largest rotation rate
     at a held alpha, with sideslip, where every rotary table acts; with the flap locked up
     the flap increments of the rotary tables (weighted by ``1 - dlef / 25``) act in full."""
-    high = alpha > 20.0
     # right, left, left, right: 2 s pulses, 2 s apart (bank changes of 100..300 deg)
     pulses = tuple(
         Pulse("roll_force", start, width=2.0, amplitude=sign * force)
@@ -322,19 +336,7 @@ def _full_rolls(
             f"rotation rate at a held alpha, both ways){words}; the oscillatory rates of the "
             "roll entries and exits (damping tables)"
         ),
-        altitude_ft=altitude,
-        airspeed_ft_s=speed,
-        duration_s=duration,
-        alpha=((0.0, TRIM), (2.0, TRIM), (8.0, alpha)) if high else TRIM,
-        beta=((0.0, 0.0), (3.0, 0.0), (8.0, beta)),
-        bank=None,
-        throttle=1.0 if high else TRIM,
-        open_loop=pulses,
-        gains=HIGH_ALPHA_PILOT if high else PilotGains(),
-        fcs={**(HIGH_ALPHA_FCS if high else {}), "aileron_limit_deg": 20.0},
-        # the rolls couple alpha and sideslip (alpha' ~ -p tan(beta)): wide tolerances
-        checks=_checks(duration, 10.0, 8.0, bank=None),
-        analysis_window=(1.0, duration - 1.0),
+        **_roll_flight(alpha, altitude, speed, beta, pulses, duration),
     )
     return _configured(item, lef)
 
