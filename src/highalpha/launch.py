@@ -33,16 +33,12 @@ __all__ = ["INTERPRETED_FLIGHT_MAX_S", "QUICK_COMMANDS", "Choice", "choose", "ma
 #: need (numba's cache is checked for these) and the ``highalpha compile`` job that warms them.
 #: An interpreted flight runs at about real time on 2 cores (10 s of doublets: 11-15 s), so a
 #: flight longer than :data:`INTERPRETED_FLIGHT_MAX_S` compiles.
+_MODEL_KERNELS = ("highalpha.aero.kernel.evaluate_slices",)
+_SIM_KERNELS = ("highalpha.sim.step.simulate_kernel", *_MODEL_KERNELS)
 QUICK_COMMANDS: dict[tuple[str, ...], tuple[tuple[str, ...], str]] = {
-    ("sim",): (
-        ("highalpha.sim.step.simulate_kernel", "highalpha.aero.kernel.evaluate_slices"),
-        "sim",
-    ),
-    ("trim",): (
-        ("highalpha.sim.step.simulate_kernel", "highalpha.aero.kernel.evaluate_slices"),
-        "sim",
-    ),
-    ("model", "eval"): (("highalpha.aero.kernel.evaluate_slices",), "model"),
+    ("sim",): (_SIM_KERNELS, "sim"),
+    ("trim",): (_SIM_KERNELS, "sim"),
+    ("model", "eval"): (_MODEL_KERNELS, "model"),
 }
 
 
