@@ -138,3 +138,33 @@ def test_one_warm_up_at_a_time() -> None:
         with compilation.warm_up_lock(job) as second:
             assert not second
     assert not compilation.warm_up_running(job)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="warm-ups are locked where POSIX has flock")
+def test_waiting_for_a_warm_up_returns_after_its_process_releases_the_lock(tmp_path: Path) -> None:
+    # A command that needs a kernel another process is compiling waits for that process's
+    # lock (the demo before its replays): it must not go on while the lock is held.
+    job = "test-wait-for-warm-up"
+    marker = tmp_path / "done"
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time\n"
+            "from highalpha import compilation\n"
+            f"with compilation.warm_up_lock({job!r}) as mine:\n"
+            "    print('held' if mine else 'refused', flush=True)\n"
+            "    time.sleep(1.0)\n"
+            f"    open({str(marker)!r}, 'w').close()\n",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    assert holder.stdout is not None
+    assert holder.stdout.readline().strip() == "held"
+    assert compilation.warm_up_running(job)
+    compilation.wait_for_warm_up(job)
+    assert marker.exists()  # written just before the holder let go
+    assert not compilation.warm_up_running(job)
+    assert holder.wait(timeout=30) == 0

@@ -238,3 +238,23 @@ def test_compilations_in_the_workers_are_counted(where: str, pool: Executor) -> 
     executor = SerialExecutor() if where == "serial" else pool
     assert map_batches(_compile_a_kernel, [3, 4], executor, 1, stats=stats) == [7.0, 9.0]
     assert stats.compilations == 2
+
+
+def _stamped(k: int) -> tuple[float, float]:
+    import time
+
+    started = time.time()
+    time.sleep(0.2)
+    return started, time.time()
+
+
+def test_on_a_cold_cache_one_item_goes_first_alone(pool: Executor) -> None:
+    """A kernel not in the cache (any worker would compile it) holds the other items back
+    until the first is done: two workers do not compile the same kernels side by side."""
+    missing = ("highalpha.no_such_module.kernel",)
+    stamps = map_batches(_stamped, range(5), pool, 1, kernels=missing)
+    first_done = stamps[0][1]
+    assert all(started >= first_done for started, _ in stamps[1:])
+    stats = BatchStats()
+    assert len(map_batches(_stamped, range(5), pool, 2, kernels=missing, stats=stats)) == 5
+    assert stats.batches == 3  # the first item alone, then batches of 2 from the second

@@ -29,6 +29,7 @@ import contextlib
 import hashlib
 import os
 import pickle
+import subprocess
 import sys
 import tempfile
 import threading
@@ -50,13 +51,18 @@ except ImportError:  # not POSIX: warm-ups are not kept from running twice
 __all__ = [
     "NOTICE_AFTER_S",
     "USUAL_SECONDS",
+    "WARM_UP_KERNELS",
     "Compilation",
     "compilations",
     "install",
     "interpret",
     "interpreted",
     "kernel_cached",
+    "missing_kernels",
     "set_notices",
+    "start_warm_up",
+    "usual_seconds",
+    "wait_for_warm_up",
     "warm_up_lock",
     "warm_up_running",
 ]
@@ -78,6 +84,13 @@ USUAL_SECONDS: dict[str, tuple[str, float]] = {
 }
 
 
+#: ``highalpha compile`` jobs -> the kernels each leaves in the cache (those a command checks).
+WARM_UP_KERNELS: dict[str, tuple[str, ...]] = {
+    "model": ("highalpha.aero.kernel.evaluate_slices",),
+    "sim": ("highalpha.sim.step.simulate_kernel", "highalpha.aero.kernel.evaluate_slices"),
+}
+
+
 @dataclass
 class Compilation:
     """One outermost kernel compilation of this process."""
@@ -94,6 +107,7 @@ class _State:
     started: float = 0.0
     timer: threading.Timer | None = None
     done: list[Compilation] = field(default_factory=list)
+    noticed: set[str] = field(default_factory=set)
     installed: bool = False
 
 
@@ -110,6 +124,11 @@ def _kernel_name(data: dict[str, object]) -> str:
 
 
 def _notice(kernel: str) -> None:
+    # Threads of one command may each compile a kernel for a type the other did not (the
+    # extraction of two records at once): one line per kernel and process is enough.
+    if kernel in _STATE.noticed:
+        return
+    _STATE.noticed.add(kernel)
     what, usual = USUAL_SECONDS.get(kernel, (kernel, 0.0))
     if usual >= 90.0:
         how_long = f"; usually about {usual / 60.0:.0f} min on 2 cores"
@@ -229,6 +248,53 @@ def kernel_cached(kernel: str) -> bool:
             if saved == stamp and overloads:
                 return True
     return False
+
+
+def missing_kernels(job: str) -> tuple[str, ...]:
+    """The kernels of the warm-up ``job`` (:data:`WARM_UP_KERNELS`) not in numba's cache."""
+    return tuple(k for k in WARM_UP_KERNELS[job] if not kernel_cached(k))
+
+
+def usual_seconds(kernels: tuple[str, ...]) -> float:
+    """Their usual cold compile time on 2 cores (:data:`USUAL_SECONDS`; 0 if not known)."""
+    return sum(USUAL_SECONDS.get(k, ("", 0.0))[1] for k in kernels)
+
+
+def start_warm_up(job: str, *, background: bool = True) -> subprocess.Popen[bytes] | None:
+    """Start ``highalpha compile JOB`` as a process of its own; None if it cannot start.
+
+    With ``background`` it runs at low priority (``--background``), for later runs; without,
+    at normal priority, for a command that will wait for it (:func:`wait_for_warm_up`). Either
+    way it compiles (whatever this process does), takes the job's lock (:func:`warm_up_lock`),
+    writes nothing but numba's cache, and is not stopped by this process's Ctrl-C.
+    """
+    environ = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"}
+    environ["HIGHALPHA_JIT"] = "1"
+    argv = [sys.executable, "-m", "highalpha", "compile", *(["--background"] * background), job]
+    try:
+        return subprocess.Popen(
+            argv,
+            env=environ,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
+    except OSError:
+        return None
+
+
+def wait_for_warm_up(job: str, process: subprocess.Popen[bytes] | None = None) -> float:
+    """Wait until the warm-up ``job`` is done (``process`` if given, else whichever process
+    holds the job's lock); the seconds waited."""
+    started = time.perf_counter()
+    if process is not None:
+        process.wait()
+    elif fcntl is not None:
+        with open(_lock_path(job), "a") as handle:
+            fcntl.flock(handle, fcntl.LOCK_EX)  # blocks while the warm-up holds it
+            fcntl.flock(handle, fcntl.LOCK_UN)
+    return time.perf_counter() - started
 
 
 def interpret() -> None:

@@ -20,7 +20,6 @@ kernel's definition whether it is compiled.
 from __future__ import annotations
 
 import os
-import subprocess
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -33,12 +32,10 @@ __all__ = ["INTERPRETED_FLIGHT_MAX_S", "QUICK_COMMANDS", "Choice", "choose", "ma
 #: need (numba's cache is checked for these) and the ``highalpha compile`` job that warms them.
 #: An interpreted flight runs at about real time on 2 cores (10 s of doublets: 11-15 s), so a
 #: flight longer than :data:`INTERPRETED_FLIGHT_MAX_S` compiles.
-_MODEL_KERNELS = ("highalpha.aero.kernel.evaluate_slices",)
-_SIM_KERNELS = ("highalpha.sim.step.simulate_kernel", *_MODEL_KERNELS)
 QUICK_COMMANDS: dict[tuple[str, ...], tuple[tuple[str, ...], str]] = {
-    ("sim",): (_SIM_KERNELS, "sim"),
-    ("trim",): (_SIM_KERNELS, "sim"),
-    ("model", "eval"): (_MODEL_KERNELS, "model"),
+    ("sim",): (compilation.WARM_UP_KERNELS["sim"], "sim"),
+    ("trim",): (compilation.WARM_UP_KERNELS["sim"], "sim"),
+    ("model", "eval"): (compilation.WARM_UP_KERNELS["model"], "model"),
 }
 
 
@@ -100,36 +97,19 @@ def choose(argv: Sequence[str], environ: Mapping[str, str]) -> Choice:
     return Choice(interpret=False)
 
 
-def _start_warm_up(job: str) -> int | None:
-    """Start ``highalpha compile --background JOB`` detached; its pid, or None if it cannot."""
-    environ = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"}
-    environ["HIGHALPHA_JIT"] = "1"
-    try:
-        process = subprocess.Popen(
-            [sys.executable, "-m", "highalpha", "compile", "--background", job],
-            env=environ,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            start_new_session=True,  # outlives this command, not killed by its Ctrl-C
-        )
-    except OSError:
-        return None
-    return process.pid
-
-
 def main() -> None:  # pragma: no cover - console entry, run as a process by the tests
     """Console entry point: choose, say so, then run the command line."""
     choice = choose(sys.argv[1:], os.environ)
     if choice.interpret:
         compilation.interpret()
     if choice.missing:  # chosen here, not asked for: say so
-        usual = sum(compilation.USUAL_SECONDS.get(k, ("", 0.0))[1] for k in choice.missing)
+        usual = compilation.usual_seconds(choice.missing)
         job = choice.warm_up
         if job is not None and compilation.warm_up_running(job):
             started = "; another process is compiling them in the background"
         else:
-            pid = _start_warm_up(job) if job is not None else None
+            process = compilation.start_warm_up(job) if job is not None else None
+            pid = process.pid if process is not None else None
             started = (
                 f"; compiling them in the background for the next runs (pid {pid}, usually "
                 f"about {max(1, round(usual / 60.0))} min on 2 cores)"

@@ -39,7 +39,7 @@ import threading
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed, wait
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Generic, ParamSpec, TextIO, TypeVar
 
@@ -350,6 +350,7 @@ def map_batches(
     names: Sequence[str] | None = None,
     progress: Callable[[int], None] | None = None,
     stats: BatchStats | None = None,
+    kernels: Sequence[str] = (),
 ) -> list[R]:
     """``[fn(item) for item in items]`` (``fn(shared, item)`` with ``shared``) on ``executor``.
 
@@ -373,6 +374,10 @@ def map_batches(
         Called with the number of items done each time a batch finishes.
     stats
         Filled with the call's measurements.
+    kernels
+        Kernels ``fn`` compiles (``module.qualname``): when one is not in numba's cache, the
+        first item runs alone before the others are sent, so that the workers do not all
+        compile them at the same time.
 
     Returns
     -------
@@ -399,11 +404,22 @@ def map_batches(
     else:
         payload = pickle.dumps(shared, protocol=pickle.HIGHEST_PROTOCOL)
         key = hashlib.sha256(payload).hexdigest()
-    starts = list(range(0, len(work), batch_size))
-    futures = {
-        executor.submit(_run_batch, fn, work[s : s + batch_size], key, payload, in_process): s
-        for s in starts
-    }
+    cold = not in_process and len(work) > 1 and bool(kernels) and executor_workers(executor) > 1
+    cold = cold and not all(compilation.kernel_cached(k) for k in kernels)
+    # On a cold cache every worker would compile the same kernels at once: one item goes
+    # first, alone, and the others load what it left in the cache.
+    starts = (
+        [0, *range(1, len(work), batch_size)] if cold else list(range(0, len(work), batch_size))
+    )
+    stops = [*starts[1:], len(work)]
+
+    def submit(k: int) -> Future[_Outcome[R]]:
+        return executor.submit(_run_batch, fn, work[starts[k] : stops[k]], key, payload, in_process)
+
+    futures = {submit(0): starts[0]} if cold else {}
+    if cold:
+        wait(list(futures))
+    futures.update({submit(k): starts[k] for k in range(len(futures), len(starts))})
     outcomes: dict[int, _Outcome[R]] = {}
     done = 0
     try:

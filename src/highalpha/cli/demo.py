@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import html
 import json
+import subprocess
 import time
 from pathlib import Path
 from typing import Annotated
@@ -28,6 +29,7 @@ from matplotlib.figure import Figure
 from rich.console import Console
 from rich.table import Table as RichTable
 
+from highalpha import compilation
 from highalpha.aero import COEFFICIENTS, AeroModel, load_model
 from highalpha.cli.common import guarded
 from highalpha.correlation.comparison import overdrive
@@ -148,6 +150,7 @@ def run_demo(
         raise FileExistsError(f"{out}: exists and is not empty (choose another --out)")
     out.mkdir(parents=True, exist_ok=True)
     start_time = time.perf_counter()
+    warming = _compile_replays_ahead(console)
     model = load_model("f16")
     folder = Path(campaign_folder) if campaign_folder else bundled_campaign()
     index, points = load_campaign(folder)
@@ -252,6 +255,7 @@ def run_demo(
     console.print(improvement)
 
     console.rule("4. Replays (pilot inputs through the FCS, and surfaces)")
+    _wait_for_replay_kernels(warming, console)
     models = {"original": model, "updated": updated}
     replays = _replays(points, models, console, out)
     summary = RichTable(
@@ -284,6 +288,38 @@ def run_demo(
     )
     console.print(f"[bold]report: {report}[/] ({time.perf_counter() - start_time:.0f} s)")
     return report
+
+
+def _compile_replays_ahead(console: Console) -> subprocess.Popen[bytes] | None:
+    """On a cold cache, compile the simulation step for step 4 in a second process while
+    steps 1-3 compile and run the model's kernels here: the two compilations then share the
+    time on two cores instead of following each other (docs/validation/cold_start.md)."""
+    if compilation.interpreted() or compilation.warm_up_running("sim"):
+        return None
+    missing = compilation.missing_kernels("sim")
+    if not missing:
+        return None
+    process = compilation.start_warm_up("sim", background=False)
+    if process is not None:
+        minutes = max(1, round(compilation.usual_seconds(missing) / 60.0))
+        console.print(
+            f"highalpha: compiling the simulation step for the replays (step 4) in a second "
+            f"process while steps 1-3 run (pid {process.pid}; usually about {minutes} min on 2 "
+            "cores, once per install)"
+        )
+    return process
+
+
+def _wait_for_replay_kernels(warming: subprocess.Popen[bytes] | None, console: Console) -> None:
+    """Let the simulation step's compilation finish (started by :func:`_compile_replays_ahead`
+    or by another command), so that step 4 loads it instead of compiling it a second time."""
+    if warming is None and not compilation.warm_up_running("sim"):
+        return
+    if warming is not None and warming.poll() is not None:
+        return
+    console.print("highalpha: waiting for the simulation step's compilation to finish")
+    waited = compilation.wait_for_warm_up("sim", warming)
+    console.print(f"highalpha: compiled ({waited:.0f} s waited)")
 
 
 def _write_index(out: Path, model, updated, before, after, rms, replays, figures, index) -> Path:

@@ -46,6 +46,12 @@ from highalpha.jsonvalue import JsonValue
 from highalpha.parallel import BatchStats, executor_scope, map_batches, progress_lines
 from highalpha.state import AeroState
 
+#: Kernels an Overdrive of a record compiles on a cold cache (workers then wait for the first).
+OVERDRIVE_KERNELS = (
+    "highalpha.identification.kernel.coefficients_kernel",
+    "highalpha.aero.kernel.evaluate_slices",
+)
+
 
 class ExtractedSlices(Protocol):
     """What the Overdrive reads of an :class:`~highalpha.identification.Extraction` (or of a
@@ -389,6 +395,7 @@ def overdrive(
                     names=names,
                     progress=lambda done: bar.update(task, completed=done),
                     stats=stats,
+                    kernels=OVERDRIVE_KERNELS,
                 )
         else:
             # not a terminal (a log, CI): one plain line per finished batch instead of a bar
@@ -400,6 +407,7 @@ def overdrive(
                 names=names,
                 progress=progress_lines("overdrive", len(items)) if progress else None,
                 stats=stats,
+                kernels=OVERDRIVE_KERNELS,
             )
     # the campaign's accumulators take the records in order, whatever finished first, so the
     # pooled attribution is the same bit for bit on every executor

@@ -24,6 +24,7 @@ from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
+from highalpha import compilation
 from highalpha.aero import AeroModel
 from highalpha.jsonvalue import JsonValue
 from highalpha.parallel import executor_scope, map_batches
@@ -154,6 +155,7 @@ def generate_campaign(
             shared=shared,
             names=[f"{w.flight}/{w.test_point}" for w in work],
             progress=progress,
+            kernels=compilation.WARM_UP_KERNELS["sim"],
         )
     database = model.database
     database.save(folder / TRUTH_DATABASE_FOLDER)

@@ -13,6 +13,7 @@ from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 
+from highalpha import compilation
 from highalpha.aero import AeroModel
 from highalpha.flight import FlightRecord
 from highalpha.parallel import BatchStats, executor_scope, map_batches
@@ -109,4 +110,5 @@ def replay_records(
             names=names,
             progress=progress,
             stats=stats,
+            kernels=compilation.WARM_UP_KERNELS["sim"],
         )

@@ -47,6 +47,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from highalpha import compilation
 from highalpha.aero import AeroModel
 from highalpha.database import Database
 from highalpha.flight import FlightRecord
@@ -570,6 +571,7 @@ def run_montecarlo(
             shared=setup,
             names=[f"run {k}" for k in range(runs)],
             progress=progress,
+            kernels=compilation.WARM_UP_KERNELS["sim"],
         )
     samples = min(r.channels.shape[1] for r in results)
     time = np.asarray(nominal.history.time[:samples], float)
