@@ -412,12 +412,17 @@ def overdrive(
     # the campaign's accumulators take the records in order, whatever finished first, so the
     # pooled attribution is the same bit for bit on every executor
     campaign = {c: Attribution(c, model) for c in COEFFICIENTS}
-    results = []
-    for result, matrix in outputs:
-        results.append(result)
-        if matrix is not None and result.slices is not None:
-            for c in COEFFICIENTS:
-                campaign[c].add_matrix(*_campaign_chunk(result.slices, c), matrix)
+    results = [result for result, _ in outputs]
+    added = [(r.slices, m) for r, m in outputs if m is not None and r.slices is not None]
+
+    def accumulate(c: str) -> None:
+        for slices, matrix in added:
+            campaign[c].add_matrix(*_campaign_chunk(slices, c), matrix)
+
+    # One thread per coefficient (the accumulation kernel releases the interpreter lock), each
+    # taking the records in order.
+    with ThreadPoolExecutor(min(len(COEFFICIENTS), os.cpu_count() or 1)) as threads:
+        list(threads.map(accumulate, COEFFICIENTS))
     return OverdriveResult(model, results, {c: a.finding() for c, a in campaign.items()})
 
 
