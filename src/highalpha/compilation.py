@@ -34,7 +34,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
@@ -65,6 +65,7 @@ __all__ = [
     "wait_for_warm_up",
     "warm_up_lock",
     "warm_up_running",
+    "warm_ups_enabled",
 ]
 
 NOTICE_AFTER_S = 2.0
@@ -258,6 +259,12 @@ def missing_kernels(job: str) -> tuple[str, ...]:
 def usual_seconds(kernels: tuple[str, ...]) -> float:
     """Their usual cold compile time on 2 cores (:data:`USUAL_SECONDS`; 0 if not known)."""
     return sum(USUAL_SECONDS.get(k, ("", 0.0))[1] for k in kernels)
+
+
+def warm_ups_enabled(environ: Mapping[str, str] = os.environ) -> bool:
+    """False when ``HIGHALPHA_COMPILE_BACKGROUND=0`` asks that no command start a compilation
+    in a process of its own."""
+    return environ.get("HIGHALPHA_COMPILE_BACKGROUND", "1").strip() != "0"
 
 
 def start_warm_up(job: str, *, background: bool = True) -> subprocess.Popen[bytes] | None:

@@ -92,7 +92,7 @@ def choose(argv: Sequence[str], environ: Mapping[str, str]) -> Choice:
             missing = tuple(k for k in kernels if not compilation.kernel_cached(k))
             if not missing:
                 return Choice(interpret=False)
-            background = environ.get("HIGHALPHA_COMPILE_BACKGROUND", "1") != "0"
+            background = compilation.warm_ups_enabled(environ)
             return Choice(interpret=True, warm_up=job if background else None, missing=missing)
     return Choice(interpret=False)
 

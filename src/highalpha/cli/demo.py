@@ -294,7 +294,10 @@ def _compile_replays_ahead(console: Console) -> subprocess.Popen[bytes] | None:
     """On a cold cache, compile the simulation step for step 4 in a second process while
     steps 1-3 compile and run the model's kernels here: the two compilations then share the
     time on two cores instead of following each other (docs/validation/cold_start.md)."""
-    if compilation.interpreted() or compilation.warm_up_running("sim"):
+    # HIGHALPHA_COMPILE_BACKGROUND=0: nothing in a second process (step 4 then compiles)
+    if not compilation.warm_ups_enabled() or compilation.interpreted():
+        return None
+    if compilation.warm_up_running("sim"):  # another command's warm-up: step 4 waits for it
         return None
     missing = compilation.missing_kernels("sim")
     if not missing:

@@ -36,6 +36,7 @@ from collections.abc import Mapping
 
 import numba
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.stats import norm
 
 from highalpha.aero.model import AeroModel
@@ -380,6 +381,15 @@ def _accumulate_chunk(
                 cross[index, i, j] = cross[index, j, i]
 
 
+def _read_only(values: ArrayLike) -> NDArray[np.float64]:
+    """A contiguous float view that cannot be written: the kernel then has one signature
+    whether a caller passes its own arrays or a data frame's read-only columns (numba
+    compiles once per signature, minutes on a cold cache)."""
+    view = np.ascontiguousarray(values, dtype=float).view()
+    view.flags.writeable = False
+    return view
+
+
 class Attribution:
     """Accumulates one coefficient's residual statistics over chunks of slices.
 
@@ -449,7 +459,7 @@ class Attribution:
         whose lagged products are accumulated here; the others' are left unchanged, for the
         caller to set with :meth:`copy_lags` from an attribution that accumulated the same.
         """
-        arrays = [np.ascontiguousarray(x, dtype=float) for x in (residual, sigma, alpha, beta)]
+        arrays = [_read_only(x) for x in (residual, sigma, alpha, beta)]
         if lag_rows is None:
             lag_rows = np.ones(len(self.keys), np.bool_)
         _accumulate_chunk(
