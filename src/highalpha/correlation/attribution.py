@@ -383,8 +383,8 @@ def _accumulate_chunk(
 
 def _read_only(values: ArrayLike) -> NDArray[np.float64]:
     """A contiguous float view that cannot be written: the kernel then has one signature
-    whether a caller passes its own arrays or a data frame's read-only columns (numba
-    compiles once per signature, minutes on a cold cache)."""
+    (numba compiles once per signature) whether a caller passes its own arrays or a data
+    frame's read-only columns."""
     view = np.ascontiguousarray(values, dtype=float).view()
     view.flags.writeable = False
     return view
