@@ -11,7 +11,9 @@ that the values are physical, and keeps the provenance next to the values.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import math
 import os
 from dataclasses import dataclass, field
@@ -363,6 +365,13 @@ def _thrust_line(
     )
 
 
+@functools.lru_cache(maxsize=8)
+def _parsed(text: str, where: str) -> object:
+    # Parsing the YAML is nearly all of a load, and every record of a campaign loads its
+    # aircraft again (reading and extracting it): the same text is parsed once.
+    return load_yaml_text(text, where, AircraftDataError)
+
+
 def load_aircraft(name_or_path: str | os.PathLike[str] = "f16") -> AircraftData:
     """Load an aircraft data file by bundled name (``"f16"``) or path, validated.
 
@@ -376,7 +385,7 @@ def load_aircraft(name_or_path: str | os.PathLike[str] = "f16") -> AircraftData:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
         raise AircraftDataError(f"{path}: cannot read ({str(error)[:120]})") from None
-    document = load_yaml_text(text, str(path), AircraftDataError)
+    document = copy.deepcopy(_parsed(text, str(path)))  # a copy: the checks below pop keys
     if isinstance(document, dict) and document.get("format") == JSBSIM_AIRCRAFT_FORMAT:
         return _jsbsim_aircraft(document, path)
     if not isinstance(document, dict) or document.get("format") != AIRCRAFT_FORMAT:

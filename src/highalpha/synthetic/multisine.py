@@ -23,6 +23,7 @@ it is zero outside ``start .. start + T``.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -137,6 +138,18 @@ def _start_at_zero(harmonics: NDArray[np.int64], phases: NDArray[np.float64]):
     return np.mod(phases + 2.0 * np.pi * harmonics * shift, 2.0 * np.pi)
 
 
+@functools.lru_cache(maxsize=64)
+def _phases(harmonics: tuple[int, ...], iterations: int) -> tuple[float, ...]:
+    """The optimised phases of one channel's harmonics, started at zero (see the module)."""
+    # They depend on the harmonics alone: the library's multisines share a few sets, each
+    # optimised once (the optimisation is most of the library's construction at import).
+    k = np.asarray(harmonics, dtype=np.int64)
+    count = k.size
+    schroeder = -np.pi * np.arange(1, count + 1) * np.arange(count) / count
+    phases, _ = _optimise(k, schroeder, iterations)
+    return tuple(float(p) for p in _start_at_zero(k, phases))
+
+
 def orthogonal_multisines(
     channels: Sequence[str],
     start: float,
@@ -174,10 +187,7 @@ def orthogonal_multisines(
     signals = []
     for j, (channel, amplitude) in enumerate(zip(channels, amplitudes, strict=True)):
         harmonics = np.arange(low + j, high + 1, m, dtype=np.int64)
-        count = harmonics.size
-        schroeder = -np.pi * np.arange(1, count + 1) * np.arange(count) / count
-        phases, _ = _optimise(harmonics, schroeder, iterations)
-        phases = _start_at_zero(harmonics, phases)
+        phases = np.asarray(_phases(tuple(int(k) for k in harmonics), iterations))
         signals.append(
             Multisine(
                 channel,
