@@ -11,6 +11,7 @@ import socket
 import threading
 import traceback
 
+import numpy as np
 import pandas as pd
 import panel as pn
 from bokeh.server.server import Server
@@ -37,8 +38,8 @@ from highalpha.validation.replay import ReplayResult
 
 __all__ = ["BrowserApp", "BrowserServer", "port_free"]
 
-#: Index of the replays tab.
-REPLAY_TAB = 4
+#: Indices of the tabs.
+TEST_POINT_TAB, ACROSS_TAB, REPLAY_TAB = 1, 2, 4
 ROUND = 6  # digits of the numbers shown in tables (the data keep full precision)
 
 
@@ -53,7 +54,7 @@ class BrowserApp:
         self.baseline = table
         self.campaign = pn.widgets.Tabulator(
             table,
-            name="campaign",
+            label="campaign",
             css_classes=["campaign-table"],
             show_index=False,
             disabled=True,
@@ -64,50 +65,51 @@ class BrowserApp:
             height=min(70 + 30 * len(table), 970),
             sizing_mode="stretch_width",
             formatters=_number_formatters(table),
+            widths=_column_widths(table, {"manoeuvre": 180, "replay": 420}),
         )
         self.campaign.on_click(self._on_row)
         # test point view
-        self.coefficient = pn.widgets.Select(name="coefficient", options=list(COEFFICIENTS))
+        self.coefficient = pn.widgets.Select(label="coefficient", options=list(COEFFICIENTS))
         self.coefficient.param.watch(lambda _: self._draw(), "value")
-        self.previous = pn.widgets.Button(name="< previous", button_type="default")
-        self.next = pn.widgets.Button(name="next >", button_type="default")
+        self.previous = pn.widgets.Button(label="< previous", color="default")
+        self.next = pn.widgets.Button(label="next >", color="default")
         self.previous.on_click(lambda _: self._step(-1))
         self.next.on_click(lambda _: self._step(+1))
-        self.back = pn.widgets.Button(name="campaign", button_type="light")
+        self.back = pn.widgets.Button(label="campaign", color="light")
         self.back.on_click(lambda _: setattr(self.tabs, "active", 0))
         self.heading = pn.pane.Markdown("", sizing_mode="stretch_width")
         self.figures = TestPointFigures.build(data)
         self.plots = pn.pane.Bokeh(self.figures.layout)
         # across flights
-        self.across_coefficient = pn.widgets.Select(name="coefficient", options=list(COEFFICIENTS))
-        self.against = pn.widgets.RadioButtonGroup(name="against", options=["alpha", "beta"])
-        self.what = pn.widgets.RadioButtonGroup(name="show", options=["flight", "residual"])
+        self.across_coefficient = pn.widgets.Select(label="coefficient", options=list(COEFFICIENTS))
+        self.against = pn.widgets.RadioButtonGroup(label="against", options=["alpha", "beta"])
+        self.what = pn.widgets.RadioButtonGroup(label="show", options=["flight", "residual"])
         for widget in (self.across_coefficient, self.against, self.what):
             widget.param.watch(lambda _: self._draw_across(), "value")
         self.across = pn.pane.Bokeh(None)
         self.across_note = pn.pane.Markdown("")
         # edit preview
         tables = sorted(data.models[0].database.tables)
-        self.edit_table = pn.widgets.Select(name="table", options=tables, value=tables[0])
-        self.edit_kind = pn.widgets.Select(name="edit", options=list(EDIT_KINDS))
+        self.edit_table = pn.widgets.Select(label="table", options=tables, value=tables[0])
+        self.edit_kind = pn.widgets.Select(label="edit", options=list(EDIT_KINDS))
         self.edit_alpha = pn.widgets.RangeSlider(
-            name="alpha, deg", start=-20.0, end=90.0, value=(-20.0, 90.0), step=0.5
+            label="alpha, deg", start=-20.0, end=90.0, value=(-20.0, 90.0), step=0.5
         )
         self.edit_beta = pn.widgets.RangeSlider(
-            name="beta, deg", start=-30.0, end=30.0, value=(-30.0, 30.0), step=0.5
+            label="beta, deg", start=-30.0, end=30.0, value=(-30.0, 30.0), step=0.5
         )
-        self.edit_value = pn.widgets.FloatInput(name="value (offset, -; scale factor)", value=0.0)
-        self.edit_button = pn.widgets.Button(name="Preview", button_type="primary")
+        self.edit_value = pn.widgets.FloatInput(label="value (offset, -; scale factor)", value=0.0)
+        self.edit_button = pn.widgets.Button(label="Preview", color="primary")
         self.edit_button.on_click(lambda _: self._preview())
         self.edit_status = pn.pane.Markdown("", name="edit_status")
         results = residual_frame(self.baseline)
         self.edit_results = pn.widgets.Tabulator(
             results, show_index=False, disabled=True, pagination=None, height=480,
             sizing_mode="stretch_width", header_filters=True,
-            formatters=_number_formatters(results),
+            formatters=_number_formatters(results), widths=_column_widths(results),
         )  # fmt: skip
-        self.save_name = pn.widgets.TextInput(name="new database folder", placeholder="f16-v2")
-        self.save_button = pn.widgets.Button(name="Save as new version", button_type="success")
+        self.save_name = pn.widgets.TextInput(label="new database folder", placeholder="f16-v2")
+        self.save_button = pn.widgets.Button(label="Save as new version", color="success")
         self.save_button.on_click(lambda _: self._save())
         self.save_status = pn.pane.Markdown("")
         # replays
@@ -146,10 +148,11 @@ class BrowserApp:
             ("Replays", pn.Column(self.replay_status, self.replay_plots)),
             dynamic=False,
         )
-        self.tabs.param.watch(lambda _: self._show_replay(), "active")
+        self.tabs.param.watch(lambda _: self._on_tab(), "active")
         self.campaign.param.watch(lambda _: self._draw_across(), "selection")
-        self.open(self.current)
-        self._draw_across()
+        # The hidden tabs are drawn when first shown: the page opens on the campaign table
+        # without the browser laying out a test point's traces or every slice across flights.
+        self.point_drawn = self.across_drawn = False
 
     def view(self) -> pn.viewable.Viewable:
         """The page."""
@@ -168,13 +171,22 @@ class BrowserApp:
             "its test point, tick rows to draw them across flights." + failed
         )
 
+    def _on_tab(self) -> None:
+        active = self.tabs.active
+        if active == TEST_POINT_TAB and not self.point_drawn:
+            self.open(self.current)
+        elif active == ACROSS_TAB and not self.across_drawn:
+            self._draw_across()
+        elif active == REPLAY_TAB:
+            self._show_replay()
+
     # -- test point ----------------------------------------------------------------------------
     def _on_row(self, event: object) -> None:
         row = getattr(event, "row", None)
         if row is None:
             return
         self.open(str(self.campaign.value.iloc[int(row)]["record"]))
-        self.tabs.active = 1
+        self.tabs.active = TEST_POINT_TAB
 
     def open(self, identifier: str, coefficient: str | None = None) -> None:
         """Show one test point, on the coefficient its finding names unless one is given."""
@@ -194,6 +206,7 @@ class BrowserApp:
 
     def _draw(self) -> None:
         identifier, c, preview = self.current, self.coefficient.value, self.preview
+        self.point_drawn = True
         # The figures are Bokeh models changed directly: under the document's lock (next tick)
         # when called from a widget's callback.
         pn.state.execute(lambda: self.figures.show(self.data, identifier, c, preview))
@@ -263,6 +276,9 @@ class BrowserApp:
 
     # -- across flights ------------------------------------------------------------------------
     def _draw_across(self) -> None:
+        if self.tabs.active != ACROSS_TAB and not self.across_drawn:
+            return  # drawn when its tab is first shown
+        self.across_drawn = True
         selection = self.campaign.selection
         ids = [str(self.campaign.value.iloc[k]["record"]) for k in selection] or self.data.ids
         self.across.object = across_flights(
@@ -348,6 +364,36 @@ def _number_formatters(table: pd.DataFrame) -> dict[str, dict[str, object]]:
         for name in table.columns
         if table[name].dtype.kind == "f"
     }
+
+
+#: Column widths (px): per character of a cell and of a (bold) header, the cell's padding and
+#: the header's (with its sort arrow).
+CELL_PX, HEADER_PX, CELL_PAD_PX, HEADER_PAD_PX = 8, 9, 16, 40
+
+
+def _column_widths(table: pd.DataFrame, given: dict[str, int] | None = None) -> dict[str, int]:
+    """Each column's width from its header and cells as shown.
+
+    With every width given, the browser's table does not measure each cell to fit its columns
+    (that measuring was most of the time to the campaign view's first rows).
+    """
+    formats = _number_formatters(table)
+    widths = {}
+    for name in table.columns:
+        if given and name in given:
+            widths[name] = given[name]
+            continue
+        column = table[name]
+        if name in formats:
+            digits = int(str(formats[name]["precision"]))
+            cells = [f"{v:.{digits}f}" for v in column if np.isfinite(v)]
+        elif column.dtype.kind == "b":
+            cells = []  # a tick or a cross
+        else:
+            cells = [str(v) for v in column]
+        header = HEADER_PX * len(str(name)) + HEADER_PAD_PX
+        widths[name] = max(header, CELL_PX * max(map(len, cells), default=0) + CELL_PAD_PX)
+    return widths
 
 
 def port_free(address: str, port: int) -> bool:

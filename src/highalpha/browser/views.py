@@ -24,7 +24,6 @@ from bokeh.models import (
     ColumnDataSource,
     CrosshairTool,
     CustomJS,
-    Div,
     GlyphRenderer,
     Legend,
     LegendItem,
@@ -36,6 +35,7 @@ from bokeh.models.layouts import LayoutDOM
 from bokeh.palettes import Category10_10, Category20_20
 from bokeh.plotting import figure
 from numpy.typing import NDArray
+from panel.models.markup import HTML
 
 from highalpha.aero import COEFFICIENTS, AeroModel
 from highalpha.browser.data import SURFACES, CampaignData, Preview, Replays, decimate
@@ -153,8 +153,8 @@ class TestPointFigures:
     layout: LayoutDOM
     traces: dict[str, list[_Trace]]
     figures: dict[str, figure]
-    zoom_status: Div
-    readout: Div
+    zoom_status: HTML
+    readout: HTML
     x_range: Range1d
     models: list[str]
     identifier: str = ""
@@ -227,7 +227,10 @@ class TestPointFigures:
         surfaces.yaxis.axis_label = "deflection, deg"
 
         lines = [t for name in traces for t in traces[name]]
-        readout = Div(
+        # Panel's HTML model, not Bokeh's Div: a new text replaces the element's content only,
+        # where a Div lays out the whole page again (every panel repainted at each mouse move
+        # and each zoom's status).
+        readout = HTML(
             name="readout",
             width=330,
             height=4 * PANEL_HEIGHT,
@@ -238,8 +241,7 @@ class TestPointFigures:
                   "div": readout},
             code=_READOUT_JS,
         )  # fmt: skip
-        # fixed sizes: a new text does not lay the page out again
-        zoom_status = Div(name="zoom_status", text="", width=FRAME_WIDTH, height=22)
+        zoom_status = HTML(name="zoom_status", text="", width=FRAME_WIDTH, height=22)
         figures = {"tp_total": total, "tp_components": parts, "tp_angles": angles,
                    "tp_surfaces": surfaces}  # fmt: skip
         for fig in figures.values():
