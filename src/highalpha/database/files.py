@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -35,14 +36,19 @@ def sha256(data: bytes) -> str:
 
 
 def _number(x: float) -> str:
-    return json.dumps(float(x))
+    # json.dumps(float(x)) without the encoder's set-up per number (a digest writes every
+    # cell of every table): the shortest round-trip repr, JSON's names for the rest
+    x = float(x)
+    if math.isfinite(x):
+        return repr(x)
+    return "NaN" if x != x else ("Infinity" if x > 0 else "-Infinity")
 
 
 def _nested_rows(values: np.ndarray, indent: int) -> str:
     """Values as nested JSON lists with the last axis on one line."""
     pad = " " * indent
     if values.ndim == 1:
-        return "[" + ", ".join(_number(v) for v in values) + "]"
+        return "[" + ", ".join(map(_number, values.tolist())) + "]"
     inner = [_nested_rows(sub, indent + 1) for sub in values]
     return "[" + (",\n" + pad + " ").join(inner) + "]"
 
