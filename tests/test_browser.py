@@ -28,7 +28,7 @@ from highalpha.cli.correlation import read_records
 from highalpha.cli.serve import find_records, serve
 from highalpha.correlation import overdrive
 from highalpha.database import Database, Edit, apply_edits, resolve_database
-from highalpha.synthetic import load_test_point, vista_truth_database
+from highalpha.synthetic import load_test_point
 from highalpha.synthetic.replays import replay_source
 from highalpha.validation.replay import replay_flight
 
@@ -81,6 +81,12 @@ def save_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def data(save_dir: Path) -> CampaignData:
     loaded = read_records(find_records([CAMPAIGN]), None)
     return CampaignData.load(loaded, [load_model("f16"), load_model(TRUTH)], save_dir)
+
+
+@pytest.fixture(scope="module")
+def f16() -> AeroModel:
+    """The baseline loaded for the tests' own Overdrive runs (not the browser's copy)."""
+    return load_model("f16")
 
 
 @pytest.fixture(scope="module")
@@ -143,7 +149,9 @@ def html_text(page: Page, start: str) -> str:
 
 
 @browser_missing
-def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -> None:
+def test_campaign_filter_sort_open_and_readout(
+    page: Page, data: CampaignData, f16: AeroModel
+) -> None:
     table = data.campaign_table()
     assert sorted(rows(page, "record")) == sorted(data.ids) and len(data.ids) == 24
     # filter: the flight column, in its header filter
@@ -191,7 +199,7 @@ def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -
     assert all(r.startswith(f"{coefficient}.") for r in names["tp_components"]["renderers"])
     # the crosshair at the middle of the record: the readout against Overdrive from Python
     path = next(p for p in find_records([CAMPAIGN]) if p.parts[-3:-1] == tuple(chosen.split("/")))
-    reference = overdrive(read_records([path], None), load_model("f16")).records[0].slices
+    reference = overdrive(read_records([path], None), f16, workers=1).records[0].slices
     t = reference["time"].to_numpy()
     target = float(t[len(t) // 2])
     x, y = page.evaluate(
@@ -220,7 +228,9 @@ def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -
 
 
 @browser_missing
-def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -> None:
+def test_edit_preview_and_save(
+    page: Page, data: CampaignData, save_dir: Path, f16: AeroModel
+) -> None:
     page.locator(".bk-tab", has_text="Edit preview").click()
     set_widget(page, "table", EDIT["table"])
     set_widget(page, "edit", "offset")
@@ -240,10 +250,9 @@ def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -
     # outside the region (each point's residuals depend on that point alone)
     chosen = ["F01/TP01", "F03/TP01", "F04/TP01", "F05/TP01"]
     paths = [p for p in find_records([CAMPAIGN]) if "/".join(p.parts[-3:-1]) in chosen]
-    base = load_model("f16")
     edit = Edit("add", EDIT["table"], {"alpha": EDIT["alpha"]}, EDIT["value"])
-    model = AeroModel(apply_edits(base.database, [edit], "x"))
-    edited = overdrive(read_records(paths, None), model)
+    expected_database = apply_edits(f16.database, [edit], "x")
+    edited = overdrive(read_records(paths, None), AeroModel(expected_database), workers=1)
     after = dict(zip(shown["record"], shown["after"], strict=True))
     before = dict(zip(shown["record"], shown["before"], strict=True))
     for record in edited.records:
@@ -260,11 +269,10 @@ def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -
     html_text(page, "Saved f16 v2")
     saved = Database.load(save_dir / "f16-edited")
     assert saved.version == "2" and saved.parent["version"] == "1"
-    assert saved.parent["digest"] == base.database.digest
+    assert saved.parent["digest"] == f16.database.digest
     assert sorted(saved.history[-1]["edits"][0]["flights"]) == sorted(data.ids)
     assert np.array_equal(
-        saved.tables["CZ_basic"].values,
-        apply_edits(base.database, [edit], "x").tables["CZ_basic"].values,
+        saved.tables["CZ_basic"].values, expected_database.tables["CZ_basic"].values
     )
     assert folder_hash(original) == hash_before
     # the same name again is refused, nothing overwritten
@@ -305,7 +313,9 @@ def test_replays_tab_draws_the_tolerances_as_bands(page: Page, data: CampaignDat
     assert np.allclose((upper - lower) / 2, np.maximum(2.0, 0.10 * np.abs(p)), rtol=0, atol=1e-9)
     # the verdicts, in the campaign table too, against the replays flown from Python
     point = load_test_point(CAMPAIGN / identifier)
-    flight = replay_source(point, AeroModel(vista_truth_database()), pilot_segment_s=10.0)
+    # the truth as shipped beside the campaign (replay_source checks its digest against the
+    # one the point was flown with); the browser builds its own
+    flight = replay_source(point, load_model(TRUTH), pilot_segment_s=10.0)
     flown = replay_flight(flight, {m.name: m for m in data.models}, pilot_segment_s=10.0,
                           kinds=("pilot",))  # fmt: skip
     for result in flown:
