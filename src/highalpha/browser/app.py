@@ -66,6 +66,7 @@ class BrowserApp:
             sizing_mode="stretch_width",
             formatters=_number_formatters(table),
             widths=_column_widths(table, {"manoeuvre": 180, "replay": 420}),
+            layout="fit_columns",  # the widths as given: no cell measured to fit the data
         )
         self.campaign.on_click(self._on_row)
         # test point view
@@ -107,6 +108,7 @@ class BrowserApp:
             results, show_index=False, disabled=True, pagination=None, height=480,
             sizing_mode="stretch_width", header_filters=True,
             formatters=_number_formatters(results), widths=_column_widths(results),
+            layout="fit_columns",
         )  # fmt: skip
         self.save_name = pn.widgets.TextInput(label="new database folder", placeholder="f16-v2")
         self.save_button = pn.widgets.Button(label="Save as new version", color="success")
