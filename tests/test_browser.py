@@ -14,6 +14,7 @@ import re
 import shutil
 import socket
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,7 @@ from highalpha.correlation import overdrive
 from highalpha.database import Database, Edit, apply_edits, resolve_database
 from highalpha.synthetic import load_test_point
 from highalpha.synthetic.replays import replay_source
-from highalpha.validation.replay import replay_flight
+from highalpha.validation.replay import ReplayResult, replay_flight
 
 CHROMIUM = Path("/usr/bin/chromium")
 try:
@@ -283,8 +284,22 @@ def test_edit_preview_and_save(
 @browser_missing
 def test_replays_tab_draws_the_tolerances_as_bands(page: Page, data: CampaignData) -> None:
     page.locator(".bk-tab", has_text="Replays").click()
-    text = html_text(page, ": replays (recorded")
-    identifier = re.search(r"([A-Z0-9]+/[A-Z0-9]+): replays \(recorded", text).group(1)
+    # the point being re-flown in the page (the status names it at once)
+    identifier = re.search(r"([A-Z0-9]+/[A-Z0-9]+): replays", html_text(page, ": replays"))[1]
+
+    def fly_from_python() -> list[ReplayResult]:
+        point = load_test_point(CAMPAIGN / identifier)
+        # the truth as shipped beside the campaign (replay_source checks its digest against
+        # the one the point was flown with); the browser builds its own
+        flight = replay_source(point, load_model(TRUTH), pilot_segment_s=10.0)
+        return replay_flight(flight, {m.name: m for m in data.models}, pilot_segment_s=10.0,
+                             kinds=("pilot",))  # fmt: skip
+
+    # flown from Python while the page's replay runs (the wait is the page's own)
+    with ThreadPoolExecutor(1) as pool:
+        reference = pool.submit(fly_from_python)
+        html_text(page, f"{identifier}: replays (recorded")
+        flown = reference.result()
     page.wait_for_function(
         "() => Bokeh.documents[0].get_model_by_name('tolerance p') != null", timeout=60_000
     )
@@ -312,12 +327,6 @@ def test_replays_tab_draws_the_tolerances_as_bands(page: Page, data: CampaignDat
     assert drawn["p"]["label"] == "p, deg/s"
     assert np.allclose((upper - lower) / 2, np.maximum(2.0, 0.10 * np.abs(p)), rtol=0, atol=1e-9)
     # the verdicts, in the campaign table too, against the replays flown from Python
-    point = load_test_point(CAMPAIGN / identifier)
-    # the truth as shipped beside the campaign (replay_source checks its digest against the
-    # one the point was flown with); the browser builds its own
-    flight = replay_source(point, load_model(TRUTH), pilot_segment_s=10.0)
-    flown = replay_flight(flight, {m.name: m for m in data.models}, pilot_segment_s=10.0,
-                          kinds=("pilot",))  # fmt: skip
     for result in flown:
         outcome = "inside" if result.passed else "outside (" + ", ".join(result.failing) + ")"
         assert f"{result.model} pilot: {outcome}" in data.replays[identifier].verdict()
