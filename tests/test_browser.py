@@ -211,7 +211,7 @@ def test_campaign_filter_sort_open_and_readout(
     )
     page.mouse.move(x - 20, y)
     page.mouse.move(x, y)
-    text = html_text(page, "cursor at ").replace("</pre>", "")
+    text = html_text(page, "cursor at ")
     lines = dict(re.findall(r"^(.+?) = (\S+ \S+ @ \S+) s$", text, flags=re.M))
     for name, column in (
         (f"flight {coefficient}", f"flight.{coefficient}"),

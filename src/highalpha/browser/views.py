@@ -74,8 +74,7 @@ for (let k = 0; k < renderers.length; k++) {
   const text = Number.isFinite(v) ? v.toPrecision(6) : "n/a";
   lines.push(r.name + " = " + text + " " + units[k] + " @ " + xs[i].toFixed(3) + " s");
 }
-div.text = "<pre style='font-size:11px'>cursor at " + x.toFixed(3) + " s\\n" + lines.join("\\n")
-  + "</pre>";
+div.text = "cursor at " + x.toFixed(3) + " s\\n" + lines.join("\\n");
 """
 
 
@@ -234,7 +233,9 @@ class TestPointFigures:
             name="readout",
             width=330,
             height=4 * PANEL_HEIGHT,
-            text="<pre>readout: move the mouse over a panel</pre>",
+            text="readout: move the mouse over a panel",
+            # plain text kept as written (the model's text is not escaped HTML, so no tags)
+            styles={"white-space": "pre", "font-family": "monospace", "font-size": "11px"},
         )
         readout_js = CustomJS(
             args={"renderers": [t.renderer for t in lines], "units": [t.unit for t in lines],
