@@ -78,7 +78,8 @@ def main() -> None:
                 identifier = cell.inner_text().strip()
                 t = time.perf_counter()
                 cell.click()
-                wait_text(page, f"{identifier}: ")
+                wait_text(page, f"{identifier}: ")  # the heading
+                wait_text(page, f"{identifier}, redraw 1:")  # its traces, sent with the status
                 page.wait_for_function(
                     "() => { const v = Bokeh.index.query_one(v => v.model.name === "
                     "'tp_surfaces'); return v != null && v.model.renderers.length > 0; }"

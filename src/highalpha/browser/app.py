@@ -10,6 +10,7 @@ import asyncio
 import socket
 import threading
 import traceback
+from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
@@ -40,6 +41,8 @@ __all__ = ["BrowserApp", "BrowserServer", "port_free"]
 
 #: Indices of the tabs.
 TEST_POINT_TAB, ACROSS_TAB, REPLAY_TAB = 1, 2, 4
+#: Width (px) of the campaign table's replay column, filled as points are re-flown.
+REPLAY_WIDTH = 420
 ROUND = 6  # digits of the numbers shown in tables (the data keep full precision)
 
 
@@ -52,6 +55,7 @@ class BrowserApp:
         self.current = data.ids[0]
         table = data.campaign_table()
         self.baseline = table
+        widths = _column_widths(table, {"replay": REPLAY_WIDTH})
         self.campaign = pn.widgets.Tabulator(
             table,
             label="campaign",
@@ -65,7 +69,7 @@ class BrowserApp:
             height=min(70 + 30 * len(table), 970),
             sizing_mode="stretch_width",
             formatters=_number_formatters(table),
-            widths=_column_widths(table, {"manoeuvre": 180, "replay": 420}),
+            widths=widths,
             layout="fit_columns",  # the widths as given: no cell measured to fit the data
         )
         self.campaign.on_click(self._on_row)
@@ -107,7 +111,8 @@ class BrowserApp:
         self.edit_results = pn.widgets.Tabulator(
             results, show_index=False, disabled=True, pagination=None, height=480,
             sizing_mode="stretch_width", header_filters=True,
-            formatters=_number_formatters(results), widths=_column_widths(results),
+            formatters=_number_formatters(results),
+            widths=_column_widths(results, {"record": widths["record"]}),
             layout="fit_columns",
         )  # fmt: skip
         self.save_name = pn.widgets.TextInput(label="new database folder", placeholder="f16-v2")
@@ -209,10 +214,10 @@ class BrowserApp:
     def _draw(self) -> None:
         identifier, c, preview = self.current, self.coefficient.value, self.preview
         self.point_drawn = True
+        self._heading()  # first: the browser shows it while the traces arrive
         # The figures are Bokeh models changed directly: under the document's lock (next tick)
         # when called from a widget's callback.
-        pn.state.execute(lambda: self.figures.show(self.data, identifier, c, preview))
-        self._heading()
+        pn.state.execute(lambda: _held(self.figures.show, self.data, identifier, c, preview))
 
     def _heading(self) -> None:
         identifier, c = self.current, self.coefficient.value
@@ -318,7 +323,7 @@ class BrowserApp:
             f"{describe_edit(entry)}"
         )
         identifier, c, preview = self.current, self.coefficient.value, self.preview
-        pn.state.execute(lambda: self.figures.show_edited(identifier, c, preview))
+        pn.state.execute(lambda: _held(self.figures.show_edited, identifier, c, preview))
         self._heading()
 
     def _save(self) -> None:
@@ -335,6 +340,13 @@ class BrowserApp:
             f"Saved {database.name} v{database.version} (parent v{database.parent['version']})"
             f" to {path.name}"
         )
+
+
+def _held(change: Callable[..., None], *args: object) -> None:
+    # Every change of the figures in one message: the browser applies them together and lays
+    # the panels out once (Bokeh sends each property change as a message of its own).
+    with pn.io.hold():
+        change(*args)
 
 
 def replays_line(result: ReplayResult) -> str:

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+import panel as pn
 from bokeh.core.property.vectorization import value
 from bokeh.events import MouseMove
 from bokeh.layouts import column, row
@@ -339,7 +340,8 @@ class TestPointFigures:
 
         def later() -> None:
             self.pending = False
-            self.redraw((float(self.x_range.start), float(self.x_range.end)))
+            with pn.io.hold(document):  # the traces sent and the status in one message
+                self.redraw((float(self.x_range.start), float(self.x_range.end)))
 
         document.add_next_tick_callback(later)
 
@@ -354,7 +356,7 @@ class TestPointFigures:
         drawn = max(len(t.source.data.get("x", ())) for ts in self.traces.values() for t in ts)
         where = "whole record" if window is None else f"{window[0]:.3f}..{window[1]:.3f} s"
         self.zoom_status.text = (
-            f"redraw {self.redraws}: at most {drawn} points per trace, {where} "
+            f"{self.identifier}, redraw {self.redraws}: at most {drawn} points per trace, {where} "
             f"({sent} trace(s) sent)"
         )
 
