@@ -176,7 +176,8 @@ def test_campaign_filter_sort_open_and_readout(
     chosen = ascending[-1]
     page.locator(f"{TABLE} .tabulator-row .tabulator-cell[tabulator-field='record']").last.click()
     coefficient = str(table.set_index("record").loc[chosen, "finding"])
-    html_text(page, f"{chosen}: {coefficient}")
+    html_text(page, f"{chosen}: {coefficient}")  # the heading, then the traces with the status
+    html_text(page, f"{chosen}, redraw 1:")
     names = page.evaluate(
         """() => { const out = {}; const d = Bokeh.documents[0];
            for (const n of ['tp_total', 'tp_components', 'tp_angles', 'tp_surfaces']) {
