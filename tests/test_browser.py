@@ -14,6 +14,7 @@ import re
 import shutil
 import socket
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -28,9 +29,9 @@ from highalpha.cli.correlation import read_records
 from highalpha.cli.serve import find_records, serve
 from highalpha.correlation import overdrive
 from highalpha.database import Database, Edit, apply_edits, resolve_database
-from highalpha.synthetic import load_test_point, vista_truth_database
+from highalpha.synthetic import load_test_point
 from highalpha.synthetic.replays import replay_source
-from highalpha.validation.replay import replay_flight
+from highalpha.validation.replay import ReplayResult, replay_flight
 
 CHROMIUM = Path("/usr/bin/chromium")
 try:
@@ -81,6 +82,12 @@ def save_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def data(save_dir: Path) -> CampaignData:
     loaded = read_records(find_records([CAMPAIGN]), None)
     return CampaignData.load(loaded, [load_model("f16"), load_model(TRUTH)], save_dir)
+
+
+@pytest.fixture(scope="module")
+def f16() -> AeroModel:
+    """The baseline loaded for the tests' own Overdrive runs (not the browser's copy)."""
+    return load_model("f16")
 
 
 @pytest.fixture(scope="module")
@@ -143,7 +150,9 @@ def html_text(page: Page, start: str) -> str:
 
 
 @browser_missing
-def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -> None:
+def test_campaign_filter_sort_open_and_readout(
+    page: Page, data: CampaignData, f16: AeroModel
+) -> None:
     table = data.campaign_table()
     assert sorted(rows(page, "record")) == sorted(data.ids) and len(data.ids) == 24
     # filter: the flight column, in its header filter
@@ -167,7 +176,8 @@ def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -
     chosen = ascending[-1]
     page.locator(f"{TABLE} .tabulator-row .tabulator-cell[tabulator-field='record']").last.click()
     coefficient = str(table.set_index("record").loc[chosen, "finding"])
-    html_text(page, f"{chosen}: {coefficient}")
+    html_text(page, f"{chosen}: {coefficient}")  # the heading, then the traces with the status
+    html_text(page, f"{chosen}, redraw 1:")
     names = page.evaluate(
         """() => { const out = {}; const d = Bokeh.documents[0];
            for (const n of ['tp_total', 'tp_components', 'tp_angles', 'tp_surfaces']) {
@@ -191,7 +201,7 @@ def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -
     assert all(r.startswith(f"{coefficient}.") for r in names["tp_components"]["renderers"])
     # the crosshair at the middle of the record: the readout against Overdrive from Python
     path = next(p for p in find_records([CAMPAIGN]) if p.parts[-3:-1] == tuple(chosen.split("/")))
-    reference = overdrive(read_records([path], None), load_model("f16")).records[0].slices
+    reference = overdrive(read_records([path], None), f16, workers=1).records[0].slices
     t = reference["time"].to_numpy()
     target = float(t[len(t) // 2])
     x, y = page.evaluate(
@@ -202,7 +212,7 @@ def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -
     )
     page.mouse.move(x - 20, y)
     page.mouse.move(x, y)
-    text = html_text(page, "cursor at ").replace("</pre>", "")
+    text = html_text(page, "cursor at ")
     lines = dict(re.findall(r"^(.+?) = (\S+ \S+ @ \S+) s$", text, flags=re.M))
     for name, column in (
         (f"flight {coefficient}", f"flight.{coefficient}"),
@@ -220,7 +230,9 @@ def test_campaign_filter_sort_open_and_readout(page: Page, data: CampaignData) -
 
 
 @browser_missing
-def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -> None:
+def test_edit_preview_and_save(
+    page: Page, data: CampaignData, save_dir: Path, f16: AeroModel
+) -> None:
     page.locator(".bk-tab", has_text="Edit preview").click()
     set_widget(page, "table", EDIT["table"])
     set_widget(page, "edit", "offset")
@@ -240,10 +252,9 @@ def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -
     # outside the region (each point's residuals depend on that point alone)
     chosen = ["F01/TP01", "F03/TP01", "F04/TP01", "F05/TP01"]
     paths = [p for p in find_records([CAMPAIGN]) if "/".join(p.parts[-3:-1]) in chosen]
-    base = load_model("f16")
     edit = Edit("add", EDIT["table"], {"alpha": EDIT["alpha"]}, EDIT["value"])
-    model = AeroModel(apply_edits(base.database, [edit], "x"))
-    edited = overdrive(read_records(paths, None), model)
+    expected_database = apply_edits(f16.database, [edit], "x")
+    edited = overdrive(read_records(paths, None), AeroModel(expected_database), workers=1)
     after = dict(zip(shown["record"], shown["after"], strict=True))
     before = dict(zip(shown["record"], shown["before"], strict=True))
     for record in edited.records:
@@ -260,11 +271,10 @@ def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -
     html_text(page, "Saved f16 v2")
     saved = Database.load(save_dir / "f16-edited")
     assert saved.version == "2" and saved.parent["version"] == "1"
-    assert saved.parent["digest"] == base.database.digest
+    assert saved.parent["digest"] == f16.database.digest
     assert sorted(saved.history[-1]["edits"][0]["flights"]) == sorted(data.ids)
     assert np.array_equal(
-        saved.tables["CZ_basic"].values,
-        apply_edits(base.database, [edit], "x").tables["CZ_basic"].values,
+        saved.tables["CZ_basic"].values, expected_database.tables["CZ_basic"].values
     )
     assert folder_hash(original) == hash_before
     # the same name again is refused, nothing overwritten
@@ -275,8 +285,22 @@ def test_edit_preview_and_save(page: Page, data: CampaignData, save_dir: Path) -
 @browser_missing
 def test_replays_tab_draws_the_tolerances_as_bands(page: Page, data: CampaignData) -> None:
     page.locator(".bk-tab", has_text="Replays").click()
-    text = html_text(page, ": replays (recorded")
-    identifier = re.search(r"([A-Z0-9]+/[A-Z0-9]+): replays \(recorded", text).group(1)
+    # the point being re-flown in the page (the status names it at once)
+    identifier = re.search(r"([A-Z0-9]+/[A-Z0-9]+): replays", html_text(page, ": replays"))[1]
+
+    def fly_from_python() -> list[ReplayResult]:
+        point = load_test_point(CAMPAIGN / identifier)
+        # the truth as shipped beside the campaign (replay_source checks its digest against
+        # the one the point was flown with); the browser builds its own
+        flight = replay_source(point, load_model(TRUTH), pilot_segment_s=10.0)
+        return replay_flight(flight, {m.name: m for m in data.models}, pilot_segment_s=10.0,
+                             kinds=("pilot",))  # fmt: skip
+
+    # flown from Python while the page's replay runs (the wait is the page's own)
+    with ThreadPoolExecutor(1) as pool:
+        reference = pool.submit(fly_from_python)
+        html_text(page, f"{identifier}: replays (recorded")
+        flown = reference.result()
     page.wait_for_function(
         "() => Bokeh.documents[0].get_model_by_name('tolerance p') != null", timeout=60_000
     )
@@ -304,10 +328,6 @@ def test_replays_tab_draws_the_tolerances_as_bands(page: Page, data: CampaignDat
     assert drawn["p"]["label"] == "p, deg/s"
     assert np.allclose((upper - lower) / 2, np.maximum(2.0, 0.10 * np.abs(p)), rtol=0, atol=1e-9)
     # the verdicts, in the campaign table too, against the replays flown from Python
-    point = load_test_point(CAMPAIGN / identifier)
-    flight = replay_source(point, AeroModel(vista_truth_database()), pilot_segment_s=10.0)
-    flown = replay_flight(flight, {m.name: m for m in data.models}, pilot_segment_s=10.0,
-                          kinds=("pilot",))  # fmt: skip
     for result in flown:
         outcome = "inside" if result.passed else "outside (" + ", ".join(result.failing) + ")"
         assert f"{result.model} pilot: {outcome}" in data.replays[identifier].verdict()

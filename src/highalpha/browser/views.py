@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+import panel as pn
 from bokeh.core.property.vectorization import value
 from bokeh.events import MouseMove
 from bokeh.layouts import column, row
@@ -24,7 +25,6 @@ from bokeh.models import (
     ColumnDataSource,
     CrosshairTool,
     CustomJS,
-    Div,
     GlyphRenderer,
     Legend,
     LegendItem,
@@ -36,6 +36,7 @@ from bokeh.models.layouts import LayoutDOM
 from bokeh.palettes import Category10_10, Category20_20
 from bokeh.plotting import figure
 from numpy.typing import NDArray
+from panel.models.markup import HTML
 
 from highalpha.aero import COEFFICIENTS, AeroModel
 from highalpha.browser.data import SURFACES, CampaignData, Preview, Replays, decimate
@@ -74,8 +75,7 @@ for (let k = 0; k < renderers.length; k++) {
   const text = Number.isFinite(v) ? v.toPrecision(6) : "n/a";
   lines.push(r.name + " = " + text + " " + units[k] + " @ " + xs[i].toFixed(3) + " s");
 }
-div.text = "<pre style='font-size:11px'>cursor at " + x.toFixed(3) + " s\\n" + lines.join("\\n")
-  + "</pre>";
+div.text = "cursor at " + x.toFixed(3) + " s\\n" + lines.join("\\n");
 """
 
 
@@ -153,8 +153,8 @@ class TestPointFigures:
     layout: LayoutDOM
     traces: dict[str, list[_Trace]]
     figures: dict[str, figure]
-    zoom_status: Div
-    readout: Div
+    zoom_status: HTML
+    readout: HTML
     x_range: Range1d
     models: list[str]
     identifier: str = ""
@@ -227,19 +227,23 @@ class TestPointFigures:
         surfaces.yaxis.axis_label = "deflection, deg"
 
         lines = [t for name in traces for t in traces[name]]
-        readout = Div(
+        # Panel's HTML model, not Bokeh's Div: a new text replaces the element's content only,
+        # where a Div lays out the whole page again (every panel repainted at each mouse move
+        # and each zoom's status).
+        readout = HTML(
             name="readout",
             width=330,
             height=4 * PANEL_HEIGHT,
-            text="<pre>readout: move the mouse over a panel</pre>",
+            text="readout: move the mouse over a panel",
+            # plain text kept as written (the model's text is not escaped HTML, so no tags)
+            styles={"white-space": "pre", "font-family": "monospace", "font-size": "11px"},
         )
         readout_js = CustomJS(
             args={"renderers": [t.renderer for t in lines], "units": [t.unit for t in lines],
                   "div": readout},
             code=_READOUT_JS,
         )  # fmt: skip
-        # fixed sizes: a new text does not lay the page out again
-        zoom_status = Div(name="zoom_status", text="", width=FRAME_WIDTH, height=22)
+        zoom_status = HTML(name="zoom_status", text="", width=FRAME_WIDTH, height=22)
         figures = {"tp_total": total, "tp_components": parts, "tp_angles": angles,
                    "tp_surfaces": surfaces}  # fmt: skip
         for fig in figures.values():
@@ -336,7 +340,8 @@ class TestPointFigures:
 
         def later() -> None:
             self.pending = False
-            self.redraw((float(self.x_range.start), float(self.x_range.end)))
+            with pn.io.hold(document):  # the traces sent and the status in one message
+                self.redraw((float(self.x_range.start), float(self.x_range.end)))
 
         document.add_next_tick_callback(later)
 
@@ -351,7 +356,7 @@ class TestPointFigures:
         drawn = max(len(t.source.data.get("x", ())) for ts in self.traces.values() for t in ts)
         where = "whole record" if window is None else f"{window[0]:.3f}..{window[1]:.3f} s"
         self.zoom_status.text = (
-            f"redraw {self.redraws}: at most {drawn} points per trace, {where} "
+            f"{self.identifier}, redraw {self.redraws}: at most {drawn} points per trace, {where} "
             f"({sent} trace(s) sent)"
         )
 
