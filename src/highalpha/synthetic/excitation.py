@@ -45,6 +45,16 @@ give on a table's cells):
     rates of the damping tables) and sideslip both ways, for the flap increments of the
     damping and static lateral tables.
 
+``spiral-dive-<alpha>-lef-up`` (15, 25, 30)
+    From a level trim at 500 ft/s (10,000 ft at 15 deg alpha, 12,000 ft above) a 1.5-s
+    roll-stick pulse
+    banks past 90 deg (the bank loop then off), alpha is pulled to the target in 6.5 s and held
+    at full power with the sideslip held at zero and the flap locked up: the lift vector below
+    the horizon, the aircraft spirals down, trading altitude for speed so that qbar stays at
+    80..290 psf (three to six times the held-alpha points'), with the pitch rate of a 2.5..6 g
+    turn; 15 s of orthogonal multisines on the pitch stick, roll stick and pedals ride on it.
+    The pitch-damping tables and their flap increments at high alpha and high qbar.
+
 Configuration points are :class:`ConfiguredManoeuvre`: the trim and the FCS carry the locked
 flap and the open speed brake (as test-point configuration, not a pilot input).
 """
@@ -103,6 +113,13 @@ FULL_ROLLS: tuple[tuple[float, float, float, float, float], ...] = (
 #: swing alpha across table breakpoints so fast that a 50 Hz record's noise-free Cm misses its
 #: tolerance (1.06 of it; 0.64 with 1.5-s steps).
 YAW_TRAIN_RAMP_S: dict[float, float] = {45.0: 1.5}
+#: Spiral dives: alpha (deg) -> start (altitude ft, airspeed ft/s: a level trim; at 15 deg
+#: alpha from 10,000 ft, where the denser air gives the turn more pitch rate per g).
+SPIRAL_DIVES: dict[float, tuple[float, float]] = {
+    15.0: (10_000.0, 500.0),
+    25.0: (12_000.0, 500.0),
+    30.0: (12_000.0, 500.0),
+}
 #: FCS key of a configuration point's locked leading-edge flap (deg).
 LEF_LOCKED = "lef_locked_deg"
 #: Seconds of multisine excitation, its band (Hz).
@@ -426,6 +443,52 @@ def _pushover(alpha: float, altitude: float, speed: float) -> Manoeuvre:
     )
 
 
+def _spiral_dive(alpha: float, altitude: float, speed: float) -> Manoeuvre:
+    """A descending spiral at a held ``alpha`` (deg), flap locked up, from a level trim at
+    ``altitude`` (ft) and ``speed`` (ft/s): rolled past 90 deg of bank by a roll-stick pulse
+    and left free in roll, alpha pulled and held at full power, so the lift vector points below
+    the horizon and the flight path spirals down, trading altitude for speed (qbar stays high
+    while the turn's pitch rate lasts); multisines on the pitch stick, roll stick and pedals."""
+    pull, reached = 2.5, 9.0  # s: alpha ramped from the trim once the bank is past 60 deg
+    duration = 30.0
+    excitation = reached + 4.0  # s: the spiral established
+    # 50 lb for 1.5 s: bank 110 deg when the pull starts (the pull at lower bank climbs and
+    # bleeds the speed off to 225 ft/s)
+    signals: tuple[Signal, ...] = (Pulse("roll_force", 1.0, width=1.5, amplitude=50.0),)
+    signals += tuple(
+        orthogonal_multisines(
+            ["pitch_force", "roll_force", "pedal_force"],
+            excitation,
+            duration - excitation - 2.0,
+            (20.0, 25.0, 200.0),
+            BAND_HZ,
+        )
+    )
+    item = dict(
+        name=f"spiral-dive-{alpha:g}-lef-up",
+        title=f"descending spiral at {alpha:g} deg alpha from {altitude:,.0f} ft and "
+        f"{speed:g} ft/s, leading-edge flap locked up",
+        excites=(
+            f"the pitch-damping tables and their flap increments at {alpha:g} deg alpha and "
+            "high qbar (a spiral dive trading altitude for speed: the pitch rate of a loaded "
+            "turn with multisines on every stick axis), leading-edge flap locked up"
+        ),
+        altitude_ft=altitude,
+        airspeed_ft_s=speed,
+        duration_s=duration,
+        alpha=((0.0, TRIM), (pull, TRIM), (reached, alpha)),
+        beta=0.0,
+        bank=None,
+        throttle=1.0,
+        open_loop=signals,
+        gains=HIGH_ALPHA_PILOT,
+        fcs={**HIGH_ALPHA_FCS, "aileron_limit_deg": 20.0},
+        checks=_checks(duration, 6.0, 8.0, bank=None),
+        analysis_window=(1.0, duration - 1.0),
+    )
+    return _configured(item, 0.0)
+
+
 def excitation_manoeuvres() -> list[Manoeuvre]:
     """The families of this module (see its docstring), in flying order."""
     items = [_pushover(-8.0, 15_000.0, 450.0)]
@@ -453,4 +516,5 @@ def excitation_manoeuvres() -> list[Manoeuvre]:
         _yaw_rate_train(alpha, altitude, speed, 4.0, ramp=YAW_TRAIN_RAMP_S.get(alpha, 1.0))
         for alpha, (altitude, speed, _) in MULTISINE_ALPHAS.items()
     ]
+    items += [_spiral_dive(alpha, *start) for alpha, start in SPIRAL_DIVES.items()]
     return items
