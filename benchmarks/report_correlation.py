@@ -101,14 +101,14 @@ CASES = (
     Case(
         "yaw damping 20-40",
         Edit("scale", "Cnr", value=1.6, **_blend(20.0, 40.0)),
-        ("wind-up-turn-15k",),
+        ("spiral-dive-25-lef-up", "wind-up-turn-15k"),
         (15.0, 45.0),
         designed=True,
     ),
     Case(
         "pitch damping 35-50",
         Edit("scale", "Cmq", value=0.6, **_blend(35.0, 50.0)),
-        ("sideslip-rolls-30", "rolls-40"),
+        ("spiral-dive-30-lef-up", "rolls-40"),
         (30.0, 55.0),
         designed=True,
     ),

@@ -47,13 +47,13 @@ give on a table's cells):
 
 ``spiral-dive-<alpha>-lef-up`` (15, 25, 30)
     From a level trim at 500 ft/s (10,000 ft at 15 deg alpha, 12,000 ft above) a 1.5-s
-    roll-stick pulse
-    banks past 90 deg (the bank loop then off), alpha is pulled to the target in 6.5 s and held
-    at full power with the sideslip held at zero and the flap locked up: the lift vector below
-    the horizon, the aircraft spirals down, trading altitude for speed so that qbar stays at
-    80..290 psf (three to six times the held-alpha points'), with the pitch rate of a 2.5..6 g
-    turn; 15 s of orthogonal multisines on the pitch stick, roll stick and pedals ride on it.
-    The pitch-damping tables and their flap increments at high alpha and high qbar.
+    roll-stick pulse banks past 90 deg (the bank loop then off: free in roll), alpha is pulled
+    to the target in 6.5 s and held at full power with the sideslip held at zero and the flap
+    locked up: the lift vector below the horizon, the aircraft spirals down, trading altitude
+    for speed, so that qbar stays 2.6..3.5 times that of the held-alpha points (75..330 psf)
+    with the pitch rate of a 2..6 g turn; 15 s of orthogonal multisines on the pitch stick,
+    roll stick and pedals ride on it. The pitch-damping tables and their flap increments at
+    high alpha and high qbar.
 
 Configuration points are :class:`ConfiguredManoeuvre`: the trim and the FCS carry the locked
 flap and the open speed brake (as test-point configuration, not a pilot input).
