@@ -449,11 +449,11 @@ def _spiral_dive(alpha: float, altitude: float, speed: float) -> Manoeuvre:
     and left free in roll, alpha pulled and held at full power, so the lift vector points below
     the horizon and the flight path spirals down, trading altitude for speed (qbar stays high
     while the turn's pitch rate lasts); multisines on the pitch stick, roll stick and pedals."""
-    pull, reached = 2.5, 9.0  # s: alpha ramped from the trim once the bank is past 60 deg
+    pull, reached = 2.5, 9.0  # s: alpha ramped from the trim during the roll-in
     duration = 30.0
     excitation = reached + 4.0  # s: the spiral established
-    # 50 lb for 1.5 s: bank 110 deg when the pull starts (the pull at lower bank climbs and
-    # bleeds the speed off to 225 ft/s)
+    # 50 lb for 1.5 s: bank about 110 deg at 4 s, as alpha comes up (25 lb for 2 s left the
+    # bank at 35 deg then: the pull climbed and bled the speed off to 225 ft/s)
     signals: tuple[Signal, ...] = (Pulse("roll_force", 1.0, width=1.5, amplitude=50.0),)
     signals += tuple(
         orthogonal_multisines(
