@@ -84,12 +84,12 @@ def choose(argv: Sequence[str], environ: Mapping[str, str]) -> Choice:
     if wanted == "1" or "--help" in argv:
         return Choice(interpret=False)
     words = _command(argv)
-    for prefix, (kernels, job) in QUICK_COMMANDS.items():
+    for prefix, (_, job) in QUICK_COMMANDS.items():
         if words[: len(prefix)] == prefix:
             duration = _duration(argv)
             if duration is not None and duration > INTERPRETED_FLIGHT_MAX_S:
                 return Choice(interpret=False)
-            missing = tuple(k for k in kernels if not compilation.kernel_cached(k))
+            missing = compilation.missing_kernels(job)
             if not missing:
                 return Choice(interpret=False)
             background = compilation.warm_ups_enabled(environ)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import os
 import threading
 import traceback
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -409,21 +409,29 @@ def overdrive(
                 stats=stats,
                 kernels=OVERDRIVE_KERNELS,
             )
-    # the campaign's accumulators take the records in order, whatever finished first, so the
-    # pooled attribution is the same bit for bit on every executor
-    campaign = {c: Attribution(c, model) for c in COEFFICIENTS}
     results = [result for result, _ in outputs]
+    return OverdriveResult(model, results, _pooled(model, outputs, COEFFICIENTS))
+
+
+def _pooled(
+    model: AeroModel,
+    outputs: list[tuple[RecordResult, NDArray[np.float64] | None]],
+    coefficients: Sequence[str],
+) -> dict[str, Finding]:
+    """The campaign findings of ``coefficients``: each accumulator takes the records' slices in
+    record order, whatever finished first, so the findings are the same bit for bit on every
+    executor; a thread per coefficient (the accumulation kernel releases the interpreter
+    lock)."""
     added = [(r.slices, m) for r, m in outputs if m is not None and r.slices is not None]
 
-    def accumulate(c: str) -> None:
+    def finding(c: str) -> Finding:
+        attribution = Attribution(c, model)
         for slices, matrix in added:
-            campaign[c].add_matrix(*_campaign_chunk(slices, c), matrix)
+            attribution.add_matrix(*_campaign_chunk(slices, c), matrix)
+        return attribution.finding()
 
-    # One thread per coefficient (the accumulation kernel releases the interpreter lock), each
-    # taking the records in order.
-    with ThreadPoolExecutor(min(len(COEFFICIENTS), os.cpu_count() or 1)) as threads:
-        list(threads.map(accumulate, COEFFICIENTS))
-    return OverdriveResult(model, results, {c: a.finding() for c, a in campaign.items()})
+    with ThreadPoolExecutor(max(1, min(len(coefficients), os.cpu_count() or 1))) as threads:
+        return dict(zip(coefficients, threads.map(finding, coefficients), strict=True))
 
 
 def _campaign_chunk(slices: pd.DataFrame, coefficient: str) -> tuple[NDArray[np.float64], ...]:
@@ -524,11 +532,6 @@ def overdrive_edited(
     with ThreadPoolExecutor(workers) as pool:
         outputs = list(pool.map(one, zip(records, evaluations, strict=True)))
     # pooled in record order, as overdrive() does: the same campaign findings, bit for bit
-    campaign = {c: Attribution(c, model) for c in ordered}
-    for result, matrix in outputs:
-        assert result.slices is not None
-        for c in ordered:
-            campaign[c].add_matrix(*_campaign_chunk(result.slices, c), matrix)
     results = [result for result, _ in outputs]
-    pooled = dict(previous.campaign) | {c: a.finding() for c, a in campaign.items()}
+    pooled = dict(previous.campaign) | _pooled(model, outputs, ordered)
     return OverdriveResult(model, results, pooled)
