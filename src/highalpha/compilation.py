@@ -6,7 +6,7 @@ later runs load the cache in well under a second. A compilation that is still ru
 :data:`NOTICE_AFTER_S` seconds prints one line naming the kernel and its usual duration, so a
 first run never waits in silence::
 
-    highalpha: compiling the simulation step (first run after an install; usually about 10 min
+    highalpha: compiling the simulation step (first run after an install; usually about 3 min
     on 2 cores, cached afterwards)
 
 Only the outermost compilation of a command prints (the functions it calls are compiled inside
@@ -75,9 +75,9 @@ USUAL_SECONDS: dict[str, tuple[str, float]] = {
     # kernel (module.qualname) -> (what it is, usual cold compile time in s on 2 cores with
     # little other load; 0 when it is short or not measured). A loaded machine takes longer:
     # docs/validation/cold_start.md, benchmarks/bench_cold_start.py
-    # measured in a cold demo on an otherwise idle machine, each on a core of its own
-    "highalpha.sim.step.simulate_kernel": ("the simulation step", 600.0),
-    "highalpha.aero.kernel.evaluate_slices": ("the aerodynamic model", 130.0),
+    # measured by `highalpha compile sim` and `compile model` on an empty cache, idle machine
+    "highalpha.sim.step.simulate_kernel": ("the simulation step", 190.0),
+    "highalpha.aero.kernel.evaluate_slices": ("the aerodynamic model", 65.0),
     "highalpha.identification.kernel.coefficients_kernel": ("the coefficient extraction", 0.0),
     "highalpha.daveml.compiled.evaluate_points": ("the DAVE-ML evaluator", 0.0),
     "highalpha.sim.daveml_step.integrate": ("the DAVE-ML vehicle step", 0.0),
@@ -88,7 +88,7 @@ USUAL_SECONDS: dict[str, tuple[str, float]] = {
 #: ``highalpha compile`` jobs -> the kernels each leaves in the cache (those a command checks).
 WARM_UP_KERNELS: dict[str, tuple[str, ...]] = {
     "model": ("highalpha.aero.kernel.evaluate_slices",),
-    "sim": ("highalpha.sim.step.simulate_kernel", "highalpha.aero.kernel.evaluate_slices"),
+    "sim": ("highalpha.sim.step.simulate_kernel",),
 }
 
 

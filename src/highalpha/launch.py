@@ -1,7 +1,7 @@
 """The ``highalpha`` command's entry point: compiled or interpreted kernels, then the command line.
 
 The first run of a command after an install would compile its numba kernels for minutes (the
-simulation step alone about 10 min on a core) before doing seconds of work. For the commands
+simulation step alone about 3 min on a core) before doing seconds of work. For the commands
 whose work is small, a single flight or one model point (:data:`QUICK_COMMANDS`), this entry
 point checks numba's cache first (:func:`highalpha.compilation.kernel_cached`); when a kernel
 the command needs is missing it runs the command with the kernels as Python (the same code; the

@@ -481,7 +481,7 @@ def _group_values(
                 out[c, k] = value * work[f, k]
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def evaluate_block(
     program, build, inputs, m, components, keep_components, totals, flags, scratch, guessed
 ):
@@ -489,8 +489,14 @@ def evaluate_block(
 
     Same arithmetic in the same order as :func:`evaluate_slice` (tests hold them equal),
     organised so that each operation, table search and group of components is one tight loop
-    over the block's slices (plan in :func:`plan_blocks`). Inlined into its caller (call it from
-    a ``prange`` body, where numba keeps no reference counts on the arrays of the tuples).
+    over the block's slices (plan in :func:`plan_blocks`).
+
+    Compiled on its own and called, not inlined: inlined, numba's passes over each caller (the
+    parallel ones in particular) took most of the first compilation of the simulation step and
+    of :func:`evaluate_slices` (534 s against 188 s for ``highalpha compile sim`` on one core;
+    ``docs/validation/cold_start.md``). Call it from a ``prange`` body: there numba keeps no
+    reference counts on the arrays of the tuples. A block of a few slices pays the call (about
+    1.7 us); a block of many does not notice it.
 
     Parameters
     ----------

@@ -59,10 +59,12 @@ about 1.7 us: aerodynamics 0.85 us (210 ns per evaluation), air data and atmosph
 forces, engine and equations of motion 0.29 us, FCS 0.21 us, records 0.03 us):
 
 - Everything runs inside ``numba.prange``: the aerodynamic tables are named tuples of about
-  thirty arrays, and outside a parallel region (or across a call boundary) every access to them
-  reference-counts atomically (8 us per aerodynamic evaluation in a plain ``@njit`` loop); the
-  block kernel is therefore inlined and allocates nothing (its work arrays and plan are made once
-  per group).
+  thirty arrays, and outside a parallel region every access to them reference-counts atomically
+  (8 us per aerodynamic evaluation in a plain ``@njit`` loop). The block kernel allocates
+  nothing (its work arrays and plan are made once per group) and is called, not inlined: inlined
+  it made most of the step's first compilation (the step compiles in about a third of the time),
+  at the price of about 1.7 us per call, which a single run (a group of one) pays at every stage
+  and a batch spreads over its group.
 - The block kernel's cost per vehicle falls with the group size (1 vehicle 0.8 us, 10 about
   0.4 us, 50 0.21 us): one group per thread by default.
 - The aerodynamic components are evaluated at every stage (the totals need them) but stored only

@@ -37,7 +37,7 @@ geodetic NED axes; the body rates reported are relative to them).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -307,8 +307,42 @@ def trim(
         limits[name] = (spec.min_deg, spec.max_deg)
     lower = np.array([limits[n][0] for n in unknowns])
     upper = np.array([limits[n][1] for n in unknowns])
+
+    def lift_curve(grid: NDArray[np.float64]) -> NDArray[np.float64]:
+        # CL at zero sideslip, rates and surfaces (the build-up's defaults) through the same
+        # compiled derivative as the solution: the trim compiles no other kernel
+        states = np.stack(
+            [
+                initial_state_from_flight(
+                    solve_vehicle,
+                    altitude_ft=altitude_ft,
+                    velocity_body_ft_s=(
+                        airspeed_ft_s * math.cos(math.radians(a)),
+                        0.0,
+                        airspeed_ft_s * math.sin(math.radians(a)),
+                    ),
+                    euler_rad=(0.0, math.radians(a) + gamma, psi),
+                    body_rates_rad_s=(0.0, 0.0, 0.0),
+                    power_percent=float(commanded_power(0.0)),
+                    latitude_deg=latitude_deg,
+                    longitude_deg=longitude_deg,
+                )
+                for a in grid
+            ]
+        )
+        surfaces = np.zeros((grid.size, len(_SURFACE_NAMES)))
+        records, _ = evaluate_points(solve_vehicle, states, surfaces, np.zeros(grid.size))
+        return records[:, sim_layout.R_CL]
+
     guesses = _initial_guesses(
-        vehicle, qbar, gravity, turn_rate_deg_s, airspeed_ft_s, unknowns, alpha_limits_deg
+        vehicle,
+        lift_curve,
+        qbar,
+        gravity,
+        turn_rate_deg_s,
+        airspeed_ft_s,
+        unknowns,
+        alpha_limits_deg,
     )
     best = _least_squares(
         evaluate,
@@ -382,6 +416,7 @@ def trim(
 
 def _initial_guesses(
     vehicle: Vehicle,
+    lift_curve: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     qbar: float,
     gravity: float,
     turn_rate_deg_s: float,
@@ -400,8 +435,7 @@ def _initial_guesses(
         / (qbar * vehicle.aircraft.geometry.wing_area)
     )
     grid = np.linspace(max(alpha_limits[0], -5.0), min(alpha_limits[1], 40.0), 91)
-    result = vehicle.model.evaluate(keep="totals", alpha=grid, V=airspeed, xcg=mass.xcg)
-    alpha_guess = _alpha_for_lift(grid, result.stability_axes()["CL"], cl_needed)
+    alpha_guess = _alpha_for_lift(grid, lift_curve(grid), cl_needed)
     phi_guess = math.degrees(math.atan(math.radians(turn_rate_deg_s) * airspeed / gravity))
     guesses = []
     for alpha, dh, throttle in (
