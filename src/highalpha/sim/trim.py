@@ -309,8 +309,8 @@ def trim(
     upper = np.array([limits[n][1] for n in unknowns])
 
     def lift_curve(grid: NDArray[np.float64]) -> NDArray[np.float64]:
-        # CL at zero sideslip, rates and surfaces (the build-up's defaults) through the same
-        # compiled derivative as the solution: the trim compiles no other kernel
+        # CL at zero sideslip, rates and surfaces through the same compiled derivative as the
+        # solution, so that the trim compiles no other kernel
         states = np.stack(
             [
                 initial_state_from_flight(
