@@ -12,7 +12,7 @@ run did before. The compile notices on stderr (one line per outermost kernel com
 :mod:`highalpha.compilation`) are counted and shown. The peer figure is JSBSim's first flight
 of its F-16 over the same 10 s (it compiles nothing: a C++ library), started the same way.
 
-``--demo`` adds the first and the second `highalpha demo` (about 10-20 minutes cold on 2 cores).
+``--demo`` adds the first and the second `highalpha demo` (about 7 minutes together on 2 cores).
 The last line printed is one JSON object of figures.
 """
 
