@@ -48,7 +48,7 @@ def test_quick_commands_interpret_on_an_empty_cache(
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
     sim = choose(["sim", "pitch-doublet", "--out", "h.csv"], {})
     assert sim.interpret and sim.warm_up == "sim"
-    assert set(sim.missing) == set(QUICK_COMMANDS[("sim",)][0])
+    assert set(sim.missing) == set(compilation.WARM_UP_KERNELS[QUICK_COMMANDS[("sim",)]])
     assert choose(["model", "eval", "alpha=10"], {}).warm_up == "model"
     assert not choose(["model", "eval", "alpha=10"], {"HIGHALPHA_COMPILE_BACKGROUND": "0"}).warm_up
     # heavy commands compile; the environment overrides; help needs no kernel

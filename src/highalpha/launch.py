@@ -28,14 +28,15 @@ from highalpha import compilation
 
 __all__ = ["INTERPRETED_FLIGHT_MAX_S", "QUICK_COMMANDS", "Choice", "choose", "main"]
 
-#: Commands whose work is small enough to run interpreted on a cold cache -> the kernels they
-#: need (numba's cache is checked for these) and the ``highalpha compile`` job that warms them.
-#: An interpreted flight runs at about real time on 2 cores (10 s of doublets: 11-15 s), so a
-#: flight longer than :data:`INTERPRETED_FLIGHT_MAX_S` compiles.
-QUICK_COMMANDS: dict[tuple[str, ...], tuple[tuple[str, ...], str]] = {
-    ("sim",): (compilation.WARM_UP_KERNELS["sim"], "sim"),
-    ("trim",): (compilation.WARM_UP_KERNELS["sim"], "sim"),
-    ("model", "eval"): (compilation.WARM_UP_KERNELS["model"], "model"),
+#: Commands whose work is small enough to run interpreted on a cold cache -> the
+#: ``highalpha compile`` job that warms their kernels (numba's cache is checked for the job's
+#: :data:`~highalpha.compilation.WARM_UP_KERNELS`). An interpreted flight runs at about real
+#: time on 2 cores (10 s of doublets: 11-15 s), so a flight longer than
+#: :data:`INTERPRETED_FLIGHT_MAX_S` compiles.
+QUICK_COMMANDS: dict[tuple[str, ...], str] = {
+    ("sim",): "sim",
+    ("trim",): "sim",
+    ("model", "eval"): "model",
 }
 
 
@@ -84,7 +85,7 @@ def choose(argv: Sequence[str], environ: Mapping[str, str]) -> Choice:
     if wanted == "1" or "--help" in argv:
         return Choice(interpret=False)
     words = _command(argv)
-    for prefix, (_, job) in QUICK_COMMANDS.items():
+    for prefix, job in QUICK_COMMANDS.items():
         if words[: len(prefix)] == prefix:
             duration = _duration(argv)
             if duration is not None and duration > INTERPRETED_FLIGHT_MAX_S:
