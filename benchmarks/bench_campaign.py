@@ -1,14 +1,15 @@
 """The bundled campaign's Overdrive and replays on 1 and 2 workers: local pool and LocalCluster.
 
 For each operation and executor: wall time of a run on warmed workers (an untimed pass first
-loads every kernel and the shared model in each worker); parallel efficiency from 1 to 2
-workers of the same kind (``T1 / (2 * T2)``; a worker runs numba on one thread); scheduling
-overhead as a fraction of task time (``(workers * T - sum of task times) / sum of task
-times``: dispatch, pickling, gathering and the idle tail); how much longer the same tasks took
-on two workers than on one (on shared cores two workers get less than a core each); the round
-trip of an empty task against the mean task; the compilations counted in the workers (numba's
-compile event) while warming and in the timed pass. The peer is the same work on one worker;
-the run in this process (numba's threads on every core) is printed too. Last line: JSON.
+loads every kernel and the shared model in each worker; the best of three timed passes);
+parallel efficiency from 1 to 2 workers of the same kind (``T1 / (2 * T2)``; a worker runs numba
+on one thread); scheduling overhead as a fraction of task time (``(workers * T - sum of task
+times) / sum of task times``: dispatch, pickling, gathering and the idle tail); how much longer
+the same tasks took on two workers than on one (on shared cores two workers get less than a core
+each); the round trip of an empty task against the mean task; the compilations counted in the
+workers (numba's compile event) while warming and in the timed passes. The peer is the same work
+on one worker; the run in this process (numba's threads on every core) is printed too. Last
+line: JSON.
 
     python benchmarks/bench_campaign.py [--points N] [--no-cluster]
 """
@@ -83,7 +84,12 @@ def main() -> None:
                 trip = _round_trip(executor)
                 for op, run in operations.items():
                     _, warm = _timed(lambda st, run=run, ex=executor: run(ex, st))
-                    tn, sn = _timed(lambda st, run=run, ex=executor: run(ex, st))
+                    # best of three timed passes: the machine is shared
+                    passes = [
+                        _timed(lambda st, run=run, ex=executor: run(ex, st)) for _ in range(3)
+                    ]
+                    tn, sn = min(passes, key=lambda pass_: pass_[0])
+                    sn.compilations = sum(st.compilations for _, st in passes)
                     mean_task = sn.task_s / max(sn.batches, 1)
                     report[op][f"{kind}{workers}"] = {
                         "wall_s": tn,

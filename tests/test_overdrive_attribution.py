@@ -7,7 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from highalpha.aero import AeroModel
+from highalpha.aero import COEFFICIENTS, AeroModel
+from highalpha.correlation.attribution import Attribution, sensitivity_model
 from highalpha.correlation.comparison import compare_extraction, overdrive
 from highalpha.correlation.reports import write_report
 from highalpha.database import Edit, apply_edits
@@ -81,6 +82,43 @@ def test_two_errors_at_once_over_a_campaign(f16_model, tmp_path) -> None:
     ]
     with pytest.raises(ValueError, match="unknown coefficient 'CQ'"):
         write_report(result, tmp_path / "bad", png=["CQ"])
+
+
+def test_campaign_merges_the_records_sums_to_the_pooled_slices(f16_model) -> None:
+    """The campaign attribution merges each record's sums; the reference is one attribution
+    fed every record's slices in turn (the same sums, added in another order)."""
+    truth = _truth(f16_model, NORMAL_FORCE, ROLL_MIRROR)
+    records = [
+        (f"TP{k}", truth_extraction(truth, manoeuvre_states(seed=k), seed=30 + k)) for k in range(3)
+    ]
+    result = overdrive(records, f16_model, workers=1)
+    sensitivity = sensitivity_model(f16_model)
+    for c in COEFFICIENTS:
+        pooled = Attribution(c, f16_model)
+        for record in result.records:
+            slices = record.slices
+            n = len(slices)
+            inputs = {name: slices[name].to_numpy(float) for name in f16_model.inputs}
+            matrix = np.empty((len(sensitivity.component_keys), n))
+            stacked = sensitivity.stack_inputs(**inputs)
+            sensitivity.evaluate_into(stacked, matrix, np.empty((6, n)), np.empty(n, np.int64))
+            columns = (f"residual.{c}", f"sigma.{c}", "alpha", "beta")
+            pooled.add_matrix(*(slices[k].to_numpy(float) for k in columns), matrix)
+        merged = result.campaign[c]
+        reference = pooled.finding()
+        assert merged.rms == pytest.approx(reference.rms, rel=1e-12)
+        assert merged.bias == pytest.approx(reference.bias, rel=1e-9, abs=1e-15)
+        assert merged.sentence() == reference.sentence()
+        assert [f.component for f in merged.ranking] == [f.component for f in reference.ranking]
+        for a, b in zip(merged.ranking, reference.ranking, strict=True):
+            assert a.explained == pytest.approx(b.explained, rel=1e-9, abs=1e-12)
+        assert len(merged.regions) == len(reference.regions)
+    # the sums travel sparse: their non-zero entries only, which rebuild them exactly
+    rebuilt = Attribution(c, f16_model)
+    rebuilt.merge(pooled.partial())
+    for name in ("stats", "lagged", "grams", "cross", "sensitivity_lags"):
+        assert np.array_equal(getattr(rebuilt, name), getattr(pooled, name))
+    assert np.count_nonzero(pooled.grams) < pooled.grams.size / 10
 
 
 def test_model_equal_to_truth_gives_residuals_within_uncertainty(f16_model) -> None:

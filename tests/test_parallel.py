@@ -167,6 +167,20 @@ def test_map_batches_keeps_order_whatever_the_batch_size(pool) -> None:
         assert stats.batches == -(-11 // size) and stats.items == 11
 
 
+def test_default_batches_are_guided(pool) -> None:
+    """Each default batch takes 1 / (2 workers) of the items left, rounded up: on two workers
+    24 items go as 6, 5, 4, 3, 2, 1, 1, 1, 1; in this process (one worker) as 12, 6, 3, 2, 1."""
+    reference = [_spread(k) for k in range(24)]
+    stats = BatchStats()
+    got = map_batches(_spread, range(24), pool, stats=stats)
+    assert all(same_bits(x, y) for x, y in zip(reference, got, strict=True))
+    assert stats.batches == 9 and stats.items == 24
+    done: list[int] = []
+    map_batches(_spread, range(24), SerialExecutor(), progress=done.append)
+    sizes = np.diff([0, *done])  # the batches as they were reported done, in any order
+    assert sorted(sizes.tolist(), reverse=True) == [12, 6, 3, 2, 1] and done[-1] == 24
+
+
 def test_executor_choices_are_checked() -> None:
     assert isinstance(resolve_executor(1), SerialExecutor)
     for bad in (0, -2):

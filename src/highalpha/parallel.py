@@ -340,6 +340,20 @@ def _run_batch(
     return _Outcome(results, failed, seconds, _compilations() - compiled_before)
 
 
+def _batch_starts(n: int, workers: int, batch_size: int | None, alone: int) -> list[int]:
+    """Where each batch of ``n`` items starts: ``alone`` items first, one per batch, then
+    batches of ``batch_size``, or (None) guided: each batch takes ``1 / (2 workers)`` of the
+    items left, so the first batches are large (few round trips) and the last ones single
+    items (the workers finish together instead of one waiting for another's last batch)."""
+    starts = list(range(min(alone, n)))
+    start = len(starts)
+    while start < n:
+        starts.append(start)
+        size = batch_size if batch_size is not None else -(-(n - start) // (2 * workers))
+        start += size
+    return starts
+
+
 def map_batches(
     fn: Callable[..., R],
     items: Iterable[T],
@@ -363,8 +377,8 @@ def map_batches(
     executor
         Where the batches run (:func:`resolve_executor`).
     batch_size
-        Items per task (default: about four tasks per worker, so a slow batch does not hold
-        up the end).
+        Items per task (default: guided, from ``1 / (2 workers)`` of the items down to single
+        items at the end, so that no worker waits for another's last batch).
     shared
         One picklable object every call gets first (a model): sent with each batch, unpickled
         once per worker.
@@ -394,9 +408,7 @@ def map_batches(
         raise ValueError(f"{len(names)} names for {len(work)} items")
     label = list(names) if names is not None else [f"item {k}" for k in range(len(work))]
     started = time.perf_counter()
-    if batch_size is None:
-        batch_size = max(1, -(-len(work) // (4 * executor_workers(executor))))
-    if batch_size < 1:
+    if batch_size is not None and batch_size < 1:
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
     in_process = isinstance(executor, SerialExecutor)
     if shared is None or in_process:
@@ -408,9 +420,7 @@ def map_batches(
     cold = cold and not all(compilation.kernel_cached(k) for k in kernels)
     # On a cold cache every worker would compile the same kernels at once: one item goes
     # first, alone, and the others load what it left in the cache.
-    starts = (
-        [0, *range(1, len(work), batch_size)] if cold else list(range(0, len(work), batch_size))
-    )
+    starts = _batch_starts(len(work), executor_workers(executor), batch_size, 1 if cold else 0)
     stops = [*starts[1:], len(work)]
 
     def submit(k: int) -> Future[_Outcome[R]]:

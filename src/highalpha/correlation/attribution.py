@@ -33,6 +33,7 @@ error. For each coefficient this module answers "between alpha 25 and 50 deg the
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -390,6 +391,31 @@ def _read_only(values: ArrayLike) -> NDArray[np.float64]:
     return view
 
 
+#: The sums an :class:`Attribution` accumulates (all zero until slices are added).
+_SUMS = (
+    "sums",
+    "stats",
+    "lagged",
+    "grams",
+    "moments",
+    "cross",
+    "region_moments",
+    "sensitivity_lags",
+    "sensitivity_sums",
+)
+
+
+@dataclass(frozen=True)
+class AttributionSums:
+    """The sums of an :class:`Attribution` (:meth:`Attribution.partial`), sparse: per sum,
+    the flat positions of its non-zero entries and their values (a record visits a few bins
+    and alpha cells, so these are a small part of the accumulators)."""
+
+    coefficient: str
+    shapes: tuple[tuple[int, ...], ...]
+    entries: tuple[tuple[NDArray[np.int64], NDArray[np.float64]], ...]
+
+
 class Attribution:
     """Accumulates one coefficient's residual statistics over chunks of slices.
 
@@ -481,6 +507,32 @@ class Attribution:
             self.sensitivity_sums,
             np.asarray(lag_rows, np.bool_),
         )
+
+    def partial(self) -> AttributionSums:
+        """Everything added so far, as sums another attribution can :meth:`merge`."""
+        entries = []
+        for name in _SUMS:
+            flat = getattr(self, name).reshape(-1)
+            where = np.flatnonzero(flat)
+            entries.append((where, flat[where]))
+        shapes = tuple(getattr(self, name).shape for name in _SUMS)
+        return AttributionSums(self.coefficient, shapes, tuple(entries))
+
+    def merge(self, other: AttributionSums) -> None:
+        """Add another attribution's sums (of the same coefficient and model) to these.
+
+        No sum spans two chunks (a lag pairs slices of one chunk), so merging the records'
+        sums equals adding their slices, up to the order of the additions; merged in a fixed
+        order, the result is the same bits wherever the records were processed.
+        """
+        shapes = tuple(getattr(self, name).shape for name in _SUMS)
+        if other.coefficient != self.coefficient or other.shapes != shapes:
+            raise ValueError(
+                f"sums of {other.coefficient} cannot be merged into an attribution of "
+                f"{self.coefficient} (another coefficient or model)"
+            )
+        for name, (where, values) in zip(_SUMS, other.entries, strict=True):
+            getattr(self, name).reshape(-1)[where] += values
 
     def copy_lags(self, component: int, source: Attribution, source_component: int) -> None:
         """Set one component's lagged sensitivity products to those of another attribution's.

@@ -36,6 +36,7 @@ from highalpha.aero.model import ModelInputError
 from highalpha.aircraft import AircraftData
 from highalpha.correlation.attribution import (
     Attribution,
+    AttributionSums,
     Finding,
     sensitivity_model,
     structural_mask,
@@ -159,26 +160,28 @@ def compare_extraction(
 
     ``extraction`` is an :class:`~highalpha.identification.Extraction` (or anything with
     ``time``, ``coefficients``, ``uncertainty``, ``state`` and ``valid``). With ``campaign``,
-    the record's slices are also added to those pooled accumulators (under ``lock``).
+    the record's attribution sums are also merged into those pooled attributions (under
+    ``lock``).
     """
-    result, matrix = _compared(extraction, model, record_id)
+    result, sums = _compared(extraction, model, record_id)
     if campaign is not None:
-        assert result.slices is not None
         with lock or threading.Lock():
             for c in COEFFICIENTS:
-                campaign[c].add_matrix(*_campaign_chunk(result.slices, c), matrix)
+                campaign[c].merge(sums[c])
     return result
 
 
 def _compared(
     extraction: ExtractedSlices, model: AeroModel, record_id: str
-) -> tuple[RecordResult, NDArray[np.float64]]:
-    """:func:`compare_extraction` without the campaign: the result and the sensitivity
-    matrix (components x slices) the campaign accumulators take with its slices."""
+) -> tuple[RecordResult, dict[str, AttributionSums]]:
+    """:func:`compare_extraction` without the campaign: the result and, per coefficient, the
+    record's attribution sums, which the campaign's attributions merge."""
     inputs, columns = _model_columns(extraction, model)
     matrix = _sensitivities(model, inputs, len(columns["time"]))
-    findings = {c: _attribute(c, model, columns, inputs, matrix) for c in COEFFICIENTS}
-    return RecordResult(record_id, pd.DataFrame(columns), findings), matrix
+    attributed = {c: _attribute(c, model, columns, inputs, matrix) for c in COEFFICIENTS}
+    findings = {c: finding for c, (finding, _) in attributed.items()}
+    sums = {c: partial for c, (_, partial) in attributed.items()}
+    return RecordResult(record_id, pd.DataFrame(columns), findings), sums
 
 
 def _model_columns(
@@ -241,14 +244,14 @@ def _attribute(
     columns: Mapping[str, NDArray[np.generic]],
     inputs: Mapping[str, NDArray[np.float64]],
     matrix: NDArray[np.float64],
-) -> Finding:
-    """One record's finding for one coefficient."""
+) -> tuple[Finding, AttributionSums]:
+    """One record's finding for one coefficient, and the sums it came from."""
     c = coefficient
     chunk = (columns[f"residual.{c}"], columns[f"sigma.{c}"], inputs["alpha"], inputs["beta"],
              matrix)  # fmt: skip
     accumulator = Attribution(c, model)
     accumulator.add_matrix(*chunk)
-    return accumulator.finding()
+    return accumulator.finding(), accumulator.partial()
 
 
 def _coefficient_columns(columns: Iterable[str], coefficient: str) -> list[str]:
@@ -306,9 +309,9 @@ def _overdrive_one(
         AeroModel, Callable[[OverdriveItem], ExtractedSlices] | None, AircraftData | str | None
     ],
     entry: tuple[str, OverdriveItem],
-) -> tuple[RecordResult, NDArray[np.float64] | None]:
-    """One record in a worker: its result, and the sensitivity matrix the campaign
-    accumulators take with its slices (the caller adds them in record order)."""
+) -> tuple[RecordResult, dict[str, AttributionSums] | None]:
+    """One record in a worker: its result, and its attribution sums per coefficient (the
+    caller merges them into the campaign's in record order)."""
     model, extract, aircraft = shared
     identifier, item = entry
     try:
@@ -415,31 +418,20 @@ def overdrive(
 
 def _pooled(
     model: AeroModel,
-    outputs: list[tuple[RecordResult, NDArray[np.float64] | None]],
+    outputs: list[tuple[RecordResult, dict[str, AttributionSums] | None]],
     coefficients: Sequence[str],
 ) -> dict[str, Finding]:
-    """The campaign findings of ``coefficients``: each accumulator takes the records' slices in
-    record order, whatever finished first, so the findings are the same bit for bit on every
-    executor; a thread per coefficient (the accumulation kernel releases the interpreter
-    lock)."""
-    added = [(r.slices, m) for r, m in outputs if m is not None and r.slices is not None]
-
-    def finding(c: str) -> Finding:
+    """The campaign findings of ``coefficients``: each attribution merges the records' sums
+    (computed where the records were) in record order, whatever finished first, so the
+    findings are the same bit for bit on every executor."""
+    added = [sums for result, sums in outputs if sums is not None and result.ok]
+    findings = {}
+    for c in coefficients:
         attribution = Attribution(c, model)
-        for slices, matrix in added:
-            attribution.add_matrix(*_campaign_chunk(slices, c), matrix)
-        return attribution.finding()
-
-    with ThreadPoolExecutor(max(1, min(len(coefficients), os.cpu_count() or 1))) as threads:
-        return dict(zip(coefficients, threads.map(finding, coefficients), strict=True))
-
-
-def _campaign_chunk(slices: pd.DataFrame, coefficient: str) -> tuple[NDArray[np.float64], ...]:
-    """Residual, sigma, alpha and beta of one record's slices, as compare_extraction adds them."""
-    return tuple(
-        slices[name].to_numpy(float)
-        for name in (f"residual.{coefficient}", f"sigma.{coefficient}", "alpha", "beta")
-    )
+        for sums in added:
+            attribution.merge(sums[c])
+        findings[c] = attribution.finding()
+    return findings
 
 
 def overdrive_edited(
@@ -514,20 +506,21 @@ def overdrive_edited(
 
     def one(
         item: tuple[RecordResult, tuple[dict, dict]],
-    ) -> tuple[RecordResult, NDArray[np.float64]]:
+    ) -> tuple[RecordResult, dict[str, AttributionSums]]:
         record, (inputs, columns) = item
         old = record.slices
         assert old is not None
         matrix = _sensitivities(base, inputs, len(old))
         findings = dict(record.findings)
+        sums = {}
         replaced: dict[str, NDArray[np.generic]] = {
             k: columns[k] for k in ("model_flags", "outside_envelope")
         }
         for c in ordered:
-            findings[c] = _attribute(c, model, columns, inputs, matrix)
+            findings[c], sums[c] = _attribute(c, model, columns, inputs, matrix)
             replaced |= {k: columns[k] for k in _coefficient_columns(columns, c)}
         slices = old.assign(**replaced)
-        return RecordResult(record.id, slices, findings, metadata=dict(record.metadata)), matrix
+        return RecordResult(record.id, slices, findings, metadata=dict(record.metadata)), sums
 
     with ThreadPoolExecutor(workers) as pool:
         outputs = list(pool.map(one, zip(records, evaluations, strict=True)))
