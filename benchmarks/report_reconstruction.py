@@ -10,8 +10,10 @@ within 2 and 3 of its own 1-sigma of the injected truth, and the spread of the n
 (1 for a correct sigma), also per test point (a bias of the estimates shows as a mean away from 0,
 a bound too small as a spread above 1); for the shifts, how often the record determines them and,
 where it does, the fraction within one sample of the injected delay. The last line is one JSON
-object. ``--realisations N`` per test point (default 20: 60 in all); ``--no-bias-correction``
-leaves the estimates' input-noise bias in (for the comparison). With exact Gaussian bounds the
+object. ``--realisations N`` per test point (default 20: 60 in all), from seed ``--first-seed``
+(default 0; the record's noise seed is 1000 plus it); ``--point`` (repeated) runs only those
+test points; ``--no-bias-correction`` leaves the estimates' input-noise bias in (for the
+comparison). With exact Gaussian bounds the
 fraction within 2 sigma is 0.9545 on average, with a binomial 1-sigma of
 ``sqrt(0.9545 * 0.0455 / n)`` over ``n`` realisations (0.027 for 60), which is printed with it.
 """
@@ -41,14 +43,21 @@ def main() -> None:
     parser.add_argument(
         "--no-bias-correction", action="store_true", help="keep the input-noise bias"
     )
+    parser.add_argument(
+        "--first-seed", type=int, default=0, help="realisation seeds start here (default 0)"
+    )
+    parser.add_argument(
+        "--point", action="append", choices=sorted(POINTS), help="only these test points"
+    )
     args = parser.parse_args()
+    points = {p: POINTS[p] for p in args.point} if args.point else POINTS
     z: dict[str, list[float]] = {}
     z_point: dict[str, dict[str, list[float]]] = {}
     shift_ok: dict[str, list[bool]] = {}
     shift_determined: dict[str, list[bool]] = {}
     started = time.perf_counter()
-    for point, what in POINTS.items():
-        for seed in range(args.realisations):
+    for point, what in points.items():
+        for seed in range(args.first_seed, args.first_seed + args.realisations):
             record = rerecord(
                 bundled_campaign() / point, 1000 + seed, bias=BIAS, scale=SCALE, shift=SHIFT
             )
