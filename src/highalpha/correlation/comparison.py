@@ -424,7 +424,7 @@ def _pooled(
     """The campaign findings of ``coefficients``: each attribution merges the records' sums
     (computed where the records were) in record order, whatever finished first, so the
     findings are the same bit for bit on every executor."""
-    added = [sums for result, sums in outputs if sums is not None and result.ok]
+    added = [sums for _, sums in outputs if sums is not None]  # None: the record failed
     findings = {}
     for c in coefficients:
         attribution = Attribution(c, model)

@@ -235,6 +235,30 @@ def trim(
         values.update(zip(unknowns, z, strict=True))
         return values
 
+    def state_at(
+        alpha: float,
+        beta: float,
+        euler: tuple[float, ...],
+        rates: tuple[float, ...],
+        throttle: float,
+    ) -> NDArray:
+        """The vehicle state at the trim's flight condition (angles in rad)."""
+        velocity = (
+            airspeed_ft_s * math.cos(alpha) * math.cos(beta),
+            airspeed_ft_s * math.sin(beta),
+            airspeed_ft_s * math.sin(alpha) * math.cos(beta),
+        )
+        return initial_state_from_flight(
+            solve_vehicle,
+            altitude_ft=altitude_ft,
+            velocity_body_ft_s=velocity,
+            euler_rad=euler,
+            body_rates_rad_s=rates,
+            power_percent=float(commanded_power(throttle)),
+            latitude_deg=latitude_deg,
+            longitude_deg=longitude_deg,
+        )
+
     def build(values: dict[str, float]) -> tuple[NDArray, NDArray, float, tuple]:
         alpha = math.radians(values["alpha"])
         beta = math.radians(values["beta"])
@@ -245,22 +269,8 @@ def trim(
             psi_dot * math.sin(phi) * math.cos(theta),
             psi_dot * math.cos(phi) * math.cos(theta),
         )
-        velocity = (
-            airspeed_ft_s * math.cos(alpha) * math.cos(beta),
-            airspeed_ft_s * math.sin(beta),
-            airspeed_ft_s * math.sin(alpha) * math.cos(beta),
-        )
         throttle = float(values["throttle"])
-        state = initial_state_from_flight(
-            solve_vehicle,
-            altitude_ft=altitude_ft,
-            velocity_body_ft_s=velocity,
-            euler_rad=(phi, theta, psi),
-            body_rates_rad_s=rates,
-            power_percent=float(commanded_power(throttle)),
-            latitude_deg=latitude_deg,
-            longitude_deg=longitude_deg,
-        )
+        state = state_at(alpha, beta, (phi, theta, psi), rates, throttle)
         if lef_deg is None:
             lef = float(lef_schedule_deg(fcs_params, values["alpha"], qbar, ps)[1])
         else:
@@ -313,19 +323,8 @@ def trim(
         # solution, so that the trim compiles no other kernel
         states = np.stack(
             [
-                initial_state_from_flight(
-                    solve_vehicle,
-                    altitude_ft=altitude_ft,
-                    velocity_body_ft_s=(
-                        airspeed_ft_s * math.cos(math.radians(a)),
-                        0.0,
-                        airspeed_ft_s * math.sin(math.radians(a)),
-                    ),
-                    euler_rad=(0.0, math.radians(a) + gamma, psi),
-                    body_rates_rad_s=(0.0, 0.0, 0.0),
-                    power_percent=float(commanded_power(0.0)),
-                    latitude_deg=latitude_deg,
-                    longitude_deg=longitude_deg,
+                state_at(
+                    math.radians(a), 0.0, (0.0, math.radians(a) + gamma, psi), (0.0, 0.0, 0.0), 0.0
                 )
                 for a in grid
             ]
