@@ -8,6 +8,8 @@ run itself and the tolerance is zero (the bytes of every float array). The clust
 
 from __future__ import annotations
 
+import os
+import pickle
 import types
 from collections.abc import Iterator
 from concurrent.futures import Executor
@@ -179,6 +181,71 @@ def test_default_batches_are_guided(pool) -> None:
     map_batches(_spread, range(24), SerialExecutor(), progress=done.append)
     sizes = np.diff([0, *done])  # the batches as they were reported done, in any order
     assert sorted(sizes.tolist(), reverse=True) == [12, 6, 3, 2, 1] and done[-1] == 24
+
+
+def _shifted(shared: np.ndarray, k: int) -> float:
+    import time
+
+    time.sleep(0.02)  # long enough for every worker of the pool to take some items
+    return float(shared[k] + k)
+
+
+class _Counting(Executor):
+    """Passes every task to ``inner`` and keeps the size of what it sends; claims ``workers``
+    workers, whatever ``inner`` has."""
+
+    def __init__(self, inner: Executor, workers: int) -> None:
+        self.inner, self.workers, self.sent = inner, workers, []
+
+    def submit(self, fn, /, *args, **kwargs):
+        self.sent.append(len(pickle.dumps((fn, args, kwargs), protocol=pickle.HIGHEST_PROTOCOL)))
+        return self.inner.submit(fn, *args, **kwargs)
+
+
+@pytest.mark.parametrize(("processes", "claimed"), [(2, 2), (3, 1)])
+def test_the_shared_object_travels_once_per_worker(processes: int, claimed: int) -> None:
+    """A shared object of 400 kB goes with the first batch each worker can take, not with all
+    24. A pool of three claiming one worker gets it with one batch: the two processes that got
+    no copy answer so, and each batch they answered is sent again with it. The results are the
+    same either way."""
+    shared = np.random.default_rng(7).standard_normal(50_000)
+    expected = [float(shared[k] + k) for k in range(24)]
+    with resolve_executor(processes) as inner:
+        counting = _Counting(inner, claimed)
+        got = map_batches(_shifted, range(24), counting, 1, shared=shared)
+    assert got == expected
+    light = [n for n in counting.sent if n <= shared.nbytes]
+    assert all(n < 1_000 for n in light)  # a digest instead
+    resent = len(counting.sent) - 24
+    if processes == claimed:
+        # one worker may take batches before the other takes its first; then a few go again
+        assert resent <= 8 and len(light) >= 16
+    else:
+        assert resent >= 1 and len(counting.sent) - len(light) >= 1 + resent
+
+
+def _frame_of(k: int) -> pd.DataFrame:
+    """A result of 1.2 MB: a frame of seeded columns, a flag and a small array beside it."""
+    rng = np.random.default_rng(k)
+    frame = pd.DataFrame(rng.standard_normal((1_500, 100)), columns=[f"c{j}" for j in range(100)])
+    return frame.assign(flag=rng.random(1_500) > 0.5, small=np.arange(1_500) % 7)
+
+
+def test_large_results_come_back_through_memory_files_bit_for_bit() -> None:
+    """A local pool's large results come back through its folder of memory-backed files (when
+    the system has one) instead of its pipe: the same bytes, writeable, aligned, and nothing
+    left in the folder after the call or on disk after the pool."""
+    reference = [_frame_of(k) for k in range(6)]
+    with resolve_executor(2) as executor:
+        spool = executor.spool
+        got = map_batches(_frame_of, range(6), executor, 2)
+        left = sorted(os.listdir(spool)) if spool is not None else []
+    assert all(same_frames(a, b) for a, b in zip(reference, got, strict=True))
+    assert got[3]["c7"].to_numpy(copy=False).flags.aligned
+    got[3].iloc[0, 7] = 5.0  # the user's to change: a private mapping of the file
+    assert got[3]["c7"].iloc[0] == 5.0 and reference[3]["c7"].iloc[0] != 5.0
+    if spool is not None:
+        assert left == [] and not os.path.exists(spool)
 
 
 def test_executor_choices_are_checked() -> None:

@@ -7,8 +7,10 @@ work failed.
 
 Items and the ``shared`` object travel by pickle, so they are plain data (paths, arrays,
 records, models), never open files or closures. ``shared`` (a model, settings) is pickled once
-per call and unpickled once per worker process: each worker keeps it, keyed by its digest, for
-every batch of that call.
+per call and travels with only the first batch each worker can take (megabytes through a pipe
+cost milliseconds each time); each worker unpickles it once and keeps it, keyed by its digest,
+for every batch of that call and of later calls with the same object. A worker that gets a batch
+without it and does not hold it answers so, and the batch is sent again with it.
 
 Workers run compiled kernels from numba's file cache (``cache=True``, beside the sources): a
 worker loads them on its first batch and never compiles again unless the cache misses. Every
@@ -31,16 +33,22 @@ from __future__ import annotations
 import atexit
 import contextlib
 import hashlib
+import itertools
+import mmap
 import multiprocessing
 import os
 import pickle
+import shutil
 import sys
+import tempfile
 import threading
 import time
 import traceback
+import weakref
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed, wait
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Generic, ParamSpec, TextIO, TypeVar
 
 import numba
@@ -129,23 +137,44 @@ def _environment(values: dict[str, str]) -> Iterator[None]:
                 os.environ[name] = value
 
 
+#: Where a local pool's workers leave large results: memory-backed files, when the system has
+#: them (Linux's ``/dev/shm``); elsewhere results go through the pool's pipe.
+SPOOL_ROOT = Path("/dev/shm")
+
+
 class LocalPool(ProcessPoolExecutor):
     """A pool of ``workers`` processes, spawned with single-threaded numerical libraries.
 
     The workers start at once (one empty task each), so that they take
     :data:`WORKER_ENVIRONMENT`; this process's environment is restored after.
+
+    Results of more than :data:`SPOOL_MIN_BYTES` of arrays come back through a folder of
+    memory-backed files (:data:`SPOOL_ROOT`) instead of the pool's pipe: the worker writes the
+    arrays' bytes once and goes on, and this process maps the file, so the arrays are not copied
+    through the pipe four times (a pipe moved 0.2-0.4 GB/s, so a worker waited 5 ms per record
+    of Overdrive for 45 ms of work). The folder is removed when the pool shuts down.
     """
 
     def __init__(self, workers: int) -> None:
         super().__init__(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
         self.workers = workers
         self.start_method = "spawn"
+        self.spool: str | None = None
+        if SPOOL_ROOT.is_dir() and os.access(SPOOL_ROOT, os.W_OK):
+            self.spool = tempfile.mkdtemp(prefix="highalpha-pool-", dir=SPOOL_ROOT)
+            self._remove_spool = weakref.finalize(self, shutil.rmtree, self.spool, True)
         # a spawn pool starts a worker per task submitted while none is idle: one empty task
         # per worker starts them all now, inside the environment
         with _environment(WORKER_ENVIRONMENT):
             started = [self.submit(int) for _ in range(workers)]
         for future in started:
             future.result()
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        """Stop the workers and remove the folder of their results."""
+        super().shutdown(wait=wait, cancel_futures=cancel_futures)
+        if self.spool is not None:
+            self._remove_spool()
 
 
 class _ClientExecutor(Executor):
@@ -288,6 +317,8 @@ class BatchStats:
 
 
 _SHARED: dict[str, object] = {}
+#: This process, as a worker: told apart from every other process of a pool or a cluster.
+_WORKER = f"{os.getpid()}-{os.urandom(8).hex()}"
 
 
 def _compilations() -> int:
@@ -296,12 +327,74 @@ def _compilations() -> int:
 
 
 def _shared_object(key: str, payload: bytes | None) -> object:
-    if payload is None:
+    if not key:
         return None
     if key not in _SHARED:
         _SHARED.clear()  # one call's shared object at a time: a model is megabytes
         _SHARED[key] = pickle.loads(payload)
     return _SHARED[key]
+
+
+#: Results with fewer bytes of arrays than this travel inside the pickle.
+SPOOL_MIN_BYTES = 1 << 18
+#: Smaller arrays stay inside the pickle (a mapped array costs more than copying a small one).
+SPOOL_MIN_ARRAY_BYTES = 1 << 14
+_SPOOLED = itertools.count()
+
+
+@dataclass
+class _Spooled:
+    """A result left in a file by its worker: its pickle without the arrays' bytes, the file
+    of those bytes (each at a multiple of 64 bytes, so that the arrays are aligned) and their
+    sizes."""
+
+    head: bytes
+    path: str
+    sizes: list[int]
+
+
+def _spooled(result: object, folder: str) -> object:
+    """``result``, or a :class:`_Spooled` of it in ``folder`` if it holds enough array bytes
+    (a failed write falls back to the pipe)."""
+    raws: list[memoryview] = []
+
+    def large(buffer: pickle.PickleBuffer) -> bool:  # False: out of the pickle, in the file
+        raw = buffer.raw()
+        if raw.nbytes < SPOOL_MIN_ARRAY_BYTES:
+            return True
+        raws.append(raw)
+        return False
+
+    head = pickle.dumps(result, protocol=5, buffer_callback=large)
+    if sum(raw.nbytes for raw in raws) < SPOOL_MIN_BYTES:
+        return result
+    path = os.path.join(folder, f"{_WORKER}-{next(_SPOOLED)}")
+    try:
+        with open(path, "wb") as file:
+            for raw in raws:
+                file.write(raw)
+                file.write(bytes(-raw.nbytes % 64))
+    except OSError:  # the folder is full or gone: the pipe still works
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+        return result
+    return _Spooled(head, path, [raw.nbytes for raw in raws])
+
+
+def _unspooled(result: object) -> object:
+    """The result a worker spooled, its arrays on a private mapping of the file (which is then
+    removed; the memory goes when the last array does)."""
+    if not isinstance(result, _Spooled):
+        return result
+    with open(result.path, "rb") as file:
+        mapped = mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_COPY)  # writeable, private
+    os.unlink(result.path)
+    whole = memoryview(mapped)
+    views, offset = [], 0
+    for size in result.sizes:
+        views.append(whole[offset : offset + size])
+        offset += size + (-size % 64)
+    return pickle.loads(result.head, buffers=views)
 
 
 @dataclass
@@ -310,6 +403,10 @@ class _Outcome(Generic[R]):
     failed: tuple[int, str, str] | None  # position in the batch, one line, traceback
     seconds: float
     compilations: int
+    #: The batch came without the shared object, which this worker does not hold: send it.
+    missing: bool = False
+    #: The process that ran the batch (one per process, whatever the executor calls it).
+    worker: str = ""
 
 
 def _run_batch(
@@ -318,9 +415,14 @@ def _run_batch(
     key: str,
     payload: bytes | None,
     in_process: bool,
+    spool: str | None = None,
 ) -> _Outcome[R]:
-    """One batch in a worker: ``fn`` over its items until one fails."""
+    """One batch in a worker: ``fn`` over its items until one fails (``key`` non-empty: with
+    the shared object of that digest, ``payload`` its pickle or None if not sent; ``spool``:
+    the folder for large results)."""
     global _IN_WORKER
+    if key and payload is None and not in_process and key not in _SHARED:
+        return _Outcome([], None, 0.0, 0, missing=True, worker=_WORKER)
     compiled_before = _compilations()
     if not in_process:
         _IN_WORKER = True
@@ -337,7 +439,9 @@ def _run_batch(
             failed = (k, f"{type(error).__name__}: {line}".rstrip(": "), traceback.format_exc())
             break
     seconds = time.perf_counter() - started
-    return _Outcome(results, failed, seconds, _compilations() - compiled_before)
+    if spool is not None:
+        results = [_spooled(result, spool) for result in results]
+    return _Outcome(results, failed, seconds, _compilations() - compiled_before, worker=_WORKER)
 
 
 def _batch_starts(n: int, workers: int, batch_size: int | None, alone: int) -> list[int]:
@@ -416,39 +520,68 @@ def map_batches(
     else:
         payload = pickle.dumps(shared, protocol=pickle.HIGHEST_PROTOCOL)
         key = hashlib.sha256(payload).hexdigest()
-    cold = not in_process and len(work) > 1 and bool(kernels) and executor_workers(executor) > 1
+    workers = executor_workers(executor)
+    cold = not in_process and len(work) > 1 and bool(kernels) and workers > 1
     cold = cold and not all(compilation.kernel_cached(k) for k in kernels)
     # On a cold cache every worker would compile the same kernels at once: one item goes
     # first, alone, and the others load what it left in the cache.
-    starts = _batch_starts(len(work), executor_workers(executor), batch_size, 1 if cold else 0)
+    starts = _batch_starts(len(work), workers, batch_size, 1 if cold else 0)
     stops = [*starts[1:], len(work)]
 
-    def submit(k: int) -> Future[_Outcome[R]]:
-        return executor.submit(_run_batch, fn, work[starts[k] : stops[k]], key, payload, in_process)
+    # The shared object goes with a batch until every worker is known to hold it (or one is
+    # on its way to each). At most two batches per worker are in flight: a worker without it
+    # answers a batch without it at once and would otherwise run through the whole queue.
+    holders: set[str] = set()
+    spool = executor.spool if isinstance(executor, LocalPool) else None  # one machine
+    pending: dict[Future[_Outcome[R]], tuple[int, bool]] = {}
 
-    futures = {submit(0): starts[0]} if cold else {}
+    def submit(k: int, heavy: bool | None = None) -> None:
+        if heavy is None:
+            carried = sum(with_payload for _, with_payload in pending.values())
+            heavy = bool(key) and len(holders) + carried < workers
+        sent = payload if heavy or in_process else None
+        batch = work[starts[k] : stops[k]]
+        future = executor.submit(_run_batch, fn, batch, key, sent, in_process, spool)
+        pending[future] = (k, heavy)
+
+    upcoming = iter(range(len(starts)))
     if cold:
-        wait(list(futures))
-    futures.update({submit(k): starts[k] for k in range(len(futures), len(starts))})
+        submit(next(upcoming), True)
+        wait(list(pending))
+    for k in upcoming:
+        submit(k)
+        if len(pending) >= 2 * workers:
+            break
     outcomes: dict[int, _Outcome[R]] = {}
     done = 0
     try:
-        for future in as_completed(futures):
-            start = futures[future]
-            outcome = future.result()
-            outcomes[start] = outcome
-            done += len(outcome.results)
-            if outcome.failed is not None:
+        while pending:
+            finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            for future in finished:
+                k, _ = pending.pop(future)
+                outcome = future.result()
+                if outcome.missing:
+                    submit(k, True)
+                    continue
+                holders.add(outcome.worker)
+                outcome.results = [_unspooled(result) for result in outcome.results]
+                outcomes[starts[k]] = outcome
+                done += len(outcome.results)
+                if outcome.failed is None and progress is not None:
+                    progress(done)
+            if any(o.failed is not None for o in outcomes.values()):
                 break
-            if progress is not None:
-                progress(done)
+            for k in upcoming:
+                submit(k)
+                if len(pending) >= 2 * workers:
+                    break
     except BaseException:
-        for future in futures:
+        for future in pending:
             future.cancel()
         raise
     failures = [(s, o.failed) for s, o in sorted(outcomes.items()) if o.failed is not None]
     if failures:
-        for future in futures:
+        for future in pending:
             future.cancel()
         start, (position, line, detail) = failures[0]
         raise BatchError(f"{label[start + position]}: {line}", detail)

@@ -593,58 +593,60 @@ class Attribution:
     def _bins(self, weights: np.ndarray, threshold: float) -> list[dict[str, JsonValue]]:
         """Bins of at least :data:`MIN_BIN_SLICES` slices: the mean residual and each
         component's constant correction, with coloured standard errors and their tests."""
-        bins = []
         normalised = weights / weights[0] if weights[0] > 0 else np.ones(1)
         floor = self.floor
-        for index in np.flatnonzero(self.stats[0] >= MIN_BIN_SLICES):
-            n, total, squares, variance = self.stats[:, index]
-            mean = total / n
-            scatter = max(squares / n - mean * mean, 0.0) * n / max(n - 1, 1)
-            # per-slice variance: the scatter about the bin mean or the extraction's stated
-            # uncertainty, whichever is larger; correlated slices (the pooled autocorrelation
-            # over pairs within the bin) make a mean's variance larger or smaller than n of them
-            spread = max(scatter, variance / n)
-            pairs = self.lagged[2, index, 1 : normalised.size]
-            factor = max(1.0, n + 2.0 * float(normalised[1:] @ pairs))
-            # the extraction's systematic errors are no noise: a third of the accuracy floor is
-            # counted as their 1-sigma (so that a bin needs more than the floor and its noise)
-            error = float(np.hypot(np.sqrt(spread * factor) / n, floor / 3.0))
-            offset = bool(abs(mean) > max(threshold * error, floor))
-            # a component's constant correction over the bin: an error that follows a control
-            # or a rate (zero on average) shows there and not in the mean
-            best, best_z, best_sign = None, 0.0, 0.0
-            for j in range(len(self.keys)):
-                q = self.cross[index, j, j]
-                if not q > 0:
-                    continue
-                lagged = self.sensitivity_lags[index, j]
-                middle = lagged[0] + 2.0 * float(normalised[1:] @ lagged[1 : normalised.size])
-                correction = self.region_moments[index, j] / q
-                rms = np.sqrt(q / n)  # the sensitivity's RMS over the bin
-                # the floor (and the systematic term) of an offset for a sensitivity that does
-                # not average out, the lower one of errors that follow a control or a rate
-                share = min(abs(self.sensitivity_sums[index, j]) / n / rms, 1.0)
-                own = floor * (FOLLOWS_FLOOR + (1.0 - FOLLOWS_FLOOR) * share)
-                effect_error = np.hypot(
-                    np.sqrt(spread * max(middle, lagged[0] / n)) / q * rms, share * floor / 3.0
-                )
-                effect = abs(correction) * rms
-                z = effect / effect_error
-                if effect > own and z > threshold and z > best_z:
-                    best, best_z, best_sign = j, float(z), float(np.sign(correction))
-            a, b = divmod(int(index), _N_BETA_BINS)
+        lags = normalised.size
+        index = np.flatnonzero(self.stats[0] >= MIN_BIN_SLICES)
+        n, total, squares, variance = self.stats[:, index]
+        mean = total / n
+        scatter = np.maximum(squares / n - mean * mean, 0.0) * n / np.maximum(n - 1, 1)
+        # per-slice variance: the scatter about the bin mean or the extraction's stated
+        # uncertainty, whichever is larger; correlated slices (the pooled autocorrelation over
+        # pairs within the bin) make a mean's variance larger or smaller than n of them
+        spread = np.maximum(scatter, variance / n)
+        factor = np.maximum(1.0, n + 2.0 * (self.lagged[2, index, 1:lags] @ normalised[1:]))
+        # the extraction's systematic errors are no noise: a third of the accuracy floor is
+        # counted as their 1-sigma (so that a bin needs more than the floor and its noise)
+        error = np.hypot(np.sqrt(spread * factor) / n, floor / 3.0)
+        offset = np.abs(mean) > np.maximum(threshold * error, floor)
+        # a component's constant correction over a bin: an error that follows a control or a
+        # rate (zero on average) shows there and not in the mean (bins x components)
+        q = np.diagonal(self.cross[index], axis1=1, axis2=2)
+        lagged = self.sensitivity_lags[index]
+        middle = lagged[..., 0] + 2.0 * (lagged[..., 1:lags] @ normalised[1:])
+        with np.errstate(divide="ignore", invalid="ignore"):  # q = 0: no sensitivity
+            correction = self.region_moments[index] / q
+            rms = np.sqrt(q / n[:, None])  # the sensitivity's RMS over the bin
+            # the floor (and the systematic term) of an offset for a sensitivity that does not
+            # average out, the lower one of errors that follow a control or a rate
+            share = np.minimum(np.abs(self.sensitivity_sums[index]) / n[:, None] / rms, 1.0)
+            own = floor * (FOLLOWS_FLOOR + (1.0 - FOLLOWS_FLOOR) * share)
+            noise = np.sqrt(spread[:, None] * np.maximum(middle, lagged[..., 0] / n[:, None]))
+            effect_error = np.hypot(noise / q * rms, share * floor / 3.0)
+            effect = np.abs(correction) * rms
+            z = effect / effect_error
+        follows = (q > 0) & (effect > own) & (z > threshold)
+        # the first of equal ones (a model without components: none)
+        best = np.argmax(np.where(follows, z, -np.inf), axis=1) if follows.size else index * 0
+        bins = []
+        for k, flat in enumerate(index.tolist()):
+            a, b = divmod(flat, _N_BETA_BINS)
+            j = int(best[k]) if follows[k].any() else None
+            sign = (
+                np.sign(mean[k]) if offset[k] else 0.0 if j is None else np.sign(correction[k, j])
+            )
             bins.append(
                 {
                     "index": (a, b),
                     "alpha": (float(ALPHA_BIN_EDGES[a]), float(ALPHA_BIN_EDGES[a + 1])),
                     "beta": (BETA_BIN_EDGES[b], BETA_BIN_EDGES[b + 1]),
-                    "n": int(n),
-                    "mean_residual": float(mean),
-                    "standard_error": error,
-                    "offset": offset,
-                    "follows": None if best is None else self.components[self.keys[best]].name,
-                    "significant": offset or best is not None,
-                    "sign": float(np.sign(mean)) if offset else best_sign,
+                    "n": int(n[k]),
+                    "mean_residual": float(mean[k]),
+                    "standard_error": float(error[k]),
+                    "offset": bool(offset[k]),
+                    "follows": None if j is None else self.components[self.keys[j]].name,
+                    "significant": bool(offset[k]) or j is not None,
+                    "sign": float(np.sign(sign)),
                 }
             )
         return bins
