@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import shutil
 import types
 from collections.abc import Iterator
 from concurrent.futures import Executor
@@ -246,6 +247,17 @@ def test_large_results_come_back_through_memory_files_bit_for_bit() -> None:
     assert got[3]["c7"].iloc[0] == 5.0 and reference[3]["c7"].iloc[0] != 5.0
     if spool is not None:
         assert left == [] and not os.path.exists(spool)
+
+
+def test_results_go_through_the_pipe_when_the_memory_files_cannot_be_written() -> None:
+    """The folder gone (a full or cleaned ``/dev/shm``): the same results, through the pipe."""
+    reference = [_frame_of(k) for k in range(3)]
+    with resolve_executor(2) as executor:
+        if executor.spool is None:
+            pytest.skip("no memory-backed folder on this system")
+        shutil.rmtree(executor.spool)
+        got = map_batches(_frame_of, range(3), executor, 1)
+    assert all(same_frames(a, b) for a, b in zip(reference, got, strict=True))
 
 
 def test_executor_choices_are_checked() -> None:

@@ -150,9 +150,9 @@ class LocalPool(ProcessPoolExecutor):
 
     Results of more than :data:`SPOOL_MIN_BYTES` of arrays come back through a folder of
     memory-backed files (:data:`SPOOL_ROOT`) instead of the pool's pipe: the worker writes the
-    arrays' bytes once and goes on, and this process maps the file, so the arrays are not copied
-    through the pipe four times (a pipe moved 0.2-0.4 GB/s, so a worker waited 5 ms per record
-    of Overdrive for 45 ms of work). The folder is removed when the pool shuts down.
+    arrays' bytes once and takes its next batch, and this process maps the file, instead of the
+    bytes being copied into a pickle, through the pipe in small pieces and out again while the
+    worker waits. The folder is removed when the pool shuts down.
     """
 
     def __init__(self, workers: int) -> None:
@@ -365,7 +365,10 @@ def _spooled(result: object, folder: str) -> object:
         raws.append(raw)
         return False
 
-    head = pickle.dumps(result, protocol=5, buffer_callback=large)
+    try:
+        head = pickle.dumps(result, protocol=5, buffer_callback=large)
+    except Exception:  # what only the pool's own pickler can take goes through the pipe
+        return result
     if sum(raw.nbytes for raw in raws) < SPOOL_MIN_BYTES:
         return result
     path = os.path.join(folder, f"{_WORKER}-{next(_SPOOLED)}")
