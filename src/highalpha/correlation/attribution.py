@@ -632,9 +632,7 @@ class Attribution:
         for k, flat in enumerate(index.tolist()):
             a, b = divmod(flat, _N_BETA_BINS)
             j = int(best[k]) if follows[k].any() else None
-            sign = (
-                np.sign(mean[k]) if offset[k] else 0.0 if j is None else np.sign(correction[k, j])
-            )
+            signed = mean[k] if offset[k] else 0.0 if j is None else correction[k, j]
             bins.append(
                 {
                     "index": (a, b),
@@ -646,7 +644,7 @@ class Attribution:
                     "offset": bool(offset[k]),
                     "follows": None if j is None else self.components[self.keys[j]].name,
                     "significant": bool(offset[k]) or j is not None,
-                    "sign": float(np.sign(sign)),
+                    "sign": float(np.sign(signed)),
                 }
             )
         return bins
