@@ -207,22 +207,27 @@ class _Counting(Executor):
 def test_the_shared_object_travels_once_per_worker(processes: int, claimed: int) -> None:
     """A shared object of 400 kB goes with the first batch each worker can take, not with all
     24. A pool of three claiming one worker gets it with one batch: the two processes that got
-    no copy answer so, and each batch they answered is sent again with it. The results are the
-    same either way."""
+    no copy answer so, and each batch they answered is sent again with it. A second call with
+    the same object sends it with no batch but those sent again. The results are the same."""
     shared = np.random.default_rng(7).standard_normal(50_000)
     expected = [float(shared[k] + k) for k in range(24)]
+    calls = []
     with resolve_executor(processes) as inner:
         counting = _Counting(inner, claimed)
-        got = map_batches(_shifted, range(24), counting, 1, shared=shared)
-    assert got == expected
-    light = [n for n in counting.sent if n <= shared.nbytes]
-    assert all(n < 1_000 for n in light)  # a digest instead
-    resent = len(counting.sent) - 24
+        for _ in range(2):
+            assert map_batches(_shifted, range(24), counting, 1, shared=shared) == expected
+            calls.append(counting.sent)
+            counting.sent = []
+    for sent in calls:
+        assert all(n < 1_000 for n in sent if n <= shared.nbytes)  # a digest instead
+    first, second = ([n > shared.nbytes for n in sent] for sent in calls)
+    resent = len(first) - 24
     if processes == claimed:
         # one worker may take batches before the other takes its first; then a few go again
-        assert resent <= 8 and len(light) >= 16
+        assert resent <= 8 and first.count(False) >= 16
     else:
-        assert resent >= 1 and len(counting.sent) - len(light) >= 1 + resent
+        assert resent >= 1 and first.count(True) >= 1 + resent
+    assert second.count(True) == len(second) - 24  # only with the batches sent again
 
 
 def _frame_of(k: int) -> pd.DataFrame:

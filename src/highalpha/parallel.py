@@ -9,8 +9,9 @@ Items and the ``shared`` object travel by pickle, so they are plain data (paths,
 records, models), never open files or closures. ``shared`` (a model, settings) is pickled once
 per call and travels with only the first batch each worker can take (megabytes through a pipe
 cost milliseconds each time); each worker unpickles it once and keeps it, keyed by its digest,
-for every batch of that call and of later calls with the same object. A worker that gets a batch
-without it and does not hold it answers so, and the batch is sent again with it.
+for every batch of that call and of later calls with the same object (which send it to no
+worker known to hold it). A worker that gets a batch without it and does not hold it answers
+so, and the batch is sent again with it.
 
 Workers run compiled kernels from numba's file cache (``cache=True``, beside the sources): a
 worker loads them on its first batch and never compiles again unless the cache misses. Every
@@ -447,6 +448,28 @@ def _run_batch(
     return _Outcome(results, failed, seconds, _compilations() - compiled_before, worker=_WORKER)
 
 
+#: Per executor, the digest of the last shared object it was sent and the workers that hold it.
+_HOLDERS: weakref.WeakKeyDictionary[Executor, tuple[str, frozenset[str]]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def _known_holders(executor: Executor, key: str) -> set[str]:
+    """The workers of ``executor`` known to hold the shared object of digest ``key`` (from an
+    earlier call: a later call with the same model sends it to none of them again)."""
+    try:
+        known_key, known = _HOLDERS.get(executor, ("", frozenset()))
+    except TypeError:  # an executor without weak references: nothing is known
+        return set()
+    return set(known) if key and known_key == key else set()
+
+
+def _remember_holders(executor: Executor, key: str, holders: set[str]) -> None:
+    if key:
+        with contextlib.suppress(TypeError):
+            _HOLDERS[executor] = (key, frozenset(holders))
+
+
 def _batch_starts(n: int, workers: int, batch_size: int | None, alone: int) -> list[int]:
     """Where each batch of ``n`` items starts: ``alone`` items first, one per batch, then
     batches of ``batch_size``, or (None) guided: each batch takes ``1 / (2 workers)`` of the
@@ -534,7 +557,7 @@ def map_batches(
     # The shared object goes with a batch until every worker is known to hold it (or one is
     # on its way to each). At most two batches per worker are in flight: a worker without it
     # answers a batch without it at once and would otherwise run through the whole queue.
-    holders: set[str] = set()
+    holders = _known_holders(executor, key)
     spool = executor.spool if isinstance(executor, LocalPool) else None  # one machine
     pending: dict[Future[_Outcome[R]], tuple[int, bool]] = {}
 
@@ -582,6 +605,7 @@ def map_batches(
         for future in pending:
             future.cancel()
         raise
+    _remember_holders(executor, key, holders)
     failures = [(s, o.failed) for s, o in sorted(outcomes.items()) if o.failed is not None]
     if failures:
         for future in pending:
