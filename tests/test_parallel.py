@@ -13,7 +13,7 @@ import pickle
 import shutil
 import types
 from collections.abc import Iterator
-from concurrent.futures import Executor
+from concurrent.futures import Executor, ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
@@ -228,6 +228,18 @@ def test_the_shared_object_travels_once_per_worker(processes: int, claimed: int)
     else:
         assert resent >= 1 and first.count(True) >= 1 + resent
     assert second.count(True) == len(second) - 24  # only with the batches sent again
+
+
+def test_an_executor_that_does_not_say_its_workers_gets_every_batch_at_once() -> None:
+    """An executor without a worker count (a thread pool of 6 here, on any machine) gets each
+    batch with the shared object (no worker can be known to hold it), and no batch again."""
+    shared = np.random.default_rng(7).standard_normal(50_000)
+    with ThreadPoolExecutor(6) as threads:
+        counting = _Counting(threads, 0)
+        del counting.workers
+        got = map_batches(_shifted, range(12), counting, 1, shared=shared)
+    assert got == [float(shared[k] + k) for k in range(12)]
+    assert len(counting.sent) == 12 and all(n > shared.nbytes for n in counting.sent)
 
 
 def _frame_of(k: int) -> pd.DataFrame:

@@ -276,13 +276,18 @@ def executor_scope(executor: Executor | None, workers: int | None = None) -> Ite
 
 def executor_workers(executor: Executor) -> int:
     """How many tasks ``executor`` runs at once (the machine's cores when it does not say)."""
+    return _stated_workers(executor) or default_workers()
+
+
+def _stated_workers(executor: Executor) -> int | None:
+    """How many tasks ``executor`` says it runs at once (None: it does not say)."""
     workers = getattr(executor, "workers", None)
     if isinstance(workers, int) and workers >= 1:
         return workers
     client = getattr(executor, "_client", None)  # distributed's own ClientExecutor
     if client is not None:
         return max(sum(client.nthreads().values()), 1)
-    return default_workers()
+    return None
 
 
 def progress_lines(
@@ -556,7 +561,11 @@ def map_batches(
 
     # The shared object goes with a batch until every worker is known to hold it (or one is
     # on its way to each). At most two batches per worker are in flight: a worker without it
-    # answers a batch without it at once and would otherwise run through the whole queue.
+    # answers a batch without it at once and would otherwise run through the whole queue. An
+    # executor that does not say how many workers it has gets every batch at once, each with
+    # the shared object.
+    stated = _stated_workers(executor) is not None
+    in_flight = 2 * workers if stated else len(starts)
     holders = _known_holders(executor, key)
     spool = executor.spool if isinstance(executor, LocalPool) else None  # one machine
     pending: dict[Future[_Outcome[R]], tuple[int, bool]] = {}
@@ -564,7 +573,7 @@ def map_batches(
     def submit(k: int, heavy: bool | None = None) -> None:
         if heavy is None:
             carried = sum(with_payload for _, with_payload in pending.values())
-            heavy = bool(key) and len(holders) + carried < workers
+            heavy = bool(key) and (len(holders) + carried < workers or not stated)
         sent = payload if heavy or in_process else None
         batch = work[starts[k] : stops[k]]
         future = executor.submit(_run_batch, fn, batch, key, sent, in_process, spool)
@@ -576,7 +585,7 @@ def map_batches(
         wait(list(pending))
     for k in upcoming:
         submit(k)
-        if len(pending) >= 2 * workers:
+        if len(pending) >= in_flight:
             break
     outcomes: dict[int, _Outcome[R]] = {}
     done = 0
@@ -599,7 +608,7 @@ def map_batches(
                 break
             for k in upcoming:
                 submit(k)
-                if len(pending) >= 2 * workers:
+                if len(pending) >= in_flight:
                     break
     except BaseException:
         for future in pending:
