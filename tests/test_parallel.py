@@ -230,7 +230,7 @@ def test_the_shared_object_travels_once_per_worker(processes: int, claimed: int)
     assert second.count(True) == len(second) - 24  # only with the batches sent again
 
 
-def test_an_executor_that_does_not_say_its_workers_gets_every_batch_at_once() -> None:
+def test_an_executor_that_does_not_say_its_workers_gets_it_with_every_batch() -> None:
     """An executor without a worker count (a thread pool of 6 here, on any machine) gets each
     batch with the shared object (no worker can be known to hold it), and no batch again."""
     shared = np.random.default_rng(7).standard_normal(50_000)
