@@ -8,6 +8,7 @@ run itself and the tolerance is zero (the bytes of every float array). The clust
 
 from __future__ import annotations
 
+import mmap
 import os
 import pickle
 import shutil
@@ -23,6 +24,7 @@ from typer.testing import CliRunner
 from highalpha.cli import app
 from highalpha.correlation.comparison import OverdriveResult, overdrive
 from highalpha.parallel import (
+    SPOOL_RESERVE_BYTES,
     BatchError,
     BatchStats,
     ExecutorError,
@@ -249,6 +251,16 @@ def _frame_of(k: int) -> pd.DataFrame:
     return frame.assign(flag=rng.random(1_500) > 0.5, small=np.arange(1_500) % 7)
 
 
+def _mapped(array: np.ndarray) -> bool:
+    """Whether ``array``'s memory is a mapped file."""
+    base: object = array
+    while base is not None:
+        if isinstance(base, mmap.mmap):
+            return True
+        base = base.obj if isinstance(base, memoryview) else getattr(base, "base", None)
+    return False
+
+
 def test_large_results_come_back_through_memory_files_bit_for_bit() -> None:
     """A local pool's large results come back through its folder of memory-backed files (when
     the system has one) instead of its pipe: the same bytes, writeable, aligned, and nothing
@@ -256,10 +268,16 @@ def test_large_results_come_back_through_memory_files_bit_for_bit() -> None:
     reference = [_frame_of(k) for k in range(6)]
     with resolve_executor(2) as executor:
         spool = executor.spool
+        if spool is not None:
+            stats = os.statvfs(spool)
+            room = stats.f_bavail * stats.f_frsize > SPOOL_RESERVE_BYTES + 10_000_000
         got = map_batches(_frame_of, range(6), executor, 2)
         left = sorted(os.listdir(spool)) if spool is not None else []
     assert all(same_frames(a, b) for a, b in zip(reference, got, strict=True))
-    assert got[3]["c7"].to_numpy(copy=False).flags.aligned
+    column = got[3]["c7"].to_numpy(copy=False)
+    assert column.flags.aligned
+    if spool is not None and room:
+        assert _mapped(column) and not _mapped(reference[3]["c7"].to_numpy(copy=False))
     got[3].iloc[0, 7] = 5.0  # the user's to change: a private mapping of the file
     assert got[3]["c7"].iloc[0] == 5.0 and reference[3]["c7"].iloc[0] != 5.0
     if spool is not None:

@@ -345,6 +345,10 @@ def _shared_object(key: str, payload: bytes | None) -> object:
 SPOOL_MIN_BYTES = 1 << 18
 #: Smaller arrays stay inside the pickle (a mapped array costs more than copying a small one).
 SPOOL_MIN_ARRAY_BYTES = 1 << 14
+#: Memory the spool leaves free in its folder's file system: a result that would leave less
+#: goes through the pipe (a container's 64 MB ``/dev/shm`` is never used; the mapped results
+#: hold their pages for as long as they live).
+SPOOL_RESERVE_BYTES = 1 << 30
 _SPOOLED = itertools.count()
 
 
@@ -375,8 +379,15 @@ def _spooled(result: object, folder: str) -> object:
         head = pickle.dumps(result, protocol=5, buffer_callback=large)
     except Exception:  # what only the pool's own pickler can take goes through the pipe
         return result
-    if sum(raw.nbytes for raw in raws) < SPOOL_MIN_BYTES:
+    size = sum(raw.nbytes for raw in raws)
+    if size < SPOOL_MIN_BYTES:
         return result
+    try:
+        folder_stats = os.statvfs(folder)
+    except OSError:
+        return result
+    if folder_stats.f_bavail * folder_stats.f_frsize - size < SPOOL_RESERVE_BYTES:
+        return result  # others need that memory too (a browser's shared memory, say)
     path = os.path.join(folder, f"{_WORKER}-{next(_SPOOLED)}")
     try:
         with open(path, "wb") as file:
