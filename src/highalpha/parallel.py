@@ -153,7 +153,8 @@ class LocalPool(ProcessPoolExecutor):
     memory-backed files (:data:`SPOOL_ROOT`) instead of the pool's pipe: the worker writes the
     arrays' bytes once and takes its next batch, and this process maps the file, instead of the
     bytes being copied into a pickle, through the pipe in small pieces and out again while the
-    worker waits. The folder is removed when the pool shuts down.
+    worker waits. The folder is removed when the pool shuts down. Results that would leave less
+    than :data:`SPOOL_RESERVE_BYTES` free there go through the pipe.
     """
 
     def __init__(self, workers: int) -> None:
