@@ -163,8 +163,9 @@ class LocalPool(ProcessPoolExecutor):
         self.start_method = "spawn"
         self.spool: str | None = None
         if SPOOL_ROOT.is_dir() and os.access(SPOOL_ROOT, os.W_OK):
-            self.spool = tempfile.mkdtemp(prefix="highalpha-pool-", dir=SPOOL_ROOT)
-            self._remove_spool = weakref.finalize(self, shutil.rmtree, self.spool, True)
+            with contextlib.suppress(OSError):  # no folder: the pipe
+                self.spool = tempfile.mkdtemp(prefix="highalpha-pool-", dir=SPOOL_ROOT)
+                self._remove_spool = weakref.finalize(self, shutil.rmtree, self.spool, True)
         # a spawn pool starts a worker per task submitted while none is idle: one empty task
         # per worker starts them all now, inside the environment
         with _environment(WORKER_ENVIRONMENT):
