@@ -295,6 +295,24 @@ def test_results_go_through_the_pipe_when_the_memory_files_cannot_be_written() -
     assert all(same_frames(a, b) for a, b in zip(reference, got, strict=True))
 
 
+def test_results_are_read_when_they_cannot_be_mapped(monkeypatch) -> None:
+    """Out of mappings (``mmap`` failing in this process): the same results, read instead."""
+
+    def no_more(*args: object, **kwargs: object) -> mmap.mmap:
+        raise OSError(12, "Cannot allocate memory")
+
+    reference = [_frame_of(k) for k in range(3)]
+    with resolve_executor(2) as executor:
+        if executor.spool is None:
+            pytest.skip("no memory-backed folder on this system")
+        monkeypatch.setattr(mmap, "mmap", no_more)
+        got = map_batches(_frame_of, range(3), executor, 1)
+        monkeypatch.undo()
+        left = os.listdir(executor.spool)
+    assert all(same_frames(a, b) for a, b in zip(reference, got, strict=True))
+    assert left == [] and not _mapped(got[1]["c7"].to_numpy(copy=False))
+
+
 def test_executor_choices_are_checked() -> None:
     assert isinstance(resolve_executor(1), SerialExecutor)
     for bad in (0, -2):

@@ -404,14 +404,18 @@ def _spooled(result: object, folder: str) -> object:
 
 
 def _unspooled(result: object) -> object:
-    """The result a worker spooled, its arrays on a private mapping of the file (which is then
-    removed; the memory goes when the last array does)."""
+    """The result a worker spooled, its arrays on a private (writeable) mapping of the file,
+    which is then removed: the memory goes when the last array does."""
     if not isinstance(result, _Spooled):
         return result
     with open(result.path, "rb") as file:
-        mapped = mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_COPY)  # writeable, private
+        try:
+            data: mmap.mmap | bytearray = mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_COPY)
+        except OSError:  # out of mappings (tens of thousands of results alive): read it
+            data = bytearray(os.fstat(file.fileno()).st_size)
+            file.readinto(data)
     os.unlink(result.path)
-    whole = memoryview(mapped)
+    whole = memoryview(data)
     views, offset = [], 0
     for size in result.sizes:
         views.append(whole[offset : offset + size])
