@@ -32,6 +32,7 @@ slower (docs/validation/scale.md).
 from __future__ import annotations
 
 import atexit
+import collections
 import contextlib
 import hashlib
 import itertools
@@ -577,13 +578,19 @@ def map_batches(
     stops = [*starts[1:], len(work)]
 
     # The shared object goes with a batch until every worker is known to hold it (or one is
-    # on its way to each). At most two batches per worker are in flight: a worker without it
-    # answers a batch without it at once and would otherwise run through the whole queue. An
-    # executor that does not say how many workers it has gets every batch at once, each with
-    # the shared object.
+    # on its way to each). Until then at most two batches per worker are in flight: a worker
+    # without it answers a batch without it at once and would otherwise run through the whole
+    # queue; after, every batch may be queued (a pause of this process does not idle the
+    # workers). An executor that does not say how many workers it has gets every batch at once,
+    # each with the shared object.
     stated = _stated_workers(executor) is not None
-    in_flight = 2 * workers if stated else len(starts)
     holders = _known_holders(executor, key)
+
+    def room() -> bool:
+        if not key or not stated or len(holders) >= workers:
+            return True
+        return len(pending) < 2 * workers
+
     spool = executor.spool if isinstance(executor, LocalPool) else None  # one machine
     pending: dict[Future[_Outcome[R]], tuple[int, bool]] = {}
 
@@ -596,14 +603,16 @@ def map_batches(
         future = executor.submit(_run_batch, fn, batch, key, sent, in_process, spool)
         pending[future] = (k, heavy)
 
-    upcoming = iter(range(len(starts)))
+    upcoming = collections.deque(range(len(starts)))  # batches not yet submitted
+
+    def refill() -> None:
+        while upcoming and room():
+            submit(upcoming.popleft())
+
     if cold:
-        submit(next(upcoming), True)
+        submit(upcoming.popleft(), True)
         wait(list(pending))
-    for k in upcoming:
-        submit(k)
-        if len(pending) >= in_flight:
-            break
+    refill()
     outcomes: dict[int, _Outcome[R]] = {}
     done = 0
     try:
@@ -623,10 +632,7 @@ def map_batches(
                     progress(done)
             if any(o.failed is not None for o in outcomes.values()):
                 break
-            for k in upcoming:
-                submit(k)
-                if len(pending) >= in_flight:
-                    break
+            refill()
     except BaseException:
         for future in pending:
             future.cancel()
