@@ -13,9 +13,9 @@ where it does, the fraction within one sample of the injected delay. The last li
 object. ``--realisations N`` per test point (default 20: 60 in all), from seed ``--first-seed``
 (default 0; the record's noise seed is 1000 plus it); ``--point`` (repeated) runs only those
 test points; ``--no-bias-correction`` leaves the estimates' input-noise bias in (for the
-comparison). With exact Gaussian bounds the
-fraction within 2 sigma is 0.9545 on average, with a binomial 1-sigma of
-``sqrt(0.9545 * 0.0455 / n)`` over ``n`` realisations (0.027 for 60), which is printed with it.
+comparison). With exact Gaussian bounds the fraction within 2 sigma is 0.9545 on average, with a
+binomial 1-sigma of ``sqrt(0.9545 * 0.0455 / n)`` over ``n`` realisations (0.027 for 60), which
+is printed with it.
 """
 
 from __future__ import annotations

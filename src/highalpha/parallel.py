@@ -569,7 +569,8 @@ def map_batches(
     else:
         payload = pickle.dumps(shared, protocol=pickle.HIGHEST_PROTOCOL)
         key = hashlib.sha256(payload).hexdigest()
-    workers = executor_workers(executor)
+    stated = _stated_workers(executor)  # asks a cluster's scheduler: once
+    workers = stated or default_workers()
     cold = not in_process and len(work) > 1 and bool(kernels) and workers > 1
     cold = cold and not all(compilation.kernel_cached(k) for k in kernels)
     # On a cold cache every worker would compile the same kernels at once: one item goes
@@ -583,21 +584,19 @@ def map_batches(
     # queue; after, every batch may be queued (a pause of this process does not idle the
     # workers). An executor that does not say how many workers it has gets every batch at once,
     # each with the shared object.
-    stated = _stated_workers(executor) is not None
     holders = _known_holders(executor, key)
-
-    def room() -> bool:
-        if not key or not stated or len(holders) >= workers:
-            return True
-        return len(pending) < 2 * workers
-
     spool = executor.spool if isinstance(executor, LocalPool) else None  # one machine
     pending: dict[Future[_Outcome[R]], tuple[int, bool]] = {}
+
+    def room() -> bool:
+        if not key or stated is None or len(holders) >= workers:
+            return True
+        return len(pending) < 2 * workers
 
     def submit(k: int, heavy: bool | None = None) -> None:
         if heavy is None:
             carried = sum(with_payload for _, with_payload in pending.values())
-            heavy = bool(key) and (len(holders) + carried < workers or not stated)
+            heavy = bool(key) and (stated is None or len(holders) + carried < workers)
         sent = payload if heavy or in_process else None
         batch = work[starts[k] : stops[k]]
         future = executor.submit(_run_batch, fn, batch, key, sent, in_process, spool)
@@ -615,8 +614,9 @@ def map_batches(
     refill()
     outcomes: dict[int, _Outcome[R]] = {}
     done = 0
+    failed = False
     try:
-        while pending:
+        while pending and not failed:
             finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
             for future in finished:
                 k, _ = pending.pop(future)
@@ -628,11 +628,11 @@ def map_batches(
                 outcome.results = [_unspooled(result) for result in outcome.results]
                 outcomes[starts[k]] = outcome
                 done += len(outcome.results)
+                failed = failed or outcome.failed is not None
                 if outcome.failed is None and progress is not None:
                     progress(done)
-            if any(o.failed is not None for o in outcomes.values()):
-                break
-            refill()
+            if not failed:
+                refill()
     except BaseException:
         for future in pending:
             future.cancel()

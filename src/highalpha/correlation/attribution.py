@@ -627,7 +627,11 @@ class Attribution:
             z = effect / effect_error
         follows = (q > 0) & (effect > own) & (z > threshold)
         # the first of equal ones (a model without components: none)
-        best = np.argmax(np.where(follows, z, -np.inf), axis=1) if follows.size else index * 0
+        best = (
+            np.argmax(np.where(follows, z, -np.inf), axis=1)
+            if follows.size
+            else np.zeros(index.size, np.int64)
+        )
         bins = []
         for k, flat in enumerate(index.tolist()):
             a, b = divmod(flat, _N_BETA_BINS)
