@@ -100,10 +100,27 @@ def test_a_shift_the_record_does_not_determine_is_held_and_does_not_bias() -> No
     assert result.estimates["q"].time_shift_determined is None
 
 
+def test_in_a_sideslip_sweep_the_beta_shift_is_found_and_the_held_alpha_shift_is_not() -> None:
+    # beta sweeps slowly: its one-sample delay is seen to a fraction of a sample (the integrated
+    # gyro noise weighted as such); alpha is held at 25 deg, so the rate of its model reading is
+    # mostly the integrated pitch-gyro noise, which must not pass for information on its delay
+    shift = {"alpha_vane": 2, "beta_vane": 1}
+    record = rerecord(bundled_campaign() / SWEEP, seed=41, bias=BIAS, scale=SCALE, shift=shift)
+    result = reconstruct(record)
+    dt = 1.0 / record.sample_rate
+    beta = result.estimates["beta_vane"]
+    assert beta.time_shift_determined and beta.time_shift_sigma_s < 0.5 * dt, beta
+    assert abs(beta.time_shift_s - dt) < min(dt, 3.0 * beta.time_shift_sigma_s), beta
+    alpha = result.estimates["alpha_vane"]
+    assert alpha.time_shift_determined is False and alpha.time_shift_sigma_s > 2.0 * dt, alpha
+    _within(result, BIAS, SCALE)
+
+
 @pytest.mark.slow
 def test_the_input_noise_bias_of_the_alpha_vane_is_removed() -> None:
     # alpha held at 25 deg: the integrated pitch-gyro noise in the kinematic alpha shrinks the
-    # vane's scale factor and moves its bias (errors in the regressor), by about 1.4 sigma
+    # vane's scale factor and moves its bias (errors in the regressor); the correction removes
+    # the part the generalised least squares leaves (0.3 sigma over these 8 records)
     z: dict[bool, list[float]] = {False: [], True: []}
     for seed in range(8):
         record = rerecord(bundled_campaign() / SWEEP, seed=200 + seed, bias=BIAS, scale=SCALE)
@@ -112,8 +129,8 @@ def test_the_input_noise_bias_of_the_alpha_vane_is_removed() -> None:
             z[corrected].append((estimate.bias - BIAS["alpha_vane"]) / estimate.bias_sigma)
     # the mean of 8 normalised errors of an unbiased estimate: 1-sigma 1 / sqrt(8) = 0.35
     assert abs(np.mean(z[True])) < 3.0 / np.sqrt(8), z
-    # without the correction the mean is off by more than its own 1-sigma
-    assert np.mean(z[False]) > 1.0 / np.sqrt(8) and np.mean(z[False]) > np.mean(z[True]), z
+    # the correction moves every estimate against the dilution: the bias down (the scale up)
+    assert all(a > b for a, b in zip(z[False], z[True], strict=True)), z
 
 
 def test_check_writes_a_corrected_record_and_strict_json(tmp_path: Path) -> None:

@@ -16,25 +16,48 @@ package's lever arm). The outputs are what the other sensors read of that state:
 ``scale * reading + bias``), the airspeed probe (``|v + omega x r|``, lag, ``scale * V``), the
 altitude (lag) and the attitude.
 
-**Estimator.** Output error: the initial state (``u, v, w, phi, theta, psi, h``), the six input
-biases, the vane biases and scale factors, the airspeed scale factor and the time shifts of the
-vanes and the airspeed (below) are fitted by
-Gauss-Newton (finite-difference sensitivities of the integrated kinematics, Heun's method at the
-record's own interval; a step halved until the cost falls), the output-noise covariance taken
-from the residuals at each iteration (Maine-Iliff relaxation). The airspeed bias is not
-estimated: at the nearly constant airspeed of a manoeuvre it is collinear with the scale factor.
+**Estimator.** The initial state (``u, v, w, phi, theta, psi, h``), the six input biases, the
+vane biases and scale factors, the airspeed scale factor and the time shifts of the vanes and
+the airspeed (below) are fitted by Gauss-Newton (finite-difference sensitivities of the
+integrated kinematics, Heun's method at the record's own interval; a step halved until the cost
+falls) in two stages:
 
-**Uncertainty.** The gyro and accelerometer noise, integrated, is no output noise: it makes the
-residuals coloured (the attitude error is a random walk), and the Cramer-Rao bound
-``M^-1`` (``M = sum J' R^-1 J``) misses it. The covariance is therefore
-``M^-1 J' R^-1 W R^-1 J M^-1`` for the white part ``W`` of each output's residual variance
-(at least its declared noise) plus the spread of the estimates over replicas of the inputs with
-fresh draws of the declared gyro and accelerometer noise, each replica's output change mapped
-to a parameter change by the linearised estimator ``M^-1 J' R^-1``. The replicas' random
-stream is seeded from the record's own inputs: the same record gives the same figures, and
-the Monte Carlo error of the bounds differs from one record to the next instead of repeating.
+1. Output error, each output weighted by its residual variance, taken again at each iteration
+   (Maine-Iliff relaxation).
+2. From there, generalised least squares: the cost is ``r' (D + C)^-1 r`` over all outputs and
+   samples at once. ``D`` is each output's white variance: its residual variance less the part
+   the input noise explains (below), and at least the larger of its declared noise and the
+   floor of the first iteration (a channel declaring none is not trusted without limit). ``C``
+   is the covariance of the residuals' input-noise part, the sample covariance of the output
+   changes of ``K`` = 400 replicas of the inputs carrying fresh draws of the declared gyro and
+   accelerometer noise. It has rank ``K`` and is inverted with ``D`` by the Woodbury identity.
 
-**Input-noise bias.** Output error takes the gyros and accelerometers as exact, but their
+The gyro and accelerometer noise, integrated, makes errors in the kinematic state that are
+coloured (the attitude error is a random walk) and shared between outputs (the pitch-gyro noise
+is in the kinematic alpha, theta and altitude at once). Output error weights them as if they
+were white measurement noise. Generalised least squares gives them their own weight: the slow
+wander that a bias or a time shift resembles counts for what it is. On three manoeuvres
+(docs/validation/reconstruction.md) the bounds of the vane biases and scale factors and of the
+airspeed scale factor fall by factors of 1.1 to 6, those of the vane and airspeed shifts by up
+to 4, those of the accelerometer biases by 3 to 4 in a wind-up turn; those of the gyro biases,
+for which output error is already efficient, stay within 8 %.
+
+The airspeed bias is not estimated: at the nearly constant airspeed of a manoeuvre it is
+collinear with the scale factor.
+
+**Uncertainty.** The covariance is that of the estimator linearised at the estimate,
+``L = (J' S J)^-1 J' S``, with ``S = (D + C)^-1`` the weighting. It is ``L D L'`` for the white
+part, plus ``L Delta' Delta L' / K`` for ``K`` fresh replicas ``Delta`` of the input noise's
+output changes. They are drawn independently of those in ``S``, so their spread is not measured
+on the draws that the weighting was fitted to. The Cramer-Rao bound ``(J' S J)^-1`` would miss
+the Monte Carlo error of ``C``. With ``K`` finite, ``S`` is only near the optimal weighting,
+and the sandwich states what the estimator actually achieves. The replicas' random stream is
+seeded from the record's own inputs. The same record gives the same figures, and the Monte Carlo
+error of the bounds differs from one record to the next instead of repeating. Without input
+noise (ideal gyros and accelerometers) ``C`` is zero and the second stage is output error with
+the white weights.
+
+**Input-noise bias.** The fit takes the gyros and accelerometers as exact, but their
 noise, integrated, is in the kinematic state the outputs are compared with: the kinematic
 alpha carries the integrated pitch-gyro noise, a random walk the vane does not have. The
 regressor has errors, and the estimates are biased by an amount of the order of the noise
@@ -57,15 +80,16 @@ size; the bias is proportional to the noise variance (the change doubles when th
 variance does); the smaller bias from the output noise (that of any non-linear least squares)
 is left.
 
-Why output error rather than a filter: the unknowns are constants (biases, scale factors, one
-time shift per channel), which output error estimates directly. The filter-error method
-(Morelli & Klein, *Aircraft System Identification*, ch. 10) would keep them as parameters and
-filter the seven kinematic states with the declared input noise as process noise, which removes
-the errors in the regressor at their cause and needs no tuning; but the outputs' first-order
-lags and the continuous time shifts of the vanes and the airspeed act on the history of the
-model reading (a fraction of a sample of delay), which a filter would have to carry as
-augmented states (a delay line per shifted channel, a lag state per lagged one) with their own
-sensitivities. Output error keeps them exact, at the price of the replicas above.
+Why not a filter: the unknowns are constants (biases, scale factors, one time shift per
+channel), which output error estimates directly. The filter-error method (Morelli & Klein,
+*Aircraft System Identification*, ch. 10) would keep them as parameters and filter the seven
+kinematic states with the declared input noise as process noise. That removes the errors in the
+regressor at their cause and needs no tuning. But the outputs' first-order lags and the
+continuous time shifts of the vanes and the airspeed act on the history of the model reading (a
+fraction of a sample of delay). A filter would have to carry them as augmented states (a delay
+line per shifted channel, a lag state per lagged one) with their own sensitivities. The
+generalised least squares above weights the same process noise through its replicas and keeps
+the lags and shifts exact.
 
 **Time shifts.** The inertial channels (gyros, accelerometers, attitude) define the time base;
 each vane and the airspeed may be recorded late by ``tau``: the model reading is the kinematic
@@ -74,8 +98,11 @@ same fit, estimated jointly with the channel's bias and scale and bounded like t
 sensitivity is minus the derivative of the model reading, taken from a cubic Savitzky-Golay
 derivative over 11 samples: the model reading carries the gyro noise (through ``omega x r`` at
 the sensor and through the integrated rates), and the derivative of that white noise would
-otherwise pass for motion and give the shift an information the record does not hold. A
-positive ``time_shift_s`` means the channel reads what happened ``time_shift_s`` earlier.
+otherwise pass for motion and give the shift an information the record does not hold. The
+smoothing leaves the slow part of that noise. Where the channel hardly moves, that slow part is
+most of the sensitivity, so each shift's bound is widened by the noise's expected share of its
+information (``_shift_reliability``). A positive ``time_shift_s`` means the channel reads what
+happened ``time_shift_s`` earlier.
 
 A shift is *determined* where its 1-sigma bound is at most one sample interval (and the
 estimate lies within the +-3 samples the model allows). One sample is the threshold because a
@@ -101,6 +128,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import cho_factor, cho_solve
 from scipy.signal import lfilter, lfilter_zi, savgol_filter
 
 from highalpha.aircraft import AircraftData
@@ -141,6 +169,7 @@ _MAX_SHIFT = 3
 _BIAS_PAIRS = 16  # antithetic pairs of input-noise replicas refitted for the bias correction
 _CHUNK = 100  # input-noise replicas flown at once
 _SMOOTHING = 11  # samples of the cubic Savitzky-Golay derivative of a shift's sensitivity
+_NOISE_SHARE_REPLICAS = 100  # replicas for the noise's share of a shift's information
 
 
 class ReconstructionError(ValueError):
@@ -533,11 +562,49 @@ def _sensitivities(
     return res[:, 0], np.where(valid[None, None], jac, 0.0)
 
 
-def _gauss_newton_step(res: NDArray, jac: NDArray, weights: NDArray) -> NDArray[np.float64]:
+class _Weighting:
+    """The inverse of a residual covariance ``D + U U'``, applied to rows over (output, time).
+
+    ``D`` is diagonal: each output's white variance at its recorded samples (infinite, a zero
+    weight, where not recorded). ``U`` (``m n`` x ``K``) holds ``K`` replicas of the residuals'
+    input-noise part scaled by ``1 / sqrt(K)``, so that ``U U'`` is their sample covariance. The
+    inverse is applied by the Woodbury identity, ``D^-1 - D^-1 U (I + U' D^-1 U)^-1 U' D^-1``: a
+    ``K`` x ``K`` factorisation instead of one of order ``m n``.
+    """
+
+    def __init__(self, white: NDArray[np.float64], replicas: NDArray | None = None) -> None:
+        self.inverse_white = np.where(np.isfinite(white), 1.0 / white, 0.0)
+        self.basis: NDArray[np.float64] | None = None
+        if replicas is not None and np.any(replicas):
+            basis = np.ascontiguousarray(replicas.reshape(replicas.shape[0], -1).T)
+            basis /= math.sqrt(replicas.shape[0])
+            self.weighted_basis = self.inverse_white[:, None] * basis
+            self.factor = cho_factor(np.eye(basis.shape[1]) + basis.T @ self.weighted_basis)
+            self.basis = basis
+
+    @classmethod
+    def diagonal(cls, variance: NDArray[np.float64], valid: NDArray[np.bool_]) -> _Weighting:
+        """Each output's variance (m,) at its valid samples (m, n): output error's weighting."""
+        return cls(np.where(valid, variance[:, None], np.inf).reshape(-1))
+
+    def apply(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(D + U U')^-1 x`` for rows ``x`` (..., m, n) or (..., m n)."""
+        flat = x.reshape(-1, self.inverse_white.size)
+        y = flat * self.inverse_white
+        if self.basis is not None:
+            y = y - cho_solve(self.factor, (y @ self.basis).T).T @ self.weighted_basis.T
+        return y.reshape(x.shape)
+
+    def cost(self, residual: NDArray[np.float64]) -> float:
+        """``r' (D + U U')^-1 r`` of residuals (m, n)."""
+        return float(np.sum(residual * self.apply(residual)))
+
+
+def _gauss_newton_step(res: NDArray, jac: NDArray, weighting: _Weighting) -> NDArray[np.float64]:
     """Gauss-Newton steps (B, p) from residuals (B, m, n) and sensitivities (B, p, m, n)."""
     size, p = jac.shape[:2]
     flat = jac.reshape(size, p, -1)
-    weighted = (jac * weights[None, None, :, None]).reshape(size, p, -1)
+    weighted = weighting.apply(flat)
     # one matrix product per batch row (BLAS; a stacked product of a transposed view is not)
     information = np.stack([w @ f.T for w, f in zip(weighted, flat, strict=True)])
     gradient = np.stack([w @ r for w, r in zip(weighted, res.reshape(size, -1), strict=True)])
@@ -546,76 +613,21 @@ def _gauss_newton_step(res: NDArray, jac: NDArray, weights: NDArray) -> NDArray[
     return np.einsum("bij,bj->bi", np.linalg.pinv(normed, rcond=1e-12), gradient / scale) / scale
 
 
-def _fit(
+def _input_noise_outputs(
     problem: _Problem,
     theta: NDArray[np.float64],
-    free: NDArray[np.bool_],
-    measured: Mapping[str, NDArray],
-    max_iterations: int = 20,
-    replicas: int = 400,
-    seed: int = 0,
-) -> tuple[NDArray, NDArray, NDArray, NDArray, int]:
-    """Gauss-Newton on the free parameters: (theta, covariance, residuals (m, n), R, iterations)."""
-    valid = problem.valid(measured)
-    counts = np.maximum(valid.sum(axis=1), 1)
-    weights = np.array([1.0 / problem.declared[c] ** 2 for c in problem.outputs])
-    columns = np.flatnonzero(free)
-
-    def evaluate(batch: NDArray) -> NDArray:
-        return problem.residuals(problem.simulate(batch), measured)
-
-    def jacobian(at: NDArray) -> tuple[NDArray, NDArray]:
-        """(residuals (m, n), sensitivities of the model (p, m, n)) at ``at``."""
-        res, jac = _sensitivities(problem, at[None], columns, measured)
-        return res[0], jac[0]
-
-    residual = evaluate(theta[None])[0]
-    cost = float(np.sum(weights[:, None] * residual**2))
-    iterations = 0
-    for iterations in range(1, max_iterations + 1):  # noqa: B007 - reported
-        base, jac = jacobian(theta)
-        step = _gauss_newton_step(base[None], jac[None], weights)[0]
-        accepted = False
-        for _ in range(12):
-            trial = theta.copy()
-            trial[columns] += step
-            trial_residual = evaluate(trial[None])[0]
-            trial_cost = float(np.sum(weights[:, None] * trial_residual**2))
-            if np.isfinite(trial_cost) and trial_cost <= cost:
-                accepted = True
-                break
-            step = step / 2.0
-        if not accepted:
-            break
-        theta, residual = trial, trial_residual
-        # Maine-Iliff: the output noise covariance from the residuals, then the cost again
-        variance = np.sum(residual**2, axis=1) / counts
-        new_weights = 1.0 / np.maximum(variance, 1e-12)
-        converged = abs(cost - trial_cost) <= 1e-8 * max(cost, 1e-300) and np.allclose(
-            new_weights, weights, rtol=1e-3
-        )
-        weights = new_weights
-        cost = float(np.sum(weights[:, None] * residual**2))
-        if converged:
-            break
-    base, jac = jacobian(theta)
-    res = base[None]
-    if replicas == 0:  # no bounds asked for
-        return theta, np.full((theta.size, theta.size), np.nan), res[0], 1.0 / weights, iterations
-    information = np.einsum("imn,jmn->ij", jac * weights[None, :, None], jac)
-    inverse = np.linalg.pinv(information)
-    # The input noise, integrated, is no output noise: its effect on the estimates is found by
-    # flying the kinematics with replicas of the inputs carrying fresh draws of the declared
-    # gyro and accelerometer noise; the linearised estimator maps each replica's output change
-    # to a parameter change. The remaining, white, part of each output's residual variance is
-    # what the replicas do not explain (at least the declared noise).
-    rng = np.random.default_rng((problem.seed, seed))
+    valid: NDArray[np.bool_],
+    rng: np.random.Generator,
+    size: int,
+) -> NDArray[np.float64]:
+    """Output changes (size, m, n) of the kinematics flown with ``size`` replicas of the inputs
+    carrying fresh draws of their declared noise (0 where not recorded), in chunks."""
     base = problem.simulate(theta[None])
     chunks = []
-    for size in np.diff(np.r_[0:replicas:_CHUNK, replicas]):  # bounded memory
-        draws = rng.normal(size=(size, problem.n, 6)) * problem.input_noise
+    for count in np.diff(np.r_[0:size:_CHUNK, size]):  # bounded working memory
+        draws = rng.normal(size=(count, problem.n, 6)) * problem.input_noise
         moved = problem.simulate(
-            np.repeat(theta[None], size, axis=0),
+            np.repeat(theta[None], count, axis=0),
             gyro=problem.gyro[None] + draws[..., :3],
             accel=problem.accel[None] + draws[..., 3:],
         )
@@ -632,18 +644,155 @@ def _fit(
     if "psi" in problem.outputs:
         k = problem.outputs.index("psi")
         delta[:, k] = (delta[:, k] + 180.0) % 360.0 - 180.0
+    return delta
+
+
+def _fit(
+    problem: _Problem,
+    theta: NDArray[np.float64],
+    free: NDArray[np.bool_],
+    measured: Mapping[str, NDArray],
+    max_iterations: int = 20,
+    replicas: int = 400,
+    seed: int = 0,
+) -> tuple[NDArray, NDArray, NDArray, _Weighting, int]:
+    """Fit the free parameters: (theta, covariance, residuals (m, n), weighting, iterations).
+
+    Output error first (Gauss-Newton, each output weighted by its residual variance,
+    Maine-Iliff); with ``replicas`` then generalised least squares from there, weighted by the
+    residual covariance (white part and input-noise part) that ``replicas`` replicas of the input
+    noise give, and the bounds from as many fresh ones (module docstring, *Estimator*,
+    *Uncertainty*). Without ``replicas`` no bounds (NaN).
+    """
+    valid = problem.valid(measured)
     counts = np.maximum(valid.sum(axis=1), 1)
-    explained = np.mean(np.sum(delta**2, axis=2), axis=0) / counts
-    declared = np.array([float(np.max(problem.declared_noise[c])) ** 2 for c in problem.outputs])
-    white = np.maximum(1.0 / weights - explained, declared)
-    weighted = jac * weights[None, :, None]
-    measurement = np.einsum("imn,jmn->ij", weighted * white[None, :, None], weighted)
-    shifts = inverse @ np.einsum("imn,rmn->ri", weighted, delta).T  # (p, replicas)
-    covariance = np.full((theta.size, theta.size), np.nan)
-    covariance[np.ix_(columns, columns)] = (
-        inverse @ measurement @ inverse + shifts @ shifts.T / replicas
+    columns = np.flatnonzero(free)
+
+    def evaluate(batch: NDArray) -> NDArray:
+        return problem.residuals(problem.simulate(batch), measured)
+
+    def jacobian(at: NDArray) -> tuple[NDArray, NDArray]:
+        """(residuals (m, n), sensitivities of the model (p, m, n)) at ``at``."""
+        res, jac = _sensitivities(problem, at[None], columns, measured)
+        return res[0], jac[0]
+
+    def output_variance(residual: NDArray) -> NDArray:
+        return np.maximum(np.sum(residual**2, axis=1) / counts, 1e-12)
+
+    def descend(
+        theta: NDArray, variance: NDArray | None, weighting: _Weighting
+    ) -> tuple[NDArray, NDArray, _Weighting, int]:
+        """Gauss-Newton with step halving from ``theta``. With ``variance`` (m,), Maine-Iliff:
+        each output reweighted by its residual variance after each step; else ``weighting``."""
+        residual = evaluate(theta[None])[0]
+        cost = weighting.cost(residual)
+        iterations = 0
+        for iterations in range(1, max_iterations + 1):  # noqa: B007 - reported
+            base, jac = jacobian(theta)
+            step = _gauss_newton_step(base[None], jac[None], weighting)[0]
+            accepted = False
+            for _ in range(12):
+                trial = theta.copy()
+                trial[columns] += step
+                trial_residual = evaluate(trial[None])[0]
+                trial_cost = weighting.cost(trial_residual)
+                if np.isfinite(trial_cost) and trial_cost <= cost:
+                    accepted = True
+                    break
+                step = step / 2.0
+            if not accepted:
+                break
+            theta, residual = trial, trial_residual
+            converged = abs(cost - trial_cost) <= 1e-8 * max(cost, 1e-300)
+            cost = trial_cost
+            if variance is not None:
+                new_variance = output_variance(residual)
+                converged = converged and np.allclose(new_variance, variance, rtol=1e-3)
+                variance = new_variance
+                weighting = _Weighting.diagonal(variance, valid)
+                cost = weighting.cost(residual)
+            if converged:
+                break
+        return theta, residual, weighting, iterations
+
+    declared = np.array([problem.declared[c] ** 2 for c in problem.outputs])
+    theta, residual, weighting, iterations = descend(
+        theta, declared, _Weighting.diagonal(declared, valid)
     )
-    return theta, covariance, res[0], 1.0 / weights, iterations
+    if replicas == 0:  # no bounds asked for
+        return theta, np.full((theta.size, theta.size), np.nan), residual, weighting, iterations
+    # The input noise, integrated, is no output noise: its part of the residuals is found by
+    # flying the kinematics with replicas of the inputs carrying fresh draws of the declared gyro
+    # and accelerometer noise. The remaining, white, part of each output's residual variance is
+    # what the replicas do not explain (at least the declared noise).
+    rng = np.random.default_rng((problem.seed, seed))
+    delta = _input_noise_outputs(problem, theta, valid, rng, replicas)
+    explained = np.mean(np.sum(delta**2, axis=2), axis=0) / counts
+    # at least the floor: a channel declaring no noise would otherwise be trusted without limit
+    # outside the replicas' span (the same white part in the weighting and in the bounds)
+    white = np.maximum(output_variance(residual) - explained, declared)
+    if np.any(problem.input_noise > 0.0):
+        weighting = _Weighting(np.where(valid, white[:, None], np.inf).reshape(-1), delta)
+        theta, residual, weighting, more = descend(theta, None, weighting)
+        iterations += more
+    del delta
+    # The bounds: the estimator, linearised at the estimate, ``L = (J' S J)^-1 J' S`` with ``S``
+    # the weighting, applied to the white part (``L W L'``) and to fresh replicas of the input
+    # noise (independent of those in ``S``, so that their spread is not the one fitted to)
+    base, jac = jacobian(theta)
+    flat = jac.reshape(columns.size, -1)
+    weighted = weighting.apply(flat)
+    estimator = np.linalg.pinv(weighted @ flat.T) @ weighted  # (p, m n)
+    white_rows = np.where(valid, white[:, None], 0.0).reshape(-1)
+    covariance_free = (estimator * white_rows) @ estimator.T
+    fresh = _input_noise_outputs(problem, theta, valid, rng, replicas)
+    changes = estimator @ fresh.reshape(replicas, -1).T  # (p, replicas)
+    covariance_free += changes @ changes.T / replicas
+    inflation = _shift_reliability(
+        problem, columns, flat, weighting, fresh[:_NOISE_SHARE_REPLICAS], valid
+    )
+    covariance_free *= np.outer(inflation, inflation)
+    covariance = np.full((theta.size, theta.size), np.nan)
+    covariance[np.ix_(columns, columns)] = covariance_free
+    return theta, covariance, base, weighting, iterations
+
+
+def _shift_reliability(
+    problem: _Problem,
+    columns: NDArray[np.intp],
+    flat: NDArray[np.float64],
+    weighting: _Weighting,
+    delta: NDArray[np.float64],
+    valid: NDArray[np.bool_],
+) -> NDArray[np.float64]:
+    """Factors (p,) on the bounds: ``1 / sqrt(1 - share)`` for each time shift, 1 elsewhere.
+
+    A shift's sensitivity is the smoothed rate of the model reading, which carries the input
+    noise as well as the channel's motion. Where the channel hardly moves (alpha held in a
+    sideslip sweep, the airspeed in doublets), the rate of that noise is most of the
+    sensitivity: it passes for motion and gives the shift an information the record does not
+    hold. The linearised bounds miss this (it is of second order in the noise, a product of
+    noise in the sensitivity and in the residual). ``share`` is the expected part of the
+    shift's information ``J' S J`` that the noise makes, ``mean (D d)' S (D d)`` over replicas
+    ``d`` of the input noise's output changes (``D`` the smoothed derivative). ``1 - share`` is
+    the reliability ratio of a regressor with errors (Fuller, *Measurement Error Models*, 1987,
+    ch. 1). Where the noise makes all of the information, the factor is 1000 (not determined).
+    """
+    factors = np.ones(columns.size)
+    m = len(problem.outputs)
+    for j, i in enumerate(columns):
+        channel, kind = problem.names[i]
+        if kind != "shift":
+            continue
+        row = problem.outputs.index(channel)
+        information = float(flat[j] @ weighting.apply(flat[j]))
+        rates = np.zeros((delta.shape[0], m, problem.n))
+        rates[:, row] = savgol_filter(delta[:, row], _SMOOTHING, 3, deriv=1, delta=problem.dt)
+        rates = np.where(valid[None], rates, 0.0).reshape(delta.shape[0], -1)
+        noise = float(np.mean(np.sum(rates * weighting.apply(rates), axis=1)))
+        share = noise / information if information > 0.0 else 1.0
+        factors[j] = 1.0 / math.sqrt(max(1.0 - share, 1e-6))
+    return factors
 
 
 def _input_noise_bias(
@@ -651,7 +800,7 @@ def _input_noise_bias(
     theta: NDArray[np.float64],
     free: NDArray[np.bool_],
     measured: Mapping[str, NDArray],
-    weights: NDArray[np.float64],
+    weighting: _Weighting,
     pairs: int = 8,
     iterations: int = 2,
     seed: int = 1,
@@ -668,7 +817,7 @@ def _input_noise_bias(
     at = np.repeat(theta[None], 2 * pairs, axis=0)
     for _ in range(iterations):
         res, jac = _sensitivities(problem, at, columns, measured, gyro, accel)
-        at[:, columns] += _gauss_newton_step(res, jac, weights)
+        at[:, columns] += _gauss_newton_step(res, jac, weighting)
     moved = at[:, columns] - theta[columns]
     pair_means = 0.5 * (moved[:pairs] + moved[pairs:])
     return pair_means.mean(axis=0), np.atleast_2d(np.cov(pair_means, rowvar=False))
@@ -719,14 +868,16 @@ def reconstruct(
     if not time_shifts:
         all_free[list(shift_index.values())] = False
     before_theta, _, before_res, _, _ = _fit(problem, start, state_free, measured, replicas=0)
-    theta, covariance, residual, noise, iterations = _fit(problem, before_theta, all_free, measured)
+    theta, covariance, residual, weighting, iterations = _fit(
+        problem, before_theta, all_free, measured
+    )
     if bias_correction:
         # the input noise's mean effect on the estimates (errors in the regressors) removed;
         # its spread about that mean (the linearised bounds have only the first-order part)
         # and the Monte Carlo uncertainty of the mean join the bounds
         columns = np.flatnonzero(all_free)
         shift, second_order = _input_noise_bias(
-            problem, theta, all_free, measured, 1.0 / noise, pairs=_BIAS_PAIRS
+            problem, theta, all_free, measured, weighting, pairs=_BIAS_PAIRS
         )
         theta = theta.copy()
         theta[columns] -= shift
