@@ -169,7 +169,7 @@ _MAX_SHIFT = 3
 _BIAS_PAIRS = 16  # antithetic pairs of input-noise replicas refitted for the bias correction
 _CHUNK = 100  # input-noise replicas flown at once
 _SMOOTHING = 11  # samples of the cubic Savitzky-Golay derivative of a shift's sensitivity
-_NOISE_SHARE_REPLICAS = 100  # replicas for the noise's share of a shift's information
+_ROWS = 65536  # rows of the replica basis taken at once
 
 
 class ReconstructionError(ValueError):
@@ -573,13 +573,19 @@ class _Weighting:
     """
 
     def __init__(self, white: NDArray[np.float64], replicas: NDArray | None = None) -> None:
+        """``white`` (m n,): variances, infinite where not recorded. ``replicas`` (K, m, n):
+        scaled in place and kept as ``U`` (no copy: a long record's replicas are large)."""
         self.inverse_white = np.where(np.isfinite(white), 1.0 / white, 0.0)
         self.basis: NDArray[np.float64] | None = None
         if replicas is not None and np.any(replicas):
-            basis = np.ascontiguousarray(replicas.reshape(replicas.shape[0], -1).T)
-            basis /= math.sqrt(replicas.shape[0])
-            self.weighted_basis = self.inverse_white[:, None] * basis
-            self.factor = cho_factor(np.eye(basis.shape[1]) + basis.T @ self.weighted_basis)
+            count = replicas.shape[0]
+            replicas *= 1.0 / math.sqrt(count)
+            basis = replicas.reshape(count, -1).T  # a view, (m n, K)
+            capacitance = np.eye(count)
+            for start in range(0, basis.shape[0], _ROWS):  # bounded working memory
+                block = basis[start : start + _ROWS]
+                capacitance += block.T @ (self.inverse_white[start : start + _ROWS, None] * block)
+            self.factor = cho_factor(capacitance)
             self.basis = basis
 
     @classmethod
@@ -592,7 +598,10 @@ class _Weighting:
         flat = x.reshape(-1, self.inverse_white.size)
         y = flat * self.inverse_white
         if self.basis is not None:
-            y = y - cho_solve(self.factor, (y @ self.basis).T).T @ self.weighted_basis.T
+            y = (
+                y
+                - (cho_solve(self.factor, (y @ self.basis).T).T @ self.basis.T) * self.inverse_white
+            )
         return y.reshape(x.shape)
 
     def cost(self, residual: NDArray[np.float64]) -> float:
@@ -745,12 +754,13 @@ def _fit(
     estimator = np.linalg.pinv(weighted @ flat.T) @ weighted  # (p, m n)
     white_rows = np.where(valid, white[:, None], 0.0).reshape(-1)
     covariance_free = (estimator * white_rows) @ estimator.T
-    fresh = _input_noise_outputs(problem, theta, valid, rng, replicas)
-    changes = estimator @ fresh.reshape(replicas, -1).T  # (p, replicas)
-    covariance_free += changes @ changes.T / replicas
-    inflation = _shift_reliability(
-        problem, columns, flat, weighting, fresh[:_NOISE_SHARE_REPLICAS], valid
-    )
+    inflation = np.ones(columns.size)
+    for start in range(0, replicas, _CHUNK):  # the same draws as at once, in bounded memory
+        fresh = _input_noise_outputs(problem, theta, valid, rng, min(_CHUNK, replicas - start))
+        changes = estimator @ fresh.reshape(fresh.shape[0], -1).T  # (p, chunk)
+        covariance_free += changes @ changes.T / replicas
+        if start == 0:  # the noise's share of each shift's information, from the first chunk
+            inflation = _shift_reliability(problem, columns, flat, weighting, fresh, valid)
     covariance_free *= np.outer(inflation, inflation)
     covariance = np.full((theta.size, theta.size), np.nan)
     covariance[np.ix_(columns, columns)] = covariance_free
