@@ -181,7 +181,8 @@ class ChannelEstimate:
     """Estimated errors of one channel, project units (``None``: not estimated).
 
     The channel reads ``scale * true(t - time_shift_s) + bias``. ``time_shift_sigma_s`` is the
-    shift's Cramer-Rao bound; ``time_shift_determined`` is False where that bound exceeds one
+    shift's 1-sigma bound (module docstring, *Uncertainty* and *Time shifts*: widened where the
+    channel hardly moves); ``time_shift_determined`` is False where that bound exceeds one
     sample interval (or the estimate lies outside the +-3 samples searched): the shift is then
     reported and applied as zero. Both are None for the channels whose shift is not estimated.
     """
