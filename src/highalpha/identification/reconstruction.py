@@ -170,6 +170,7 @@ _BIAS_PAIRS = 16  # antithetic pairs of input-noise replicas refitted for the bi
 _CHUNK = 100  # input-noise replicas flown at once
 _SMOOTHING = 11  # samples of the cubic Savitzky-Golay derivative of a shift's sensitivity
 _ROWS = 65536  # rows of the replica basis taken at once
+_REFITS = 4  # replicas of the bias correction refitted at once (bounded working memory)
 
 
 class ReconstructionError(ValueError):
@@ -827,8 +828,10 @@ def _input_noise_bias(
     accel = problem.accel[None] + draws[..., 3:]
     at = np.repeat(theta[None], 2 * pairs, axis=0)
     for _ in range(iterations):
-        res, jac = _sensitivities(problem, at, columns, measured, gyro, accel)
-        at[:, columns] += _gauss_newton_step(res, jac, weighting)
+        for start in range(0, 2 * pairs, _REFITS):  # each replica's step is its own
+            rows = slice(start, start + _REFITS)
+            res, jac = _sensitivities(problem, at[rows], columns, measured, gyro[rows], accel[rows])
+            at[rows, columns] += _gauss_newton_step(res, jac, weighting)
     moved = at[:, columns] - theta[columns]
     pair_means = 0.5 * (moved[:pairs] + moved[pairs:])
     return pair_means.mean(axis=0), np.atleast_2d(np.cov(pair_means, rowvar=False))
