@@ -735,12 +735,12 @@ def _fit(
     # The input noise, integrated, is no output noise: its part of the residuals is found by
     # flying the kinematics with replicas of the inputs carrying fresh draws of the declared gyro
     # and accelerometer noise. The remaining, white, part of each output's residual variance is
-    # what the replicas do not explain (at least the declared noise).
+    # what the replicas do not explain, at least the floor (``problem.declared``): a channel
+    # declaring no noise would otherwise be trusted without limit outside the replicas' span.
+    # The same white part goes into the weighting and into the bounds.
     rng = np.random.default_rng((problem.seed, seed))
     delta = _input_noise_outputs(problem, theta, valid, rng, replicas)
     explained = np.mean(np.sum(delta**2, axis=2), axis=0) / counts
-    # at least the floor: a channel declaring no noise would otherwise be trusted without limit
-    # outside the replicas' span (the same white part in the weighting and in the bounds)
     white = np.maximum(output_variance(residual) - explained, declared)
     if np.any(problem.input_noise > 0.0):
         weighting = _Weighting(np.where(valid, white[:, None], np.inf).reshape(-1), delta)
