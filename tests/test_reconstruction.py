@@ -119,8 +119,9 @@ def test_in_a_sideslip_sweep_the_beta_shift_is_found_and_the_held_alpha_shift_is
 @pytest.mark.slow
 def test_the_input_noise_bias_of_the_alpha_vane_is_removed() -> None:
     # alpha held at 25 deg: the integrated pitch-gyro noise in the kinematic alpha shrinks the
-    # vane's scale factor and moves its bias (errors in the regressor); the correction removes
-    # the part the generalised least squares leaves (0.3 sigma over these 8 records)
+    # vane's scale factor and moves its bias (errors in the regressor). The generalised least
+    # squares leaves a mean of +0.88 sigma over 100 records, +0.21 after the correction
+    # (docs/validation/reconstruction.md); +0.30 and -0.40 over these 8
     z: dict[bool, list[float]] = {False: [], True: []}
     for seed in range(8):
         record = rerecord(bundled_campaign() / SWEEP, seed=200 + seed, bias=BIAS, scale=SCALE)
