@@ -56,10 +56,6 @@ def flight(tmp_path_factory) -> dict[str, Path]:
     }
 
 
-def _json(output: str) -> dict:
-    return json.loads(output[output.index("{") :])
-
-
 def test_check_finds_only_the_rotating_earth(flight, tmp_path):
     out = tmp_path / "checked"
     result = runner.invoke(
@@ -68,7 +64,7 @@ def test_check_finds_only_the_rotating_earth(flight, tmp_path):
          "--out", str(out), "--json"],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
-    document = _json(result.output)
+    document = json.loads(result.stdout)
     assert document["record"] == "JSBSim f16/doublets"
     assert (out / "record.parquet").is_file()
     estimates = document["estimates"]
@@ -147,7 +143,7 @@ def test_surface_replay_tells_the_two_models_apart(flight, tmp_path):
              "--out", str(tmp_path / name), "--json"],
         )  # fmt: skip
         assert result.exit_code == 0, result.output
-        (replay,) = _json(result.output)["replays"]
+        (replay,) = json.loads(result.stdout)["replays"]
         verdict[name] = replay
     # JSBSim's own aerodynamics fly its record inside the tolerances; TP-1538's do not
     assert verdict["jsbsim"]["passed"], verdict["jsbsim"]["failing"]

@@ -122,7 +122,7 @@ from __future__ import annotations
 
 import math
 import zlib
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 
 import numba
@@ -421,6 +421,11 @@ class _Problem:
         theta[6] = float(np.nanmean(self.measured["altitude"][first]))
         return theta
 
+    def reading_rate(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Rate of model readings (..., n): the cubic Savitzky-Golay derivative over
+        ``_SMOOTHING`` samples from which a time shift's sensitivity is taken."""
+        return np.asarray(savgol_filter(values, _SMOOTHING, 3, deriv=1, delta=self.dt))
+
     def _value(self, params: NDArray, channel: str, kind: str) -> NDArray:
         return params[:, self.index[(channel, kind)]]
 
@@ -560,7 +565,7 @@ def _sensitivities(
         # information the record does not hold
         reading = model[problem.outputs[row]].reshape(size, width, -1)[:, 0]
         jac[:, j] = 0.0
-        jac[:, j, row] = -savgol_filter(reading, _SMOOTHING, 3, deriv=1, delta=problem.dt)
+        jac[:, j, row] = -problem.reading_rate(reading)
     return res[:, 0], np.where(valid[None, None], jac, 0.0)
 
 
@@ -600,10 +605,8 @@ class _Weighting:
         flat = x.reshape(-1, self.inverse_white.size)
         y = flat * self.inverse_white
         if self.basis is not None:
-            y = (
-                y
-                - (cho_solve(self.factor, (y @ self.basis).T).T @ self.basis.T) * self.inverse_white
-            )
+            z = cho_solve(self.factor, (y @ self.basis).T).T  # (I + U' D^-1 U)^-1 U' D^-1 x
+            y = y - (z @ self.basis.T) * self.inverse_white
         return y.reshape(x.shape)
 
     def cost(self, residual: NDArray[np.float64]) -> float:
@@ -630,32 +633,29 @@ def _input_noise_outputs(
     valid: NDArray[np.bool_],
     rng: np.random.Generator,
     size: int,
-) -> NDArray[np.float64]:
-    """Output changes (size, m, n) of the kinematics flown with ``size`` replicas of the inputs
-    carrying fresh draws of their declared noise (0 where not recorded), in chunks."""
+) -> Iterator[NDArray[np.float64]]:
+    """Output changes of the kinematics flown with ``size`` replicas of the inputs carrying
+    fresh draws of their declared noise (0 where not recorded), in chunks (count, m, n) of at
+    most ``_CHUNK`` (bounded working memory; the draws are the same however they are taken)."""
     base = problem.simulate(theta[None])
-    chunks = []
-    for count in np.diff(np.r_[0:size:_CHUNK, size]):  # bounded working memory
+    for count in np.diff(np.r_[0:size:_CHUNK, size]):
         draws = rng.normal(size=(count, problem.n, 6)) * problem.input_noise
         moved = problem.simulate(
             np.repeat(theta[None], count, axis=0),
             gyro=problem.gyro[None] + draws[..., :3],
             accel=problem.accel[None] + draws[..., 3:],
         )
-        chunks.append(
-            np.stack(
-                [
-                    np.where(valid[c], moved[name] - base[name], 0.0)
-                    for c, name in enumerate(problem.outputs)
-                ],
-                axis=1,
-            )
+        delta = np.stack(
+            [
+                np.where(valid[c], moved[name] - base[name], 0.0)
+                for c, name in enumerate(problem.outputs)
+            ],
+            axis=1,
         )
-    delta = np.concatenate(chunks)
-    if "psi" in problem.outputs:
-        k = problem.outputs.index("psi")
-        delta[:, k] = (delta[:, k] + 180.0) % 360.0 - 180.0
-    return delta
+        if "psi" in problem.outputs:
+            k = problem.outputs.index("psi")
+            delta[:, k] = (delta[:, k] + 180.0) % 360.0 - 180.0
+        yield delta
 
 
 def _fit(
@@ -739,7 +739,7 @@ def _fit(
     # declaring no noise would otherwise be trusted without limit outside the replicas' span.
     # The same white part goes into the weighting and into the bounds.
     rng = np.random.default_rng((problem.seed, seed))
-    delta = _input_noise_outputs(problem, theta, valid, rng, replicas)
+    delta = np.concatenate(list(_input_noise_outputs(problem, theta, valid, rng, replicas)))
     explained = np.mean(np.sum(delta**2, axis=2), axis=0) / counts
     white = np.maximum(output_variance(residual) - explained, declared)
     if np.any(problem.input_noise > 0.0):
@@ -757,11 +757,10 @@ def _fit(
     white_rows = np.where(valid, white[:, None], 0.0).reshape(-1)
     covariance_free = (estimator * white_rows) @ estimator.T
     inflation = np.ones(columns.size)
-    for start in range(0, replicas, _CHUNK):  # the same draws as at once, in bounded memory
-        fresh = _input_noise_outputs(problem, theta, valid, rng, min(_CHUNK, replicas - start))
+    for k, fresh in enumerate(_input_noise_outputs(problem, theta, valid, rng, replicas)):
         changes = estimator @ fresh.reshape(fresh.shape[0], -1).T  # (p, chunk)
         covariance_free += changes @ changes.T / replicas
-        if start == 0:  # the noise's share of each shift's information, from the first chunk
+        if k == 0:  # the noise's share of each shift's information, from the first chunk
             inflation = _shift_reliability(problem, columns, flat, weighting, fresh, valid)
     covariance_free *= np.outer(inflation, inflation)
     covariance = np.full((theta.size, theta.size), np.nan)
@@ -799,7 +798,7 @@ def _shift_reliability(
         row = problem.outputs.index(channel)
         information = float(flat[j] @ weighting.apply(flat[j]))
         rates = np.zeros((delta.shape[0], m, problem.n))
-        rates[:, row] = savgol_filter(delta[:, row], _SMOOTHING, 3, deriv=1, delta=problem.dt)
+        rates[:, row] = problem.reading_rate(delta[:, row])
         rates = np.where(valid[None], rates, 0.0).reshape(delta.shape[0], -1)
         noise = float(np.mean(np.sum(rates * weighting.apply(rates), axis=1)))
         share = noise / information if information > 0.0 else 1.0
