@@ -10,13 +10,16 @@
    must change no cell.
 2. **Detectability**: for every table of the build-up and every 10-deg alpha band from 0 to
    60 deg, the best library manoeuvre's detectability of a 10 % error (coloured noise of the
-   default instrumentation, :mod:`highalpha.synthetic.design`, bundled design set).
+   default instrumentation, :mod:`highalpha.synthetic.design`, bundled design set); and
+   what the best one flown several times (each with its own noise), a set of library points
+   flown once each, or the whole library gives where one flight of one point does not.
 3. **Coverage**: one campaign flown once, recorded again with 200 noise realisations (the
    sensor model adds noise to the flown truth): how often the 95 % intervals of the fitted
    corrections hold the truth difference, with the colour correction and as if white.
 
 Printed: one line per case, the detectability table and the coverage; the last line is one
-JSON object. ``python benchmarks/report_correlation.py [--realisations N]``.
+JSON object. ``python benchmarks/report_correlation.py [--realisations N] [--part P ...]``
+(parts: cases, null, detectability, coverage; default all).
 """
 
 from __future__ import annotations
@@ -38,9 +41,11 @@ from highalpha.synthetic.design import (
     BANDS,
     annotate_findings,
     band_cells,
-    band_detectability,
+    band_information,
     design_data,
     design_table,
+    flight_plan,
+    repeats_needed,
 )
 from highalpha.synthetic.manoeuvres import fly_manoeuvre, manoeuvre, vehicle_for
 from highalpha.synthetic.sensors import SensorSuite, record_flight
@@ -298,7 +303,9 @@ def run_null(model: AeroModel, seed: int = 2) -> dict[str, Any]:
 
 def detectability(model: AeroModel, records) -> dict[str, Any]:
     """Best manoeuvre and its detectability of a 10 % error, every table and band (the best
-    of ``flighttest design``'s ranking, without its per-cell bounds)."""
+    of ``flighttest design``'s ranking, without its per-cell bounds), with the repeats of it
+    and the set of library points (each flown once) that reach 3 sigma, and the whole
+    library flown once."""
     rows = {}
     for table in sorted(model.database.tables):
         values = model.database.tables[table].values
@@ -307,15 +314,46 @@ def detectability(model: AeroModel, records) -> dict[str, Any]:
             if not np.any(values[band_cells(model, table, band)]):
                 rows[table].append({"alpha": band, "applies": False, "best": None, "z": 0.0})
                 continue
-            z = band_detectability(model, records, table, band)
+            terms = band_information(model, records, table, band)
+            z = {
+                name: term[0] / np.sqrt(term[1]) if term[1] > 0 else 0.0
+                for name, term in terms.items()
+            }
             best = max(z, key=z.__getitem__)
-            rows[table].append({"alpha": band, "applies": True, "best": best, "z": z[best]})
+            plan, plan_z = flight_plan(terms)
+            library = sum(t[0] for t in terms.values()) / np.sqrt(
+                max(sum(t[1] for t in terms.values()), 1e-300)
+            )
+            rows[table].append(
+                {
+                    "alpha": band,
+                    "applies": True,
+                    "best": best,
+                    "z": float(z[best]),
+                    "repeats": repeats_needed(float(z[best])),
+                    "plan": plan,
+                    "plan_z": plan_z,
+                    "library_z": float(library),
+                }
+            )
     applicable = [(t, b) for t, bands in rows.items() for b in bands if b["applies"]]
-    missed = [(t, b["alpha"][0], round(b["z"], 1)) for t, b in applicable if b["z"] < 3.0]
+    missed = [
+        (t, b["alpha"][0], round(b["z"], 1), b["repeats"], len(b["plan"]), round(b["plan_z"], 1))
+        for t, b in applicable
+        if b["z"] < 3.0
+    ]
+
+    def count(rule) -> int:
+        return sum(1 for _, b in applicable if rule(b))
+
     return {
         "tables": rows,
         "applicable": len(applicable),
         "detectable": len(applicable) - len(missed),
+        "detectable_repeats_4": count(lambda b: b["repeats"] is not None and b["repeats"] <= 4),
+        "detectable_repeats_10": count(lambda b: b["repeats"] is not None and b["repeats"] <= 10),
+        "detectable_plan_5": count(lambda b: b["plan_z"] >= 3.0 and len(b["plan"]) <= 5),
+        "detectable_library": count(lambda b: b["library_z"] >= 3.0),
         "missed": missed,
     }
 
@@ -356,53 +394,79 @@ def coverage(model: AeroModel, realisations: int = 200) -> dict[str, Any]:
     }
 
 
+PARTS = ("cases", "null", "detectability", "coverage")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--realisations", type=int, default=200)
+    parser.add_argument(
+        "--part", choices=PARTS, action="append", help="run only this part (repeatable)"
+    )
     args = parser.parse_args()
+    parts = args.part or list(PARTS)
     start = time.perf_counter()
     model = load_model("f16")
     records = design_data(model.database, fly_missing=False)
-    cases = []
-    for case in CASES:
-        outcome = run_case(model, case, records)
-        cases.append(outcome)
-        mark = "pass" if outcome["passed"] else "FAIL"
+    summary: dict[str, Any] = {}
+    if "cases" in parts:
+        cases = []
+        for case in CASES:
+            outcome = run_case(model, case, records)
+            cases.append(outcome)
+            mark = "pass" if outcome["passed"] else "FAIL"
+            print(
+                f"{mark}: {case.name}: named {outcome['named']} (group {outcome['group']}), "
+                f"{outcome['cells_changed']} cells changed, worst error "
+                f"{outcome['worst_recovery_error']:.1%}; {outcome['finding']}"
+            )
+            for text in outcome["other_regions"] + outcome["other_coefficients"]:
+                print(f"      also: {text}")
+            if case.designed and (chosen := design_points(model, records, case)) != case.points:
+                print(f"      the design now ranks {', '.join(chosen)} first for {case.edit.table}")
+        summary["cases"] = len(cases)
+        summary["cases_passed"] = sum(c["passed"] for c in cases)
+    if "null" in parts:
+        null = run_null(model)
+        print(f"null campaign: findings {null['findings']}, cells changed {null['cells_changed']}")
+        summary["null_passed"] = null["passed"]
+    if "detectability" in parts:
+        detect = detectability(model, records)
         print(
-            f"{mark}: {case.name}: named {outcome['named']} (group {outcome['group']}), "
-            f"{outcome['cells_changed']} cells changed, worst error "
-            f"{outcome['worst_recovery_error']:.1%}; {outcome['finding']}"
+            f"detectability of a 10 % error: {detect['detectable']} of {detect['applicable']} "
+            f"table-bands at 3 sigma or more ({len(BANDS)} bands of 10 deg from 0 to 60)"
         )
-        for text in outcome["other_regions"] + outcome["other_coefficients"]:
-            print(f"      also: {text}")
-        if case.designed and (chosen := design_points(model, records, case)) != case.points:
-            print(f"      the design now ranks {', '.join(chosen)} first for {case.edit.table}")
-    null = run_null(model)
-    print(f"null campaign: findings {null['findings']}, cells changed {null['cells_changed']}")
-    detect = detectability(model, records)
-    print(
-        f"detectability of a 10 % error: {detect['detectable']} of {detect['applicable']} "
-        f"table-bands at 3 sigma or more ({len(BANDS)} bands of 10 deg from 0 to 60)"
-    )
-    for table, band, z in detect["missed"]:
-        print(f"      below 3 sigma: {table} alpha {band:g}..{band + 10:g}: {z}")
-    cover = coverage(model, args.realisations)
-    for table, row in cover["tables"].items():
         print(
-            f"coverage {table}: {row['cells']} cells, coloured {row['coloured']:.3f}, white "
-            f"{row['white']:.3f}"
+            f"  with the best point flown up to 4 times: {detect['detectable_repeats_4']}, up "
+            f"to 10 times: {detect['detectable_repeats_10']}; with up to 5 library points: "
+            f"{detect['detectable_plan_5']}; the whole library flown once: "
+            f"{detect['detectable_library']}"
         )
-    print(f"coverage, all cells: coloured {cover['coloured']:.3f}, white {cover['white']:.3f}")
-    summary = {
-        "cases": len(cases),
-        "cases_passed": sum(c["passed"] for c in cases),
-        "null_passed": null["passed"],
-        "detectable": detect["detectable"],
-        "applicable": detect["applicable"],
-        "coverage_coloured": cover["coloured"],
-        "coverage_white": cover["white"],
-        "seconds": round(time.perf_counter() - start, 1),
-    }
+        for table, band, z, repeats, points, plan_z in detect["missed"]:
+            print(
+                f"      below 3 sigma: {table} alpha {band:g}..{band + 10:g}: {z} (repeats "
+                f"needed {repeats}; {points} library points give {plan_z})"
+            )
+        for key in (
+            "detectable",
+            "applicable",
+            "detectable_repeats_4",
+            "detectable_repeats_10",
+            "detectable_plan_5",
+            "detectable_library",
+        ):
+            summary[key] = detect[key]
+    if "coverage" in parts:
+        cover = coverage(model, args.realisations)
+        for table, row in cover["tables"].items():
+            print(
+                f"coverage {table}: {row['cells']} cells, coloured {row['coloured']:.3f}, white "
+                f"{row['white']:.3f}"
+            )
+        print(f"coverage, all cells: coloured {cover['coloured']:.3f}, white {cover['white']:.3f}")
+        summary["coverage_coloured"] = cover["coloured"]
+        summary["coverage_white"] = cover["white"]
+    summary["seconds"] = round(time.perf_counter() - start, 1)
     print(json.dumps(summary))
 
 

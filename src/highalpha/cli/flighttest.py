@@ -232,7 +232,11 @@ def flighttest_design(
             f"{r['cells_seen']} cells resolved)"
             for r in entry["ranking"][:3]
         )
-        mark = "" if entry["detectable"] else "  NOT DETECTABLE"
+        mark = ""
+        if not entry["detectable"]:
+            mark = "  NOT DETECTABLE in one flight"
+            if entry["repeats"] is not None:
+                mark += f" (3 sigma: {entry['best']} flown {entry['repeats']} times)"
         typer.echo(f"  alpha {low:g}..{high:g}: {ranked}{mark}")
     for proposal in result["proposals"]:
         typer.echo(f"  proposed: {proposal}")

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
 from collections.abc import Iterable, Mapping, Sequence
@@ -64,10 +65,13 @@ __all__ = [
     "annotate_findings",
     "band_cells",
     "band_detectability",
+    "band_information",
     "cell_bounds",
     "design_data",
     "design_table",
+    "flight_plan",
     "fly_design_record",
+    "repeats_needed",
     "separating_manoeuvre",
     "update_design_data",
     "write_design_data",
@@ -378,6 +382,30 @@ def band_signal(
     return np.where(sigma > 0, signal / sigma, 0.0), coefficient
 
 
+def band_information(
+    model: AeroModel,
+    records: Mapping[str, DesignRecord],
+    table: str,
+    band: tuple[float, float] | None,
+    error: float = 0.1,
+) -> dict[str, tuple[float, float]]:
+    """Manoeuvre -> information ``u'u`` and coloured middle ``u'Cu`` of an ``error`` of the
+    table in ``band`` (the whitened signal ``u``; :func:`scalar_variance`).
+
+    A manoeuvre's detectability is ``u'u / sqrt(u'Cu)``; records flown with independent noise
+    add both terms, so a set of manoeuvres stands out by ``sum u'u / sqrt(sum u'Cu)``.
+    """
+    if table not in model.database.tables:
+        raise DesignError(f"model {model.name} has no table {table!r}")
+    users = [c for c in model.compiled.components if c.table == table]
+    changed = None if users else _factor_model(model, table, band, error)
+    out = {}
+    for name, record in records.items():
+        u, coefficient = band_signal(model, record, table, band, error, changed)
+        out[name] = scalar_variance([u], record.autocorrelation(coefficient))
+    return out
+
+
 def band_detectability(
     model: AeroModel,
     records: Mapping[str, DesignRecord],
@@ -389,16 +417,52 @@ def band_detectability(
 
     0 where the table is zero in the band (there is no such error to see).
     """
-    if table not in model.database.tables:
-        raise DesignError(f"model {model.name} has no table {table!r}")
-    users = [c for c in model.compiled.components if c.table == table]
-    changed = None if users else _factor_model(model, table, band, error)
-    out = {}
-    for name, record in records.items():
-        u, coefficient = band_signal(model, record, table, band, error, changed)
-        information, middle = scalar_variance([u], record.autocorrelation(coefficient))
-        out[name] = float(information / np.sqrt(middle)) if middle > 0 else 0.0
-    return out
+    terms = band_information(model, records, table, band, error)
+    return {name: _combined([term]) for name, term in terms.items()}
+
+
+def _combined(terms: Sequence[tuple[float, float]]) -> float:
+    """Detectability of records flown with independent noise: ``sum u'u / sqrt(sum u'Cu)``."""
+    information = sum(term[0] for term in terms)
+    middle = sum(term[1] for term in terms)
+    return float(information / np.sqrt(middle)) if middle > 0 else 0.0
+
+
+def repeats_needed(detectability: float, target: float = DETECTABLE) -> int | None:
+    """Flights of one manoeuvre, each with its own noise, that reach ``target`` sigma.
+
+    The information and the coloured middle both grow with the number of repeats ``n``, so
+    the detectability grows as ``sqrt(n)``: ``n = ceil((target / z)^2)``. None for ``z = 0``.
+    """
+    if detectability <= 0.0:
+        return None
+    return max(1, math.ceil((target / detectability) ** 2 - 1e-9))
+
+
+def flight_plan(
+    terms: Mapping[str, tuple[float, float]], target: float = DETECTABLE
+) -> tuple[list[str], float]:
+    """The fewest library manoeuvres (each flown once) found to reach ``target`` sigma together.
+
+    Greedy: each step adds the manoeuvre that raises the combined detectability most, and the
+    plan stops at ``target``; without reaching it, every manoeuvre that adds something. Returns
+    the manoeuvres in the order added and their combined detectability.
+    """
+    left = {name: term for name, term in terms.items() if term[0] > 0.0}
+    plan: list[str] = []
+    information = middle = 0.0
+    z = 0.0
+    while left and z < target:
+        gains = {n: _combined([(information, middle), left[n]]) for n in sorted(left)}
+        name = max(gains, key=gains.__getitem__)
+        if gains[name] <= z:
+            break
+        plan.append(name)
+        added = left.pop(name)
+        information += added[0]
+        middle += added[1]
+        z = gains[name]
+    return plan, z
 
 
 def cell_bounds(
@@ -471,15 +535,26 @@ def design_table(
         if not np.any(values[cells]):
             out["bands"].append({"alpha": list(band), "applies": False, "ranking": []})
             continue
-        z = band_detectability(model, records, table, band, error)
+        terms = band_information(model, records, table, band, error)
+        z = {name: _combined([term]) for name, term in terms.items()}
         ranking = sorted(z.items(), key=lambda item: -item[1])
         best = ranking[0] if ranking else (None, 0.0)
+        plan, plan_z = flight_plan(terms)
         entry = {
             "alpha": list(band),
             "applies": True,
             "best": best[0],
             "detectability": best[1],
             "detectable": best[1] >= DETECTABLE,
+            # the best manoeuvre flown this many times, each with its own noise, reaches 3 sigma
+            "repeats": repeats_needed(best[1]),
+            # the fewest manoeuvres found that reach 3 sigma together, each flown once
+            "plan": {
+                "manoeuvres": plan,
+                "detectability": plan_z,
+                "detectable": plan_z >= DETECTABLE,
+            },
+            "library_detectability": _combined(list(terms.values())),
             "ranking": [],
         }
         for name, value in ranking[:5]:
@@ -498,13 +573,14 @@ def design_table(
             )
         out["bands"].append(entry)
         if best[1] < DETECTABLE:
-            proposals.append(_proposal(table, band))
+            proposals.append(_proposal(table, band, entry))
     out["proposals"] = proposals
     return out
 
 
-def _proposal(table: str, band: tuple[float, float]) -> str:
-    """A flight condition for a band no library point resolves."""
+def _proposal(table: str, band: tuple[float, float], entry: dict[str, JsonValue]) -> str:
+    """A flight condition for a band no single library point resolves, and what repeats or a
+    set of library points would give instead."""
     centre = 0.5 * (band[0] + band[1])
     configuration = ""
     if "lef" in table:
@@ -512,10 +588,17 @@ def _proposal(table: str, band: tuple[float, float]) -> str:
     elif table.endswith("_sb"):
         configuration = " with the speed brake open"
     kind = "velocity-vector rolls" if "rotary" in table else "orthogonal multisines"
-    return (
+    text = (
         f"{table}: fly {kind} at alpha {centre:g} deg{configuration} "
         f"(band {band[0]:g}..{band[1]:g} deg)"
     )
+    repeats = entry["repeats"]
+    if repeats is not None:
+        text += f"; or {entry['best']} flown {repeats} times"
+    plan = entry["plan"]
+    if plan["detectable"] and len(plan["manoeuvres"]) > 1:
+        text += f"; or {len(plan['manoeuvres'])} library points: " + ", ".join(plan["manoeuvres"])
+    return text
 
 
 def separating_manoeuvre(
