@@ -12,6 +12,7 @@ import mmap
 import os
 import pickle
 import shutil
+import time
 import types
 from collections.abc import Iterator
 from concurrent.futures import Executor, ThreadPoolExecutor
@@ -170,6 +171,41 @@ def test_map_batches_keeps_order_whatever_the_batch_size(pool) -> None:
         got = map_batches(_spread, range(11), pool, size, stats=stats)
         assert all(same_bits(x, y) for x, y in zip(reference, got, strict=True))
         assert stats.batches == -(-11 // size) and stats.items == 11
+
+
+def _finished_at(seconds: float) -> float:
+    """A work item that takes ``seconds`` and says when it finished (the wall clock)."""
+    time.sleep(seconds)
+    return time.time()
+
+
+def test_results_are_consumed_in_order_while_later_batches_run(pool) -> None:
+    # the last item takes 0.6 s: the first ones are consumed long before it is done
+    durations = [0.01] * 7 + [0.6]
+    seen: list[tuple[int, float, float]] = []
+    got = map_batches(
+        _finished_at,
+        durations,
+        pool,
+        1,
+        consume=lambda index, result: seen.append((index, result, time.time())),
+    )
+    assert [index for index, _, _ in seen] == list(range(8))
+    assert [result for _, result, _ in seen] == got
+    assert seen[0][2] < got[-1] - 0.3
+    # nothing after a failure, and the failure is raised
+    seen.clear()
+    with pytest.raises(BatchError, match="item 2"):
+        map_batches(
+            _fails_on_two, range(5), SerialExecutor(), 1, consume=lambda i, r: seen.append(i)
+        )
+    assert seen == [0, 1]
+
+
+def _fails_on_two(k: int) -> int:
+    if k == 2:
+        raise ValueError("two")
+    return k
 
 
 def test_default_batches_are_guided(pool) -> None:

@@ -518,6 +518,7 @@ def map_batches(
     progress: Callable[[int], None] | None = None,
     stats: BatchStats | None = None,
     kernels: Sequence[str] = (),
+    consume: Callable[[int, R], None] | None = None,
 ) -> list[R]:
     """``[fn(item) for item in items]`` (``fn(shared, item)`` with ``shared``) on ``executor``.
 
@@ -545,6 +546,10 @@ def map_batches(
         Kernels ``fn`` compiles (``module.qualname``): when one is not in numba's cache, the
         first item runs alone before the others are sent, so that the workers do not all
         compile them at the same time.
+    consume
+        Called as ``consume(index, result)`` for each result in the items' order, as soon as
+        every result before it is in, while later batches still run (a campaign's sums are
+        merged as the records come in); none after an item that raised.
 
     Returns
     -------
@@ -615,6 +620,18 @@ def map_batches(
     outcomes: dict[int, _Outcome[R]] = {}
     done = 0
     failed = False
+    consumed = 0  # batches whose results went to ``consume``, in order
+
+    def consume_ready() -> None:
+        nonlocal consumed
+        while consume is not None and consumed < len(starts) and starts[consumed] in outcomes:
+            outcome = outcomes[starts[consumed]]
+            if outcome.failed is not None:
+                return
+            for j, result in enumerate(outcome.results):
+                consume(starts[consumed] + j, result)
+            consumed += 1
+
     try:
         while pending and not failed:
             finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
@@ -632,7 +649,8 @@ def map_batches(
                 if outcome.failed is None and progress is not None:
                     progress(done)
             if not failed:
-                refill()
+                refill()  # the workers first, then this process's share
+            consume_ready()  # up to an item that raised, if one did
     except BaseException:
         for future in pending:
             future.cancel()

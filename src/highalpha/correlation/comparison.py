@@ -385,6 +385,11 @@ def overdrive(
     sensitivity_model(model)  # built once here; a worker builds its own from the pickle
     shared = (model, extract, aircraft)
     names = [identifier for identifier, _ in items]
+    campaign = _Campaign(model, COEFFICIENTS)  # merged as the records come in, in order
+
+    def consume(_: int, output: tuple[RecordResult, dict[str, AttributionSums] | None]) -> None:
+        campaign.add(output[1])
+
     with executor_scope(executor, workers) as pool:
         console = Console(stderr=True)
         if progress and console.is_terminal:
@@ -399,6 +404,7 @@ def overdrive(
                     progress=lambda done: bar.update(task, completed=done),
                     stats=stats,
                     kernels=OVERDRIVE_KERNELS,
+                    consume=consume,
                 )
         else:
             # not a terminal (a log, CI): one plain line per finished batch instead of a bar
@@ -411,9 +417,28 @@ def overdrive(
                 progress=progress_lines("overdrive", len(items)) if progress else None,
                 stats=stats,
                 kernels=OVERDRIVE_KERNELS,
+                consume=consume,
             )
     results = [result for result, _ in outputs]
-    return OverdriveResult(model, results, _pooled(model, outputs, COEFFICIENTS))
+    return OverdriveResult(model, results, campaign.findings())
+
+
+class _Campaign:
+    """The campaign's attributions of ``coefficients``, fed each record's sums (computed
+    where the record was) in record order, whatever finished first: the findings are the
+    same bit for bit on every executor."""
+
+    def __init__(self, model: AeroModel, coefficients: Sequence[str]) -> None:
+        self.attributions = {c: Attribution(c, model) for c in coefficients}
+
+    def add(self, sums: dict[str, AttributionSums] | None) -> None:
+        """One record's sums (None: the record failed)."""
+        if sums is not None:
+            for c, attribution in self.attributions.items():
+                attribution.merge(sums[c])
+
+    def findings(self) -> dict[str, Finding]:
+        return {c: attribution.finding() for c, attribution in self.attributions.items()}
 
 
 def _pooled(
@@ -421,17 +446,11 @@ def _pooled(
     outputs: list[tuple[RecordResult, dict[str, AttributionSums] | None]],
     coefficients: Sequence[str],
 ) -> dict[str, Finding]:
-    """The campaign findings of ``coefficients``: each attribution merges the records' sums
-    (computed where the records were) in record order, whatever finished first, so the
-    findings are the same bit for bit on every executor."""
-    added = [sums for _, sums in outputs if sums is not None]  # None: the record failed
-    findings = {}
-    for c in coefficients:
-        attribution = Attribution(c, model)
-        for sums in added:
-            attribution.merge(sums[c])
-        findings[c] = attribution.finding()
-    return findings
+    """The campaign findings of ``coefficients`` from every record's sums, in record order."""
+    campaign = _Campaign(model, coefficients)
+    for _, sums in outputs:
+        campaign.add(sums)
+    return campaign.findings()
 
 
 def overdrive_edited(
