@@ -42,6 +42,7 @@ from highalpha.synthetic.design import (
     annotate_findings,
     band_cells,
     band_information,
+    combined_detectability,
     design_data,
     design_table,
     flight_plan,
@@ -315,15 +316,10 @@ def detectability(model: AeroModel, records) -> dict[str, Any]:
                 rows[table].append({"alpha": band, "applies": False, "best": None, "z": 0.0})
                 continue
             terms = band_information(model, records, table, band)
-            z = {
-                name: term[0] / np.sqrt(term[1]) if term[1] > 0 else 0.0
-                for name, term in terms.items()
-            }
+            z = {name: combined_detectability([term]) for name, term in terms.items()}
             best = max(z, key=z.__getitem__)
             plan, plan_z = flight_plan(terms)
-            library = sum(t[0] for t in terms.values()) / np.sqrt(
-                max(sum(t[1] for t in terms.values()), 1e-300)
-            )
+            library = combined_detectability(list(terms.values()))
             rows[table].append(
                 {
                     "alpha": band,

@@ -67,6 +67,7 @@ __all__ = [
     "band_detectability",
     "band_information",
     "cell_bounds",
+    "combined_detectability",
     "design_data",
     "design_table",
     "flight_plan",
@@ -418,11 +419,12 @@ def band_detectability(
     0 where the table is zero in the band (there is no such error to see).
     """
     terms = band_information(model, records, table, band, error)
-    return {name: _combined([term]) for name, term in terms.items()}
+    return {name: combined_detectability([term]) for name, term in terms.items()}
 
 
-def _combined(terms: Sequence[tuple[float, float]]) -> float:
-    """Detectability of records flown with independent noise: ``sum u'u / sqrt(sum u'Cu)``."""
+def combined_detectability(terms: Sequence[tuple[float, float]]) -> float:
+    """Detectability of records flown with independent noise, from their
+    :func:`band_information` terms: ``sum u'u / sqrt(sum u'Cu)``."""
     information = sum(term[0] for term in terms)
     middle = sum(term[1] for term in terms)
     return float(information / np.sqrt(middle)) if middle > 0 else 0.0
@@ -453,7 +455,7 @@ def flight_plan(
     information = middle = 0.0
     z = 0.0
     while left and z < target:
-        gains = {n: _combined([(information, middle), left[n]]) for n in sorted(left)}
+        gains = {n: combined_detectability([(information, middle), left[n]]) for n in sorted(left)}
         name = max(gains, key=gains.__getitem__)
         if gains[name] <= z:
             break
@@ -536,7 +538,7 @@ def design_table(
             out["bands"].append({"alpha": list(band), "applies": False, "ranking": []})
             continue
         terms = band_information(model, records, table, band, error)
-        z = {name: _combined([term]) for name, term in terms.items()}
+        z = {name: combined_detectability([term]) for name, term in terms.items()}
         ranking = sorted(z.items(), key=lambda item: -item[1])
         best = ranking[0] if ranking else (None, 0.0)
         plan, plan_z = flight_plan(terms)
@@ -554,7 +556,7 @@ def design_table(
                 "detectability": plan_z,
                 "detectable": plan_z >= DETECTABLE,
             },
-            "library_detectability": _combined(list(terms.values())),
+            "library_detectability": combined_detectability(list(terms.values())),
             "ranking": [],
         }
         for name, value in ranking[:5]:
