@@ -516,11 +516,15 @@ def design_table(
     from 0 to 60) and propose flight conditions where none does.
 
     Returns ``{"table", "coefficient", "bands": [{"alpha", "applies", "best",
-    "detectability", "detectable", "ranking": [{"manoeuvre", "detectability", "cells_seen",
-    "cells_resolved", "information_slices"}, ...]}], "proposals": [...]}``: the detectability
-    is for an ``error`` (fraction) of the table's cells in the band (``applies`` is False where
-    the table is zero there); a cell is resolved when its coloured Cramer-Rao bound is below
-    that error of its value.
+    "detectability", "detectable", "repeats", "plan": {"manoeuvres", "detectability",
+    "detectable"}, "library_detectability", "ranking": [{"manoeuvre", "detectability",
+    "cells_seen", "cells_resolved", "information_slices"}, ...]}], "proposals": [...]}``: the
+    detectability is for an ``error`` (fraction) of the table's cells in the band (``applies``
+    is False where the table is zero there); ``repeats`` is how many flights of the best
+    manoeuvre reach 3 sigma (:func:`repeats_needed`), ``plan`` the fewest library manoeuvres
+    found to reach it together (:func:`flight_plan`), ``library_detectability`` that of every
+    manoeuvre flown once; a cell is resolved when its coloured Cramer-Rao bound is below that
+    error of its value.
     """
     if table not in model.database.tables:
         raise DesignError(f"model {model.name} has no table {table!r}")
