@@ -107,3 +107,20 @@ def test_design_reports_repeats_and_plan_by_their_definitions(table, band) -> No
     library = sum(t[0] for t in terms.values()) / math.sqrt(sum(t[1] for t in terms.values()))
     assert entry["library_detectability"] == pytest.approx(library, rel=1e-12)
     assert plan["detectable"] == (plan["detectability"] >= DETECTABLE)
+
+
+def test_a_cell_the_flights_barely_see_is_not_resolved() -> None:
+    # dCYp_lef at 0..10 deg: its rate factor is near zero in every manoeuvre (detectability
+    # below 0.1 sigma), so no manoeuvre may count its cells as resolved, however strongly the
+    # regulariser holds their estimate near zero
+    model = load_model("f16")
+    records = design_data(model.database, fly_missing=False)
+    entry = design_table(model, records, "dCYp_lef", (0.0, 10.0))["bands"][0]
+    assert entry["detectability"] < 0.1
+    assert entry["ranking"] and all(r["cells_seen"] > 0 for r in entry["ranking"])
+    assert all(r["cells_resolved"] == 0 for r in entry["ranking"])
+    # where a point determines the table (CZ_basic at 20..30 deg, hundreds of sigma) most of
+    # its cells are resolved
+    entry = design_table(model, records, "CZ_basic", (20.0, 30.0))["bands"][0]
+    best = entry["ranking"][0]
+    assert best["cells_resolved"] >= 0.8 * best["cells_seen"]

@@ -35,7 +35,7 @@ from highalpha.synthetic import (
     generate_campaign,
     truth_database,
 )
-from highalpha.synthetic.design import design_data, design_table
+from highalpha.synthetic.design import PRACTICAL_REPEATS, design_data, design_table
 
 __all__ = ["app", "campaign_command", "generate_command"]
 
@@ -235,8 +235,10 @@ def flighttest_design(
         mark = ""
         if not entry["detectable"]:
             mark = "  NOT DETECTABLE in one flight"
-            if entry["repeats"] is not None:
+            if entry["repeats"] is not None and entry["repeats"] <= PRACTICAL_REPEATS:
                 mark += f" (3 sigma: {entry['best']} flown {entry['repeats']} times)"
+            elif entry["repeats"] is not None:
+                mark += f" ({entry['best']} would need {entry['repeats']} flights)"
         typer.echo(f"  alpha {low:g}..{high:g}: {ranked}{mark}")
     for proposal in result["proposals"]:
         typer.echo(f"  proposed: {proposal}")

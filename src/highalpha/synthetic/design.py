@@ -60,6 +60,7 @@ from highalpha.synthetic.truth import truth_frame
 
 __all__ = [
     "DESIGN_FORMAT",
+    "PRACTICAL_REPEATS",
     "DesignError",
     "DesignRecord",
     "annotate_findings",
@@ -84,6 +85,9 @@ BANDS = tuple((float(a), float(a) + 10.0) for a in range(0, 60, 10))
 #: Lags of the noise autocorrelation kept per record (1 s at 50 Hz).
 LAGS = 50
 DETECTABLE = 3.0
+#: Repeats of one point a proposal offers: a campaign flies a point a few times over (for
+#: repeatability and noise); needing more, the point is the wrong one for the band.
+PRACTICAL_REPEATS = 10
 
 
 class DesignError(ValueError):
@@ -471,7 +475,8 @@ def cell_bounds(
     model: AeroModel, record: DesignRecord, table: str
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per cell of ``table``: information (slices' worth at the median sigma) and the
-    coloured Cramer-Rao bound of its correction (inf where untouched)."""
+    coloured Cramer-Rao bound of its correction (inf where untouched): that of the cells
+    estimated together, and at least that of the cell estimated alone."""
 
     rows = _component_rows(model, table, record.slices)
     shape = model.database.tables[table].shape
@@ -498,7 +503,13 @@ def cell_bounds(
         median = float(np.median(sigma[sigma > 0])) if (sigma > 0).any() else 1.0
         inverse = np.linalg.inv(hessian + 1e-2 / median**2 * np.eye(p))
         middle = coloured_middle([(compact, z)], p, record.autocorrelation(coefficient))
-        bound[touched] = np.sqrt(np.clip(np.diag(inverse @ middle @ inverse), 0.0, None))
+        joint = np.sqrt(np.clip(np.diag(inverse @ middle @ inverse), 0.0, None))
+        # Where the regulariser outweighs a cell's information the sandwich shrinks with it
+        # (the estimate is held near zero, not determined): no cell is bounded better than it
+        # would be alone, without the regulariser, sqrt(M_ii) / H_ii.
+        diagonal = np.diag(hessian)
+        alone = np.sqrt(np.clip(np.diag(middle), 0.0, None)) / diagonal
+        bound[touched] = np.maximum(joint, alone)
         scale = median**2
     else:
         scale = 1.0
@@ -599,8 +610,10 @@ def _proposal(table: str, band: tuple[float, float], entry: dict[str, JsonValue]
         f"(band {band[0]:g}..{band[1]:g} deg)"
     )
     repeats = entry["repeats"]
-    if repeats is not None:
+    if repeats is not None and repeats <= PRACTICAL_REPEATS:
         text += f"; or {entry['best']} flown {repeats} times"
+    elif repeats is not None:
+        text += f" (repeats would not do: {entry['best']} would need {repeats} flights)"
     plan = entry["plan"]
     if plan["detectable"] and len(plan["manoeuvres"]) > 1:
         text += f"; or {len(plan['manoeuvres'])} library points: " + ", ".join(plan["manoeuvres"])
