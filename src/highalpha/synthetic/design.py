@@ -65,7 +65,6 @@ __all__ = [
     "DesignRecord",
     "annotate_findings",
     "band_cells",
-    "band_detectability",
     "band_information",
     "cell_bounds",
     "combined_detectability",
@@ -411,21 +410,6 @@ def band_information(
     return out
 
 
-def band_detectability(
-    model: AeroModel,
-    records: Mapping[str, DesignRecord],
-    table: str,
-    band: tuple[float, float] | None,
-    error: float = 0.1,
-) -> dict[str, float]:
-    """Manoeuvre -> how many (coloured) sigma an ``error`` of the table in ``band`` stands out.
-
-    0 where the table is zero in the band (there is no such error to see).
-    """
-    terms = band_information(model, records, table, band, error)
-    return {name: combined_detectability([term]) for name, term in terms.items()}
-
-
 def combined_detectability(terms: Sequence[tuple[float, float]]) -> float:
     """Detectability of records flown with independent noise, from their
     :func:`band_information` terms: ``sum u'u / sqrt(sum u'Cu)``."""
@@ -542,13 +526,14 @@ def design_table(
     bands = [alpha] if alpha is not None else list(BANDS)
     out: dict[str, JsonValue] = {"table": table, "coefficient": _users(model, table), "bands": []}
     proposals = []
+    values = model.database.tables[table].values
+    bounds: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # per manoeuvre: no band in them
     for band in bands:
         if band[1] <= band[0]:
             raise DesignError(
                 f"alpha band {band[0]:g}..{band[1]:g}: the end must be above the start"
             )
         cells = band_cells(model, table, band)
-        values = model.database.tables[table].values
         if not np.any(values[cells]):
             out["bands"].append({"alpha": list(band), "applies": False, "ranking": []})
             continue
@@ -575,7 +560,9 @@ def design_table(
             "ranking": [],
         }
         for name, value in ranking[:5]:
-            information, bound = cell_bounds(model, records[name], table)
+            if name not in bounds:
+                bounds[name] = cell_bounds(model, records[name], table)
+            information, bound = bounds[name]
             seen = cells & (information > 0)
             resolved = seen & (bound <= error * np.abs(values))
             entry["ranking"].append(
