@@ -357,71 +357,94 @@ _SPOOLED = itertools.count()
 
 @dataclass
 class _Spooled:
-    """A result left in a file by its worker: its pickle without the arrays' bytes, the file
-    of those bytes (each at a multiple of 64 bytes, so that the arrays are aligned) and their
-    sizes."""
+    """A result its worker left in a file, with the batch's other large results: where in the
+    file its pickle (without the arrays' bytes) and each of its arrays' bytes are, as
+    ``(offset, size)``; every piece starts at a multiple of 64 bytes (the arrays are aligned)."""
 
-    head: bytes
     path: str
-    sizes: list[int]
+    head: tuple[int, int]
+    buffers: list[tuple[int, int]]
 
 
-def _spooled(result: object, folder: str) -> object:
-    """``result``, or a :class:`_Spooled` of it in ``folder`` if it holds enough array bytes
-    (a failed write falls back to the pipe)."""
-    raws: list[memoryview] = []
+def _spooled(results: list[object], folder: str) -> list[object]:
+    """``results``, each that holds enough array bytes replaced by a :class:`_Spooled` of it in
+    one file of ``folder`` (one file per batch; a failed write sends them all through the
+    pipe)."""
+    pieces: list[tuple[int, list[bytes | memoryview]]] = []  # result, its head and arrays
+    for k, result in enumerate(results):
+        raws: list[memoryview] = []
 
-    def large(buffer: pickle.PickleBuffer) -> bool:  # False: out of the pickle, in the file
-        raw = buffer.raw()
-        if raw.nbytes < SPOOL_MIN_ARRAY_BYTES:
-            return True
-        raws.append(raw)
-        return False
+        def large(buffer: pickle.PickleBuffer, raws: list[memoryview] = raws) -> bool:
+            raw = buffer.raw()  # False: out of the pickle, in the file
+            if raw.nbytes < SPOOL_MIN_ARRAY_BYTES:
+                return True
+            raws.append(raw)
+            return False
 
-    try:
-        head = pickle.dumps(result, protocol=5, buffer_callback=large)
-    except Exception:  # what only the pool's own pickler can take goes through the pipe
-        return result
-    size = sum(raw.nbytes for raw in raws)
-    if size < SPOOL_MIN_BYTES:
-        return result
+        try:
+            head = pickle.dumps(result, protocol=5, buffer_callback=large)
+        except Exception:  # what only the pool's own pickler can take goes through the pipe
+            continue
+        if sum(raw.nbytes for raw in raws) >= SPOOL_MIN_BYTES:
+            pieces.append((k, [head, *raws]))
+    if not pieces:
+        return results
+    size = sum(memoryview(p).nbytes + 64 for _, parts in pieces for p in parts)
     try:
         folder_stats = os.statvfs(folder)
     except OSError:
-        return result
+        return results
     if folder_stats.f_bavail * folder_stats.f_frsize - size < SPOOL_RESERVE_BYTES:
-        return result  # others need that memory too (a browser's shared memory, say)
+        return results  # others need that memory too (a browser's shared memory, say)
     path = os.path.join(folder, f"{_WORKER}-{next(_SPOOLED)}")
+    spooled = list(results)
+    offset = 0
     try:
         with open(path, "wb") as file:
-            for raw in raws:
-                file.write(raw)
-                file.write(bytes(-raw.nbytes % 64))
+            for k, parts in pieces:
+                places = []
+                for part in parts:
+                    nbytes = memoryview(part).nbytes
+                    file.write(part)
+                    file.write(bytes(-nbytes % 64))
+                    places.append((offset, nbytes))
+                    offset += nbytes + (-nbytes % 64)
+                spooled[k] = _Spooled(path, places[0], places[1:])
     except OSError:  # the folder is full or gone: the pipe still works
         with contextlib.suppress(OSError):
             os.unlink(path)
-        return result
-    return _Spooled(head, path, [raw.nbytes for raw in raws])
+        return results
+    return spooled
 
 
-def _unspooled(result: object) -> object:
-    """The result a worker spooled, its arrays on a private (writeable) mapping of the file,
-    which is then removed: the memory goes when the last array does."""
-    if not isinstance(result, _Spooled):
-        return result
-    with open(result.path, "rb") as file:
+def _mapped(path: str) -> memoryview:
+    """A batch's spool file on a private (writeable) mapping, the file then removed: the
+    memory goes when the last array of the batch's results does."""
+    with open(path, "rb") as file:
         try:
             data: mmap.mmap | bytearray = mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_COPY)
         except OSError:  # out of mappings (tens of thousands of results alive): read it
             data = bytearray(os.fstat(file.fileno()).st_size)
             file.readinto(data)
-    os.unlink(result.path)
-    whole = memoryview(data)
-    views, offset = [], 0
-    for size in result.sizes:
-        views.append(whole[offset : offset + size])
-        offset += size + (-size % 64)
-    return pickle.loads(result.head, buffers=views)
+    os.unlink(path)
+    return memoryview(data)
+
+
+def _unspooled(results: list[object]) -> list[object]:
+    """A batch's results as its worker returned them, the spooled ones read from their file
+    (mapped once)."""
+    files: dict[str, memoryview] = {}
+    out = []
+    for result in results:
+        if isinstance(result, _Spooled):
+            if result.path not in files:
+                files[result.path] = _mapped(result.path)
+            whole = files[result.path]
+            views = [whole[offset : offset + size] for offset, size in result.buffers]
+            offset, size = result.head
+            result = pickle.loads(whole[offset : offset + size], buffers=views)
+        out.append(result)
+    return out
 
 
 @dataclass
@@ -467,7 +490,7 @@ def _run_batch(
             break
     seconds = time.perf_counter() - started
     if spool is not None:
-        results = [_spooled(result, spool) for result in results]
+        results = _spooled(results, spool)
     return _Outcome(results, failed, seconds, _compilations() - compiled_before, worker=_WORKER)
 
 
@@ -642,7 +665,7 @@ def map_batches(
                     submit(k, True)
                     continue
                 holders.add(outcome.worker)
-                outcome.results = [_unspooled(result) for result in outcome.results]
+                outcome.results = _unspooled(outcome.results)
                 outcomes[starts[k]] = outcome
                 done += len(outcome.results)
                 failed = failed or outcome.failed is not None

@@ -133,6 +133,15 @@ class AeroModel:
         self.inputs = {i.name: i for i in self.compiled.inputs}
         self.reference = dict(self.compiled.reference)
         self.component_keys = tuple(c.key for c in self.compiled.components)
+        #: Objects derived from this model and kept with it, by name (the attribution's
+        #: sensitivity model): built once per process and never pickled, so that a worker
+        #: receives the model alone and derives its own.
+        self.derived: dict[str, object] = {}
+
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()
+        state["derived"] = {}
+        return state
 
     # -- description -------------------------------------------------------------------------
     @property

@@ -88,8 +88,8 @@ def sensitivity_model(model: AeroModel) -> AeroModel:
     Its components are the sensitivities ``s_j``: factor times interpolation weight of the
     free cells.
     """
-    cached = getattr(model, "_sensitivity_model", None)
-    if cached is not None:
+    cached = model.derived.get("sensitivity")
+    if isinstance(cached, AeroModel):
         return cached
     tables = {
         name: table.replace(values=structural_mask(table))
@@ -103,7 +103,7 @@ def sensitivity_model(model: AeroModel) -> AeroModel:
         buildup=model.database.buildup,
     )
     result = AeroModel(database)
-    model._sensitivity_model = result  # type: ignore[attr-defined]
+    model.derived["sensitivity"] = result
     return result
 
 
@@ -178,10 +178,11 @@ class _ComponentAccumulator:
 
     def fit(self, total: float, n: int, colour: float = 1.0) -> ComponentFit | None:
         """The fit; ``colour`` scales the white standard errors' variance (at least 1)."""
-        used = np.flatnonzero(np.diag(self.gram) > 1e-18 * max(np.diag(self.gram).max(), 1e-300))
+        diagonal = np.diag(self.gram)
+        used = np.flatnonzero(diagonal > 1e-18 * max(diagonal.max(), 1e-300))
         if used.size == 0 or total <= 0:
             return None
-        gram = self.gram[np.ix_(used, used)]
+        gram = self.gram[used[:, None], used]
         moment = self.moment[used]
         # Light ridge regularisation on scaled columns: a barely excited column cannot claim
         # a large correction by itself.
@@ -196,11 +197,14 @@ class _ComponentAccumulator:
         errors = np.sqrt(variance * np.clip(np.diag(inverse), 0.0, None)) / scale
         correction: dict[str, dict[float, float]] = {}
         standard_error: dict[str, dict[float, float]] = {}
-        for column, value, error in zip(used, coefficients, errors, strict=True):
-            j, side = divmod(int(column), 2)
-            label = "beta>=0" if side else "beta<0"
-            correction.setdefault(label, {})[float(self.breakpoints[j])] = float(value)
-            standard_error.setdefault(label, {})[float(self.breakpoints[j])] = float(error)
+        side = used % 2  # column 2 j + side: breakpoint j, beta < 0 (0) or beta >= 0 (1)
+        for first in (side[0], 1 - side[0]):  # the side of the first used column first
+            on = side == first
+            if on.any():
+                label = "beta>=0" if first else "beta<0"
+                at = self.breakpoints[used[on] // 2].tolist()
+                correction[label] = dict(zip(at, coefficients[on].tolist(), strict=True))
+                standard_error[label] = dict(zip(at, errors[on].tolist(), strict=True))
         largest = float(np.max(np.abs(coefficients)))
         plausibility = min(1.0, self.value_range / largest) if largest > 0 else 1.0
         return ComponentFit(
