@@ -4,7 +4,10 @@ For each operation and executor: wall time of a run on warmed workers (an untime
 loads every kernel and the shared model in each worker; the best of three timed passes);
 parallel efficiency from 1 to 2 workers of the same kind (``T1 / (2 * T2)``; a worker runs numba
 on one thread); scheduling overhead as a fraction of task time (``(workers * T - sum of task
-times) / sum of task times``: dispatch, pickling, gathering and the idle tail); how much longer
+times) / sum of task times``: dispatch, pickling, gathering and the idle tail), split into the
+workers' writing of large results to the spool, the calling process's own work before and after
+the map (the campaign's findings, while the workers idle) and the rest (pickling the model,
+dispatch, the gaps between batches, the idle tail); how much longer
 the same tasks took on two workers than on one (on shared cores two workers get less than a core
 each); the round trip of an empty task against the mean task; the compilations counted in the
 workers (numba's compile event) while warming and in the timed passes. The peer is the same work
@@ -97,6 +100,8 @@ def main() -> None:
                         "wall_s": tn,
                         "task_s": sn.task_s,
                         "overhead_fraction": (workers * tn - sn.task_s) / sn.task_s,
+                        "spool_fraction": sn.spool_s / sn.task_s,
+                        "outside_map_fraction": workers * (tn - sn.wall_s) / sn.task_s,
                         "batches": sn.batches,
                         "round_trip_s": trip,
                         "round_trip_fraction": trip / mean_task,
@@ -107,7 +112,9 @@ def main() -> None:
                     print(
                         f"{op} on {kind} of {workers}: {tn:.2f} s ({sn.task_s:.2f} s in "
                         f"{sn.batches} tasks), overhead {entry['overhead_fraction']:.1%} of task "
-                        f"time, empty-task round trip {trip * 1e3:.1f} ms "
+                        f"time (spool {entry['spool_fraction']:.1%}, outside the map "
+                        f"{entry['outside_map_fraction']:.1%}), empty-task round trip "
+                        f"{trip * 1e3:.1f} ms "
                         f"({entry['round_trip_fraction']:.2%} of a mean task), compilations "
                         f"{warm.compilations} while warming, {sn.compilations} warmed"
                     )
@@ -135,6 +142,8 @@ def main() -> None:
             summary[f"{op}_{kind}_efficiency"] = round(efficiency, 4)
             summary[f"{op}_{kind}_task_inflation"] = round(inflation, 4)
             summary[f"{op}_{kind}_overhead_fraction"] = round(two["overhead_fraction"], 4)
+            summary[f"{op}_{kind}_spool_fraction"] = round(two["spool_fraction"], 4)
+            summary[f"{op}_{kind}_outside_map_fraction"] = round(two["outside_map_fraction"], 4)
             summary[f"{op}_{kind}_round_trip_fraction"] = round(two["round_trip_fraction"], 5)
             summary[f"{op}_{kind}_compilations_warmed"] = (
                 one["compilations_timed"] + two["compilations_timed"]

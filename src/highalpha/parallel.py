@@ -323,6 +323,8 @@ class BatchStats:
     compilations: int = 0
     #: Seconds each batch spent in its worker, in batch order.
     batch_s: list[float] = field(default_factory=list)
+    #: Seconds the workers spent writing large results to the spool (after ``task_s``).
+    spool_s: float = 0.0
 
 
 _SHARED: dict[str, object] = {}
@@ -457,6 +459,8 @@ class _Outcome(Generic[R]):
     missing: bool = False
     #: The process that ran the batch (one per process, whatever the executor calls it).
     worker: str = ""
+    #: Seconds spent writing the results to the spool.
+    spool_s: float = 0.0
 
 
 def _run_batch(
@@ -488,10 +492,12 @@ def _run_batch(
             line = str(error).splitlines()[0] if str(error) else ""
             failed = (k, f"{type(error).__name__}: {line}".rstrip(": "), traceback.format_exc())
             break
-    seconds = time.perf_counter() - started
+    ended = time.perf_counter()
     if spool is not None:
         results = _spooled(results, spool)
-    return _Outcome(results, failed, seconds, _compilations() - compiled_before, worker=_WORKER)
+    compiled = _compilations() - compiled_before
+    spooled = time.perf_counter() - ended
+    return _Outcome(results, failed, ended - started, compiled, worker=_WORKER, spool_s=spooled)
 
 
 #: Per executor, the digest of the last shared object it was sent and the workers that hold it.
@@ -695,4 +701,5 @@ def map_batches(
         stats.batch_s = [outcomes[s].seconds for s in starts]
         stats.task_s = sum(stats.batch_s)
         stats.compilations = sum(outcomes[s].compilations for s in starts)
+        stats.spool_s = sum(outcomes[s].spool_s for s in starts)
     return results

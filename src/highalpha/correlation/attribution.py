@@ -411,13 +411,17 @@ _SUMS = (
 
 @dataclass(frozen=True)
 class AttributionSums:
-    """The sums of an :class:`Attribution` (:meth:`Attribution.partial`), sparse: per sum,
-    the flat positions of its non-zero entries and their values (a record visits a few bins
-    and alpha cells, so these are a small part of the accumulators)."""
+    """The sums of an :class:`Attribution` (:meth:`Attribution.partial`), sparse: the flat
+    positions of every sum's non-zero entries, one sum after another, and their values;
+    ``counts`` says how many entries each sum has (a record visits a few bins and alpha cells,
+    so these are a small part of the accumulators; two arrays pickle faster than one pair per
+    sum)."""
 
     coefficient: str
     shapes: tuple[tuple[int, ...], ...]
-    entries: tuple[tuple[NDArray[np.int64], NDArray[np.float64]], ...]
+    counts: tuple[int, ...]
+    positions: NDArray[np.int64]
+    values: NDArray[np.float64]
 
 
 class Attribution:
@@ -514,13 +518,15 @@ class Attribution:
 
     def partial(self) -> AttributionSums:
         """Everything added so far, as sums another attribution can :meth:`merge`."""
-        entries = []
-        for name in _SUMS:
-            flat = getattr(self, name).reshape(-1)
-            where = np.flatnonzero(flat)
-            entries.append((where, flat[where]))
-        shapes = tuple(getattr(self, name).shape for name in _SUMS)
-        return AttributionSums(self.coefficient, shapes, tuple(entries))
+        flats = [getattr(self, name).reshape(-1) for name in _SUMS]
+        wheres = [np.flatnonzero(flat) for flat in flats]
+        return AttributionSums(
+            self.coefficient,
+            tuple(getattr(self, name).shape for name in _SUMS),
+            tuple(where.size for where in wheres),
+            np.concatenate(wheres).astype(np.int64, copy=False),
+            np.concatenate([flat[where] for flat, where in zip(flats, wheres, strict=True)]),
+        )
 
     def merge(self, other: AttributionSums) -> None:
         """Add another attribution's sums (of the same coefficient and model) to these.
@@ -535,8 +541,11 @@ class Attribution:
                 f"sums of {other.coefficient} cannot be merged into an attribution of "
                 f"{self.coefficient} (another coefficient or model)"
             )
-        for name, (where, values) in zip(_SUMS, other.entries, strict=True):
-            getattr(self, name).reshape(-1)[where] += values
+        start = 0
+        for name, count in zip(_SUMS, other.counts, strict=True):
+            stop = start + count
+            getattr(self, name).reshape(-1)[other.positions[start:stop]] += other.values[start:stop]
+            start = stop
 
     def copy_lags(self, component: int, source: Attribution, source_component: int) -> None:
         """Set one component's lagged sensitivity products to those of another attribution's.
