@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import pickle
 
 import numpy as np
 import pytest
@@ -119,6 +120,23 @@ def test_campaign_merges_the_records_sums_to_the_pooled_slices(f16_model) -> Non
     for name in ("stats", "lagged", "grams", "cross", "sensitivity_lags"):
         assert np.array_equal(getattr(rebuilt, name), getattr(pooled, name))
     assert np.count_nonzero(pooled.grams) < pooled.grams.size / 10
+
+
+def test_the_sensitivity_model_stays_out_of_the_models_pickle(f16_model) -> None:
+    """A worker gets the model alone (the pickle is the same bytes before and after the
+    sensitivity model is derived) and derives its own: the same table masks."""
+    model = AeroModel(f16_model.database)
+    before = pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL)
+    here = sensitivity_model(model)
+    assert sensitivity_model(model) is here  # derived once per process
+    after = pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL)
+    assert after == before
+    received = pickle.loads(after)
+    assert received.derived == {}
+    theirs = sensitivity_model(received)
+    assert theirs is not here and theirs.database.tables.keys() == here.database.tables.keys()
+    for name, table in here.database.tables.items():
+        assert np.array_equal(theirs.database.tables[name].values, table.values), name
 
 
 def test_model_equal_to_truth_gives_residuals_within_uncertainty(f16_model) -> None:
