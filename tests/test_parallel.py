@@ -222,6 +222,58 @@ def test_default_batches_are_guided(pool) -> None:
     assert sorted(sizes.tolist(), reverse=True) == [12, 6, 3, 2, 1] and done[-1] == 24
 
 
+_RAN: list[int] = []
+
+
+def _noted(k: int) -> int:
+    """A work item that notes, in the process that runs it, that it ran; fails from 5 on."""
+    _RAN.append(k)
+    if k >= 5:
+        raise ValueError(f"item {k} fails")
+    return 10 * k
+
+
+def test_costly_items_run_first_and_come_back_in_order(pool) -> None:
+    """With costs, the items run costliest first (equal costs in their order), each batch
+    taking 1 / (2 workers) of the cost left; the results, ``consume`` and the error named keep
+    the items' order."""
+    costs = [1.0, 2.0, 6.0, 1.0, 2.0]
+    seen: list[tuple[int, int]] = []
+    _RAN.clear()
+    got = map_batches(
+        _noted, range(5), SerialExecutor(), 1, costs=costs, consume=lambda i, r: seen.append((i, r))
+    )
+    assert _RAN == [2, 1, 4, 0, 3]
+    assert got == [0, 10, 20, 30, 40] and seen == list(enumerate(got))
+    # two workers, costs 6, 2, 2, 1, 1 in the order they run (12 in all): shares 3, 1.5, 1,
+    # 0.5, 0.25 of what is left take [6], [2], [2], [1], [1]; with one more of cost 2 and one
+    # of 1 (15 in all): 3.75 -> [6], 2.25 -> [2, 2], 1.25 -> [2], then the 1s one by one
+    stats = BatchStats()
+    assert map_batches(_noted, range(5), pool, costs=costs, stats=stats) == got
+    assert stats.batches == 5
+    more = [*costs, 2.0, 1.0]
+    assert map_batches(_noted, [0, 1, 2, 3, 4, 0, 1], pool, costs=more, stats=stats) == [
+        *got,
+        0,
+        10,
+    ]
+    assert stats.batches == 6
+    # item 6 (cost 9) runs first and fails, item 5 after it: the error names item 5
+    seen.clear()
+    with pytest.raises(BatchError, match="item 5: ValueError: item 5 fails"):
+        map_batches(
+            _noted,
+            range(7),
+            SerialExecutor(),
+            1,
+            costs=[1, 1, 1, 1, 1, 1, 9],
+            consume=lambda i, r: seen.append((i, r)),
+        )
+    assert seen == [(k, 10 * k) for k in range(5)]
+    with pytest.raises(ValueError, match="2 costs for 3 items"):
+        map_batches(_noted, range(3), SerialExecutor(), costs=[1.0, 2.0])
+
+
 def _shifted(shared: np.ndarray, k: int) -> float:
     import time
 

@@ -522,16 +522,29 @@ def _remember_holders(executor: Executor, key: str, holders: set[str]) -> None:
             _HOLDERS[executor] = (key, frozenset(holders))
 
 
-def _batch_starts(n: int, workers: int, batch_size: int | None, alone: int) -> list[int]:
+def _batch_starts(
+    n: int, workers: int, batch_size: int | None, alone: int, costs: Sequence[float] | None = None
+) -> list[int]:
     """Where each batch of ``n`` items starts: ``alone`` items first, one per batch, then
     batches of ``batch_size``, or (None) guided: each batch takes ``1 / (2 workers)`` of the
-    items left, so the first batches are large (few round trips) and the last ones single
-    items (the workers finish together instead of one waiting for another's last batch)."""
+    work left (of the items, or with ``costs``, one per item in the order they run, of their
+    cost), at least one item, so the first batches are large (few round trips) and the last
+    ones single items (the workers finish together instead of one waiting for another's last
+    batch)."""
     starts = list(range(min(alone, n)))
     start = len(starts)
+    left = [0.0, *itertools.accumulate(reversed(costs or []))][::-1]  # the cost from each on
     while start < n:
         starts.append(start)
-        size = batch_size if batch_size is not None else -(-(n - start) // (2 * workers))
+        if batch_size is not None:
+            size = batch_size
+        elif costs is None or not left[start] > 0:
+            size = -(-(n - start) // (2 * workers))
+        else:  # the fewest items whose cost reaches the share (equal costs: the rule above)
+            share = left[start] / (2 * workers) * (1.0 - 1e-12)
+            size = 1
+            while start + size < n and left[start] - left[start + size] < share:
+                size += 1
         start += size
     return starts
 
@@ -548,6 +561,7 @@ def map_batches(
     stats: BatchStats | None = None,
     kernels: Sequence[str] = (),
     consume: Callable[[int, R], None] | None = None,
+    costs: Sequence[float] | None = None,
 ) -> list[R]:
     """``[fn(item) for item in items]`` (``fn(shared, item)`` with ``shared``) on ``executor``.
 
@@ -579,6 +593,10 @@ def map_batches(
         Called as ``consume(index, result)`` for each result in the items' order, as soon as
         every result before it is in, while later batches still run (a campaign's sums are
         merged as the records come in); none after an item that raised.
+    costs
+        Each item's expected work (a record's size, say): the items run costliest first, so
+        that the last batches hold the cheapest and the workers finish close together (longest
+        processing time first). The results and ``consume`` keep the items' order.
 
     Returns
     -------
@@ -590,10 +608,17 @@ def map_batches(
     BatchError
         The first item (in order) whose work raised: ``"NAME: ErrorType: first line"``.
     """
-    work = list(items)
-    if names is not None and len(names) != len(work):
-        raise ValueError(f"{len(names)} names for {len(work)} items")
-    label = list(names) if names is not None else [f"item {k}" for k in range(len(work))]
+    given = list(items)
+    if names is not None and len(names) != len(given):
+        raise ValueError(f"{len(names)} names for {len(given)} items")
+    if costs is not None and len(costs) != len(given):
+        raise ValueError(f"{len(costs)} costs for {len(given)} items")
+    label = list(names) if names is not None else [f"item {k}" for k in range(len(given))]
+    # the order the items run in: work[i] is given[order[i]]
+    order = list(range(len(given)))
+    if costs is not None:
+        order.sort(key=lambda k: -float(costs[k]))  # stable: equal costs keep their order
+    work = [given[k] for k in order]
     started = time.perf_counter()
     if batch_size is not None and batch_size < 1:
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
@@ -609,7 +634,8 @@ def map_batches(
     cold = cold and not all(compilation.kernel_cached(k) for k in kernels)
     # On a cold cache every worker would compile the same kernels at once: one item goes
     # first, alone, and the others load what it left in the cache.
-    starts = _batch_starts(len(work), workers, batch_size, 1 if cold else 0)
+    ordered = None if costs is None else [float(costs[k]) for k in order]
+    starts = _batch_starts(len(work), workers, batch_size, 1 if cold else 0, ordered)
     stops = [*starts[1:], len(work)]
 
     # The shared object goes with a batch until every worker is known to hold it (or one is
@@ -647,18 +673,15 @@ def map_batches(
         wait(list(pending))
     refill()
     outcomes: dict[int, _Outcome[R]] = {}
+    ready: dict[int, R] = {}  # results by item, as they come in
     done = 0
     failed = False
-    consumed = 0  # batches whose results went to ``consume``, in order
+    consumed = 0  # items whose results went to ``consume``, in order
 
     def consume_ready() -> None:
         nonlocal consumed
-        while consume is not None and consumed < len(starts) and starts[consumed] in outcomes:
-            outcome = outcomes[starts[consumed]]
-            if outcome.failed is not None:
-                return
-            for j, result in enumerate(outcome.results):
-                consume(starts[consumed] + j, result)
+        while consume is not None and consumed in ready:  # up to the first missing or failed
+            consume(consumed, ready[consumed])
             consumed += 1
 
     try:
@@ -673,6 +696,8 @@ def map_batches(
                 holders.add(outcome.worker)
                 outcome.results = _unspooled(outcome.results)
                 outcomes[starts[k]] = outcome
+                for j, result in enumerate(outcome.results):
+                    ready[order[starts[k] + j]] = result
                 done += len(outcome.results)
                 failed = failed or outcome.failed is not None
                 if outcome.failed is None and progress is not None:
@@ -685,15 +710,17 @@ def map_batches(
             future.cancel()
         raise
     _remember_holders(executor, key, holders)
-    failures = [(s, o.failed) for s, o in sorted(outcomes.items()) if o.failed is not None]
+    failures = [
+        (order[s + o.failed[0]], o.failed[1], o.failed[2])
+        for s, o in outcomes.items()
+        if o.failed is not None
+    ]
     if failures:
         for future in pending:
             future.cancel()
-        start, (position, line, detail) = failures[0]
-        raise BatchError(f"{label[start + position]}: {line}", detail)
-    results: list[R] = []
-    for s in starts:
-        results += outcomes[s].results
+        item, line, detail = min(failures)  # the first in the items' order
+        raise BatchError(f"{label[item]}: {line}", detail)
+    results = [ready[k] for k in range(len(given))]
     if stats is not None:
         stats.items = len(work)
         stats.batches = len(starts)

@@ -385,6 +385,7 @@ def overdrive(
     sensitivity_model(model)  # built once here; a worker builds its own from the pickle
     shared = (model, extract, aircraft)
     names = [identifier for identifier, _ in items]
+    costs = [_size(item) for _, item in items]  # the largest records run first
     campaign = _Campaign(model, COEFFICIENTS)  # merged as the records come in, in order
 
     def consume(_: int, output: tuple[RecordResult, dict[str, AttributionSums] | None]) -> None:
@@ -405,6 +406,7 @@ def overdrive(
                     stats=stats,
                     kernels=OVERDRIVE_KERNELS,
                     consume=consume,
+                    costs=costs,
                 )
         else:
             # not a terminal (a log, CI): one plain line per finished batch instead of a bar
@@ -418,9 +420,22 @@ def overdrive(
                 stats=stats,
                 kernels=OVERDRIVE_KERNELS,
                 consume=consume,
+                costs=costs,
             )
     results = [result for result, _ in outputs]
     return OverdriveResult(model, results, campaign.findings())
+
+
+def _size(item: OverdriveItem) -> float:
+    """How large a record is, to run the largest first: a file's bytes, else its slices (a
+    campaign's records are usually all files or all in memory)."""
+    if isinstance(item, str | os.PathLike):
+        try:
+            return float(os.path.getsize(item))
+        except OSError:  # its error is reported where it is read
+            return 0.0
+    samples = getattr(item, "time", None)  # anything else is reported where it is read
+    return float(np.size(samples)) if samples is not None else 0.0
 
 
 class _Campaign:

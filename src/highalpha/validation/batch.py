@@ -86,7 +86,8 @@ def replay_records(
     workers
         Without ``executor``: 1 in this process, N a local pool, None one process per core.
     batch_size
-        Records per task (default: about four tasks per worker).
+        Records per task (default: guided, large batches first and single records last;
+        the longest records run first).
     progress
         Called with the number of records done as batches finish.
     stats
@@ -111,4 +112,5 @@ def replay_records(
             progress=progress,
             stats=stats,
             kernels=compilation.WARM_UP_KERNELS["sim"],
+            costs=[len(task.record) * len(task.kinds) for task in tasks],  # longest first
         )
