@@ -156,6 +156,7 @@ def generate_campaign(
             names=[f"{w.flight}/{w.test_point}" for w in work],
             progress=progress,
             kernels=compilation.WARM_UP_KERNELS["sim"],
+            costs=[manoeuvre(w.manoeuvre).duration_s for w in work],  # the longest first
         )
     database = model.database
     database.save(folder / TRUTH_DATABASE_FOLDER)
