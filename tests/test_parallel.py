@@ -372,6 +372,33 @@ def test_large_results_come_back_through_memory_files_bit_for_bit() -> None:
         assert left == [] and not os.path.exists(spool)
 
 
+def _frame_or_number(k: int) -> pd.DataFrame | int:
+    """Large results (frames) and small ones (numbers) in one batch."""
+    return _frame_of(k) if k % 3 else k
+
+
+def test_a_batch_of_large_and_small_results_comes_back_in_order() -> None:
+    """One batch, its large results in one memory file and its small ones in the pipe: every
+    result in its place, the same bytes, the file gone after."""
+    reference = [_frame_or_number(k) for k in range(7)]
+    with resolve_executor(2) as executor:
+        room = False  # a small /dev/shm (a container's) sends them all through the pipe
+        if executor.spool is not None:
+            stats = os.statvfs(executor.spool)
+            room = stats.f_bavail * stats.f_frsize > SPOOL_RESERVE_BYTES + 10_000_000
+        got = map_batches(_frame_or_number, range(7), executor, 7)
+        left = sorted(os.listdir(executor.spool)) if executor.spool is not None else []
+    assert left == []
+    for k, (a, b) in enumerate(zip(reference, got, strict=True)):
+        if k % 3:
+            assert same_frames(a, b), k
+        else:
+            assert a == b, k
+    if room:
+        columns = [got[k]["c0"].to_numpy(copy=False) for k in (1, 2, 4, 5)]
+        assert all(_mapped(c) and c.flags.aligned for c in columns)
+
+
 def test_results_go_through_the_pipe_when_the_memory_files_cannot_be_written() -> None:
     """The folder gone (a full or cleaned ``/dev/shm``): the same results, through the pipe."""
     reference = [_frame_of(k) for k in range(3)]
