@@ -373,16 +373,17 @@ def _spooled(results: list[object], folder: str) -> list[object]:
     one file of ``folder`` (one file per batch; a failed write sends them all through the
     pipe)."""
     pieces: list[tuple[int, list[bytes | memoryview]]] = []  # result, its head and arrays
+    raws: list[memoryview] = []  # the arrays of the result being pickled
+
+    def large(buffer: pickle.PickleBuffer) -> bool:  # False: out of the pickle, in the file
+        raw = buffer.raw()
+        if raw.nbytes < SPOOL_MIN_ARRAY_BYTES:
+            return True
+        raws.append(raw)
+        return False
+
     for k, result in enumerate(results):
-        raws: list[memoryview] = []
-
-        def large(buffer: pickle.PickleBuffer, raws: list[memoryview] = raws) -> bool:
-            raw = buffer.raw()  # False: out of the pickle, in the file
-            if raw.nbytes < SPOOL_MIN_ARRAY_BYTES:
-                return True
-            raws.append(raw)
-            return False
-
+        raws.clear()
         try:
             head = pickle.dumps(result, protocol=5, buffer_callback=large)
         except Exception:  # what only the pool's own pickler can take goes through the pipe
@@ -495,8 +496,8 @@ def _run_batch(
     ended = time.perf_counter()
     if spool is not None:
         results = _spooled(results, spool)
-    compiled = _compilations() - compiled_before
     spooled = time.perf_counter() - ended
+    compiled = _compilations() - compiled_before
     return _Outcome(results, failed, ended - started, compiled, worker=_WORKER, spool_s=spooled)
 
 
