@@ -481,7 +481,7 @@ def _group_values(
                 out[c, k] = value * work[f, k]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def evaluate_block(
     program, build, inputs, m, components, keep_components, totals, flags, scratch, guessed
 ):
@@ -494,9 +494,11 @@ def evaluate_block(
     Compiled on its own and called, not inlined: inlined, numba's passes over each caller (the
     parallel ones in particular) took most of the first compilation of the simulation step and
     of :func:`evaluate_slices` (534 s against 188 s for ``highalpha compile sim`` on one core;
-    ``docs/validation/cold_start.md``). Call it from a ``prange`` body: there numba keeps no
-    reference counts on the arrays of the tuples. A block of a few slices pays the call (about
-    1.7 us); a block of many does not notice it.
+    ``docs/validation/cold_start.md``). It allocates nothing and is compiled without numba's
+    reference counting (``_nrt=False``): counted, the arrays of the program's and the build's
+    named tuples cost atomic instructions at every call and in its loops (2.9 us a call and 283
+    ns a slice in blocks of 50, against about 1.0 us and 250 ns without). A block of a few
+    slices pays the call; a block of many does not notice it.
 
     Parameters
     ----------

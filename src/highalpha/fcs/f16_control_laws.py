@@ -54,6 +54,8 @@ on starts near where the surface is.
 
 Entry points (all ``@numba.njit(cache=True)``): :func:`fcs_step`, :func:`fcs_initialise_trim`,
 :func:`refresh_coefficients`, and the static pieces used by tests and by trim routines.
+:func:`fcs_step` allocates nothing and is compiled without reference counting (``_nrt=False``):
+the simulation calls it at every step, and each count is an atomic instruction.
 """
 
 from __future__ import annotations
@@ -295,7 +297,7 @@ def _nozzle_commands(params: np.ndarray, pitch_deg: float, yaw_deg: float):
 
 
 # --------------------------------------------------------------------------- the step
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def fcs_step(
     state: np.ndarray,
     params: np.ndarray,

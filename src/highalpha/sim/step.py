@@ -58,15 +58,22 @@ the kernel's sections, one thread, F-16 batch of 50 in one group, per vehicle an
 about 1.7 us: aerodynamics 0.85 us (210 ns per evaluation), air data and atmosphere 0.29 us,
 forces, engine and equations of motion 0.29 us, FCS 0.21 us, records 0.03 us):
 
-- Everything runs inside ``numba.prange``: the aerodynamic tables are named tuples of about
-  thirty arrays, and outside a parallel region every access to them reference-counts atomically
-  (8 us per aerodynamic evaluation in a plain ``@njit`` loop). The block kernel allocates
-  nothing (its work arrays and plan are made once per group) and is called, not inlined: inlined
-  it made most of the step's first compilation (the step compiles in about a third of the time),
-  at the price of about 1.7 us per call, which a single run (a group of one) pays at every stage
-  and a batch spreads over its group.
-- The block kernel's cost per vehicle falls with the group size (1 vehicle 0.8 us, 10 about
-  0.4 us, 50 0.21 us): one group per thread by default.
+- The time loop counts references only for the row views of a recorded step. Each count is an atomic instruction (about 8 ns
+  here, and on the shared aerodynamic tables the two cores' counts contend), and numba counted
+  the arrays of the tables' named tuples at every call and in the block kernel's loops, and
+  every row view of a vehicle. So the functions the loop calls allocate nothing and are
+  compiled without reference counting (``_nrt=False``), and the loop indexes the group's
+  two-dimensional arrays, copies a vehicle's parameters into a work vector and passes arrays
+  one by one, not in tuples: a batch 1.3-1.4 times and a single run 2.2 times as fast
+  (``docs/validation/scale.md``). The time loop runs inside ``numba.prange``: it allocates its
+  group's arrays, so it keeps reference counting, and in a parallel region numba counts the
+  arguments' arrays less (the slice kernel of ``bench_sim``: 2.0 us a slice in a ``prange``
+  body, 4.8 us in a plain loop).
+- The block kernel is called, not inlined: inlined it made most of the step's first
+  compilation (the step compiles in about a third of the time). A call costs about 1 us, which
+  a single run (a group of one) pays at every stage and a batch spreads over its group; its
+  cost per slice falls with the group size (1 slice 1.0 us, 10 about 0.35 us, 50 0.25 us): one
+  group per thread by default.
 - The aerodynamic components are evaluated at every stage (the totals need them) but stored only
   at the first stage of a recorded step.
 - A table search starts from the cell the same vehicle had at the previous stage (it is almost
@@ -177,7 +184,7 @@ def _air_data(x, earth_kind, earth_params, aux):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _simulation_variables(sim_vars, aux, surfaces, chan, vp):
+def _simulation_variables(sim_vars, aux, surfaces, chan, xcg):
     """The quantities an aerodynamic-model input can read (``SV_*``, then the model channels)."""
     sim_vars[sim_layout.SV_ALPHA] = aux[sim_layout.AX_ALPHA] * _DEG
     sim_vars[sim_layout.SV_BETA] = aux[sim_layout.AX_BETA] * _DEG
@@ -187,7 +194,7 @@ def _simulation_variables(sim_vars, aux, surfaces, chan, vp):
     sim_vars[sim_layout.SV_Q] = aux[sim_layout.AX_Q_AIR]
     sim_vars[sim_layout.SV_R] = aux[sim_layout.AX_R_AIR]
     sim_vars[sim_layout.SV_V] = aux[sim_layout.AX_V]
-    sim_vars[sim_layout.SV_XCG] = vp[sim_layout.VP_XCG]
+    sim_vars[sim_layout.SV_XCG] = xcg
     sim_vars[sim_layout.SV_MACH] = aux[sim_layout.AX_MACH]
     sim_vars[sim_layout.SV_QBAR] = aux[sim_layout.AX_QBAR]
     sim_vars[sim_layout.SV_ALTITUDE] = aux[sim_layout.AX_ALTITUDE]
@@ -203,11 +210,15 @@ def _finish_derivative(
     chan,
     throttle,
     vp,
-    earth,
+    earth_kind,
+    earth_params,
     totals,
     flags,
-    engine,
-    work,
+    engine_ints,
+    engine_floats,
+    force,
+    moment,
+    inertia,
     out,
     aux,
     by_products,
@@ -216,12 +227,11 @@ def _finish_derivative(
 
     ``aux`` holds the air data of :func:`_air_data` on entry and, with ``by_products``, every
     by-product on exit (the sensors and records need those of the first RK stage only).
-    ``earth`` is ``(earth_kind, earth_params)``, ``engine`` the packed thrust tables,
-    ``work`` the vehicle's work vectors (force, moment, inertia filled by the caller, ...),
-    ``chan`` the model channels (with recorded propulsion, its six forces and moments first).
+    ``engine_ints`` and ``engine_floats`` are the packed thrust tables, ``force``, ``moment`` and
+    ``inertia`` the vehicle's work vectors (``inertia`` filled by the caller), ``chan`` the model
+    channels (with recorded propulsion, its six forces and moments first). Arrays come one by
+    one, not in tuples: taking an array out of a tuple counts a reference (module docstring).
     """
-    earth_kind, earth_params = earth
-    force, moment, inertia = work[0], work[1], work[2]
     altitude = aux[sim_layout.AX_ALTITUDE]
     mach = aux[sim_layout.AX_MACH]
     fx_aero = 0.0
@@ -259,7 +269,7 @@ def _finish_derivative(
         thrust = fx_t
     else:
         if vp[sim_layout.VP_THRUST_ON] > 0.5:
-            thrust = thrust_from_tables(power, altitude, mach, engine.ints, engine.floats)
+            thrust = thrust_from_tables(power, altitude, mach, engine_ints, engine_floats)
         dp = surfaces[fcs_layout.A_NOZZLE_PITCH]
         dy = surfaces[fcs_layout.A_NOZZLE_YAW]
         if dp == 0.0 and dy == 0.0:
@@ -323,7 +333,7 @@ def _finish_derivative(
 
 
 # --------------------------------------------------------------------------- sensors, records
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _fill_sensors(sensors, x, aux, vp):
     """FCS sensors at the c.g.: flow angles (deg), gyro rates (rad/s), load factors (g), air."""
     weight = vp[sim_layout.VP_MASS] * vp[sim_layout.VP_G0]
@@ -459,7 +469,7 @@ def _write_record(row, t, x, dx, aux, surfaces, chan, commands, pilot, fcs_out, 
         row[sim_layout.N_RECORD_CHANNELS + i] = chan[i]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _input_row(v, row, table, pilot, surface_in):
     """Pilot vector and surface inputs of one input-table row (set or add to the base values).
 
@@ -486,7 +496,7 @@ def _input_row(v, row, table, pilot, surface_in):
                 surface_in[j] += value
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _channel_row(v, row, table, base_channels, chan):
     """Model channels of one input-table row (set or add to the vehicle's base values)."""
     inputs, codes, modes = table[0], table[1], table[2]
@@ -502,19 +512,36 @@ def _channel_row(v, row, table, base_channels, chan):
                 chan[j] += inputs[v, row, c]
 
 
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
+def _input_row_of(v, row, table, pilot, surface_in, j):
+    """:func:`_input_row` into row ``j`` of the group's pilot and surface-input arrays."""
+    _input_row(v, row, table, pilot[j], surface_in[j])
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
+def _channel_row_of(v, row, table, base_channels, channels, which, j):
+    """:func:`_channel_row` into ``channels[which, j]``."""
+    _channel_row(v, row, table, base_channels, channels[which, j])
+
+
 # --------------------------------------------------------------------------- one control step
-@numba.njit(cache=True, error_model="numpy")
-def _control_step(
-    vehicle, k, settings, table, x, aux, vp, fp, fs, pilot, surface_in, surfaces, j, out, work
-):
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
+def _control_step(vehicle, j, k, settings, table, x, aux, vp, fcs_params, group, surfaces, work):
     """After the stage-1 derivative of step ``k``: FCS, test inputs, surfaces over the step.
 
     ``settings`` is ``(n_steps, run_fcs, stage_rule, dt, has_surface_inputs)``, ``table`` the
-    input table of :func:`_input_row`; ``surfaces[0..2, j]`` the vehicle's surfaces at ``t_k``
-    (read), mid-step and ``t_(k+1)`` (written); ``out`` is ``(commands, fcs_out)``.
+    input table of :func:`_input_row`; ``group`` is the group's ``(fcs states, pilot inputs,
+    surface inputs, commands, FCS outputs)``, of which row ``j`` is the vehicle's;
+    ``surfaces[0..2, j]`` the vehicle's surfaces at ``t_k`` (read), mid-step and ``t_(k+1)``
+    (written).
     """
     n_steps, run_fcs, stage_rule, dt, has_surface_inputs = settings
-    commands, fcs_out = out
+    fp = fcs_params[vehicle]
+    fs = group[0][j]
+    pilot = group[1][j]
+    surface_in = group[2][j]
+    commands = group[3][j]
+    fcs_out = group[4][j]
     sensors, pilot_next, surface_next = work[3], work[4], work[5]
     surf0 = surfaces[0, j]
     surf_mid = surfaces[1, j]
@@ -579,7 +606,7 @@ def _all_finite(x, slope):
     return True
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _fail_records(records, components_out, vehicle, record, keep_components):
     for rec in range(record, records.shape[1]):
         for c in range(records.shape[2]):
@@ -756,7 +783,13 @@ def simulate_kernel(
         surface_next = np.empty(fcs_layout.N_ACTUATORS)
         pilot_next = np.empty(fcs_layout.N_PILOT_INPUTS)
         inertia = np.empty(4)
-        work = (np.empty(3), np.empty(3), inertia, sensors, pilot_next, surface_next)
+        force = np.empty(3)
+        moment = np.empty(3)
+        vp = np.empty(vehicle_params.shape[1])  # the vehicle's parameters, copied (no view)
+        work = (force, moment, inertia, sensors, pilot_next, surface_next)
+        group_fcs = (fs, pilot, surface_in, commands, fcs_out)
+        engine_ints = engine_tables.ints
+        engine_floats = engine_tables.floats
         settings = (n_steps, run_fcs, stage_rule, dt, has_surface_inputs)
         # (built inside the parallel region: it cannot take tuples of arrays from outside)
         earth = (earth_kind, earth_params)
@@ -765,13 +798,13 @@ def simulate_kernel(
         for j in range(m):
             status[first + j] = -1
             if n_chan > 0:
-                _channel_row(first + j, 0, table, base_channels, channels[2, j])
+                _channel_row_of(first + j, 0, table, base_channels, channels, 2, j)
         for k in range(n_steps + 1):
             recording = k % record_every == 0 and record < n_records
             for j in range(m):
                 if failed[j]:
                     continue
-                _input_row(first + j, k, table, pilot[j], surface_in[j])
+                _input_row_of(first + j, k, table, pilot, surface_in, j)
                 throttle[j] = min(max(pilot[j, fcs_layout.I_THROTTLE], 0.0), 1.0)
                 for i in range(fcs_layout.N_ACTUATORS):
                     surfaces[0, j, i] = (
@@ -782,7 +815,7 @@ def simulate_kernel(
                     for i in range(n_chan):
                         channels[0, j, i] = channels[2, j, i]
                     if k < n_steps:
-                        _channel_row(first + j, k + 1, table, base_channels, channels[2, j])
+                        _channel_row_of(first + j, k + 1, table, base_channels, channels, 2, j)
                     for i in range(n_chan):
                         channels[1, j, i] = 0.5 * (channels[0, j, i] + channels[2, j, i])
             for stage in range(n_stages):
@@ -793,7 +826,6 @@ def simulate_kernel(
                 for j in range(m):
                     if failed[j]:
                         continue
-                    vp = vehicle_params[first + j]
                     _stage_state(stage, dt, x, slopes, j, xs)
                     _air_data(xs, earth_kind, earth_params, aux)
                     for i in range(sim_layout.N_SIM_STATES):
@@ -806,7 +838,9 @@ def simulate_kernel(
                         surf[i] = surfaces[which, j, i]
                     for i in range(n_chan):
                         chan[i] = channels[which, j, i]
-                    _simulation_variables(sim_vars, aux, surf, chan, vp)
+                    _simulation_variables(
+                        sim_vars, aux, surf, chan, vehicle_params[first + j, sim_layout.VP_XCG]
+                    )
                     for c in range(n_aero_inputs):
                         code = aero_codes[c]
                         aero_in[c, j] = sim_vars[code] if code >= 0 else aero_defaults[c]
@@ -828,7 +862,8 @@ def simulate_kernel(
                     if failed[j]:
                         continue
                     v = first + j
-                    vp = vehicle_params[v]
+                    for i in range(vp.shape[0]):
+                        vp[i] = vehicle_params[v, i]
                     for i in range(sim_layout.N_SIM_STATES):
                         xs[i] = stage_x[j, i]
                     for i in range(_N_AIR):
@@ -853,11 +888,15 @@ def simulate_kernel(
                         chan,
                         throttle[j],
                         vp,
-                        earth,
+                        earth_kind,
+                        earth_params,
                         totals,
                         flags,
-                        engine_tables,
-                        work,
+                        engine_ints,
+                        engine_floats,
+                        force,
+                        moment,
+                        inertia,
                         slope,
                         aux,
                         first_stage,
@@ -878,21 +917,7 @@ def simulate_kernel(
                         for i in range(n_fcs_states):
                             final_fcs[v, i] = fs[j, i]
                     _control_step(
-                        v,
-                        k,
-                        settings,
-                        table,
-                        xs,
-                        aux,
-                        vp,
-                        fcs_params[v],
-                        fs[j],
-                        pilot[j],
-                        surface_in[j],
-                        surfaces,
-                        j,
-                        (commands[j], fcs_out[j]),
-                        work,
+                        v, j, k, settings, table, xs, aux, vp, fcs_params, group_fcs, surfaces, work
                     )
                     if recording:
                         _write_record(
