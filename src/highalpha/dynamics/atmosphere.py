@@ -184,7 +184,7 @@ def _molecular_weight_ratio(z_m: float) -> float:
     return MOLECULAR_WEIGHT_RATIO[i] * (1.0 - fraction) + MOLECULAR_WEIGHT_RATIO[i + 1] * fraction
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def us1976_si_kernel(z_m: float) -> tuple[float, float, float, float, float]:
     """US 1976 atmosphere at one geometric altitude, SI units (compiled scalar kernel).
 
@@ -198,6 +198,11 @@ def us1976_si_kernel(z_m: float) -> tuple[float, float, float, float, float]:
     temperature_k, pressure_pa, density_kg_m3, speed_of_sound_m_s, viscosity_pa_s : float
         Kinetic temperature, pressure, density, speed of sound, dynamic viscosity.  All NaN when
         ``z_m`` is out of range (or NaN).
+
+    Notes
+    -----
+    Inlined into its callers (``inline="always"``), so that one that discards the viscosity, as
+    the simulation step does at every RK stage, does not compute it (a power function a call).
     """
     if not (ALTITUDE_MIN_M <= z_m <= ALTITUDE_MAX_M):
         nan = np.nan
@@ -226,7 +231,7 @@ def us1976_si_kernel(z_m: float) -> tuple[float, float, float, float, float]:
     return temperature, pressure, density, speed_of_sound, viscosity
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def us1976_us_kernel(altitude_ft: float) -> tuple[float, float, float, float, float]:
     """US 1976 atmosphere at one geometric altitude, US customary units (compiled scalar kernel).
 

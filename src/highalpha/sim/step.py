@@ -58,17 +58,17 @@ the kernel's sections, one thread, F-16 batch of 50 in one group, per vehicle an
 about 1.7 us: aerodynamics 0.85 us (210 ns per evaluation), air data and atmosphere 0.29 us,
 forces, engine and equations of motion 0.29 us, FCS 0.21 us, records 0.03 us):
 
-- The time loop counts references only for the row views of a recorded step. Each count is an atomic instruction (about 8 ns
-  here, and on the shared aerodynamic tables the two cores' counts contend), and numba counted
-  the arrays of the tables' named tuples at every call and in the block kernel's loops, and
-  every row view of a vehicle. So the functions the loop calls allocate nothing and are
+- The time loop counts references only for the row views of a recorded step. Each count is an atomic
+  instruction (about 8 ns here, and on the shared aerodynamic tables the two cores' counts contend),
+  and numba counted the arrays of the tables' named tuples at every call and in the block kernel's
+  loops, and every row view of a vehicle. So the functions the loop calls allocate nothing and are
   compiled without reference counting (``_nrt=False``), and the loop indexes the group's
-  two-dimensional arrays, copies a vehicle's parameters into a work vector and passes arrays
-  one by one, not in tuples: a batch 1.3-1.4 times and a single run 2.2 times as fast
+  two-dimensional arrays, copies a vehicle's parameters into a work vector and passes arrays one by
+  one, not in tuples: a batch 1.3-1.4 times and a single run 2.2 times as fast
   (``docs/validation/scale.md``). The time loop runs inside ``numba.prange``: it allocates its
   group's arrays, so it keeps reference counting, and in a parallel region numba counts the
-  arguments' arrays less (the slice kernel of ``bench_sim``: 2.0 us a slice in a ``prange``
-  body, 4.8 us in a plain loop).
+  arguments' arrays less (the slice kernel of ``bench_sim``: 2.0 us a slice in a ``prange`` body,
+  4.8 us in a plain loop).
 - The block kernel is called, not inlined: inlined it made most of the step's first
   compilation (the step compiles in about a third of the time). A call costs about 1 us, which
   a single run (a group of one) pays at every stage and a batch spreads over its group; its
