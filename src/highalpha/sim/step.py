@@ -64,7 +64,7 @@ forces, engine and equations of motion 0.29 us, FCS 0.21 us, records 0.03 us):
   loops, and every row view of a vehicle. So the functions the loop calls allocate nothing and are
   compiled without reference counting (``_nrt=False``), and the loop indexes the group's
   two-dimensional arrays, copies a vehicle's parameters into a work vector and passes arrays one by
-  one, not in tuples: a batch 1.3-1.4 times and a single run 2.2 times as fast
+  one, not in tuples: a batch 1.3-1.4 times and a single run 2.0-2.6 times as fast
   (``docs/validation/scale.md``). The time loop runs inside ``numba.prange``: it allocates its
   group's arrays, so it keeps reference counting, and in a parallel region numba counts the
   arguments' arrays less (the slice kernel of ``bench_sim``: 2.0 us a slice in a ``prange`` body,
