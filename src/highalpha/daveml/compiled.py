@@ -141,9 +141,10 @@ def make_workspace(code: Code) -> tuple[np.ndarray, np.ndarray]:
     return program_scratch(code.ints)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def evaluate_code(ints, floats, values, given, scratch, index_scratch):
-    """Evaluate every variable of a compiled model in place (allocation-free).
+    """Evaluate every variable of a compiled model in place (allocation-free, and compiled
+    without reference counting: a simulation calls it at every RK stage).
 
     Parameters
     ----------

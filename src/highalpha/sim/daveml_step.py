@@ -35,6 +35,11 @@ Per derivative evaluation:
    the lateral-deviation rate ``V_ground sin(course - base course)``.
 
 The F-16 has no engine angular momentum in the NESC models (F16_prop.dml gives none).
+
+:func:`evaluate_vehicle` and :func:`~highalpha.daveml.compiled.evaluate_code` allocate nothing and
+are compiled without numba's reference counting (``_nrt=False``): called at every RK stage with
+the tuple of every model's arrays, they counted those arrays with atomic instructions, which
+made the F-16 cases 2.9 times as slow (``docs/validation/nesc.md``).
 """
 
 from __future__ import annotations
@@ -254,7 +259,7 @@ def _get(values, slot, default):
     return values[slot] if slot >= 0 else default
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def evaluate_vehicle(t_hold, x, args, force, moment, aux):
     """Forces (lbf) and moments about the CM (ft lbf), body axes, and the auxiliary outputs.
 
