@@ -58,11 +58,11 @@ the kernel's sections, one thread, F-16 batch of 50 in one group, per vehicle an
 about 1.7 us: aerodynamics 0.85 us (210 ns per evaluation), air data and atmosphere 0.29 us,
 forces, engine and equations of motion 0.29 us, FCS 0.21 us, records 0.03 us):
 
-- The time loop counts references only for the row views of a recorded step. Each count is an atomic
-  instruction (about 8 ns here, and on the shared aerodynamic tables the two cores' counts contend),
-  and numba counted the arrays of the tables' named tuples at every call and in the block kernel's
-  loops, and every row view of a vehicle. So the functions the loop calls allocate nothing and are
-  compiled without reference counting (``_nrt=False``), and the loop indexes the group's
+- The time loop counts references only for the row views of a recorded step. Each count is an
+  atomic instruction (2-8 ns here, and on the shared aerodynamic tables the two cores' counts
+  contend), and numba counted the arrays of the tables' named tuples at every call and in the block
+  kernel's loops, and every row view of a vehicle. So the functions the loop calls allocate nothing
+  and are compiled without reference counting (``_nrt=False``), and the loop indexes the group's
   two-dimensional arrays, copies a vehicle's parameters into a work vector and passes arrays one by
   one, not in tuples: a batch 1.3-1.4 times and a single run 2.0-2.6 times as fast
   (``docs/validation/scale.md``). The time loop runs inside ``numba.prange``: it allocates its
