@@ -75,6 +75,7 @@ __all__ = [
     "commanded_power",
     "power_level_step",
     "power_rate",
+    "power_rates",
     "reciprocal_time_constant",
     "throttle_for_power",
     "thrust_lbf",
@@ -153,6 +154,14 @@ def power_rate(power, commanded):
             target = commanded
             rate = reciprocal_time_constant(target - power)
     return rate * (target - power)
+
+
+@numba.njit(cache=True)
+def power_rates(power, commanded, out):
+    """:func:`power_rate` of the power level ``power`` for every level of ``commanded``, into
+    ``out`` (one compiled call for a grid of commands instead of one call per command)."""
+    for i in range(commanded.shape[0]):
+        out[i] = power_rate(power, commanded[i])
 
 
 @numba.njit(cache=True)
