@@ -18,6 +18,7 @@ from highalpha.aircraft import (
     commanded_power,
     power_level_step,
     power_rate,
+    power_rates,
     reciprocal_time_constant,
     throttle_for_power,
     thrust_lbf,
@@ -212,6 +213,16 @@ def test_power_rate_branches() -> None:
     assert power_rate(60.0, 100.0) == pytest.approx(5.0 * 40.0)
     assert power_rate(80.0, 10.0) == pytest.approx(5.0 * (40.0 - 80.0))
     assert power_rate(50.0, 50.0) == 0.0
+
+
+def test_power_rates_fill_a_grid_of_commands_by_the_same_branches() -> None:
+    out = np.full(3, np.nan)
+    power_rates(0.0, np.array([40.0, 100.0, 0.0]), out)
+    # below military: RTAU(40) of the error; at full command: aim at 60 with RTAU = 0.1; idle
+    assert out == pytest.approx([(1.9 - 0.036 * 40.0) * 40.0, 0.1 * 60.0, 0.0])
+    power_rates(80.0, np.array([10.0, 100.0, 60.0]), out)
+    # above military: 0.2 s towards 40 (command below military) or towards the command
+    assert out == pytest.approx([5.0 * (40.0 - 80.0), 5.0 * 20.0, 5.0 * (60.0 - 80.0)])
 
 
 def _idle_to_max(t: float) -> float:
