@@ -46,6 +46,7 @@ from numpy.typing import NDArray
 
 from highalpha.aero import AeroModel
 from highalpha.aircraft import AircraftData, F16Engine, power_rates, throttle_for_power
+from highalpha.aircraft.engine import MAXIMUM_POWER
 from highalpha.dynamics.atmosphere import us1976
 from highalpha.dynamics.earth import flat_earth
 from highalpha.fcs import F16ControlSystem, F16FcsParameters
@@ -123,11 +124,13 @@ def _throttle(power: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
     rate = np.gradient(power, dt)
     throttle = np.empty(power.size)
     rates = np.empty(grid.size)
+    outside = ~((power >= 0.0) & (power <= MAXIMUM_POWER))  # NaN too: what the engine refuses
     for k, level in enumerate(power):
         if abs(rate[k]) < 0.05:  # percent/s: steady within the thrust noise
             throttle[k] = throttle_for_power(float(level))
             continue
-        F16Engine.power_rate(float(level), 0.0)  # refuses a level outside 0..100 percent
+        if outside[k]:
+            F16Engine.power_rate(float(level), 0.0)  # raises its one-line error
         power_rates(float(level), commanded, rates)
         throttle[k] = grid[int(np.argmin(np.abs(rates - rate[k])))]
     return throttle
