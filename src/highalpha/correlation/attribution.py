@@ -32,6 +32,7 @@ error. For each coefficient this module answers "between alpha 25 and 50 deg the
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -411,15 +412,13 @@ _SUMS = (
 
 @dataclass(frozen=True)
 class AttributionSums:
-    """The sums of an :class:`Attribution` (:meth:`Attribution.partial`), sparse: the flat
-    positions of every sum's non-zero entries, one sum after another, and their values;
-    ``counts`` says how many entries each sum has (a record visits a few bins and alpha cells,
-    so these are a small part of the accumulators; two arrays pickle faster than one pair per
-    sum)."""
+    """The sums of an :class:`Attribution` (:meth:`Attribution.partial`), sparse: the
+    positions of the non-zero entries in the accumulators laid end to end (in the order of
+    ``shapes``), and their values (a record visits a few bins and alpha cells, so these are a
+    small part of the accumulators, and one pair of arrays is merged in one operation)."""
 
     coefficient: str
     shapes: tuple[tuple[int, ...], ...]
-    counts: tuple[int, ...]
     positions: NDArray[np.int64]
     values: NDArray[np.float64]
 
@@ -436,9 +435,6 @@ class Attribution:
         self.coefficient = coefficient
         self.floor = ACCURACY_FLOOR.get(coefficient, ABSOLUTE_FLOOR["force"])
         n_bins = _N_ALPHA_BINS * _N_BETA_BINS
-        self.stats = np.zeros((4, n_bins))
-        self.sums = np.zeros(3)  # count, sum r, sum r^2
-        self.lagged = np.zeros((3, n_bins, LAGS + 1))
         self.components: dict[str, _ComponentAccumulator] = {}
         for spec in model.compiled.components:
             if spec.coefficient != coefficient or spec.table is None:
@@ -464,12 +460,25 @@ class Attribution:
         )
         width = 2 * int(self.bp_length.max()) if sets else 2
         m = len(sets)
-        self.grams = np.zeros((m, width, width))
-        self.moments = np.zeros((m, width))
-        self.cross = np.zeros((n_bins, m, m))
-        self.region_moments = np.zeros((n_bins, m))
-        self.sensitivity_lags = np.zeros((n_bins, m, LAGS + 1))
-        self.sensitivity_sums = np.zeros((n_bins, m))
+        shapes = {
+            "sums": (3,),  # count, sum r, sum r^2
+            "stats": (4, n_bins),
+            "lagged": (3, n_bins, LAGS + 1),
+            "grams": (m, width, width),
+            "moments": (m, width),
+            "cross": (n_bins, m, m),
+            "region_moments": (n_bins, m),
+            "sensitivity_lags": (n_bins, m, LAGS + 1),
+            "sensitivity_sums": (n_bins, m),
+        }
+        self.shapes = tuple(shapes[name] for name in _SUMS)
+        # every accumulator a view of one buffer: a record's sums are found and merged at once
+        self.buffer = np.zeros(sum(math.prod(shape) for shape in self.shapes))
+        start = 0
+        for name, shape in zip(_SUMS, self.shapes, strict=True):
+            size = math.prod(shape)
+            setattr(self, name, self.buffer[start : start + size].reshape(shape))
+            start += size
         self.n_model_components = len(model.component_keys)
 
     @property
@@ -518,15 +527,8 @@ class Attribution:
 
     def partial(self) -> AttributionSums:
         """Everything added so far, as sums another attribution can :meth:`merge`."""
-        flats = [getattr(self, name).reshape(-1) for name in _SUMS]
-        wheres = [np.flatnonzero(flat) for flat in flats]
-        return AttributionSums(
-            self.coefficient,
-            tuple(getattr(self, name).shape for name in _SUMS),
-            tuple(where.size for where in wheres),
-            np.concatenate(wheres).astype(np.int64, copy=False),
-            np.concatenate([flat[where] for flat, where in zip(flats, wheres, strict=True)]),
-        )
+        where = np.flatnonzero(self.buffer)
+        return AttributionSums(self.coefficient, self.shapes, where, self.buffer[where])
 
     def merge(self, other: AttributionSums) -> None:
         """Add another attribution's sums (of the same coefficient and model) to these.
@@ -535,17 +537,12 @@ class Attribution:
         sums equals adding their slices, up to the order of the additions; merged in a fixed
         order, the result is the same bits wherever the records were processed.
         """
-        shapes = tuple(getattr(self, name).shape for name in _SUMS)
-        if other.coefficient != self.coefficient or other.shapes != shapes:
+        if other.coefficient != self.coefficient or other.shapes != self.shapes:
             raise ValueError(
                 f"sums of {other.coefficient} cannot be merged into an attribution of "
                 f"{self.coefficient} (another coefficient or model)"
             )
-        start = 0
-        for name, count in zip(_SUMS, other.counts, strict=True):
-            stop = start + count
-            getattr(self, name).reshape(-1)[other.positions[start:stop]] += other.values[start:stop]
-            start = stop
+        self.buffer[other.positions] += other.values  # positions are distinct
 
     def copy_lags(self, component: int, source: Attribution, source_component: int) -> None:
         """Set one component's lagged sensitivity products to those of another attribution's.
