@@ -6,10 +6,11 @@ parallel efficiency from 1 to 2 workers of the same kind (``T1 / (2 * T2)``; a w
 on one thread); scheduling overhead as a fraction of task time (``(workers * T - sum of task
 times) / sum of task times``: dispatch, pickling, gathering and the idle tail), split into the
 workers' writing of large results to the spool, the calling process's own work before and after
-the map (the campaign's findings, while the workers idle) and the rest (pickling the model,
-dispatch, the gaps between batches, the idle tail); how much longer
-the same tasks took on two workers than on one (on shared cores two workers get less than a core
-each); the round trip of an empty task against the mean task; the compilations counted in the
+the map (the campaign's findings, while the workers idle) and the workers' idle time inside the
+map (before their first batch, between batches, after their last; from the batches' start and
+end times, on the machine's clock: on a cluster of other machines these would not compare);
+how much longer the same tasks took on two workers than on one (on shared cores two workers get
+less than a core each); the round trip of an empty task against the mean task; the compilations counted in the
 workers (numba's compile event) while warming and in the timed passes. The peer is the same work
 on one worker; the run in this process (numba's threads on every core) is printed too. Last
 line: JSON.
@@ -20,6 +21,7 @@ line: JSON.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import statistics
@@ -42,6 +44,23 @@ def _timed(run: Callable[[BatchStats], Any]) -> tuple[float, BatchStats]:
     seconds = time.perf_counter() - started
     del result  # freed after the clock stops: a caller keeps what it asked for
     return seconds, stats
+
+
+def _idle(stats: BatchStats) -> dict[str, float]:
+    """The workers' time in the map outside their batches, summed over the workers: before
+    their first batch, between batches (a batch's results returned, the next one taken) and
+    after their last (idle while another finishes, and the caller's work on the last results).
+    Workers that ran no batch are not seen."""
+    by_worker: dict[str, list[tuple[float, float]]] = {}
+    for worker, start, end in stats.spans:
+        by_worker.setdefault(worker, []).append((start, end))
+    before = between = after = 0.0
+    for spans in by_worker.values():
+        spans.sort()
+        before += spans[0][0]
+        between += sum(max(b[0] - a[1], 0.0) for a, b in itertools.pairwise(spans))
+        after += max(stats.wall_s - spans[-1][1], 0.0)
+    return {"before": before, "between": between, "after": after}
 
 
 def _round_trip(executor: Executor, n: int = 20) -> float:
@@ -96,12 +115,16 @@ def main() -> None:
                     tn, sn = min(passes, key=lambda pass_: pass_[0])
                     sn.compilations = sum(st.compilations for _, st in passes)
                     mean_task = sn.task_s / max(sn.batches, 1)
+                    idle = _idle(sn)
                     report[op][f"{kind}{workers}"] = {
                         "wall_s": tn,
                         "task_s": sn.task_s,
                         "overhead_fraction": (workers * tn - sn.task_s) / sn.task_s,
                         "spool_fraction": sn.spool_s / sn.task_s,
                         "outside_map_fraction": workers * (tn - sn.wall_s) / sn.task_s,
+                        "before_first_fraction": idle["before"] / sn.task_s,
+                        "between_batches_fraction": idle["between"] / sn.task_s,
+                        "after_last_fraction": idle["after"] / sn.task_s,
                         "batches": sn.batches,
                         "round_trip_s": trip,
                         "round_trip_fraction": trip / mean_task,
@@ -113,7 +136,10 @@ def main() -> None:
                         f"{op} on {kind} of {workers}: {tn:.2f} s ({sn.task_s:.2f} s in "
                         f"{sn.batches} tasks), overhead {entry['overhead_fraction']:.1%} of task "
                         f"time (spool {entry['spool_fraction']:.1%}, outside the map "
-                        f"{entry['outside_map_fraction']:.1%}), empty-task round trip "
+                        f"{entry['outside_map_fraction']:.1%}; idle workers in the map: before "
+                        f"their first batch {entry['before_first_fraction']:.1%}, between "
+                        f"batches {entry['between_batches_fraction']:.1%}, after their last "
+                        f"{entry['after_last_fraction']:.1%}), empty-task round trip "
                         f"{trip * 1e3:.1f} ms "
                         f"({entry['round_trip_fraction']:.2%} of a mean task), compilations "
                         f"{warm.compilations} while warming, {sn.compilations} warmed"
@@ -144,6 +170,8 @@ def main() -> None:
             summary[f"{op}_{kind}_overhead_fraction"] = round(two["overhead_fraction"], 4)
             summary[f"{op}_{kind}_spool_fraction"] = round(two["spool_fraction"], 4)
             summary[f"{op}_{kind}_outside_map_fraction"] = round(two["outside_map_fraction"], 4)
+            for part in ("before_first", "between_batches", "after_last"):
+                summary[f"{op}_{kind}_{part}_fraction"] = round(two[f"{part}_fraction"], 4)
             summary[f"{op}_{kind}_round_trip_fraction"] = round(two["round_trip_fraction"], 5)
             summary[f"{op}_{kind}_compilations_warmed"] = (
                 one["compilations_timed"] + two["compilations_timed"]

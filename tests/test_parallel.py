@@ -202,6 +202,22 @@ def test_results_are_consumed_in_order_while_later_batches_run(pool) -> None:
     assert seen == [0, 1]
 
 
+def test_stats_place_each_batch_in_the_call(pool) -> None:
+    """Four batches of one 0.2 s sleep on two workers: each batch's span starts after the call
+    did and ends before it returned, lasts its sleep, and both workers took some."""
+    stats = BatchStats()
+    called = time.perf_counter()
+    map_batches(_finished_at, [0.2] * 4, pool, 1, stats=stats)
+    returned = time.perf_counter() - called
+    assert len(stats.spans) == 4
+    for worker, start, end in stats.spans:
+        assert 0.0 <= start and end <= stats.wall_s <= returned
+        assert 0.2 <= end - start < 1.0  # a sleep, and its spool of a few bytes
+    assert len({worker for worker, _, _ in stats.spans}) == 2
+    lengths = sum(end - start for _, start, end in stats.spans)
+    assert lengths == pytest.approx(stats.task_s + stats.spool_s, abs=1e-9)
+
+
 def _fails_on_two(k: int) -> int:
     if k == 2:
         raise ValueError("two")

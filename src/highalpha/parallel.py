@@ -325,6 +325,11 @@ class BatchStats:
     batch_s: list[float] = field(default_factory=list)
     #: Seconds the workers spent writing large results to the spool (after ``task_s``).
     spool_s: float = 0.0
+    #: Per batch, in batch order: the worker that ran it, and when its work started and when
+    #: its results were written (after the spool), in seconds from the start of the call on
+    #: ``time.perf_counter``'s clock (system-wide on Linux: comparable for workers on this
+    #: machine, not for a cluster's on others).
+    spans: list[tuple[str, float, float]] = field(default_factory=list)
 
 
 _SHARED: dict[str, object] = {}
@@ -462,6 +467,8 @@ class _Outcome(Generic[R]):
     worker: str = ""
     #: Seconds spent writing the results to the spool.
     spool_s: float = 0.0
+    #: When the batch's work started, on the worker's ``time.perf_counter`` clock.
+    started_at: float = 0.0
 
 
 def _run_batch(
@@ -498,7 +505,15 @@ def _run_batch(
         results = _spooled(results, spool)
     spooled = time.perf_counter() - ended
     compiled = _compilations() - compiled_before
-    return _Outcome(results, failed, ended - started, compiled, worker=_WORKER, spool_s=spooled)
+    return _Outcome(
+        results,
+        failed,
+        ended - started,
+        compiled,
+        worker=_WORKER,
+        spool_s=spooled,
+        started_at=started,
+    )
 
 
 #: Per executor, the digest of the last shared object it was sent and the workers that hold it.
@@ -730,4 +745,12 @@ def map_batches(
         stats.task_s = sum(stats.batch_s)
         stats.compilations = sum(outcomes[s].compilations for s in starts)
         stats.spool_s = sum(outcomes[s].spool_s for s in starts)
+        stats.spans = [
+            (
+                outcomes[s].worker,
+                outcomes[s].started_at - started,
+                outcomes[s].started_at + outcomes[s].seconds + outcomes[s].spool_s - started,
+            )
+            for s in starts
+        ]
     return results
