@@ -9,13 +9,15 @@ run itself and the tolerance is zero (the bytes of every float array). The clust
 from __future__ import annotations
 
 import mmap
+import multiprocessing
 import os
 import pickle
+import platform
 import shutil
 import time
 import types
 from collections.abc import Iterator
-from concurrent.futures import Executor, ThreadPoolExecutor
+from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
@@ -29,6 +31,7 @@ from highalpha.parallel import (
     BatchError,
     BatchStats,
     ExecutorError,
+    LocalPool,
     SerialExecutor,
     map_batches,
     resolve_executor,
@@ -210,12 +213,72 @@ def test_stats_place_each_batch_in_the_call(pool) -> None:
     map_batches(_finished_at, [0.2] * 4, pool, 1, stats=stats)
     returned = time.perf_counter() - called
     assert len(stats.spans) == 4
-    for worker, start, end in stats.spans:
+    for _, start, end in stats.spans:
         assert 0.0 <= start and end <= stats.wall_s <= returned
         assert 0.2 <= end - start < 1.0  # a sleep, and its spool of a few bytes
     assert len({worker for worker, _, _ in stats.spans}) == 2
     lengths = sum(end - start for _, start, end in stats.spans)
     assert lengths == pytest.approx(stats.task_s + stats.spool_s, abs=1e-9)
+
+
+#: Arrays of 4 MiB, written 20 times: far above glibc's initial 128 kB mmap threshold.
+_TOUCH_BYTES = 4 << 20
+_TOUCHES = 20
+
+
+def _touch(nbytes: int) -> float:
+    """Allocate and write ``nbytes`` of float64, freed each time, ``_TOUCHES`` times."""
+    total = 0.0
+    for k in range(_TOUCHES):
+        a = np.full(nbytes // 8, float(k))
+        total += float(a[-1])
+        del a
+    return total
+
+
+def _environ(name: str) -> str | None:
+    return os.environ.get(name)
+
+
+def _faults_of_touch(nbytes: int) -> int:
+    """The minor page faults of :func:`_touch`, by the operating system's own count."""
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    _touch(nbytes)
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+
+
+@pytest.mark.skipif(
+    os.name != "posix" or "glibc" not in platform.libc_ver()[0],
+    reason="glibc's allocator thresholds",
+)
+def test_pool_workers_reuse_memory_whatever_malloc_variables_were_inherited(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A process that started a LocalCluster has ``MALLOC_TRIM_THRESHOLD_`` in its environment
+    (distributed's nannies set it). A worker that inherits it faults in every page of every
+    large array it allocates; a pool's workers start without it, reuse the memory they freed,
+    and ``BatchStats.page_faults`` counts what they took."""
+    pages = _TOUCH_BYTES // mmap.PAGESIZE  # of one array
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(1, mp_context=context) as inherited:  # the reference
+        assert inherited.submit(_environ, "MALLOC_TRIM_THRESHOLD_").result() == "65536"
+        fresh = inherited.submit(_faults_of_touch, _TOUCH_BYTES).result()
+    # every array a fresh mapping (a part of each may come as huge pages: at least a quarter
+    # of its small pages are faulted in)
+    assert fresh >= _TOUCHES * pages / 4
+    own = LocalPool(1)
+    try:
+        assert own.submit(_environ, "MALLOC_TRIM_THRESHOLD_").result() is None
+        stats = BatchStats()
+        map_batches(_touch, [_TOUCH_BYTES], own, stats=stats)
+    finally:
+        own.shutdown()
+    # the first array's pages and the heap's it is then taken from, then the same memory
+    assert 0 < stats.page_faults <= 3 * pages and stats.page_faults < fresh / 4
+    assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"  # this process's is left alone
 
 
 def _fails_on_two(k: int) -> int:

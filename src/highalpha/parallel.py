@@ -55,6 +55,11 @@ from typing import TYPE_CHECKING, Generic, ParamSpec, TextIO, TypeVar
 
 import numba
 
+try:
+    import resource  # Unix only
+except ImportError:  # pragma: no cover - Windows
+    resource = None
+
 from highalpha import compilation
 
 if TYPE_CHECKING:  # dask's distributed is optional
@@ -120,23 +125,40 @@ class SerialExecutor(Executor):
         return future
 
 
-#: The numerical libraries' thread counts in a worker process: read when they load, so set in
-#: the environment a worker starts with (as dask's workers do).
-WORKER_ENVIRONMENT = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+#: The environment a local pool's worker starts with (None: unset). The numerical libraries'
+#: thread counts are read when they load, so they are set here (as dask's workers do). glibc's
+#: static allocator thresholds are unset: any of them turns off its dynamic mmap threshold, so
+#: that every array above 128 kB is a fresh mapping, its pages faulted in and zeroed at each
+#: use (25 times the page faults of an Overdrive record; ``docs/validation/scale.md``). A
+#: process that started a ``distributed.LocalCluster`` has ``MALLOC_TRIM_THRESHOLD_`` in its
+#: environment afterwards (its nannies set it for their workers and leave it).
+WORKER_ENVIRONMENT: dict[str, str | None] = {
+    "OMP_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MALLOC_TRIM_THRESHOLD_": None,
+    "MALLOC_MMAP_THRESHOLD_": None,
+    "MALLOC_TOP_PAD_": None,
+    "MALLOC_MMAP_MAX_": None,
+}
+
+
+def _set_environment(values: dict[str, str | None]) -> None:
+    for name, value in values.items():
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value
 
 
 @contextlib.contextmanager
-def _environment(values: dict[str, str]) -> Iterator[None]:
+def _environment(values: dict[str, str | None]) -> Iterator[None]:
     saved = {name: os.environ.get(name) for name in values}
-    os.environ.update(values)
+    _set_environment(values)
     try:
         yield
     finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
+        _set_environment(saved)
 
 
 #: Where a local pool's workers leave large results: memory-backed files, when the system has
@@ -325,6 +347,10 @@ class BatchStats:
     batch_s: list[float] = field(default_factory=list)
     #: Seconds the workers spent writing large results to the spool (after ``task_s``).
     spool_s: float = 0.0
+    #: Minor page faults in the workers while their batches ran (Unix; 0 elsewhere): memory
+    #: the allocator took from the system, each page zeroed. A few per item once a worker's
+    #: allocator reuses its memory; thousands when it returns large arrays to the system.
+    page_faults: int = 0
     #: Per batch, in batch order: the worker that ran it, and when its work started and when
     #: its results were written (after the spool), in seconds from the start of the call on
     #: ``time.perf_counter``'s clock (system-wide on Linux: comparable for workers on this
@@ -335,6 +361,13 @@ class BatchStats:
 _SHARED: dict[str, object] = {}
 #: This process, as a worker: told apart from every other process of a pool or a cluster.
 _WORKER = f"{os.getpid()}-{os.urandom(8).hex()}"
+
+
+def _page_faults() -> int:
+    """Minor page faults of this process so far (0 where the system does not count them)."""
+    if resource is None:
+        return 0
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
 
 
 def _compilations() -> int:
@@ -469,6 +502,8 @@ class _Outcome(Generic[R]):
     spool_s: float = 0.0
     #: When the batch's work started, on the worker's ``time.perf_counter`` clock.
     started_at: float = 0.0
+    #: Minor page faults of the worker's process while the batch ran.
+    page_faults: int = 0
 
 
 def _run_batch(
@@ -489,6 +524,7 @@ def _run_batch(
     if not in_process:
         _IN_WORKER = True
         numba.set_num_threads(1)  # per thread in numba; the pool's workers fill the cores
+    faults_before = _page_faults()
     started = time.perf_counter()
     shared = payload if in_process else _shared_object(key, payload)
     results: list[R] = []
@@ -501,6 +537,7 @@ def _run_batch(
             failed = (k, f"{type(error).__name__}: {line}".rstrip(": "), traceback.format_exc())
             break
     ended = time.perf_counter()
+    faults = _page_faults() - faults_before
     if spool is not None:
         results = _spooled(results, spool)
     spooled = time.perf_counter() - ended
@@ -513,6 +550,7 @@ def _run_batch(
         worker=_WORKER,
         spool_s=spooled,
         started_at=started,
+        page_faults=faults,
     )
 
 
@@ -745,6 +783,7 @@ def map_batches(
         stats.task_s = sum(stats.batch_s)
         stats.compilations = sum(outcomes[s].compilations for s in starts)
         stats.spool_s = sum(outcomes[s].spool_s for s in starts)
+        stats.page_faults = sum(outcomes[s].page_faults for s in starts)
         stats.spans = [
             (
                 outcomes[s].worker,
