@@ -10,10 +10,13 @@ the map (the campaign's findings, while the workers idle) and the workers' idle 
 map (before their first batch, between batches, after their last; from the batches' start and
 end times, on the machine's clock: on a cluster of other machines these would not compare);
 how much longer the same tasks took on two workers than on one (on shared cores two workers get
-less than a core each); the round trip of an empty task against the mean task; the compilations counted in the
-workers (numba's compile event) while warming and in the timed passes. The peer is the same work
-on one worker; the run in this process (numba's threads on every core) is printed too. Last
-line: JSON.
+less than a core each); the round trip of an empty task against the mean task; the
+compilations counted in the workers (numba's compile event) while warming and in the timed
+passes; the workers' minor page faults per item (memory their allocator took from the system:
+distributed's nannies start their workers with ``MALLOC_TRIM_THRESHOLD_`` set, which makes
+every large array a fresh mapping; the cluster here keeps distributed's defaults, as a user's
+would). The peer is the same work on one worker; the run in this process (numba's threads on
+every core) is printed too. Last line: JSON.
 
     python benchmarks/bench_campaign.py [--points N] [--no-cluster]
 """
@@ -128,6 +131,7 @@ def main() -> None:
                         "batches": sn.batches,
                         "round_trip_s": trip,
                         "round_trip_fraction": trip / mean_task,
+                        "page_faults_per_item": sn.page_faults / max(sn.items, 1),
                         "compilations_warm_up": warm.compilations,
                         "compilations_timed": sn.compilations,
                     }
@@ -141,7 +145,8 @@ def main() -> None:
                         f"batches {entry['between_batches_fraction']:.1%}, after their last "
                         f"{entry['after_last_fraction']:.1%}), empty-task round trip "
                         f"{trip * 1e3:.1f} ms "
-                        f"({entry['round_trip_fraction']:.2%} of a mean task), compilations "
+                        f"({entry['round_trip_fraction']:.2%} of a mean task), "
+                        f"{entry['page_faults_per_item']:.0f} page faults per item, compilations "
                         f"{warm.compilations} while warming, {sn.compilations} warmed"
                     )
             finally:
@@ -173,6 +178,7 @@ def main() -> None:
             for part in ("before_first", "between_batches", "after_last"):
                 summary[f"{op}_{kind}_{part}_fraction"] = round(two[f"{part}_fraction"], 4)
             summary[f"{op}_{kind}_round_trip_fraction"] = round(two["round_trip_fraction"], 5)
+            summary[f"{op}_{kind}_page_faults_per_item"] = round(two["page_faults_per_item"])
             summary[f"{op}_{kind}_compilations_warmed"] = (
                 one["compilations_timed"] + two["compilations_timed"]
             )
