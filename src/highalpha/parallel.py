@@ -129,7 +129,7 @@ class SerialExecutor(Executor):
 #: thread counts are read when they load, so they are set here (as dask's workers do). glibc's
 #: static allocator thresholds are unset: any of them turns off its dynamic mmap threshold, so
 #: that every array above 128 kB is a fresh mapping, its pages faulted in and zeroed at each
-#: use (25 times the page faults of an Overdrive record; ``docs/validation/scale.md``). A
+#: use (about 23 times the page faults of an Overdrive record; ``docs/validation/scale.md``). A
 #: process that started a ``distributed.LocalCluster`` has ``MALLOC_TRIM_THRESHOLD_`` in its
 #: environment afterwards (its nannies set it for their workers and leave it).
 WORKER_ENVIRONMENT: dict[str, str | None] = {
@@ -167,7 +167,8 @@ SPOOL_ROOT = Path("/dev/shm")
 
 
 class LocalPool(ProcessPoolExecutor):
-    """A pool of ``workers`` processes, spawned with single-threaded numerical libraries.
+    """A pool of ``workers`` processes, spawned with single-threaded numerical libraries and
+    glibc's dynamic allocator thresholds.
 
     The workers start at once (one empty task each), so that they take
     :data:`WORKER_ENVIRONMENT`; this process's environment is restored after.
@@ -348,8 +349,9 @@ class BatchStats:
     #: Seconds the workers spent writing large results to the spool (after ``task_s``).
     spool_s: float = 0.0
     #: Minor page faults in the workers while their batches ran (Unix; 0 elsewhere): memory
-    #: the allocator took from the system, each page zeroed. A few per item once a worker's
-    #: allocator reuses its memory; thousands when it returns large arrays to the system.
+    #: the allocator took from the system, each page zeroed (by the worker's process, all its
+    #: threads). Hundreds per bundled Overdrive record once the allocator reuses its memory;
+    #: thousands when it returns every large array to the system.
     page_faults: int = 0
     #: Per batch, in batch order: the worker that ran it, and when its work started and when
     #: its results were written (after the spool), in seconds from the start of the call on
