@@ -33,6 +33,7 @@ from highalpha.parallel import (
     ExecutorError,
     LocalPool,
     SerialExecutor,
+    cluster_allocator_note,
     map_batches,
     resolve_executor,
 )
@@ -41,6 +42,7 @@ from highalpha.synthetic import bundled_campaign, load_campaign
 from highalpha.validation.batch import ReplayTask, replay_records
 
 distributed = pytest.importorskip("distributed")
+dask = pytest.importorskip("dask")
 
 #: Records of different manoeuvres and flights (a doublet, a sweep, a roll, a departure).
 POINTS = ("F01/TP01", "F03/TP02", "F05/TP01", "F06/TP03")
@@ -528,6 +530,45 @@ def test_an_unreachable_scheduler_is_one_line(monkeypatch, tmp_path) -> None:
     assert len(lines) == 1
     assert lines[0].startswith("highalpha: error: cannot reach the dask scheduler at tcp://")
     assert not out.exists()
+
+
+def test_a_cluster_whose_workers_set_malloc_thresholds_gets_a_note(
+    cluster, pool, tmp_path, monkeypatch
+) -> None:
+    """distributed's nannies start their workers with ``MALLOC_TRIM_THRESHOLD_`` (its
+    configuration says the value); a command run on such a cluster says so in one line on
+    stderr and does its work; a cluster started without it, a pool and this process get none."""
+    default = dask.config.get("distributed.nanny.pre-spawn-environ")["MALLOC_TRIM_THRESHOLD_"]
+    note = cluster_allocator_note(cluster)
+    assert note is not None
+    setting = f"MALLOC_TRIM_THRESHOLD_={default}"
+    assert note.startswith(f"2 of the cluster's 2 workers run with {setting} ")
+    assert cluster_allocator_note(pool) is None
+    assert cluster_allocator_note(SerialExecutor()) is None
+    record = bundled_campaign() / "F01" / "TP01" / "record.parquet"
+    address = cluster._client.scheduler.address
+    out = tmp_path / "report"
+    result = CliRunner().invoke(
+        app, ["overdrive", str(record), "--out", str(out), "--no-png", "--scheduler", address]
+    )
+    assert result.exit_code == 0, result.output
+    notes = [line for line in result.output.splitlines() if line.startswith("highalpha: note:")]
+    assert notes == [f"highalpha: note: {note}"]
+    assert any(out.iterdir())  # the report
+    # without it: nothing to say (this process's own copy, left by the nannies, removed too)
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    with (
+        dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}),
+        distributed.LocalCluster(
+            n_workers=1,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            host="127.0.0.1",
+        ) as local,
+        distributed.Client(local) as client,
+    ):
+        assert cluster_allocator_note(client.get_executor()) is None
 
 
 def test_batch_simulation_identical_on_a_pool_and_a_cluster(f16_model, pool, cluster) -> None:

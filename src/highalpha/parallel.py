@@ -141,6 +141,36 @@ WORKER_ENVIRONMENT: dict[str, str | None] = {
     "MALLOC_TOP_PAD_": None,
     "MALLOC_MMAP_MAX_": None,
 }
+#: glibc's static allocator thresholds (each turns its dynamic mmap threshold off).
+ALLOCATOR_VARIABLES = tuple(name for name in WORKER_ENVIRONMENT if name.startswith("MALLOC_"))
+
+
+def _allocator_settings() -> dict[str, str]:
+    """The glibc allocator thresholds this process's environment sets."""
+    return {name: os.environ[name] for name in ALLOCATOR_VARIABLES if name in os.environ}
+
+
+def cluster_allocator_note(executor: Executor) -> str | None:
+    """One line when a dask cluster's workers run with static glibc allocator thresholds
+    (distributed's nannies set ``MALLOC_TRIM_THRESHOLD_=65536`` by default), which makes every
+    large array of highalpha's work a fresh mapping; None for any other executor, or when no
+    worker has them (or the workers cannot be asked)."""
+    client = getattr(executor, "client", None) or getattr(executor, "_client", None)
+    if client is None or not hasattr(client, "run"):
+        return None
+    try:
+        answers = client.run(_allocator_settings)
+    except Exception:  # a worker gone or a cluster that refuses: no note
+        return None
+    settings = sorted({f"{k}={v}" for answer in answers.values() for k, v in answer.items()})
+    if not settings:
+        return None
+    with_them = sum(1 for answer in answers.values() if answer)
+    return (
+        f"{with_them} of the cluster's {len(answers)} workers run with {', '.join(settings)} "
+        "(distributed's default: every large array a fresh mapping, tasks up to 1.7 times as "
+        "long); the README says how to unset it"
+    )
 
 
 def _set_environment(values: dict[str, str | None]) -> None:

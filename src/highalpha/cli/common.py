@@ -12,7 +12,7 @@ from typing import Annotated, ParamSpec, TypeVar
 import numpy as np
 import typer
 
-from highalpha.parallel import resolve_executor
+from highalpha.parallel import cluster_allocator_note, resolve_executor
 
 __all__ = [
     "PREFIX",
@@ -90,8 +90,13 @@ SchedulerOption = Annotated[
 
 
 def executor_of(workers: int | None, scheduler: str | None) -> Executor:
-    """The executor of ``--workers`` / ``--scheduler`` (a bad one is a one-line error)."""
-    return resolve_executor(workers, scheduler)
+    """The executor of ``--workers`` / ``--scheduler`` (a bad one is a one-line error; a
+    cluster whose workers' allocator settings slow the work, a one-line note on stderr)."""
+    executor = resolve_executor(workers, scheduler)
+    note = cluster_allocator_note(executor) if scheduler is not None else None
+    if note is not None:
+        typer.echo(f"highalpha: note: {note}", err=True)
+    return executor
 
 
 #: The errors a command reports as one line: the project's ValueError subclasses name the
