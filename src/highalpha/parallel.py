@@ -168,8 +168,8 @@ def cluster_allocator_note(executor: Executor) -> str | None:
     with_them = sum(1 for answer in answers.values() if answer)
     return (
         f"{with_them} of the cluster's {len(answers)} workers run with {', '.join(settings)} "
-        "(distributed's default: every large array a fresh mapping, tasks up to 1.7 times as "
-        "long); the README says how to unset it"
+        "(distributed sets MALLOC_TRIM_THRESHOLD_=65536 by default): every large array is a "
+        "fresh mapping and tasks take up to 1.7 times as long; the README says how to unset it"
     )
 
 
