@@ -8,6 +8,7 @@ run itself and the tolerance is zero (the bytes of every float array). The clust
 
 from __future__ import annotations
 
+import contextlib
 import mmap
 import multiprocessing
 import os
@@ -77,11 +78,12 @@ def pool() -> Iterator[Executor]:
         yield executor
 
 
-@pytest.fixture(scope="module")
-def cluster() -> Iterator[Executor]:
+@contextlib.contextmanager
+def _local_cluster(workers: int) -> Iterator[Executor]:
+    """A LocalCluster of ``workers`` single-threaded processes on 127.0.0.1, its executor."""
     with (
         distributed.LocalCluster(
-            n_workers=2,
+            n_workers=workers,
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
@@ -90,6 +92,12 @@ def cluster() -> Iterator[Executor]:
         distributed.Client(local) as client,
     ):
         yield client.get_executor()
+
+
+@pytest.fixture(scope="module")
+def cluster() -> Iterator[Executor]:
+    with _local_cluster(2) as executor:
+        yield executor
 
 
 def assert_same_overdrive(a: OverdriveResult, b: OverdriveResult) -> None:
@@ -559,16 +567,9 @@ def test_a_cluster_whose_workers_set_malloc_thresholds_gets_a_note(
     monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
     with (
         dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}),
-        distributed.LocalCluster(
-            n_workers=1,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            host="127.0.0.1",
-        ) as local,
-        distributed.Client(local) as client,
+        _local_cluster(1) as without,
     ):
-        assert cluster_allocator_note(client.get_executor()) is None
+        assert cluster_allocator_note(without) is None
 
 
 def test_batch_simulation_identical_on_a_pool_and_a_cluster(f16_model, pool, cluster) -> None:

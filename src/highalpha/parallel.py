@@ -136,13 +136,15 @@ WORKER_ENVIRONMENT: dict[str, str | None] = {
     "OMP_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
     "OPENBLAS_NUM_THREADS": "1",
-    "MALLOC_TRIM_THRESHOLD_": None,
-    "MALLOC_MMAP_THRESHOLD_": None,
-    "MALLOC_TOP_PAD_": None,
-    "MALLOC_MMAP_MAX_": None,
 }
 #: glibc's static allocator thresholds (each turns its dynamic mmap threshold off).
-ALLOCATOR_VARIABLES = tuple(name for name in WORKER_ENVIRONMENT if name.startswith("MALLOC_"))
+ALLOCATOR_VARIABLES = (
+    "MALLOC_TRIM_THRESHOLD_",
+    "MALLOC_MMAP_THRESHOLD_",
+    "MALLOC_TOP_PAD_",
+    "MALLOC_MMAP_MAX_",
+)
+WORKER_ENVIRONMENT.update(dict.fromkeys(ALLOCATOR_VARIABLES))
 
 
 def _allocator_settings() -> dict[str, str]:
@@ -155,7 +157,7 @@ def cluster_allocator_note(executor: Executor) -> str | None:
     (distributed's nannies set ``MALLOC_TRIM_THRESHOLD_=65536`` by default), which makes every
     large array of highalpha's work a fresh mapping; None for any other executor, or when no
     worker has them (or the workers cannot be asked)."""
-    client = getattr(executor, "client", None) or getattr(executor, "_client", None)
+    client = _client_of(executor)
     if client is None or not hasattr(client, "run"):
         return None
     try:
@@ -340,10 +342,16 @@ def _stated_workers(executor: Executor) -> int | None:
     workers = getattr(executor, "workers", None)
     if isinstance(workers, int) and workers >= 1:
         return workers
-    client = getattr(executor, "_client", None)  # distributed's own ClientExecutor
+    client = _client_of(executor)
     if client is not None:
         return max(sum(client.nthreads().values()), 1)
     return None
+
+
+def _client_of(executor: Executor) -> Client | None:
+    """The dask client behind ``executor``: this module's (``client``) or distributed's own
+    ClientExecutor (``_client``); None for any other executor."""
+    return getattr(executor, "client", None) or getattr(executor, "_client", None)
 
 
 def progress_lines(
